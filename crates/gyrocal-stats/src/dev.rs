@@ -1,0 +1,392 @@
+//! The deviation estimators, on phase data.
+//!
+//! Notation: `x[i]` phase samples (i = 0..N), `τ0 = 1/rate`, `τ = m·τ0`. Every function
+//! returns the deviation and `n`, the number of terms, which is Stable32's `#` column.
+//! Results with `n < 2` are not reported (allantools' `remove_small_ns`).
+
+use crate::{par, Stat};
+
+/// One point of a stability curve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DevPoint {
+    /// Averaging factor (τ = m·τ0, Theo1: τ = 0.75·m·τ0).
+    pub m: usize,
+    /// Averaging time in seconds.
+    pub tau_s: f64,
+    /// The deviation, in the input's rate units (time-domain statistics: angle units).
+    pub dev: f64,
+    /// Number of terms in the estimator (Stable32's `#`).
+    pub n: usize,
+}
+
+/// Rate ("frequency") data to phase: `x = [0, cumsum(y - mean(y))·τ0]` (allantools
+/// `frequency2phase`, Stable32 convention). `N` rate samples give `N + 1` phase samples.
+pub fn rate_to_phase(rate: &[f64], rate_hz: f64) -> Vec<f64> {
+    let tau0 = 1.0 / rate_hz;
+    let mean = mean(rate);
+    let mut x = Vec::with_capacity(rate.len() + 1);
+    x.push(0.0);
+    // Neumaier-compensated running sum: the phase of a long log stays exact to ~1 ulp.
+    let (mut s, mut c) = (0.0_f64, 0.0_f64);
+    for &y in rate {
+        let v = y - mean;
+        let t = s + v;
+        if s.abs() >= v.abs() {
+            c += (s - t) + v;
+        } else {
+            c += (v - t) + s;
+        }
+        s = t;
+        x.push((s + c) * tau0);
+    }
+    x
+}
+
+/// Phase to rate: `y[i] = (x[i+1] - x[i])·rate` (allantools `phase2frequency`).
+pub fn phase_to_rate(phase: &[f64], rate_hz: f64) -> Vec<f64> {
+    phase.windows(2).map(|w| (w[1] - w[0]) * rate_hz).collect()
+}
+
+/// Arithmetic mean by pairwise summation.
+pub fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    pairwise_sum(v) / v.len() as f64
+}
+
+fn pairwise_sum(v: &[f64]) -> f64 {
+    if v.len() <= 64 {
+        return v.iter().sum();
+    }
+    let (a, b) = v.split_at(v.len() / 2);
+    pairwise_sum(a) + pairwise_sum(b)
+}
+
+/// Computes `stat` at each averaging factor, in parallel across factors. Factors whose
+/// estimator has fewer than two terms are dropped.
+pub fn deviations(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize]) -> Vec<DevPoint> {
+    let freq = if stat == Stat::Htotdev {
+        phase_to_rate(phase, rate_hz)
+    } else {
+        Vec::new()
+    };
+    let tau0 = 1.0 / rate_hz;
+    par::map(ms, |&m| {
+        let (dev, n) = one(stat, phase, &freq, tau0, m);
+        let tau_s = if stat == Stat::Theo1 {
+            0.75 * m as f64 * tau0
+        } else {
+            m as f64 * tau0
+        };
+        DevPoint { m, tau_s, dev, n }
+    })
+    .into_iter()
+    .filter(|p| p.n >= 2 && p.dev.is_finite())
+    .collect()
+}
+
+fn one(stat: Stat, x: &[f64], freq: &[f64], tau0: f64, m: usize) -> (f64, usize) {
+    let tau = m as f64 * tau0;
+    match stat {
+        Stat::Adev => allan(x, tau0, m, m),
+        Stat::Oadev => allan(x, tau0, m, 1),
+        Stat::Mdev => mod_allan(x, tau0, m),
+        Stat::Tdev => {
+            let (d, n) = mod_allan(x, tau0, m);
+            (tau * d / 3f64.sqrt(), n)
+        }
+        Stat::Hdev => hadamard(x, tau0, m, m),
+        Stat::Ohdev => hadamard(x, tau0, m, 1),
+        Stat::Totdev => total(x, tau0, m),
+        Stat::Mtotdev => mod_total(x, tau0, m),
+        Stat::Ttotdev => {
+            let (d, n) = mod_total(x, tau0, m);
+            (tau * d / 3f64.sqrt(), n)
+        }
+        Stat::Htotdev => {
+            if m == 1 {
+                hadamard(x, tau0, 1, 1)
+            } else {
+                hadamard_total(freq, m)
+            }
+        }
+        Stat::Theo1 => theo1(x, tau0, m),
+        Stat::Mtie => mtie(x, m),
+        Stat::Tierms => tie_rms(x, m),
+    }
+}
+
+/// Allan deviation with stride `stride` (m: ADEV, 1: OADEV), SP 1065 eq. 7 and 11:
+/// `σ²(τ) = Σ (x[i+2m] - 2x[i+m] + x[i])² / (2 n τ²)`, i = 0, stride, … while i + 2m < N.
+pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
+    let n_pts = x.len();
+    if m == 0 || n_pts <= 2 * m {
+        return (f64::NAN, 0);
+    }
+    let mut s = 0.0;
+    let mut n = 0usize;
+    let mut i = 0;
+    while i + 2 * m < n_pts {
+        let v = x[i + 2 * m] - 2.0 * x[i + m] + x[i];
+        s += v * v;
+        n += 1;
+        i += stride;
+    }
+    let tau = m as f64 * tau0;
+    ((s / (2.0 * n as f64)).sqrt() / tau, n)
+}
+
+/// Hadamard deviation with stride (m: HDEV, 1: OHDEV), SP 1065 eq. 17 and 18:
+/// `H σ²(τ) = Σ (x[i+3m] - 3x[i+2m] + 3x[i+m] - x[i])² / (6 n τ²)`.
+pub fn hadamard(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
+    let n_pts = x.len();
+    if m == 0 || n_pts <= 3 * m {
+        return (f64::NAN, 0);
+    }
+    let mut s = 0.0;
+    let mut n = 0usize;
+    let mut i = 0;
+    while i + 3 * m < n_pts {
+        let v = x[i + 3 * m] - 3.0 * x[i + 2 * m] + 3.0 * x[i + m] - x[i];
+        s += v * v;
+        n += 1;
+        i += stride;
+    }
+    let tau = m as f64 * tau0;
+    ((s / (6.0 * n as f64)).sqrt() / tau, n)
+}
+
+/// Modified Allan deviation, SP 1065 eq. 14:
+/// `Mod σ²(τ) = Σ_j (Σ_{i=j}^{j+m-1} [x[i+2m] - 2x[i+m] + x[i]])² / (2 m² τ² n)`,
+/// n = N - 3m + 1. The inner sum slides in O(1) per step with a compensated update
+/// (the `adev_lib.c` recursion used by allantools), so each τ is O(N).
+pub fn mod_allan(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
+    let n_pts = x.len();
+    if m == 0 || n_pts < 3 * m + 1 {
+        return (f64::NAN, 0);
+    }
+    let n = n_pts - 3 * m + 1;
+    let mut v = 0.0;
+    for i in 0..m {
+        v += x[i + 2 * m] - 2.0 * x[i + m] + x[i];
+    }
+    let mut s = v * v;
+    let mut comp = 0.0;
+    for j in 0..n - 1 {
+        let d = x[j + 3 * m] - 3.0 * x[j + 2 * m] + 3.0 * x[j + m] - x[j];
+        // Neumaier update of v += d
+        let t = v + d;
+        if v.abs() >= d.abs() {
+            comp += (v - t) + d;
+        } else {
+            comp += (d - t) + v;
+        }
+        v = t;
+        let vv = v + comp;
+        s += vv * vv;
+    }
+    let mf = m as f64;
+    let tau = mf * tau0;
+    ((s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt(), n)
+}
+
+/// Total deviation, SP 1065 eq. 25: the phase is extended by reflection at both ends,
+/// `x*[-j] = 2x[0] - x[j]`, `x*[N-1+j] = 2x[N-1] - x[N-1-j]`, and
+/// `Tot σ²(τ) = Σ_{i=1}^{N-2} (x*[i-m] - 2x[i] + x*[i+m])² / (2 τ² (N-2))`.
+pub fn total(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
+    let n_pts = x.len();
+    if m == 0 || n_pts < 3 || m >= n_pts {
+        return (f64::NAN, 0);
+    }
+    let last = n_pts - 1;
+    let ext = |k: isize| -> f64 {
+        if k < 0 {
+            2.0 * x[0] - x[(-k) as usize]
+        } else if k as usize > last {
+            2.0 * x[last] - x[2 * last - k as usize]
+        } else {
+            x[k as usize]
+        }
+    };
+    let mi = m as isize;
+    let mut s = 0.0;
+    #[allow(clippy::needless_range_loop)] // i is also an index into the reflection
+    for i in 1..last {
+        let ii = i as isize;
+        let v = ext(ii - mi) - 2.0 * x[i] + ext(ii + mi);
+        s += v * v;
+    }
+    let n = n_pts - 2;
+    let tau = m as f64 * tau0;
+    ((s / (2.0 * tau * tau * n as f64)).sqrt(), n)
+}
+
+/// Sum over the 6m second differences of m-point window sums of the 9m-point sequence
+/// `[rev(z), z, rev(z)]`, where `z` (3m points) is in `buf[3m..6m]` on entry.
+/// Returns `Σ_j (S_j - 2S_{j+m} + S_{j+2m})²` with `S_k` the sum of `xstar[k..k+m]`.
+fn reflected_second_difference_sumsq(buf: &mut [f64], m: usize) -> f64 {
+    let l = 3 * m;
+    for k in 0..l {
+        let v = buf[l + k];
+        buf[l - 1 - k] = v;
+        buf[3 * l - 1 - k] = v;
+    }
+    let (mut s1, mut s2, mut s3) = (0.0, 0.0, 0.0);
+    for k in 0..m {
+        s1 += buf[k];
+        s2 += buf[m + k];
+        s3 += buf[2 * m + k];
+    }
+    let mut sum = 0.0;
+    let v = s1 - 2.0 * s2 + s3;
+    sum += v * v;
+    for j in 1..6 * m {
+        s1 += buf[j + m - 1] - buf[j - 1];
+        s2 += buf[j + 2 * m - 1] - buf[j + m - 1];
+        s3 += buf[j + 3 * m - 1] - buf[j + 2 * m - 1];
+        let v = s1 - 2.0 * s2 + s3;
+        sum += v * v;
+    }
+    sum
+}
+
+/// Slope between the means of the first and last halves of a 3m-point subsequence,
+/// per sample (SP 1065 section 5.2.12; allantools' half-average convention).
+fn half_average_slope(xs: &[f64], m: usize) -> f64 {
+    let l = 3 * m;
+    let h1 = l / 2;
+    let h2 = l.div_ceil(2);
+    let mean1 = xs[..h1].iter().sum::<f64>() / h1 as f64;
+    let mean2 = xs[h2..].iter().sum::<f64>() / (l - h2) as f64;
+    let dist = if l % 2 == 1 {
+        0.5 * (l as f64 - 1.0) + 1.0
+    } else {
+        0.5 * l as f64
+    };
+    (mean2 - mean1) / dist
+}
+
+/// Modified total deviation, SP 1065 eq. 27. For each of the N - 3m + 1 subsequences of
+/// 3m phase points: remove the half-average linear trend, extend by uninverted even
+/// reflection to 9m points, and average the squares of the 6m second differences of
+/// m-point means; `Mod Tot σ²(τ) = Σ_n mean_j(z²) / (2 τ² (N - 3m + 1))`.
+/// O(m) per subsequence with sliding window sums.
+pub fn mod_total(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
+    let n_pts = x.len();
+    if m == 0 || n_pts < 3 * m {
+        return (f64::NAN, 0);
+    }
+    let n = n_pts - 3 * m + 1;
+    let mut buf = vec![0.0; 9 * m];
+    let mf = m as f64;
+    let mut total = 0.0;
+    for i in 0..n {
+        let xs = &x[i..i + 3 * m];
+        let slope = half_average_slope(xs, m);
+        for (k, &v) in xs.iter().enumerate() {
+            buf[3 * m + k] = v - slope * k as f64;
+        }
+        let sq = reflected_second_difference_sumsq(&mut buf, m) / (mf * mf);
+        total += sq / (6.0 * mf);
+    }
+    let tau = mf * tau0;
+    ((total / (2.0 * tau * tau * n as f64)).sqrt(), n)
+}
+
+/// Hadamard total deviation, SP 1065 eq. 29, on rate data `y` (N_y points): the same
+/// detrend-and-reflect construction as MTOTDEV applied to 3m-point rate subsequences,
+/// `Htot σ²(τ) = Σ_n (1/6) mean_j(z²) / (N_y - 3m + 1)`. No bias correction (as
+/// allantools and Stable32's "no bias" runs).
+pub fn hadamard_total(y: &[f64], m: usize) -> (f64, usize) {
+    let n_pts = y.len();
+    if m == 0 || n_pts < 3 * m {
+        return (f64::NAN, 0);
+    }
+    let n = n_pts - 3 * m + 1;
+    let mut buf = vec![0.0; 9 * m];
+    let mf = m as f64;
+    let centre = (3 * m / 2) as f64;
+    let mut total = 0.0;
+    for i in 0..n {
+        let ys = &y[i..i + 3 * m];
+        let slope = half_average_slope(ys, m);
+        for (k, &v) in ys.iter().enumerate() {
+            buf[3 * m + k] = v - slope * (k as f64 - centre);
+        }
+        let sq = reflected_second_difference_sumsq(&mut buf, m) / (mf * mf);
+        total += sq / (36.0 * mf);
+    }
+    ((total / n as f64).sqrt(), n)
+}
+
+/// Theo1 deviation, SP 1065 eq. 30, m even:
+/// `Theo1 σ²(0.75τ) = Σ_{i=0}^{N-m-1} Σ_{δ=0}^{m/2-1} (x[i] - x[i-δ+m/2] + x[i+m] - x[i+δ+m/2])²
+/// / (m/2 - δ) / (0.75 (N - m) τ²)`; n = (N - m)·m/2 terms. No bias correction.
+pub fn theo1(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
+    let n_pts = x.len();
+    if m == 0 || m % 2 != 0 || n_pts <= m {
+        return (f64::NAN, 0);
+    }
+    let h = m / 2;
+    let weights: Vec<f64> = (0..h).map(|d| 1.0 / (h - d) as f64).collect();
+    let mut s = 0.0;
+    for i in 0..n_pts - m {
+        let a = x[i] + x[i + m];
+        let mut inner = 0.0;
+        for (d, w) in weights.iter().enumerate() {
+            let v = a - x[i + h - d] - x[i + h + d];
+            inner += w * v * v;
+        }
+        s += inner;
+    }
+    let tau = m as f64 * tau0;
+    let n = (n_pts - m) * h;
+    ((s / (0.75 * (n_pts - m) as f64 * tau * tau)).sqrt(), n)
+}
+
+/// Maximum time interval error, SP 1065 eq. 31: the largest peak-to-peak phase excursion
+/// over any window of m + 1 points; n = N - m. O(N) per τ with monotone deques.
+pub fn mtie(x: &[f64], m: usize) -> (f64, usize) {
+    use std::collections::VecDeque;
+    let n_pts = x.len();
+    if m == 0 || n_pts <= m {
+        return (f64::NAN, 0);
+    }
+    let w = m + 1;
+    let mut maxq: VecDeque<usize> = VecDeque::new();
+    let mut minq: VecDeque<usize> = VecDeque::new();
+    let mut best = 0.0_f64;
+    for i in 0..n_pts {
+        while maxq.back().is_some_and(|&j| x[j] <= x[i]) {
+            maxq.pop_back();
+        }
+        maxq.push_back(i);
+        while minq.back().is_some_and(|&j| x[j] >= x[i]) {
+            minq.pop_back();
+        }
+        minq.push_back(i);
+        if i + 1 >= w {
+            let start = i + 1 - w;
+            while maxq.front().is_some_and(|&j| j < start) {
+                maxq.pop_front();
+            }
+            while minq.front().is_some_and(|&j| j < start) {
+                minq.pop_front();
+            }
+            best = best.max(x[maxq[0]] - x[minq[0]]);
+        }
+    }
+    (best, n_pts - m)
+}
+
+/// RMS time interval error, SP 1065 eq. 32: `sqrt(mean((x[i+m] - x[i])²))`, n = N - m.
+pub fn tie_rms(x: &[f64], m: usize) -> (f64, usize) {
+    let n_pts = x.len();
+    if m == 0 || n_pts <= m {
+        return (f64::NAN, 0);
+    }
+    let n = n_pts - m;
+    let s: f64 = (0..n).map(|i| (x[i + m] - x[i]).powi(2)).sum();
+    ((s / n as f64).sqrt(), n)
+}

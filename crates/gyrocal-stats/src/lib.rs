@@ -1,0 +1,151 @@
+//! # gyrocal-stats — the Allan family, with noise identification and confidence intervals
+//!
+//! Frequency-stability statistics as defined in NIST SP 1065 (Riley 2008), with the
+//! conventions of Stable32 and allantools 2024.6 (phase from rate data, τ selection,
+//! number of terms), checked against both in the tests. For a gyroscope the "frequency"
+//! is the rate in deg/s and the "phase" is the angle in deg.
+//!
+//! ```
+//! use gyrocal_stats::{analyze, rate_to_phase, averaging_factors, Stat, TauSpec};
+//! // 1000 samples of a constant-plus-alternating rate at 10 Hz
+//! let rate_dps: Vec<f64> = (0..1000).map(|i| 0.01 + if i % 2 == 0 { 1e-3 } else { -1e-3 }).collect();
+//! let phase_deg = rate_to_phase(&rate_dps, 10.0);
+//! let ms = averaging_factors(Stat::Oadev, &TauSpec::Octave, phase_deg.len(), 10.0);
+//! let rows = analyze(Stat::Oadev, &phase_deg, 10.0, &ms, 0.683);
+//! assert_eq!(rows[0].tau_s, 0.1);
+//! assert!((rows[0].dev - 2e-3 / 2f64.sqrt()).abs() < 1e-12);
+//! ```
+#![deny(missing_docs)]
+
+pub mod chi2;
+mod dev;
+pub mod edf;
+pub mod noise_id;
+mod par;
+mod stat;
+mod tau;
+
+pub use dev::{
+    allan, deviations, hadamard, hadamard_total, mean, mod_allan, mod_total, mtie, phase_to_rate,
+    rate_to_phase, theo1, tie_rms, total, DevPoint,
+};
+pub use noise_id::{identify, noise_name, NoiseId, NoiseIdMethod};
+pub use stat::{Stat, UnknownStat};
+pub use tau::{averaging_factors, series_len, TauSpec, TauSpecError};
+
+/// The default confidence level, Stable32's "Confidence Factor = 0.683" (one sigma).
+pub const DEFAULT_CI_LEVEL: f64 = 0.683;
+
+/// One row of an analysis: the deviation with its noise type, EDF and interval.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Averaging factor m.
+    pub m: usize,
+    /// Averaging time τ in seconds.
+    pub tau_s: f64,
+    /// Deviation (input rate units; time-domain statistics in angle units).
+    pub dev: f64,
+    /// Number of terms (Stable32 `#`).
+    pub n: usize,
+    /// Identified noise type at this τ, if identification was possible.
+    pub noise: Option<NoiseId>,
+    /// Equivalent degrees of freedom.
+    pub edf: Option<f64>,
+    /// Lower bound of the confidence interval.
+    pub ci_low: Option<f64>,
+    /// Upper bound of the confidence interval.
+    pub ci_high: Option<f64>,
+}
+
+/// Chi-square confidence interval on a deviation with `edf` degrees of freedom at
+/// confidence `level` (SP 1065 eq. 45): `σ·sqrt(ν/χ²(1-p))`, `σ·sqrt(ν/χ²(p))`,
+/// `p = (1 - level)/2`.
+pub fn confidence_interval(dev: f64, edf: f64, level: f64) -> (f64, f64) {
+    let p = (1.0 - level).abs().min(level.abs()) / 2.0;
+    let lo = chi2::chi2_ppf(1.0 - p, edf);
+    let hi = chi2::chi2_ppf(p, edf);
+    (dev * (edf / lo).sqrt(), dev * (edf / hi).sqrt())
+}
+
+/// Computes `stat` on `phase` at factors `ms`, identifies the noise type at each τ, and
+/// attaches EDF and a chi-square interval at `ci_level`. MTIE and TIE rms have no interval.
+pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: f64) -> Vec<Row> {
+    let points = deviations(stat, phase, rate_hz, ms);
+    let tau0 = 1.0 / rate_hz;
+    let dmax = stat.difference_order();
+    par::map(&points, |p| {
+        let noise = dmax.and_then(|d| {
+            let m_id = if stat == Stat::Theo1 {
+                ((0.75 * p.m as f64).round() as usize).max(1)
+            } else {
+                p.m
+            };
+            identify(phase, tau0, m_id, d)
+        });
+        with_interval(stat, p, noise, phase.len(), ci_level)
+    })
+}
+
+/// Attaches the EDF and interval for a given noise type (e.g. one taken from a Stable32
+/// table, or identified by [`identify`]).
+pub fn with_interval(
+    stat: Stat,
+    p: &DevPoint,
+    noise: Option<NoiseId>,
+    n_phase: usize,
+    ci_level: f64,
+) -> Row {
+    let edf = noise.and_then(|nid| edf::edf(stat, nid.alpha, p.m, n_phase));
+    let (ci_low, ci_high) = match edf {
+        Some(e) => {
+            let (l, h) = confidence_interval(p.dev, e, ci_level);
+            (
+                Some(l).filter(|v| v.is_finite()),
+                Some(h).filter(|v| v.is_finite()),
+            )
+        }
+        None => (None, None),
+    };
+    Row {
+        m: p.m,
+        tau_s: p.tau_s,
+        dev: p.dev,
+        n: p.n,
+        noise,
+        edf,
+        ci_low,
+        ci_high,
+    }
+}
+
+/// Bias factor `B` of the total estimators, for a variance corrected as `σ²/B`
+/// (Stable32's "bias-removed" runs):
+///
+/// * MTOTDEV / TTOTDEV (Howe & Vernotte 1999; Riley, "CI2" table): 0.94, 0.83, 0.73, 0.70,
+///   0.69 for α = 2, 1, 0, -1, -2.
+/// * HTOTDEV (Howe et al., PTTI 2000, Table 4): `1 + a` with a = -0.005, -0.149, -0.229,
+///   -0.283, -0.321 for α = 0 … -4; 1 at m = 1, where HTOTDEV is OHDEV.
+///
+/// `None` where no factor is defined (other statistics are unbiased or not corrected).
+pub fn bias_factor(stat: Stat, alpha: i32, m: usize) -> Option<f64> {
+    match stat {
+        Stat::Mtotdev | Stat::Ttotdev => match alpha {
+            2 => Some(0.94),
+            1 => Some(0.83),
+            0 => Some(0.73),
+            -1 => Some(0.70),
+            -2 => Some(0.69),
+            _ => None,
+        },
+        Stat::Htotdev if m == 1 => Some(1.0),
+        Stat::Htotdev => match alpha {
+            0 => Some(1.0 - 0.005),
+            -1 => Some(1.0 - 0.149),
+            -2 => Some(1.0 - 0.229),
+            -3 => Some(1.0 - 0.283),
+            -4 => Some(1.0 - 0.321),
+            _ => None,
+        },
+        _ => None,
+    }
+}

@@ -1,0 +1,248 @@
+//! Power-law noise identification, per averaging factor, as Stable32 does it.
+//!
+//! The noise type is the exponent `α` of the rate PSD `S_y(f) ∝ f^α`:
+//! +2 white phase (angle) noise, +1 flicker phase, 0 white rate (angle random walk),
+//! -1 flicker rate (bias instability), -2 random-walk rate (rate random walk),
+//! -3 flicker-walk rate, -4 random-run rate.
+//!
+//! 1. **Lag-1 autocorrelation** (Riley & Greenhall 2004, SP 1065 section 5.5.6) when at
+//!    least 30 points remain after decimating the phase by m: remove a quadratic, then
+//!    difference until `δ = r1/(1+r1) < 0.25` (at most `dmax` times: 2 for the Allan
+//!    family, 3 for the Hadamard family); `α = 2 - 2·round(2δ)/2 - 2d`.
+//! 2. **B1 bias ratio** (Barnes 1969; SP 1065 section 5.5.3) with fewer points: the ratio of
+//!    the standard variance of m-averages to the Allan variance, compared with its
+//!    theoretical value for each noise type (boundaries at the geometric means), and the
+//!    **R(n) ratio** MVAR/AVAR to tell white from flicker phase noise.
+
+use crate::dev::{allan, mod_allan};
+
+/// How the noise type was found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoiseIdMethod {
+    /// Lag-1 autocorrelation.
+    Acf,
+    /// B1 bias ratio (with R(n) for the phase noises).
+    B1,
+}
+
+/// An identified noise type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseId {
+    /// Integer power-law exponent α of the rate PSD.
+    pub alpha: i32,
+    /// The unrounded estimate (ACF method), or α itself (B1 method).
+    pub alpha_float: f64,
+    /// Method used.
+    pub method: NoiseIdMethod,
+}
+
+/// Conventional short name of a noise type (Stable32 / IEEE 1139 abbreviations).
+pub fn noise_name(alpha: i32) -> &'static str {
+    match alpha {
+        2 => "W PM",
+        1 => "F PM",
+        0 => "W FM",
+        -1 => "F FM",
+        -2 => "RW FM",
+        -3 => "FW FM",
+        -4 => "RR FM",
+        _ => "?",
+    }
+}
+
+/// Lag-1 autocorrelation `r1 = Σ (z_i - z̄)(z_{i+1} - z̄) / Σ (z_i - z̄)²` (Riley 2004 eq. 2).
+pub fn lag1_acf(z: &[f64]) -> f64 {
+    let mu = z.iter().sum::<f64>() / z.len() as f64;
+    let num: f64 = z.windows(2).map(|w| (w[0] - mu) * (w[1] - mu)).sum();
+    let den: f64 = z.iter().map(|v| (v - mu) * (v - mu)).sum();
+    num / den
+}
+
+/// Least-squares polynomial detrend of degree `deg` (≤ 2) against the index.
+pub fn detrend(z: &[f64], deg: usize) -> Vec<f64> {
+    let n = z.len();
+    if n <= deg {
+        return vec![0.0; n];
+    }
+    // centred, scaled abscissa for conditioning
+    let c = (n as f64 - 1.0) / 2.0;
+    let s = if n > 1 { c.max(1.0) } else { 1.0 };
+    let t: Vec<f64> = (0..n).map(|i| (i as f64 - c) / s).collect();
+    let k = deg + 1;
+    let mut ata = [[0.0f64; 3]; 3];
+    let mut atb = [0.0f64; 3];
+    for (ti, zi) in t.iter().zip(z) {
+        let mut p = [1.0, 0.0, 0.0];
+        for j in 1..k {
+            p[j] = p[j - 1] * ti;
+        }
+        for r in 0..k {
+            atb[r] += p[r] * zi;
+            for col in 0..k {
+                ata[r][col] += p[r] * p[col];
+            }
+        }
+    }
+    let coef = solve_small(ata, atb, k);
+    t.iter()
+        .zip(z)
+        .map(|(ti, zi)| {
+            let mut v = 0.0;
+            let mut p = 1.0;
+            for c in coef.iter().take(k) {
+                v += c * p;
+                p *= ti;
+            }
+            zi - v
+        })
+        .collect()
+}
+
+#[allow(clippy::needless_range_loop)] // Gaussian elimination reads best with indices
+fn solve_small(mut a: [[f64; 3]; 3], mut b: [f64; 3], k: usize) -> [f64; 3] {
+    for col in 0..k {
+        let piv = (col..k)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        a.swap(col, piv);
+        b.swap(col, piv);
+        if a[col][col] == 0.0 {
+            continue;
+        }
+        for r in col + 1..k {
+            let f = a[r][col] / a[col][col];
+            for c2 in col..k {
+                a[r][c2] -= f * a[col][c2];
+            }
+            b[r] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 3];
+    for r in (0..k).rev() {
+        let mut s = b[r];
+        for c2 in r + 1..k {
+            s -= a[r][c2] * x[c2];
+        }
+        x[r] = if a[r][r] != 0.0 { s / a[r][r] } else { 0.0 };
+    }
+    x
+}
+
+/// Lag-1 ACF noise identification on phase data at averaging factor `m` (allantools
+/// `autocorr_noise_id` with `data_type="phase"`). `None` with fewer than 30 decimated points.
+pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
+    let dec: Vec<f64> = phase.iter().step_by(m.max(1)).copied().collect();
+    if dec.len() < 30 {
+        return None;
+    }
+    let mut z = detrend(&dec, 2);
+    let mut d = 0u32;
+    loop {
+        if z.len() < 3 {
+            return None;
+        }
+        let r1 = lag1_acf(&z);
+        if !r1.is_finite() {
+            return None;
+        }
+        let rho = r1 / (1.0 + r1);
+        if rho < 0.25 || d >= dmax {
+            let alpha_float = 2.0 - 2.0 * (rho + d as f64);
+            let alpha = 2 - (2.0 * rho).round_ties_even() as i32 - 2 * d as i32;
+            return Some(NoiseId {
+                alpha,
+                alpha_float,
+                method: NoiseIdMethod::Acf,
+            });
+        }
+        z = z.windows(2).map(|w| w[1] - w[0]).collect();
+        d += 1;
+    }
+}
+
+/// Theoretical B1 ratio for `n` averages and the τ-exponent `mu` of the Allan variance
+/// (Barnes 1969; SP 1065 Table 4).
+pub fn b1_theory(n: f64, mu: i32) -> f64 {
+    match mu {
+        2 => n * (n + 1.0) / 6.0,
+        1 => n / 2.0,
+        0 => n * n.ln() / (2.0 * (n - 1.0) * 2f64.ln()),
+        -1 => 1.0,
+        -2 => (n * n - 1.0) / (1.5 * n * (n - 1.0)),
+        _ => {
+            let muf = mu as f64;
+            n * (1.0 - n.powf(muf)) / (2.0 * (n - 1.0) * (1.0 - 2f64.powf(muf)))
+        }
+    }
+}
+
+/// Theoretical R(n) = MVAR/AVAR at averaging factor `m` for white (α = 2) and flicker
+/// (α = 1) phase noise, assuming the measurement bandwidth f_h = 1/(2τ0) (IEEE 1139).
+fn rn_theory(m: f64, alpha: i32) -> f64 {
+    match alpha {
+        2 => 1.0 / m,
+        1 => {
+            let pi2 = std::f64::consts::PI.powi(2);
+            let avar = (1.038 + 3.0 * (std::f64::consts::PI * m).ln()) / (4.0 * pi2);
+            let mvar = 3.0 * (256.0f64 / 27.0).ln() / (8.0 * pi2);
+            mvar / avar
+        }
+        _ => 1.0,
+    }
+}
+
+/// B1 (and R(n)) noise identification at averaging factor `m` on phase data.
+/// `None` when fewer than 4 m-averages exist.
+pub fn b1_noise_id(phase: &[f64], tau0: f64, m: usize) -> Option<NoiseId> {
+    let rate: Vec<f64> = phase.windows(2).map(|w| (w[1] - w[0]) / tau0).collect();
+    let nb = rate.len() / m.max(1);
+    if nb < 4 {
+        return None;
+    }
+    let avgs: Vec<f64> = rate
+        .chunks_exact(m)
+        .map(|c| c.iter().sum::<f64>() / m as f64)
+        .collect();
+    let mu_avg = avgs.iter().sum::<f64>() / nb as f64;
+    let var = avgs.iter().map(|v| (v - mu_avg).powi(2)).sum::<f64>() / (nb as f64 - 1.0);
+    let (adev, n_a) = allan(phase, tau0, m, m);
+    if n_a == 0 || adev.is_nan() || adev <= 0.0 {
+        return None;
+    }
+    let b1 = var / (adev * adev);
+    let nbf = nb as f64;
+    // noise types from most to least divergent: (alpha, mu)
+    let types = [(-2, 1), (-1, 0), (0, -1), (1, -2)];
+    let mut alpha = 1;
+    for w in types.windows(2) {
+        let hi = b1_theory(nbf, w[0].1);
+        let lo = b1_theory(nbf, w[1].1);
+        let boundary = (hi * lo).sqrt();
+        if b1 > boundary {
+            alpha = w[0].0;
+            break;
+        }
+    }
+    if alpha == 1 {
+        // white or flicker phase: R(n) = MVAR/AVAR
+        let (mdev, n_m) = mod_allan(phase, tau0, m);
+        let (oadev, _) = allan(phase, tau0, m, 1);
+        if n_m >= 2 && oadev > 0.0 {
+            let rn = (mdev / oadev).powi(2);
+            let mf = m as f64;
+            let boundary = (rn_theory(mf, 2) * rn_theory(mf, 1)).sqrt();
+            alpha = if rn > boundary { 1 } else { 2 };
+        }
+    }
+    Some(NoiseId {
+        alpha,
+        alpha_float: alpha as f64,
+        method: NoiseIdMethod::B1,
+    })
+}
+
+/// Identifies the dominant noise at averaging factor `m`: lag-1 ACF where at least 30
+/// decimated points exist, else B1/R(n). `dmax` is 2 for the Allan family, 3 for Hadamard.
+pub fn identify(phase: &[f64], tau0: f64, m: usize, dmax: u32) -> Option<NoiseId> {
+    acf_noise_id(phase, m, dmax).or_else(|| b1_noise_id(phase, tau0, m))
+}

@@ -1,0 +1,172 @@
+//! Choice of averaging factors `m` (τ = m·τ0), as allantools 2024.6 `tau_generator`.
+
+use crate::Stat;
+use core::fmt;
+use core::str::FromStr;
+
+/// Which averaging times to compute.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TauSpec {
+    /// m = 1, 2, 4, 8, … (powers of two).
+    Octave,
+    /// m = {1, 2, 4} × 10^k, as Stable32's decade runs.
+    Decade,
+    /// Every m from 1 up to the data length.
+    All,
+    /// Explicit averaging times in seconds; each becomes m = round(τ·rate) (ties to even,
+    /// as numpy), duplicates removed.
+    List(Vec<f64>),
+}
+
+/// A malformed `--taus` value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TauSpecError(pub String);
+
+impl fmt::Display for TauSpecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for TauSpecError {}
+
+impl FromStr for TauSpec {
+    type Err = TauSpecError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "octave" => return Ok(TauSpec::Octave),
+            "decade" => return Ok(TauSpec::Decade),
+            "all" => return Ok(TauSpec::All),
+            _ => {}
+        }
+        let mut taus = Vec::new();
+        for (i, part) in s.split(',').enumerate() {
+            let part = part.trim();
+            let tau: f64 = part.parse().map_err(|_| {
+                TauSpecError(format!(
+                    "--taus: item {} '{}' is not a number (expected octave, decade, all or a comma-separated list of seconds such as 0.1,1,10)",
+                    i + 1,
+                    part
+                ))
+            })?;
+            if !(tau.is_finite() && tau > 0.0) {
+                return Err(TauSpecError(format!(
+                    "--taus: item {} '{}' must be a positive, finite number of seconds",
+                    i + 1,
+                    part
+                )));
+            }
+            taus.push(tau);
+        }
+        Ok(TauSpec::List(taus))
+    }
+}
+
+/// Length of the series the statistic's τ list is drawn from: the phase length, except
+/// HTOTDEV, which allantools draws from the frequency series (one shorter).
+pub fn series_len(stat: Stat, n_phase: usize) -> usize {
+    match stat {
+        Stat::Htotdev => n_phase.saturating_sub(1),
+        _ => n_phase,
+    }
+}
+
+/// Largest averaging factor allantools allows before computing (`maximum_m`).
+fn max_m(stat: Stat, len: usize) -> f64 {
+    match stat {
+        Stat::Mtotdev | Stat::Ttotdev | Stat::Htotdev => len as f64 / 3.0,
+        _ => f64::INFINITY,
+    }
+}
+
+/// Candidate averaging factors before validity filtering, as floats (allantools works in
+/// floating point and rounds).
+fn candidates(spec: &TauSpec, len: usize, rate_hz: f64) -> Vec<f64> {
+    let n = len as f64;
+    match spec {
+        TauSpec::Octave => {
+            if len == 0 {
+                return Vec::new();
+            }
+            let maxn = n.log2().floor() as i32;
+            (0..=maxn).map(|k| 2f64.powi(k)).collect()
+        }
+        TauSpec::Decade => {
+            if len == 0 {
+                return Vec::new();
+            }
+            let maxn = n.log10().floor() as i32;
+            let mut v = Vec::new();
+            for k in 0..=maxn {
+                let p = 10f64.powi(k);
+                v.extend([p, 2.0 * p, 4.0 * p]);
+            }
+            v
+        }
+        TauSpec::All => (1..=len).map(|m| m as f64).collect(),
+        TauSpec::List(taus) => taus
+            .iter()
+            .map(|t| (t * rate_hz).round_ties_even())
+            .collect(),
+    }
+}
+
+/// The averaging factors for `stat` on `n_phase` phase points: sorted, unique, with
+/// 0 < m < len, m ≤ the statistic's maximum and (Theo1) m even. Statistics then drop
+/// factors whose number of terms is below 2, as allantools' `remove_small_ns`.
+pub fn averaging_factors(stat: Stat, spec: &TauSpec, n_phase: usize, rate_hz: f64) -> Vec<usize> {
+    let len = series_len(stat, n_phase);
+    let limit = max_m(stat, len);
+    let mut ms: Vec<usize> = candidates(spec, len, rate_hz)
+        .into_iter()
+        .filter(|&m| m > 0.0 && m < len as f64 && m <= limit)
+        .map(|m| m as usize)
+        .filter(|&m| stat != Stat::Theo1 || m % 2 == 0)
+        .collect();
+    ms.sort_unstable();
+    ms.dedup();
+    ms
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn octave_and_decade_match_allantools() {
+        assert_eq!(
+            averaging_factors(Stat::Oadev, &TauSpec::Octave, 1001, 1.0),
+            vec![1, 2, 4, 8, 16, 32, 64, 128, 256, 512]
+        );
+        assert_eq!(
+            averaging_factors(Stat::Adev, &TauSpec::Decade, 1001, 1.0),
+            vec![1, 2, 4, 10, 20, 40, 100, 200, 400, 1000]
+        );
+        assert_eq!(
+            averaging_factors(Stat::Mtotdev, &TauSpec::Octave, 1001, 1.0).last(),
+            Some(&256)
+        );
+        assert_eq!(
+            averaging_factors(Stat::Theo1, &TauSpec::Octave, 1001, 1.0).first(),
+            Some(&2)
+        );
+    }
+
+    #[test]
+    fn list_rounds_half_to_even_and_dedups() {
+        let spec: TauSpec = "0.25, 0.35,1, 1.04".parse().unwrap();
+        // rate 10 Hz: 2.5 -> 2, 3.5 -> 4, 10, 10.4 -> 10
+        assert_eq!(
+            averaging_factors(Stat::Oadev, &spec, 1000, 10.0),
+            vec![2, 4, 10]
+        );
+    }
+
+    #[test]
+    fn malformed_lists_are_rejected() {
+        assert!("1,x".parse::<TauSpec>().is_err());
+        assert!("-1".parse::<TauSpec>().is_err());
+        assert!("".parse::<TauSpec>().is_err());
+        assert!("1,,2".parse::<TauSpec>().is_err());
+        assert!("nan".parse::<TauSpec>().is_err());
+    }
+}

@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The test command README.md gives. Sets up the allantools oracle venv if missing, then runs
+# every test of the workspace. Oracle tests skip with a message when no Python is found.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ -z "${GYROCAL_PYTHON:-}" ]; then
+  if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import allantools, scipy, numpy" 2>/dev/null; then
+    python3 -m venv .venv && .venv/bin/pip install --quiet --disable-pip-version-check allantools==2024.6 numpy scipy \
+      || echo "warning: could not create the allantools venv; oracle tests will be skipped" >&2
+  fi
+  [ -x .venv/bin/python ] && export GYROCAL_PYTHON="$PWD/.venv/bin/python"
+fi
+cargo test --workspace --release
