@@ -390,3 +390,70 @@ pub fn tie_rms(x: &[f64], m: usize) -> (f64, usize) {
     let s: f64 = (0..n).map(|i| (x[i + m] - x[i]).powi(2)).sum();
     ((s / n as f64).sqrt(), n)
 }
+
+/// Gap-tolerant Allan deviation on phase data holding NaN for missing samples (as
+/// allantools' `gradev`): terms touching a missing sample are skipped and the sum is
+/// normalised by the terms that remain. Stride m: ADEV, 1: OADEV.
+pub fn allan_with_gaps_phase(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
+    let n_pts = x.len();
+    if m == 0 || n_pts <= 2 * m {
+        return (f64::NAN, 0);
+    }
+    let (mut s, mut n) = (0.0, 0usize);
+    let mut i = 0;
+    while i + 2 * m < n_pts {
+        let v = x[i + 2 * m] - 2.0 * x[i + m] + x[i];
+        if v.is_finite() {
+            s += v * v;
+            n += 1;
+        }
+        i += stride;
+    }
+    if n == 0 {
+        return (f64::NAN, 0);
+    }
+    ((s / (2.0 * n as f64)).sqrt() / (m as f64 * tau0), n)
+}
+
+/// Gap-tolerant Allan deviation on rate data holding NaN for missing samples:
+/// `σ²(τ) = Σ (ȳ_{i+m} - ȳ_i)² / (2n)` over the pairs of adjacent m-sample means
+/// (starting every `stride` samples) that contain no missing sample. Without gaps this is
+/// exactly the phase-domain estimator. O(N) per τ with prefix sums.
+pub fn allan_with_gaps_rate(y: &[f64], m: usize, stride: usize) -> (f64, usize) {
+    let n_y = y.len();
+    if m == 0 || n_y < 2 * m {
+        return (f64::NAN, 0);
+    }
+    let mut sum = Vec::with_capacity(n_y + 1);
+    let mut bad = Vec::with_capacity(n_y + 1);
+    sum.push(0.0);
+    bad.push(0usize);
+    let valid: Vec<f64> = y.iter().filter(|v| v.is_finite()).copied().collect();
+    let mu = mean(&valid);
+    let (mut acc, mut nb) = (0.0, 0usize);
+    for &v in y {
+        if v.is_finite() {
+            acc += v - mu;
+        } else {
+            nb += 1;
+        }
+        sum.push(acc);
+        bad.push(nb);
+    }
+    let mf = m as f64;
+    let (mut s, mut n) = (0.0, 0usize);
+    let mut i = 0;
+    while i + 2 * m <= n_y {
+        if bad[i + 2 * m] == bad[i] {
+            let a = (sum[i + m] - sum[i]) / mf;
+            let b = (sum[i + 2 * m] - sum[i + m]) / mf;
+            s += (b - a) * (b - a);
+            n += 1;
+        }
+        i += stride;
+    }
+    if n == 0 {
+        return (f64::NAN, 0);
+    }
+    ((s / (2.0 * n as f64)).sqrt(), n)
+}

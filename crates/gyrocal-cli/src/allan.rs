@@ -1,0 +1,421 @@
+//! `gyrocal allan`: Allan-family deviations with noise identification and intervals.
+
+use crate::units::{dev_unit, unit_token};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use gyrocal_io::{read, Dataset, ReadOptions};
+use gyrocal_plot::{Axis, Figure, Series as PlotSeries};
+use gyrocal_stats::{
+    allan_with_gaps_phase, allan_with_gaps_rate, analyze, averaging_factors, noise_name,
+    rate_to_phase, Row, Stat, TauSpec,
+};
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+const AFTER_HELP: &str = "\
+Examples:
+  gyrocal allan static_25c.csv                      overlapping ADEV of gx/gy/gz, octave taus
+  gyrocal allan static_25c.csv --stat mdev --taus decade --json mdev.json --plot mdev.svg
+  gyrocal allan long.npy --rate 100 --taus 0.1,1,10,100
+  gyrocal allan PHASE.DAT --phase --rate 1 --stat totdev
+
+Input: a session CSV (time_s, gx_dps, gy_dps, gz_dps, temp_c; rate from the median
+time_s spacing), plain text (.txt/.dat, one value per line) or NumPy .npy (--rate needed).
+Values are rates in deg/s unless --phase says they are angles in deg.
+Rate data become angle as x = [0, cumsum(y - mean(y)) * tau0] (Stable32, allantools).
+
+Statistics: adev oadev mdev tdev hdev ohdev totdev mtotdev ttotdev htotdev theo1 mtie tierms.
+tdev, ttotdev, mtie and tierms are in angle units (deg); the others in rate units (deg/s).
+
+Exit status: 0 ok, 1 bad input (the message names file, line and column), 2 usage error.";
+
+/// Allan-family deviations (ADEV, OADEV, MDEV, Hadamard, total, Theo1, MTIE…) with
+/// noise identification and confidence intervals.
+#[derive(Args, Debug)]
+#[command(after_help = AFTER_HELP)]
+pub struct AllanArgs {
+    /// Data file: session CSV, .txt/.dat (one value per line) or .npy.
+    pub file: PathBuf,
+    /// Statistic.
+    #[arg(long, default_value = "oadev")]
+    pub stat: Stat,
+    /// Averaging times: octave, decade, all, or a comma-separated list in seconds.
+    #[arg(long, default_value = "octave")]
+    pub taus: String,
+    /// Sample rate in Hz (required for .npy; overrides the CSV's time_s spacing).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<String>,
+    /// The values are angle ("phase") data in deg, not rate data in deg/s.
+    #[arg(long)]
+    pub phase: bool,
+    /// Column to analyse (repeatable; default gx_dps, gy_dps, gz_dps; a 0-based index for .npy).
+    #[arg(long = "column", value_name = "NAME")]
+    pub columns: Vec<String>,
+    /// Confidence level of the intervals (0.683 = one sigma, Stable32's default).
+    #[arg(long = "ci", value_name = "LEVEL", default_value_t = gyrocal_stats::DEFAULT_CI_LEVEL)]
+    pub ci_level: f64,
+    /// Accept NaN and time gaps: gap-tolerant ADEV/OADEV (as allantools' gradev), no intervals.
+    #[arg(long)]
+    pub allow_gaps: bool,
+    /// Write the results as JSON ("-" for stdout).
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
+    /// Write the results as CSV.
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<PathBuf>,
+    /// Write a log-log plot (.svg).
+    #[arg(long, value_name = "PATH")]
+    pub plot: Option<PathBuf>,
+}
+
+/// One analysed series, as written to JSON.
+#[derive(Serialize, Debug)]
+pub struct SeriesOut {
+    pub column: String,
+    pub unit: String,
+    pub samples: usize,
+    pub missing_samples: usize,
+    pub m: Vec<usize>,
+    pub tau_s: Vec<f64>,
+    pub dev: Vec<f64>,
+    pub n: Vec<usize>,
+    pub alpha: Vec<Option<i32>>,
+    pub noise_type: Vec<Option<&'static str>>,
+    pub edf: Vec<Option<f64>>,
+    pub ci_low: Vec<Option<f64>>,
+    pub ci_high: Vec<Option<f64>>,
+}
+
+#[derive(Serialize, Debug)]
+pub struct AllanOut {
+    pub stat: &'static str,
+    pub rate_hz: f64,
+    pub ci_level: f64,
+    pub input: String,
+    pub data_type: &'static str,
+    pub series: Vec<SeriesOut>,
+}
+
+fn parse_rate(s: &str) -> Result<f64> {
+    let r: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--rate '{s}' is not a number of Hz"))?;
+    if !(r.is_finite() && r > 0.0) {
+        bail!("--rate must be a positive number of Hz, got {s}");
+    }
+    Ok(r)
+}
+
+pub fn run(a: AllanArgs) -> Result<()> {
+    let spec: TauSpec = a.taus.parse().map_err(|e| anyhow::anyhow!("{e}"))?;
+    if !(a.ci_level > 0.0 && a.ci_level < 1.0) {
+        bail!(
+            "--ci must be a confidence level between 0 and 1 (e.g. 0.683, 0.95), got {}",
+            a.ci_level
+        );
+    }
+    let rate_hz = a.rate.as_deref().map(parse_rate).transpose()?;
+    if a.allow_gaps && !matches!(a.stat, Stat::Adev | Stat::Oadev) {
+        bail!("--allow-gaps supports --stat adev and oadev only (the gap-tolerant estimator of allantools' gradev)");
+    }
+    let opts = ReadOptions {
+        rate_hz,
+        columns: a.columns.clone(),
+        allow_gaps: a.allow_gaps,
+    };
+    let ds = read(&a.file, &opts)?;
+    for w in &ds.warnings {
+        eprintln!("gyrocal: warning: {w}");
+    }
+    let out = compute(&a, &ds, &spec)?;
+    if let Some(p) = &a.json {
+        let text = serde_json::to_string_pretty(&out)? + "\n";
+        if p.as_os_str() == "-" {
+            std::io::stdout().write_all(text.as_bytes())?;
+        } else {
+            std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))?;
+        }
+    }
+    if let Some(p) = &a.csv {
+        std::fs::write(p, to_csv(&out)).with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    if let Some(p) = &a.plot {
+        write_plot(p, &out)?;
+    }
+    if a.json.as_deref().is_none_or(|p| p.as_os_str() != "-") {
+        print_table(&out)?;
+    }
+    Ok(())
+}
+
+fn compute(a: &AllanArgs, ds: &Dataset, spec: &TauSpec) -> Result<AllanOut> {
+    let mut series = Vec::new();
+    for s in &ds.series {
+        let n_values = s.values.len();
+        let min_samples = if a.phase { 3 } else { 2 };
+        if n_values < min_samples {
+            bail!(
+                "{}: column '{}' has {n_values} sample(s); at least {min_samples} are needed",
+                a.file.display(),
+                s.column
+            );
+        }
+        let gaps = ds.missing > 0 || s.values.iter().any(|v| v.is_nan());
+        let phase = if a.phase {
+            s.values.clone()
+        } else if gaps {
+            Vec::new()
+        } else {
+            rate_to_phase(&s.values, ds.rate_hz)
+        };
+        let n_phase = if a.phase { n_values } else { n_values + 1 };
+        let ms = averaging_factors(a.stat, spec, n_phase, ds.rate_hz);
+        let rows: Vec<Row> = if gaps {
+            let stride_of = |m: usize| if a.stat == Stat::Adev { m } else { 1 };
+            ms.iter()
+                .filter_map(|&m| {
+                    let (dev, n) = if a.phase {
+                        allan_with_gaps_phase(&s.values, 1.0 / ds.rate_hz, m, stride_of(m))
+                    } else {
+                        allan_with_gaps_rate(&s.values, m, stride_of(m))
+                    };
+                    (n >= 2 && dev.is_finite()).then_some(Row {
+                        m,
+                        tau_s: m as f64 / ds.rate_hz,
+                        dev,
+                        n,
+                        noise: None,
+                        edf: None,
+                        ci_low: None,
+                        ci_high: None,
+                    })
+                })
+                .collect()
+        } else {
+            analyze(a.stat, &phase, ds.rate_hz, &ms, a.ci_level)
+        };
+        check_taus(a, spec, ds, n_phase, &ms, &rows)?;
+        let missing = s.values.iter().filter(|v| v.is_nan()).count();
+        if missing > 0 {
+            eprintln!(
+                "gyrocal: warning: {}: column '{}': {missing} of {n_values} samples missing; gap-tolerant {} without intervals",
+                a.file.display(),
+                s.column,
+                a.stat
+            );
+        }
+        let unit = dev_unit(&s.column, a.phase, a.stat);
+        series.push(SeriesOut {
+            column: s.column.clone(),
+            unit: unit.to_string(),
+            samples: n_values,
+            missing_samples: missing,
+            m: rows.iter().map(|r| r.m).collect(),
+            tau_s: rows.iter().map(|r| r.tau_s).collect(),
+            dev: rows.iter().map(|r| r.dev).collect(),
+            n: rows.iter().map(|r| r.n).collect(),
+            alpha: rows.iter().map(|r| r.noise.map(|n| n.alpha)).collect(),
+            noise_type: rows
+                .iter()
+                .map(|r| r.noise.map(|n| noise_name(n.alpha)))
+                .collect(),
+            edf: rows.iter().map(|r| r.edf).collect(),
+            ci_low: rows.iter().map(|r| r.ci_low).collect(),
+            ci_high: rows.iter().map(|r| r.ci_high).collect(),
+        });
+    }
+    Ok(AllanOut {
+        stat: a.stat.name(),
+        rate_hz: ds.rate_hz,
+        ci_level: a.ci_level,
+        input: a.file.display().to_string(),
+        data_type: if a.phase { "phase" } else { "rate" },
+        series,
+    })
+}
+
+/// Explicitly requested τ must all be computable; an automatic list must give something.
+fn check_taus(
+    a: &AllanArgs,
+    spec: &TauSpec,
+    ds: &Dataset,
+    n_phase: usize,
+    ms: &[usize],
+    rows: &[Row],
+) -> Result<()> {
+    let file = a.file.display();
+    let samples = if a.phase { n_phase } else { n_phase - 1 };
+    if let TauSpec::List(taus) = spec {
+        for &tau in taus {
+            let m = (tau * ds.rate_hz).round_ties_even();
+            if m < 1.0 {
+                bail!(
+                    "{file}: tau {tau} s is shorter than the sample interval {} s (rate {} Hz)",
+                    1.0 / ds.rate_hz,
+                    ds.rate_hz
+                );
+            }
+            let m = m as usize;
+            if !ms.contains(&m) || !rows.iter().any(|r| r.m == m) {
+                bail!(
+                    "{file}: data too short for tau {tau} s with {}: {samples} samples ({:.6} s at {} Hz); {}",
+                    a.stat,
+                    samples as f64 / ds.rate_hz,
+                    ds.rate_hz,
+                    needs(a.stat, m)
+                );
+            }
+        }
+    } else if rows.is_empty() {
+        bail!("{file}: data too short for {}: {samples} samples give no averaging time with at least 2 terms", a.stat);
+    }
+    Ok(())
+}
+
+fn needs(stat: Stat, m: usize) -> String {
+    let phase_pts = match stat {
+        Stat::Adev | Stat::Oadev => 2 * m + 2,
+        Stat::Mdev | Stat::Tdev => 3 * m + 2,
+        Stat::Hdev | Stat::Ohdev => 3 * m + 2,
+        Stat::Totdev | Stat::Mtie | Stat::Tierms => m + 2,
+        Stat::Mtotdev | Stat::Ttotdev | Stat::Htotdev => 3 * m + 2,
+        Stat::Theo1 => {
+            if m % 2 == 1 {
+                return format!("theo1 needs an even averaging factor (m = {m})");
+            }
+            m + 2
+        }
+    };
+    format!(
+        "m = {m} needs at least {} phase points ({} rate samples)",
+        phase_pts,
+        phase_pts - 1
+    )
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".to_string(), |x| format!("{x:.4e}"))
+}
+
+fn print_table(out: &AllanOut) -> Result<()> {
+    let stdout = std::io::stdout();
+    let mut w = std::io::BufWriter::new(stdout.lock());
+    for s in &out.series {
+        writeln!(
+            w,
+            "# {} of {} ({}), {} samples at {} Hz, {:.1} % confidence intervals",
+            out.stat,
+            s.column,
+            s.unit,
+            s.samples,
+            out.rate_hz,
+            out.ci_level * 100.0
+        )?;
+        writeln!(
+            w,
+            "{:>12} {:>12} {:>12} {:>12} {:>10} {:>6} {:>6}",
+            "tau_s", "dev", "ci_low", "ci_high", "n", "alpha", "noise"
+        )?;
+        for i in 0..s.tau_s.len() {
+            writeln!(
+                w,
+                "{:>12.6} {:>12.4e} {:>12} {:>12} {:>10} {:>6} {:>6}",
+                s.tau_s[i],
+                s.dev[i],
+                fmt_opt(s.ci_low[i]),
+                fmt_opt(s.ci_high[i]),
+                s.n[i],
+                s.alpha[i].map_or("-".into(), |a| a.to_string()),
+                s.noise_type[i].unwrap_or("-").replace(' ', "")
+            )?;
+        }
+        writeln!(w)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn to_csv(out: &AllanOut) -> String {
+    let tok = out.series.first().map_or("units", |s| unit_token(&s.unit));
+    let mut o = format!("column,tau_s,m,dev_{tok},ci_low_{tok},ci_high_{tok},n,alpha,edf\n");
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:e}"));
+    for s in &out.series {
+        for i in 0..s.tau_s.len() {
+            o.push_str(&format!(
+                "{},{},{},{:e},{},{},{},{},{}\n",
+                s.column,
+                s.tau_s[i],
+                s.m[i],
+                s.dev[i],
+                opt(s.ci_low[i]),
+                opt(s.ci_high[i]),
+                s.n[i],
+                s.alpha[i].map_or(String::new(), |a| a.to_string()),
+                opt(s.edf[i])
+            ));
+        }
+    }
+    o
+}
+
+fn stat_title(stat: &str) -> &'static str {
+    match stat {
+        "adev" => "Allan deviation",
+        "oadev" => "Overlapping Allan deviation",
+        "mdev" => "Modified Allan deviation",
+        "tdev" => "Time deviation",
+        "hdev" => "Hadamard deviation",
+        "ohdev" => "Overlapping Hadamard deviation",
+        "totdev" => "Total deviation",
+        "mtotdev" => "Modified total deviation",
+        "ttotdev" => "Time total deviation",
+        "htotdev" => "Hadamard total deviation",
+        "theo1" => "Theo1 deviation",
+        "mtie" => "MTIE",
+        "tierms" => "TIE rms",
+        _ => "Deviation",
+    }
+}
+
+fn write_plot(path: &Path, out: &AllanOut) -> Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if ext.as_deref() != Some("svg") {
+        bail!(
+            "--plot {}: only .svg output is available in this version",
+            path.display()
+        );
+    }
+    let unit = out
+        .series
+        .first()
+        .map_or("input units", |s| s.unit.as_str());
+    let title = stat_title(out.stat);
+    let mut fig = Figure::new(
+        &format!("{title} ({}, {} Hz)", out.input, out.rate_hz),
+        Axis::log("averaging time τ (s)"),
+        Axis::log(&format!("{title} ({unit})")),
+    );
+    for s in &out.series {
+        let pts: Vec<(f64, f64)> = s.tau_s.iter().copied().zip(s.dev.iter().copied()).collect();
+        let bars: Option<Vec<(f64, f64)>> = if s.ci_low.iter().any(Option::is_some) {
+            Some(
+                s.ci_low
+                    .iter()
+                    .zip(&s.ci_high)
+                    .zip(&s.dev)
+                    .map(|((l, h), d)| (l.unwrap_or(*d), h.unwrap_or(*d)))
+                    .collect(),
+            )
+        } else {
+            None
+        };
+        fig.series.push(PlotSeries::measured(&s.column, pts, bars));
+    }
+    std::fs::write(path, fig.to_svg(720.0, 480.0))
+        .with_context(|| format!("cannot write {}", path.display()))
+}

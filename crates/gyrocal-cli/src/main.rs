@@ -1,0 +1,44 @@
+//! `gyrocal` — from MEMS gyroscope lab data to noise terms and calibration.
+//!
+//! Exit codes: 0 success, 1 bad input or a failed operation (the message says what and
+//! where), 2 usage error (from the argument parser).
+
+mod allan;
+mod units;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// gyrocal: characterize and calibrate a MEMS gyroscope.
+#[derive(Parser)]
+#[command(name = "gyrocal", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    Allan(allan::AllanArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Allan(a) => allan::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // A closed stdout (e.g. `| head`) is not an error worth a message.
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("gyrocal: error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

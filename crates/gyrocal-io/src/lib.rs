@@ -1,0 +1,151 @@
+//! # gyrocal-io — the data contract
+//!
+//! Reads what a lab records into named series of rate (deg/s) or angle (deg) samples:
+//!
+//! * **Session CSV** — a header naming columns in any order: `time_s`, `gx_dps`, `gy_dps`,
+//!   `gz_dps`, `temp_c` (others, e.g. `seq`, are ignored). `#` lines are comments; a UTF-8
+//!   BOM and CRLF endings are accepted. `time_s` must increase strictly; the rate is the
+//!   inverse of the median spacing unless given. A spacing over 1.5× nominal is a gap.
+//!   A last line cut short by a crash (no final newline, wrong field count or a cut number)
+//!   is skipped with a warning.
+//! * **Plain text** (`.txt`, `.dat`, as Stable32 and allantools read): one number per line
+//!   (the first field of the line), `#` comments.
+//! * **NumPy `.npy`** — 1-D float64/float32/int16/int32 (little or big endian), or 2-D
+//!   (C or Fortran order) with a column index; memory-mapped, not read whole.
+//!
+//! Every error says what and where: `file:line:column: message`.
+#![deny(missing_docs)]
+
+mod csv;
+mod error;
+mod npy;
+mod text;
+
+pub use error::{InputError, Location};
+pub use npy::{NpyArray, NpyDtype};
+
+use std::path::Path;
+
+/// Columns analysed by default in a session CSV: the three gyro axes in deg/s.
+pub const DEFAULT_RATE_COLUMNS: [&str; 3] = ["gx_dps", "gy_dps", "gz_dps"];
+
+/// A gap is a time step over this many nominal sample intervals.
+pub const GAP_FACTOR: f64 = 1.5;
+
+/// What to read and how.
+#[derive(Clone, Debug, Default)]
+pub struct ReadOptions {
+    /// Sample rate in Hz; required for `.npy`, overrides the CSV's median spacing.
+    pub rate_hz: Option<f64>,
+    /// Session CSV columns to read (default [`DEFAULT_RATE_COLUMNS`]); for `.npy`, a single
+    /// numeric column index of a 2-D array.
+    pub columns: Vec<String>,
+    /// Accept NaN values and time gaps: missing samples become NaN and are counted.
+    pub allow_gaps: bool,
+}
+
+/// One named series of equally spaced samples.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    /// Column name (`gx_dps`, …; `value` for plain text, `column N` for `.npy`).
+    pub column: String,
+    /// Samples; NaN marks a missing sample (only with `allow_gaps`).
+    pub values: Vec<f64>,
+}
+
+/// The series read from one file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dataset {
+    /// Sample rate in Hz.
+    pub rate_hz: f64,
+    /// Where the rate came from (for messages): "--rate", "median time_s spacing", ….
+    pub rate_source: &'static str,
+    /// The series, in the order asked for.
+    pub series: Vec<Series>,
+    /// Temperature per sample in °C, when the file has a `temp_c` column.
+    pub temp_c: Option<Vec<f64>>,
+    /// Samples missing (NaN or in time gaps), counted over the first series.
+    pub missing: usize,
+    /// Things the user should know that did not stop the read.
+    pub warnings: Vec<String>,
+}
+
+/// Which reader a path goes to, by extension: `.npy`, `.txt`/`.dat` (plain text), otherwise
+/// session CSV.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Session CSV.
+    SessionCsv,
+    /// One number per line.
+    PlainText,
+    /// NumPy array.
+    Npy,
+}
+
+impl Format {
+    /// Format of `path` by its extension.
+    pub fn of(path: &Path) -> Format {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("npy") => Format::Npy,
+            Some("txt") | Some("dat") => Format::PlainText,
+            _ => Format::SessionCsv,
+        }
+    }
+}
+
+pub(crate) fn check_rate(path: &Path, rate_hz: f64) -> Result<f64, InputError> {
+    if rate_hz.is_finite() && rate_hz > 0.0 {
+        Ok(rate_hz)
+    } else {
+        Err(InputError::file(
+            path,
+            format!("the sample rate must be a positive number of Hz, got {rate_hz}"),
+        ))
+    }
+}
+
+pub(crate) fn read_text_file(path: &Path) -> Result<String, InputError> {
+    if path.is_dir() {
+        return Err(InputError::file(
+            path,
+            "is a directory, expected a data file",
+        ));
+    }
+    let bytes =
+        std::fs::read(path).map_err(|e| InputError::file(path, format!("cannot read: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        InputError::file(
+            path,
+            format!(
+                "is not UTF-8 text (byte {}); binary data must be a .npy file",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })?;
+    Ok(text
+        .strip_prefix('\u{feff}')
+        .map(str::to_string)
+        .unwrap_or(text))
+}
+
+/// Reads `path` by its format.
+pub fn read(path: &Path, opts: &ReadOptions) -> Result<Dataset, InputError> {
+    if let Some(r) = opts.rate_hz {
+        check_rate(path, r)?;
+    }
+    match Format::of(path) {
+        Format::SessionCsv => csv::read_session(path, opts),
+        Format::PlainText => text::read_plain(path, opts),
+        Format::Npy => npy::read_npy_series(path, opts),
+    }
+}
+
+/// Samples missing as NaN in `values`.
+pub fn count_missing(values: &[f64]) -> usize {
+    values.iter().filter(|v| v.is_nan()).count()
+}

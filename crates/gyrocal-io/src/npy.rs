@@ -1,0 +1,289 @@
+//! NumPy `.npy` (format versions 1–3), memory-mapped.
+
+use crate::{check_rate, count_missing, Dataset, InputError, ReadOptions, Series};
+use std::path::Path;
+
+/// Element type of an array.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NpyDtype {
+    /// float64
+    F64,
+    /// float32
+    F32,
+    /// int16 (raw sensor counts)
+    I16,
+    /// int32
+    I32,
+}
+
+impl NpyDtype {
+    fn size(self) -> usize {
+        match self {
+            NpyDtype::F64 => 8,
+            NpyDtype::F32 | NpyDtype::I32 => 4,
+            NpyDtype::I16 => 2,
+        }
+    }
+}
+
+/// A memory-mapped `.npy` array: its type, shape and the mapped data bytes.
+pub struct NpyArray {
+    map: memmap2::Mmap,
+    offset: usize,
+    /// Element type.
+    pub dtype: NpyDtype,
+    /// Big-endian data.
+    pub big_endian: bool,
+    /// Shape: one or two dimensions.
+    pub shape: Vec<usize>,
+    /// Fortran (column-major) order.
+    pub fortran_order: bool,
+}
+
+fn header_value<'a>(header: &'a str, key: &str) -> Option<&'a str> {
+    let k = header.find(&format!("'{key}'"))?;
+    let rest = &header[k + key.len() + 2..];
+    let colon = rest.find(':')?;
+    Some(rest[colon + 1..].trim_start())
+}
+
+impl NpyArray {
+    /// Maps and validates `path`.
+    pub fn open(path: &Path) -> Result<NpyArray, InputError> {
+        if path.is_dir() {
+            return Err(InputError::file(
+                path,
+                "is a directory, expected a .npy file",
+            ));
+        }
+        let file = std::fs::File::open(path)
+            .map_err(|e| InputError::file(path, format!("cannot open: {e}")))?;
+        // SAFETY: the map is read-only; gyrocal does not write the file while reading it. A
+        // file truncated underneath us by another process is outside the data contract.
+        #[allow(unsafe_code)]
+        let map = unsafe { memmap2::Mmap::map(&file) }
+            .map_err(|e| InputError::file(path, format!("cannot map: {e}")))?;
+        let bad = |m: &str| InputError::file(path, format!("not a valid .npy file: {m}"));
+        if map.len() < 10 || &map[..6] != b"\x93NUMPY" {
+            return Err(bad("missing the \\x93NUMPY magic"));
+        }
+        let major = map[6];
+        let (hlen, hstart): (usize, usize) = match major {
+            1 => (u16::from_le_bytes([map[8], map[9]]) as usize, 10),
+            2 | 3 => {
+                if map.len() < 12 {
+                    return Err(bad("truncated header"));
+                }
+                (
+                    u32::from_le_bytes([map[8], map[9], map[10], map[11]]) as usize,
+                    12,
+                )
+            }
+            v => return Err(bad(&format!("unsupported format version {v}"))),
+        };
+        let end = hstart
+            .checked_add(hlen)
+            .filter(|&e| e <= map.len())
+            .ok_or_else(|| bad("truncated header"))?;
+        let header =
+            std::str::from_utf8(&map[hstart..end]).map_err(|_| bad("header is not text"))?;
+        let descr = header_value(header, "descr").ok_or_else(|| bad("header has no 'descr'"))?;
+        let descr = descr.trim_start_matches(['\'', '"']);
+        let descr: String = descr
+            .chars()
+            .take_while(|c| *c != '\'' && *c != '"')
+            .collect();
+        let (big_endian, code) = match descr.chars().next() {
+            Some('<') | Some('|') | Some('=') => (false, &descr[1..]),
+            Some('>') => (true, &descr[1..]),
+            _ => (false, descr.as_str()),
+        };
+        let dtype = match code {
+            "f8" => NpyDtype::F64,
+            "f4" => NpyDtype::F32,
+            "i2" => NpyDtype::I16,
+            "i4" => NpyDtype::I32,
+            other => return Err(InputError::file(
+                path,
+                format!(
+                    "unsupported .npy dtype '{other}' (supported: float64, float32, int16, int32)"
+                ),
+            )),
+        };
+        let fortran_order =
+            header_value(header, "fortran_order").is_some_and(|v| v.starts_with("True"));
+        let shape_s = header_value(header, "shape").ok_or_else(|| bad("header has no 'shape'"))?;
+        let open = shape_s.find('(').ok_or_else(|| bad("malformed shape"))?;
+        let close = shape_s.find(')').ok_or_else(|| bad("malformed shape"))?;
+        let shape: Vec<usize> = shape_s[open + 1..close]
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(|s| s.parse::<usize>().map_err(|_| bad("malformed shape")))
+            .collect::<Result<_, _>>()?;
+        if shape.is_empty() || shape.len() > 2 {
+            return Err(InputError::file(
+                path,
+                format!("array has {} dimensions; expected 1-D or 2-D", shape.len()),
+            ));
+        }
+        let count = shape
+            .iter()
+            .try_fold(1usize, |a, &b| a.checked_mul(b))
+            .ok_or_else(|| bad("shape overflows"))?;
+        let need = count
+            .checked_mul(dtype.size())
+            .and_then(|b| b.checked_add(end))
+            .ok_or_else(|| bad("shape overflows"))?;
+        if map.len() < need {
+            return Err(InputError::file(
+                path,
+                format!(
+                    "truncated: the header promises {count} {:?} values ({need} bytes) but the file has {} bytes",
+                    dtype,
+                    map.len()
+                ),
+            ));
+        }
+        Ok(NpyArray {
+            map,
+            offset: end,
+            dtype,
+            big_endian,
+            shape,
+            fortran_order,
+        })
+    }
+
+    /// Number of rows (samples).
+    pub fn rows(&self) -> usize {
+        self.shape[0]
+    }
+
+    /// Number of columns (1 for a 1-D array).
+    pub fn cols(&self) -> usize {
+        self.shape.get(1).copied().unwrap_or(1)
+    }
+
+    /// Element at flat index `k` as f64.
+    fn at(&self, k: usize) -> f64 {
+        let s = self.dtype.size();
+        let b = &self.map[self.offset + k * s..self.offset + (k + 1) * s];
+        macro_rules! get {
+            ($t:ty) => {{
+                let arr: [u8; core::mem::size_of::<$t>()] = b.try_into().expect("element size");
+                if self.big_endian {
+                    <$t>::from_be_bytes(arr) as f64
+                } else {
+                    <$t>::from_le_bytes(arr) as f64
+                }
+            }};
+        }
+        match self.dtype {
+            NpyDtype::F64 => get!(f64),
+            NpyDtype::F32 => get!(f32),
+            NpyDtype::I16 => get!(i16),
+            NpyDtype::I32 => get!(i32),
+        }
+    }
+
+    /// Column `col` as f64 values.
+    pub fn column(&self, col: usize) -> Vec<f64> {
+        let (r, c) = (self.rows(), self.cols());
+        (0..r)
+            .map(|i| {
+                self.at(if self.fortran_order {
+                    col * r + i
+                } else {
+                    i * c + col
+                })
+            })
+            .collect()
+    }
+}
+
+pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset, InputError> {
+    let rate_hz = match opts.rate_hz {
+        Some(r) => check_rate(path, r)?,
+        None => {
+            return Err(InputError::file(
+                path,
+                ".npy files carry no time column: give the sample rate with --rate HZ",
+            ))
+        }
+    };
+    let arr = NpyArray::open(path)?;
+    let col = match (arr.shape.len(), opts.columns.as_slice()) {
+        (1, []) => 0,
+        (1, [c]) if c == "0" => 0,
+        (1, _) => {
+            return Err(InputError::file(
+                path,
+                "a 1-D array has a single column; --column is not needed",
+            ))
+        }
+        (_, []) => {
+            return Err(InputError::file(
+                path,
+                format!(
+                    "a 2-D array ({} columns): choose one with --column N (0-based)",
+                    arr.cols()
+                ),
+            ))
+        }
+        (_, [c]) => {
+            let k: usize = c.parse().map_err(|_| {
+                InputError::file(
+                    path,
+                    format!("--column '{c}' must be a 0-based column index for a .npy file"),
+                )
+            })?;
+            if k >= arr.cols() {
+                return Err(InputError::file(
+                    path,
+                    format!(
+                        "--column {k} is out of range: the array has {} columns",
+                        arr.cols()
+                    ),
+                ));
+            }
+            k
+        }
+        (_, _) => {
+            return Err(InputError::file(
+                path,
+                "give a single --column N for a .npy file",
+            ))
+        }
+    };
+    if arr.rows() == 0 {
+        return Err(InputError::file(path, "the array is empty"));
+    }
+    let values = arr.column(col);
+    if !opts.allow_gaps {
+        if let Some(k) = values.iter().position(|v| v.is_nan()) {
+            return Err(InputError::file(
+                path,
+                format!("NaN at index {k} (use --allow-gaps to treat NaN as a missing sample)"),
+            ));
+        }
+    }
+    if let Some(k) = values.iter().position(|v| v.is_infinite()) {
+        return Err(InputError::file(
+            path,
+            format!("infinite value at index {k}"),
+        ));
+    }
+    let missing = count_missing(&values);
+    Ok(Dataset {
+        rate_hz,
+        rate_source: "--rate",
+        series: vec![Series {
+            column: format!("column {col}"),
+            values,
+        }],
+        temp_c: None,
+        missing,
+        warnings: Vec::new(),
+    })
+}
