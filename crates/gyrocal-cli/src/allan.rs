@@ -41,10 +41,10 @@ pub struct AllanArgs {
     #[arg(long, default_value = "oadev")]
     pub stat: Stat,
     /// Averaging times: octave, decade, all, or a comma-separated list in seconds.
-    #[arg(long, default_value = "octave")]
+    #[arg(long, default_value = "octave", allow_hyphen_values = true)]
     pub taus: String,
     /// Sample rate in Hz (required for .npy; overrides the CSV's time_s spacing).
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
     pub rate: Option<String>,
     /// The values are angle ("phase") data in deg, not rate data in deg/s.
     #[arg(long)]

@@ -103,12 +103,14 @@ impl NpyArray {
             "f4" => NpyDtype::F32,
             "i2" => NpyDtype::I16,
             "i4" => NpyDtype::I32,
-            other => return Err(InputError::file(
-                path,
-                format!(
+            other => {
+                return Err(InputError::file(
+                    path,
+                    format!(
                     "unsupported .npy dtype '{other}' (supported: float64, float32, int16, int32)"
                 ),
-            )),
+                ))
+            }
         };
         let fortran_order =
             header_value(header, "fortran_order").is_some_and(|v| v.starts_with("True"));

@@ -1,0 +1,502 @@
+//! `gyrocal allan` through the real binary: good runs, and one test per kind of bad input
+//! (exit 1 with a message naming file, line and column; usage errors exit 2).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+struct TempDir(PathBuf);
+impl TempDir {
+    fn new(tag: &str) -> TempDir {
+        let p = std::env::temp_dir().join(format!("gyrocal-test-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        TempDir(p)
+    }
+    fn file(&self, name: &str, content: &[u8]) -> PathBuf {
+        let p = self.0.join(name);
+        std::fs::write(&p, content).unwrap();
+        p
+    }
+}
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+struct Out {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+fn gyrocal(args: &[&str]) -> Out {
+    let o = Command::new(env!("CARGO_BIN_EXE_gyrocal"))
+        .args(args)
+        .output()
+        .unwrap();
+    Out {
+        code: o.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&o.stdout).into(),
+        stderr: String::from_utf8_lossy(&o.stderr).into(),
+    }
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// A clean session CSV: n rows at 10 Hz with a deterministic pseudo-random rate.
+fn session(n: usize) -> String {
+    let mut s = String::from("# gyrocal test session\nseq,time_s,gx_dps,gy_dps,gz_dps,temp_c\n");
+    let mut state = 12345u64;
+    let mut r = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    for i in 0..n {
+        s.push_str(&format!(
+            "{i},{:.1},{:.6},{:.6},{:.6},25.0\n",
+            i as f64 * 0.1,
+            0.01 + 0.01 * r(),
+            -0.02 + 0.01 * r(),
+            0.01 * r()
+        ));
+    }
+    s
+}
+
+/// `csv` with field `field` (0-based) of line `line` (1-based) replaced by `value`.
+fn set_field(csv: &str, line: usize, field: usize, value: &str) -> String {
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    let mut f: Vec<String> = lines[line - 1].split(',').map(String::from).collect();
+    f[field] = value.to_string();
+    lines[line - 1] = f.join(",");
+    lines.join("\n") + "\n"
+}
+
+fn assert_bad(out: &Out, needles: &[&str]) {
+    assert_eq!(
+        out.code, 1,
+        "expected exit 1, got {}: {}",
+        out.code, out.stderr
+    );
+    assert!(!out.stderr.contains("panicked"), "panic: {}", out.stderr);
+    for n in needles {
+        assert!(out.stderr.contains(n), "stderr lacks '{n}': {}", out.stderr);
+    }
+}
+
+#[test]
+fn clean_session_gives_three_axes_with_intervals() {
+    let d = TempDir::new("clean");
+    let f = d.file("s.csv", session(1000).as_bytes());
+    let json = d.0.join("o.json");
+    let csv = d.0.join("o.csv");
+    let svg = d.0.join("o.svg");
+    let out = gyrocal(&[
+        "allan",
+        p(&f),
+        "--json",
+        p(&json),
+        "--csv",
+        p(&csv),
+        "--plot",
+        p(&svg),
+    ]);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    assert!(out.stdout.contains("oadev of gx_dps (deg/s)"));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["stat"], "oadev");
+    assert_eq!(v["rate_hz"], 10.0);
+    assert_eq!(v["ci_level"], 0.683);
+    let series = v["series"].as_array().unwrap();
+    assert_eq!(series.len(), 3);
+    for (s, col) in series.iter().zip(["gx_dps", "gy_dps", "gz_dps"]) {
+        assert_eq!(s["column"], col);
+        for key in ["tau_s", "dev", "n", "alpha", "edf", "ci_low", "ci_high"] {
+            assert!(s[key].is_array(), "{key}");
+        }
+        assert_eq!(s["tau_s"][0], 0.1);
+        assert_eq!(s["n"][0], 999);
+        let (lo, d0, hi) = (
+            s["ci_low"][0].as_f64().unwrap(),
+            s["dev"][0].as_f64().unwrap(),
+            s["ci_high"][0].as_f64().unwrap(),
+        );
+        assert!(lo < d0 && d0 < hi);
+        // uniform white rate noise is white FM (alpha 0)
+        assert_eq!(s["alpha"][0], 0);
+    }
+    let csv_text = std::fs::read_to_string(&csv).unwrap();
+    assert!(csv_text.starts_with("column,tau_s,m,dev_dps,ci_low_dps,ci_high_dps,n,alpha,edf\n"));
+    let svg_text = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg_text.contains("(deg/s)") && svg_text.contains("τ (s)"));
+}
+
+#[test]
+fn bom_crlf_and_column_order_are_accepted() {
+    let d = TempDir::new("bom");
+    let body = session(300)
+        .replace(
+            "seq,time_s,gx_dps,gy_dps,gz_dps,temp_c",
+            "seq,time_s,gx_dps,gy_dps,gz_dps,temp_c",
+        )
+        .replace('\n', "\r\n");
+    let mut bytes = b"\xEF\xBB\xBF".to_vec();
+    bytes.extend(body.as_bytes());
+    let f = d.file("s.csv", &bytes);
+    let a = gyrocal(&["allan", p(&f), "--column", "gz_dps", "--json", "-"]);
+    assert_eq!(a.code, 0, "{}", a.stderr);
+    // reorder columns: same numbers
+    let reordered: String = session(300)
+        .lines()
+        .map(|l| {
+            if l.starts_with('#') {
+                return format!("{l}\n");
+            }
+            let f: Vec<&str> = l.split(',').collect();
+            format!("{},{},{},{},{},{}\n", f[4], f[5], f[0], f[3], f[1], f[2])
+        })
+        .collect();
+    let g = d.file("r.csv", reordered.as_bytes());
+    let b = gyrocal(&["allan", p(&g), "--column", "gz_dps", "--json", "-"]);
+    assert_eq!(b.code, 0, "{}", b.stderr);
+    assert_eq!(a.stdout.replace(p(&f), "X"), b.stdout.replace(p(&g), "X"));
+}
+
+#[test]
+fn partial_last_line_is_skipped_with_a_warning() {
+    let d = TempDir::new("partial");
+    let mut s = session(200);
+    s.push_str("200,20.0,0.01");
+    let f = d.file("s.csv", s.as_bytes());
+    let out = gyrocal(&["allan", p(&f)]);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    assert!(out.stderr.contains("partial last line"), "{}", out.stderr);
+    assert!(out.stderr.contains(":203"), "{}", out.stderr);
+}
+
+#[test]
+fn empty_file() {
+    let d = TempDir::new("empty");
+    let f = d.file("s.csv", b"");
+    assert_bad(&gyrocal(&["allan", p(&f)]), &["s.csv", "is empty"]);
+}
+
+#[test]
+fn header_only() {
+    let d = TempDir::new("header");
+    let f = d.file("s.csv", b"time_s,gx_dps,gy_dps,gz_dps,temp_c\n");
+    assert_bad(&gyrocal(&["allan", p(&f)]), &["s.csv:1", "no data rows"]);
+}
+
+#[test]
+fn missing_column() {
+    let d = TempDir::new("missingcol");
+    let f = d.file(
+        "s.csv",
+        b"time_s,gx_dps,gy_dps,temp_c\n0,1,2,3\n0.1,1,2,3\n",
+    );
+    assert_bad(
+        &gyrocal(&["allan", p(&f)]),
+        &[
+            "s.csv:1",
+            "gz_dps",
+            "it has: time_s, gx_dps, gy_dps, temp_c",
+        ],
+    );
+}
+
+#[test]
+fn non_numeric_value() {
+    let d = TempDir::new("nonnum");
+    // line 6 = comment, header, rows 0..3
+    let s = set_field(&session(50), 6, 2, "abc");
+    let f = d.file("s.csv", s.as_bytes());
+    assert_bad(
+        &gyrocal(&["allan", p(&f)]),
+        &["s.csv:6:3", "column 'gx_dps'", "not a number"],
+    );
+}
+
+#[test]
+fn nan_value_is_an_error_by_default_and_a_gap_with_allow_gaps() {
+    let d = TempDir::new("nan");
+    let f = d.file("s.csv", set_field(&session(400), 11, 2, "NaN").as_bytes());
+    assert_bad(
+        &gyrocal(&["allan", p(&f)]),
+        &["s.csv:11:3", "NaN", "--allow-gaps"],
+    );
+    let ok = gyrocal(&["allan", p(&f), "--allow-gaps", "--json", "-"]);
+    assert_eq!(ok.code, 0, "{}", ok.stderr);
+    assert!(
+        ok.stderr.contains("1 of 400 samples missing"),
+        "{}",
+        ok.stderr
+    );
+    let v: serde_json::Value = serde_json::from_str(&ok.stdout).unwrap();
+    assert_eq!(v["series"][0]["missing_samples"], 1);
+    // tau0: 400 rate samples give 399 adjacent pairs, 2 of them touch the NaN
+    assert_eq!(v["series"][0]["n"][0], 397);
+}
+
+#[test]
+fn infinite_value() {
+    let d = TempDir::new("inf");
+    let s = set_field(&session(50), 6, 2, "inf");
+    let f = d.file("s.csv", s.as_bytes());
+    assert_bad(&gyrocal(&["allan", p(&f)]), &["s.csv:6:3", "infinite"]);
+}
+
+#[test]
+fn time_going_backwards() {
+    let d = TempDir::new("back");
+    let s = session(50).replacen("\n4,0.4,", "\n4,0.25,", 1);
+    let f = d.file("s.csv", s.as_bytes());
+    assert_bad(
+        &gyrocal(&["allan", p(&f)]),
+        &["s.csv:7:2", "column 'time_s'", "goes backwards"],
+    );
+}
+
+#[test]
+fn time_repeating() {
+    let d = TempDir::new("repeat");
+    let s = session(50).replacen("\n4,0.4,", "\n4,0.3,", 1);
+    let f = d.file("s.csv", s.as_bytes());
+    assert_bad(&gyrocal(&["allan", p(&f)]), &["s.csv:7:2", "repeats"]);
+}
+
+#[test]
+fn ragged_row() {
+    let d = TempDir::new("ragged");
+    let s = session(50).replacen("\n4,0.4,", "\n4,0.4,1,", 1);
+    let f = d.file("s.csv", s.as_bytes());
+    assert_bad(
+        &gyrocal(&["allan", p(&f)]),
+        &["s.csv:7", "7 fields", "has 6"],
+    );
+}
+
+#[test]
+fn time_gap() {
+    let d = TempDir::new("gap");
+    let s: String = session(300)
+        .lines()
+        .filter(|l| !(l.starts_with("100,") || l.starts_with("101,")))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let f = d.file("s.csv", s.as_bytes());
+    assert_bad(
+        &gyrocal(&["allan", p(&f)]),
+        &["s.csv:103:2", "gap of", "2 samples missing", "--allow-gaps"],
+    );
+    let ok = gyrocal(&["allan", p(&f), "--allow-gaps", "--stat", "adev"]);
+    assert_eq!(ok.code, 0, "{}", ok.stderr);
+    assert!(
+        ok.stderr.contains("2 samples missing in time gaps"),
+        "{}",
+        ok.stderr
+    );
+}
+
+#[test]
+fn too_short_for_the_asked_tau() {
+    let d = TempDir::new("short");
+    let f = d.file("s.csv", session(100).as_bytes());
+    assert_bad(
+        &gyrocal(&["allan", p(&f), "--taus", "1,6"]),
+        &["s.csv", "too short for tau 6 s", "100 samples", "m = 60"],
+    );
+    assert_bad(
+        &gyrocal(&["allan", p(&f), "--taus", "0.01"]),
+        &["shorter than the sample interval"],
+    );
+    let g = d.file("t.csv", session(1).as_bytes());
+    assert_bad(
+        &gyrocal(&["allan", p(&g), "--rate", "10"]),
+        &["t.csv", "1 sample"],
+    );
+}
+
+#[test]
+fn plain_text_and_phase_data() {
+    let out = gyrocal(&[
+        "allan",
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../refdata/phasedat/PHASE.DAT"
+        ),
+        "--phase",
+        "--rate",
+        "1",
+        "--json",
+        "-",
+    ]);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    let v: serde_json::Value = serde_json::from_str(&out.stdout).unwrap();
+    // Stable32: OADEV at tau 1 s = 2.9223e-01 with 999 terms
+    let d0 = v["series"][0]["dev"][0].as_f64().unwrap();
+    assert!((d0 - 2.9223e-1).abs() < 2e-5);
+    assert_eq!(v["series"][0]["n"][0], 999);
+    assert_eq!(v["data_type"], "phase");
+}
+
+fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
+    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut v = b"\x93NUMPY\x01\x00".to_vec();
+    v.extend((header.len() as u16).to_le_bytes());
+    v.extend(header.as_bytes());
+    v.extend(data);
+    v
+}
+
+#[test]
+fn npy_int16_float32_and_2d() {
+    let d = TempDir::new("npy");
+    let vals: Vec<i16> = (0..500).map(|i| ((i * 7919) % 201 - 100) as i16).collect();
+    let bytes: Vec<u8> = vals.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let f = d.file("a.npy", &npy("<i2", "(500,)", &bytes));
+    let a = gyrocal(&["allan", p(&f), "--rate", "100", "--json", "-"]);
+    assert_eq!(a.code, 0, "{}", a.stderr);
+    let f32s: Vec<u8> = vals
+        .iter()
+        .flat_map(|v| (*v as f32).to_le_bytes())
+        .collect();
+    let g = d.file("b.npy", &npy("<f4", "(500,)", &f32s));
+    let b = gyrocal(&["allan", p(&g), "--rate", "100", "--json", "-"]);
+    assert_eq!(a.stdout.replace(p(&f), "X"), b.stdout.replace(p(&g), "X"));
+    // 2-D: column 1 holds the same values
+    let two: Vec<u8> = vals
+        .iter()
+        .flat_map(|v| [0f64.to_le_bytes(), (*v as f64).to_le_bytes()].concat())
+        .collect();
+    let h = d.file("c.npy", &npy("<f8", "(500, 2)", &two));
+    let c = gyrocal(&[
+        "allan",
+        p(&h),
+        "--rate",
+        "100",
+        "--column",
+        "1",
+        "--json",
+        "-",
+    ]);
+    assert_eq!(c.code, 0, "{}", c.stderr);
+    let (va, vc): (serde_json::Value, serde_json::Value) = (
+        serde_json::from_str(&a.stdout).unwrap(),
+        serde_json::from_str(&c.stdout).unwrap(),
+    );
+    assert_eq!(va["series"][0]["dev"], vc["series"][0]["dev"]);
+    assert_bad(
+        &gyrocal(&["allan", p(&h), "--rate", "100"]),
+        &["2-D array", "--column"],
+    );
+}
+
+#[test]
+fn npy_truncated_or_wrong_dtype() {
+    let d = TempDir::new("npybad");
+    let f = d.file("t.npy", &npy("<f8", "(100,)", &[0u8; 80]));
+    assert_bad(
+        &gyrocal(&["allan", p(&f), "--rate", "1"]),
+        &["t.npy", "truncated"],
+    );
+    let g = d.file("c.npy", &npy("<c16", "(10,)", &[0u8; 160]));
+    assert_bad(
+        &gyrocal(&["allan", p(&g), "--rate", "1"]),
+        &["c.npy", "unsupported .npy dtype 'c16'"],
+    );
+    let h = d.file("x.npy", b"not numpy at all");
+    assert_bad(
+        &gyrocal(&["allan", p(&h), "--rate", "1"]),
+        &["x.npy", "magic"],
+    );
+    let k = d.file("r.npy", &npy("<f8", "(10,)", &[0u8; 80]));
+    assert_bad(&gyrocal(&["allan", p(&k)]), &["r.npy", "--rate"]);
+}
+
+#[test]
+fn directory_and_missing_path() {
+    let d = TempDir::new("dir");
+    assert_bad(&gyrocal(&["allan", p(&d.0)]), &["is a directory"]);
+    let missing = d.0.join("nope.csv");
+    assert_bad(
+        &gyrocal(&["allan", p(&missing)]),
+        &["nope.csv", "cannot read"],
+    );
+}
+
+#[test]
+fn non_positive_rate_and_malformed_taus() {
+    let d = TempDir::new("rate");
+    let f = d.file("s.csv", session(100).as_bytes());
+    assert_bad(
+        &gyrocal(&["allan", p(&f), "--rate", "0"]),
+        &["--rate must be a positive"],
+    );
+    assert_bad(
+        &gyrocal(&["allan", p(&f), "--rate", "-5"]),
+        &["--rate must be a positive"],
+    );
+    assert_bad(
+        &gyrocal(&["allan", p(&f), "--rate", "ten"]),
+        &["--rate 'ten' is not a number"],
+    );
+    assert_bad(
+        &gyrocal(&["allan", p(&f), "--taus", "1,x"]),
+        &["--taus", "'x' is not a number"],
+    );
+    assert_bad(
+        &gyrocal(&["allan", p(&f), "--taus", "1,-2"]),
+        &["--taus", "positive"],
+    );
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(gyrocal(&["allan"]).code, 2);
+    assert_eq!(gyrocal(&["allan", "x.csv", "--stat", "foo"]).code, 2);
+    assert_eq!(gyrocal(&["frobnicate"]).code, 2);
+    let h = gyrocal(&["allan", "--help"]);
+    assert_eq!(h.code, 0);
+    assert!(h.stdout.contains("Examples:"));
+}
+
+#[test]
+fn every_statistic_runs_on_a_session() {
+    let d = TempDir::new("allstats");
+    let f = d.file("s.csv", session(600).as_bytes());
+    for stat in [
+        "adev", "oadev", "mdev", "tdev", "hdev", "ohdev", "totdev", "mtotdev", "ttotdev",
+        "htotdev", "theo1", "mtie", "tierms",
+    ] {
+        let out = gyrocal(&[
+            "allan",
+            p(&f),
+            "--stat",
+            stat,
+            "--column",
+            "gx_dps",
+            "--json",
+            "-",
+        ]);
+        assert_eq!(out.code, 0, "{stat}: {}", out.stderr);
+        let v: serde_json::Value = serde_json::from_str(&out.stdout).unwrap();
+        assert!(
+            !v["series"][0]["dev"].as_array().unwrap().is_empty(),
+            "{stat}"
+        );
+        let unit = v["series"][0]["unit"].as_str().unwrap();
+        let time_domain = matches!(stat, "tdev" | "ttotdev" | "mtie" | "tierms");
+        assert_eq!(unit, if time_domain { "deg" } else { "deg/s" }, "{stat}");
+    }
+}
