@@ -140,12 +140,7 @@ fn clean_session_gives_three_axes_with_intervals() {
 #[test]
 fn bom_crlf_and_column_order_are_accepted() {
     let d = TempDir::new("bom");
-    let body = session(300)
-        .replace(
-            "seq,time_s,gx_dps,gy_dps,gz_dps,temp_c",
-            "seq,time_s,gx_dps,gy_dps,gz_dps,temp_c",
-        )
-        .replace('\n', "\r\n");
+    let body = session(300).replace('\n', "\r\n");
     let mut bytes = b"\xEF\xBB\xBF".to_vec();
     bytes.extend(body.as_bytes());
     let f = d.file("s.csv", &bytes);
