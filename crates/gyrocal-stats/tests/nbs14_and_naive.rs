@@ -1,0 +1,269 @@
+//! NBS14 published values (Riley / SP 1065), gyrocal's noise identification against
+//! Stable32's, and each fast estimator against a slow, obviously-correct formula on
+//! seeded random data.
+
+mod common;
+use common::*;
+use gyrocal_stats::{deviations, identify, rate_to_phase, Stat};
+
+fn nbs14_sets() -> Vec<(&'static str, Vec<f64>)> {
+    vec![
+        ("10pt", read_column("nbs14/nbs14_10pt_phase.txt")),
+        (
+            "1000pt",
+            rate_to_phase(&read_column("nbs14/nbs14_1000pt_freq.txt"), 1.0),
+        ),
+    ]
+}
+
+#[test]
+fn nbs14_published_values() {
+    let text = std::fs::read_to_string(refdata("nbs14/nbs14_expected.csv")).unwrap();
+    let sets = nbs14_sets();
+    let mut checked = 0;
+    for line in text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+    {
+        let f: Vec<&str> = line.splitn(5, ',').collect();
+        let (set, stat, tau, want, note) = (
+            f[0],
+            f[1],
+            f[2].parse::<f64>().unwrap(),
+            f[3].parse::<f64>().unwrap(),
+            f[4],
+        );
+        let Ok(stat) = stat.parse::<Stat>() else {
+            continue;
+        }; // stdev_sample, pdev: not gyrocal statistics
+           // published HTOTDEV values are bias-corrected; gyrocal's (as allantools') are not
+        if stat == Stat::Htotdev && note.contains("bias") && tau > 1.0 {
+            continue;
+        }
+        let phase = &sets.iter().find(|(n, _)| *n == set).unwrap().1;
+        let m = tau.round() as usize;
+        let p = deviations(stat, phase, 1.0, &[m]);
+        assert_eq!(p.len(), 1, "{line}");
+        // the expected values carry 4 to 7 significant digits
+        let digits = f[3]
+            .trim_start_matches('-')
+            .split(['e', 'E'])
+            .next()
+            .unwrap()
+            .replace('.', "")
+            .trim_start_matches('0')
+            .len();
+        let tol = 0.6 * 10f64.powi(1 - digits as i32);
+        let got = if stat == Stat::Htotdev && note.contains("sqrt(0.995)") {
+            p[0].dev / 0.995f64.sqrt()
+        } else {
+            p[0].dev
+        };
+        assert!(
+            rel_err(got, want) < tol.max(1e-7),
+            "{line}: got {got:e} (rel {:e})",
+            rel_err(got, want)
+        );
+        checked += 1;
+    }
+    assert!(checked >= 40, "checked {checked}");
+}
+
+/// Stable32's noise type at each τ of the tables with CIs, against gyrocal's own
+/// identification (lag-1 ACF where ≥ 30 points remain, else B1/R(n)).
+#[test]
+fn noise_identification_agrees_with_stable32() {
+    let ocxo: Vec<f64> = read_column("ocxo/ocxo_frequency.txt")
+        .iter()
+        .map(|f| (f - 1e7) / 1e7)
+        .collect();
+    let ocxo = rate_to_phase(&ocxo, 1.0);
+    let gps = read_column("gps/gps_1pps_phase_data.txt.gz");
+    let tic = read_column("keysight53230a_tic/tic_phase.txt");
+    let pd = read_column("phasedat/PHASE.DAT");
+    let cases: Vec<(&[f64], &str, u32)> = vec![
+        (&ocxo, "ocxo/oadev_octave.txt", 2),
+        (&ocxo, "ocxo/mdev_octave.txt", 2),
+        (&ocxo, "ocxo/hdev_octave.txt", 3),
+        (&ocxo, "ocxo/ohdev_octave.txt", 3),
+        (&gps, "gps/stable32_OADEV_octave.txt", 2),
+        (&gps, "gps/stable32_HDEV_octave.txt", 3),
+        (&tic, "keysight53230a_tic/tic_oadev.txt", 2),
+        (&tic, "keysight53230a_tic/tic_hdev.txt", 3),
+        (&pd, "phasedat/phase_dat_oadev_octave.txt", 2),
+    ];
+    let (mut acf_total, mut acf_agree, mut other_total, mut other_agree) = (0, 0, 0, 0);
+    let mut disagreements = Vec::new();
+    for (phase, table, dmax) in cases {
+        for r in read_table(table) {
+            let Some(alpha) = r.alpha else { continue };
+            let Some(nid) = identify(phase, 1.0, r.af, dmax) else {
+                continue;
+            };
+            let acf = phase.len() / r.af >= 30;
+            let ok = nid.alpha == alpha;
+            if acf {
+                acf_total += 1;
+                acf_agree += ok as usize;
+            } else {
+                other_total += 1;
+                other_agree += ok as usize;
+            }
+            if !ok {
+                disagreements.push(format!(
+                    "{table} AF={} gyrocal {} Stable32 {alpha} ({:?}, {:.2})",
+                    r.af, nid.alpha, nid.method, nid.alpha_float
+                ));
+            }
+        }
+    }
+    eprintln!("lag-1 ACF: {acf_agree}/{acf_total} agree; B1/R(n): {other_agree}/{other_total}");
+    for d in &disagreements {
+        eprintln!("  {d}");
+    }
+    assert!(acf_total >= 50);
+    // the ACF method is deterministic: it must agree wherever its estimate is not on a
+    // rounding boundary (Stable32 rounds the same quantity)
+    assert!(acf_agree * 100 >= acf_total * 95, "{acf_agree}/{acf_total}");
+}
+
+// ---- naive reference formulas ------------------------------------------------------
+
+struct Lcg(u64);
+impl Lcg {
+    fn gauss(&mut self) -> f64 {
+        let mut u = || {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let (a, b) = (u(), u());
+        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+    }
+}
+
+fn random_phase(seed: u64, n: usize, walk: bool) -> Vec<f64> {
+    let mut g = Lcg(seed);
+    let mut acc = 0.0;
+    (0..n)
+        .map(|_| {
+            let v = g.gauss();
+            if walk {
+                acc += v;
+                acc
+            } else {
+                v
+            }
+        })
+        .collect()
+}
+
+/// MDEV straight from SP 1065 eq. 14.
+fn mdev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
+    let n = x.len();
+    let mut s = 0.0;
+    let terms = n - 3 * m + 1;
+    for j in 0..terms {
+        let mut inner = 0.0;
+        for i in j..j + m {
+            inner += x[i + 2 * m] - 2.0 * x[i + m] + x[i];
+        }
+        s += inner * inner;
+    }
+    let tau = m as f64 * tau0;
+    (s / (2.0 * (m * m) as f64 * tau * tau * terms as f64)).sqrt()
+}
+
+/// MTOTDEV straight from SP 1065 eq. 27, with an explicit 9m array and explicit means.
+fn mtotdev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
+    let n = x.len();
+    let mut total = 0.0;
+    for i in 0..=n - 3 * m {
+        let xs = &x[i..i + 3 * m];
+        let h1 = 3 * m / 2;
+        let h2 = (3 * m).div_ceil(2);
+        let m1: f64 = xs[..h1].iter().sum::<f64>() / h1 as f64;
+        let m2: f64 = xs[h2..].iter().sum::<f64>() / (3 * m - h2) as f64;
+        let dist = if (3 * m) % 2 == 1 {
+            0.5 * (3 * m - 1) as f64 + 1.0
+        } else {
+            1.5 * m as f64
+        };
+        let slope = (m2 - m1) / dist;
+        let x0: Vec<f64> = xs
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v - slope * k as f64)
+            .collect();
+        let mut star: Vec<f64> = x0.iter().rev().copied().collect();
+        star.extend(&x0);
+        star.extend(x0.iter().rev());
+        let mean = |a: usize| star[a..a + m].iter().sum::<f64>() / m as f64;
+        let mut s = 0.0;
+        for j in 0..6 * m {
+            let z = mean(j) - 2.0 * mean(j + m) + mean(j + 2 * m);
+            s += z * z;
+        }
+        total += s / (6.0 * m as f64);
+    }
+    let tau = m as f64 * tau0;
+    (total / (2.0 * tau * tau * (n - 3 * m + 1) as f64)).sqrt()
+}
+
+fn mtie_naive(x: &[f64], m: usize) -> f64 {
+    (0..x.len() - m)
+        .map(|i| {
+            let w = &x[i..=i + m];
+            w.iter().copied().fold(f64::MIN, f64::max) - w.iter().copied().fold(f64::MAX, f64::min)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// TOTDEV with the reflected series built explicitly (SP 1065 eq. 25).
+fn totdev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
+    let n = x.len();
+    let mut ext: Vec<f64> = (1..n - 1).rev().map(|j| 2.0 * x[0] - x[j]).collect();
+    let off = ext.len();
+    ext.extend(x);
+    ext.extend((1..n - 1).map(|j| 2.0 * x[n - 1] - x[n - 1 - j]));
+    let mut s = 0.0;
+    for i in 1..n - 1 {
+        let c = off + i;
+        let v = ext[c - m] - 2.0 * ext[c] + ext[c + m];
+        s += v * v;
+    }
+    let tau = m as f64 * tau0;
+    (s / (2.0 * tau * tau * (n - 2) as f64)).sqrt()
+}
+
+#[test]
+fn fast_estimators_equal_naive_formulas_on_random_data() {
+    for seed in 1..=6u64 {
+        for &(n, walk) in &[(97usize, false), (256, true), (301, false)] {
+            let x = random_phase(seed * 31 + n as u64, n, walk);
+            let tau0 = 0.1;
+            for m in 1..=n / 4 {
+                let check = |stat: Stat, want: f64| {
+                    let got = deviations(stat, &x, 1.0 / tau0, &[m]);
+                    if let Some(p) = got.first() {
+                        assert!(
+                            rel_err(p.dev, want) < 1e-9,
+                            "seed {seed} n {n} m {m} {stat}: {} vs {want}",
+                            p.dev
+                        );
+                    }
+                };
+                if 3 * m < n {
+                    check(Stat::Mdev, mdev_naive(&x, tau0, m));
+                }
+                if 3 * m <= n && m <= 12 {
+                    check(Stat::Mtotdev, mtotdev_naive(&x, tau0, m));
+                }
+                check(Stat::Mtie, mtie_naive(&x, m));
+                check(Stat::Totdev, totdev_naive(&x, tau0, m));
+            }
+        }
+    }
+}
