@@ -194,15 +194,14 @@ fn rn_theory(m: f64, alpha: i32) -> f64 {
 /// B1 (and R(n)) noise identification at averaging factor `m` on phase data.
 /// `None` when fewer than 4 m-averages exist.
 pub fn b1_noise_id(phase: &[f64], tau0: f64, m: usize) -> Option<NoiseId> {
-    let rate: Vec<f64> = phase.windows(2).map(|w| (w[1] - w[0]) / tau0).collect();
-    let nb = rate.len() / m.max(1);
+    let m = m.max(1);
+    // m-averages of the rate straight from the phase: ȳ_k = (x[(k+1)m] - x[km]) / (m τ0),
+    // O(N/m) instead of a pass over every sample.
+    let nb = phase.len().saturating_sub(1) / m;
     if nb < 4 {
         return None;
     }
-    let avgs: Vec<f64> = rate
-        .chunks_exact(m)
-        .map(|c| c.iter().sum::<f64>() / m as f64)
-        .collect();
+    let avgs: Vec<f64> = (0..nb).map(|k| (phase[(k + 1) * m] - phase[k * m]) / (m as f64 * tau0)).collect();
     let mu_avg = avgs.iter().sum::<f64>() / nb as f64;
     let var = avgs.iter().map(|v| (v - mu_avg).powi(2)).sum::<f64>() / (nb as f64 - 1.0);
     let (adev, n_a) = allan(phase, tau0, m, m);
