@@ -6,8 +6,8 @@ use clap::Args;
 use gyrocal_io::{read, Dataset, ReadOptions};
 use gyrocal_plot::{Axis, Figure, Series as PlotSeries};
 use gyrocal_stats::{
-    allan_with_gaps_phase, allan_with_gaps_rate, analyze, averaging_factors, noise_name,
-    rate_to_phase, Row, Stat, TauSpec,
+    allan, allan_with_gaps_rate, analyze, averaging_factors, noise_name, rate_to_phase, Row, Stat,
+    TauSpec,
 };
 use serde::Serialize;
 use std::io::Write;
@@ -177,7 +177,7 @@ fn compute(a: &AllanArgs, ds: &Dataset, spec: &TauSpec) -> Result<AllanOut> {
             ms.iter()
                 .filter_map(|&m| {
                     let (dev, n) = if a.phase {
-                        allan_with_gaps_phase(&s.values, 1.0 / ds.rate_hz, m, stride_of(m))
+                        allan(&s.values, 1.0 / ds.rate_hz, m, stride_of(m))
                     } else {
                         allan_with_gaps_rate(&s.values, m, stride_of(m))
                     };

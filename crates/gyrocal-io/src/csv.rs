@@ -219,28 +219,24 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
     // time must increase strictly
     for w in rows.windows(2) {
         let dt = w[1].time_s - w[0].time_s;
-        if dt == 0.0 {
-            return Err(InputError::cell(
-                path,
-                w[1].line_no,
-                idx_time + 1,
-                Some("time_s"),
+        if dt <= 0.0 {
+            let what = if dt == 0.0 {
                 format!(
                     "time_s {} repeats the previous row (line {})",
                     w[1].time_s, w[0].line_no
-                ),
-            ));
-        }
-        if dt < 0.0 {
+                )
+            } else {
+                format!(
+                    "time_s goes backwards: {} after {} (line {})",
+                    w[1].time_s, w[0].time_s, w[0].line_no
+                )
+            };
             return Err(InputError::cell(
                 path,
                 w[1].line_no,
                 idx_time + 1,
                 Some("time_s"),
-                format!(
-                    "time_s goes backwards: {} after {} (line {})",
-                    w[1].time_s, w[0].time_s, w[0].line_no
-                ),
+                what,
             ));
         }
     }

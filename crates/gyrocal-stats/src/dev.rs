@@ -119,6 +119,10 @@ fn one(stat: Stat, x: &[f64], freq: &[f64], tau0: f64, m: usize) -> (f64, usize)
 
 /// Allan deviation with stride `stride` (m: ADEV, 1: OADEV), SP 1065 eq. 7 and 11:
 /// `σ²(τ) = Σ (x[i+2m] - 2x[i+m] + x[i])² / (2 n τ²)`, i = 0, stride, … while i + 2m < N.
+///
+/// Phase samples that are NaN (missing) drop the terms that touch them and `n` counts the
+/// terms that remain: the gap-tolerant estimator of allantools' `gradev`. Without gaps this
+/// is the plain estimator.
 pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
     let n_pts = x.len();
     if m == 0 || n_pts <= 2 * m {
@@ -129,9 +133,14 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
     let mut i = 0;
     while i + 2 * m < n_pts {
         let v = x[i + 2 * m] - 2.0 * x[i + m] + x[i];
-        s += v * v;
-        n += 1;
+        if v.is_finite() {
+            s += v * v;
+            n += 1;
+        }
         i += stride;
+    }
+    if n == 0 {
+        return (f64::NAN, 0);
     }
     let tau = m as f64 * tau0;
     ((s / (2.0 * n as f64)).sqrt() / tau, n)
@@ -389,30 +398,6 @@ pub fn tie_rms(x: &[f64], m: usize) -> (f64, usize) {
     let n = n_pts - m;
     let s: f64 = (0..n).map(|i| (x[i + m] - x[i]).powi(2)).sum();
     ((s / n as f64).sqrt(), n)
-}
-
-/// Gap-tolerant Allan deviation on phase data holding NaN for missing samples (as
-/// allantools' `gradev`): terms touching a missing sample are skipped and the sum is
-/// normalised by the terms that remain. Stride m: ADEV, 1: OADEV.
-pub fn allan_with_gaps_phase(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
-    let n_pts = x.len();
-    if m == 0 || n_pts <= 2 * m {
-        return (f64::NAN, 0);
-    }
-    let (mut s, mut n) = (0.0, 0usize);
-    let mut i = 0;
-    while i + 2 * m < n_pts {
-        let v = x[i + 2 * m] - 2.0 * x[i + m] + x[i];
-        if v.is_finite() {
-            s += v * v;
-            n += 1;
-        }
-        i += stride;
-    }
-    if n == 0 {
-        return (f64::NAN, 0);
-    }
-    ((s / (2.0 * n as f64)).sqrt() / (m as f64 * tau0), n)
 }
 
 /// Gap-tolerant Allan deviation on rate data holding NaN for missing samples:

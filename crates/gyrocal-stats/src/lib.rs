@@ -26,8 +26,8 @@ mod stat;
 mod tau;
 
 pub use dev::{
-    allan, allan_with_gaps_phase, allan_with_gaps_rate, deviations, hadamard, hadamard_total, mean,
-    mod_allan, mod_total, mtie, phase_to_rate, rate_to_phase, theo1, tie_rms, total, DevPoint,
+    allan, allan_with_gaps_rate, deviations, hadamard, hadamard_total, mean, mod_allan, mod_total,
+    mtie, phase_to_rate, rate_to_phase, theo1, tie_rms, total, DevPoint,
 };
 pub use noise_id::{identify, noise_name, NoiseId, NoiseIdMethod};
 pub use stat::{Stat, UnknownStat};

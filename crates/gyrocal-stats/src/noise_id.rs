@@ -201,7 +201,9 @@ pub fn b1_noise_id(phase: &[f64], tau0: f64, m: usize) -> Option<NoiseId> {
     if nb < 4 {
         return None;
     }
-    let avgs: Vec<f64> = (0..nb).map(|k| (phase[(k + 1) * m] - phase[k * m]) / (m as f64 * tau0)).collect();
+    let avgs: Vec<f64> = (0..nb)
+        .map(|k| (phase[(k + 1) * m] - phase[k * m]) / (m as f64 * tau0))
+        .collect();
     let mu_avg = avgs.iter().sum::<f64>() / nb as f64;
     let var = avgs.iter().map(|v| (v - mu_avg).powi(2)).sum::<f64>() / (nb as f64 - 1.0);
     let (adev, n_a) = allan(phase, tau0, m, m);
