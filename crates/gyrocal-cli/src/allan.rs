@@ -6,8 +6,8 @@ use clap::Args;
 use gyrocal_io::{read, Dataset, ReadOptions};
 use gyrocal_plot::{Axis, Figure, Series as PlotSeries};
 use gyrocal_stats::{
-    allan, allan_with_gaps_rate, analyze, averaging_factors, noise_name, rate_to_phase, Row, Stat,
-    TauSpec,
+    allan_with_gaps_rate, analyze, averaging_factors, deviations, noise_name, rate_to_phase,
+    with_interval, DevPoint, Row, Stat, TauSpec,
 };
 use serde::Serialize;
 use std::io::Write;
@@ -162,42 +162,42 @@ fn compute(a: &AllanArgs, ds: &Dataset, spec: &TauSpec) -> Result<AllanOut> {
                 s.column
             );
         }
-        let gaps = ds.missing > 0 || s.values.iter().any(|v| v.is_nan());
-        let phase = if a.phase {
-            s.values.clone()
-        } else if gaps {
-            Vec::new()
-        } else {
-            rate_to_phase(&s.values, ds.rate_hz)
-        };
+        let missing = s.values.iter().filter(|v| v.is_nan()).count();
         let n_phase = if a.phase { n_values } else { n_values + 1 };
         let ms = averaging_factors(a.stat, spec, n_phase, ds.rate_hz);
-        let rows: Vec<Row> = if gaps {
-            let stride_of = |m: usize| if a.stat == Stat::Adev { m } else { 1 };
-            ms.iter()
-                .filter_map(|&m| {
-                    let (dev, n) = if a.phase {
-                        allan(&s.values, 1.0 / ds.rate_hz, m, stride_of(m))
-                    } else {
-                        allan_with_gaps_rate(&s.values, m, stride_of(m))
-                    };
-                    (n >= 2 && dev.is_finite()).then_some(Row {
-                        m,
-                        tau_s: m as f64 / ds.rate_hz,
-                        dev,
-                        n,
-                        noise: None,
-                        edf: None,
-                        ci_low: None,
-                        ci_high: None,
-                    })
-                })
-                .collect()
-        } else {
+        let rows: Vec<Row> = if missing == 0 {
+            let phase = if a.phase {
+                s.values.clone()
+            } else {
+                rate_to_phase(&s.values, ds.rate_hz)
+            };
             analyze(a.stat, &phase, ds.rate_hz, &ms, a.ci_level)
+        } else {
+            // Gap-tolerant ADEV/OADEV: `allan` skips terms that touch a missing phase
+            // sample; rate data need the rate-domain form. No noise ID, so no interval.
+            let points: Vec<DevPoint> = if a.phase {
+                deviations(a.stat, &s.values, ds.rate_hz, &ms)
+            } else {
+                let stride_of = |m: usize| if a.stat == Stat::Adev { m } else { 1 };
+                ms.iter()
+                    .map(|&m| {
+                        let (dev, n) = allan_with_gaps_rate(&s.values, m, stride_of(m));
+                        DevPoint {
+                            m,
+                            tau_s: m as f64 / ds.rate_hz,
+                            dev,
+                            n,
+                        }
+                    })
+                    .filter(|p| p.n >= 2 && p.dev.is_finite())
+                    .collect()
+            };
+            points
+                .iter()
+                .map(|p| with_interval(a.stat, p, None, n_phase, a.ci_level))
+                .collect()
         };
         check_taus(a, spec, ds, n_phase, &ms, &rows)?;
-        let missing = s.values.iter().filter(|v| v.is_nan()).count();
         if missing > 0 {
             eprintln!(
                 "gyrocal: warning: {}: column '{}': {missing} of {n_values} samples missing; gap-tolerant {} without intervals",
