@@ -4,6 +4,8 @@
 //! where), 2 usage error (from the argument parser).
 
 mod allan;
+mod average;
+mod simulate;
 mod units;
 
 use clap::{Parser, Subcommand};
@@ -20,12 +22,16 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Allan(allan::AllanArgs),
+    Average(average::AverageArgs),
+    Simulate(simulate::SimulateArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Allan(a) => allan::run(a),
+        Command::Average(a) => average::run(a),
+        Command::Simulate(a) => simulate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,117 @@
+//! `gyrocal average`: the seed's moving-average "circular queue" applied to a log.
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use gyrocal_filter::MovingAverage;
+use gyrocal_io::{read, ReadOptions};
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Largest window, samples (65536: 512 KiB of f64 on the stack).
+pub const MAX_WINDOW: usize = 1 << 16;
+
+const AFTER_HELP: &str = "\
+Examples:
+  gyrocal average static_25c.csv --window-s 10 --out static_25c_avg.csv     (the seed's 10 s)
+  gyrocal average static_25c.csv --window-samples 100 --out avg.csv
+
+Each output row is the mean of the last N samples (fewer while the queue fills), the same
+no_std filter the firmware runs. Output: time_s, the averaged columns, temp_c.";
+
+/// Moving average of the last N samples of each rate column.
+#[derive(Args, Debug)]
+#[command(after_help = AFTER_HELP)]
+pub struct AverageArgs {
+    /// Session CSV.
+    pub file: PathBuf,
+    /// Window in seconds (rounded to samples at the log's rate).
+    #[arg(
+        long,
+        value_name = "S",
+        conflicts_with = "window_samples",
+        required_unless_present = "window_samples"
+    )]
+    pub window_s: Option<f64>,
+    /// Window in samples.
+    #[arg(long, value_name = "N")]
+    pub window_samples: Option<usize>,
+    /// Output CSV.
+    #[arg(long, value_name = "OUT.csv")]
+    pub out: PathBuf,
+    /// Columns to average (default gx_dps, gy_dps, gz_dps).
+    #[arg(long = "column", value_name = "NAME")]
+    pub columns: Vec<String>,
+}
+
+pub fn run(a: AverageArgs) -> Result<()> {
+    let opts = ReadOptions {
+        columns: a.columns.clone(),
+        ..ReadOptions::default()
+    };
+    let ds = read(&a.file, &opts)?;
+    for w in &ds.warnings {
+        eprintln!("gyrocal: warning: {w}");
+    }
+    let window = match (a.window_s, a.window_samples) {
+        (_, Some(n)) => n,
+        (Some(s), None) => {
+            if !(s.is_finite() && s > 0.0) {
+                bail!("--window-s must be a positive number of seconds, got {s}");
+            }
+            (s * ds.rate_hz).round().max(1.0) as usize
+        }
+        (None, None) => bail!("give --window-s or --window-samples"),
+    };
+    if window == 0 || window > MAX_WINDOW {
+        bail!("the window must be 1..={MAX_WINDOW} samples, got {window}");
+    }
+    let n = ds.series[0].values.len();
+    if window > n {
+        bail!(
+            "{}: the window of {window} samples is longer than the log ({n} samples)",
+            a.file.display()
+        );
+    }
+    let mut filtered: Vec<Vec<f64>> = Vec::with_capacity(ds.series.len());
+    for s in &ds.series {
+        let mut f: MovingAverage<f64, MAX_WINDOW> =
+            MovingAverage::new(window).map_err(|e| anyhow::anyhow!("{e}"))?;
+        filtered.push(s.values.iter().map(|&v| f.push(v)).collect());
+    }
+    let file = std::fs::File::create(&a.out)
+        .with_context(|| format!("{}: cannot create", a.out.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    writeln!(
+        w,
+        "# gyrocal {} average of {}: moving mean of the last {window} samples ({} s at {} Hz)",
+        env!("CARGO_PKG_VERSION"),
+        a.file.display(),
+        window as f64 / ds.rate_hz,
+        ds.rate_hz
+    )?;
+    let names: Vec<&str> = ds.series.iter().map(|s| s.column.as_str()).collect();
+    write!(w, "time_s,{}", names.join(","))?;
+    if ds.temp_c.is_some() {
+        write!(w, ",temp_c")?;
+    }
+    writeln!(w)?;
+    let decimals = gyrocal_sim::time_decimals(ds.rate_hz);
+    for k in 0..n {
+        write!(w, "{:.*}", decimals, k as f64 / ds.rate_hz)?;
+        for f in &filtered {
+            write!(w, ",{}", f[k])?;
+        }
+        if let Some(t) = &ds.temp_c {
+            write!(w, ",{}", t[k])?;
+        }
+        writeln!(w)?;
+    }
+    w.flush()
+        .with_context(|| format!("{}: cannot write", a.out.display()))?;
+    eprintln!(
+        "gyrocal: wrote {} ({n} rows, window {window} samples = {} s)",
+        a.out.display(),
+        window as f64 / ds.rate_hz
+    );
+    Ok(())
+}

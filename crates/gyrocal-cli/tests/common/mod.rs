@@ -1,0 +1,90 @@
+//! Helpers shared by the CLI tests: temp dirs, running the binary, test sessions.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+pub struct TempDir(pub PathBuf);
+impl TempDir {
+    pub fn new(tag: &str) -> TempDir {
+        let p = std::env::temp_dir().join(format!("gyrocal-test-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        TempDir(p)
+    }
+    pub fn file(&self, name: &str, content: &[u8]) -> PathBuf {
+        let p = self.0.join(name);
+        std::fs::write(&p, content).unwrap();
+        p
+    }
+}
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+pub struct Out {
+    pub code: i32,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+pub fn gyrocal(args: &[&str]) -> Out {
+    let o = Command::new(env!("CARGO_BIN_EXE_gyrocal"))
+        .args(args)
+        .output()
+        .unwrap();
+    Out {
+        code: o.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&o.stdout).into(),
+        stderr: String::from_utf8_lossy(&o.stderr).into(),
+    }
+}
+
+pub fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// A clean session CSV: n rows at 10 Hz with a deterministic pseudo-random rate.
+pub fn session(n: usize) -> String {
+    let mut s = String::from("# gyrocal test session\nseq,time_s,gx_dps,gy_dps,gz_dps,temp_c\n");
+    let mut state = 12345u64;
+    let mut r = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    for i in 0..n {
+        s.push_str(&format!(
+            "{i},{:.1},{:.6},{:.6},{:.6},25.0\n",
+            i as f64 * 0.1,
+            0.01 + 0.01 * r(),
+            -0.02 + 0.01 * r(),
+            0.01 * r()
+        ));
+    }
+    s
+}
+
+/// `csv` with field `field` (0-based) of line `line` (1-based) replaced by `value`.
+pub fn set_field(csv: &str, line: usize, field: usize, value: &str) -> String {
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    let mut f: Vec<String> = lines[line - 1].split(',').map(String::from).collect();
+    f[field] = value.to_string();
+    lines[line - 1] = f.join(",");
+    lines.join("\n") + "\n"
+}
+
+pub fn assert_bad(out: &Out, needles: &[&str]) {
+    assert_eq!(
+        out.code, 1,
+        "expected exit 1, got {}: {}",
+        out.code, out.stderr
+    );
+    assert!(!out.stderr.contains("panicked"), "panic: {}", out.stderr);
+    for n in needles {
+        assert!(out.stderr.contains(n), "stderr lacks '{n}': {}", out.stderr);
+    }
+}

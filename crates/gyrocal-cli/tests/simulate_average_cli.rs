@@ -1,0 +1,217 @@
+//! `gyrocal simulate` and `gyrocal average` through the real binary.
+
+mod common;
+use common::*;
+
+#[test]
+fn campaign_is_deterministic_and_complete() {
+    let d = TempDir::new("camp");
+    let a = d.0.join("a");
+    let b = d.0.join("b");
+    for dir in [&a, &b] {
+        let o = gyrocal(&[
+            "simulate",
+            "campaign",
+            "--out",
+            p(dir),
+            "--seed",
+            "5",
+            "--samples",
+            "1000",
+        ]);
+        assert_eq!(o.code, 0, "{}", o.stderr);
+    }
+    let manifest = std::fs::read_to_string(a.join("campaign.toml")).unwrap();
+    assert_eq!(manifest.matches("[[session]]").count(), 10);
+    for f in [
+        "static_m16c.csv",
+        "static_10c.csv",
+        "static_25c.csv",
+        "static_40c.csv",
+        "rot_x_13.6dps_25c.csv",
+        "rot_z_13.6dps_40c.csv",
+        "truth.json",
+    ] {
+        let fa = std::fs::read(a.join(f)).unwrap();
+        assert_eq!(
+            fa,
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs between equal seeds"
+        );
+    }
+    let rot = std::fs::read_to_string(a.join("rot_y_13.6dps_40c.csv")).unwrap();
+    let rows: Vec<&str> = rot.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(rows[0], "seq,time_s,gx_dps,gy_dps,gz_dps,temp_c");
+    assert_eq!(rows.len(), 1001);
+    // 13.6 deg/s about y at ~40 °C reads (13.6 + B(40)) / S(40) with the seed's y equations
+    let gy: f64 = rows[1..]
+        .iter()
+        .map(|r| r.split(',').nth(3).unwrap().parse::<f64>().unwrap())
+        .sum::<f64>()
+        / 1000.0;
+    let t: f64 = rows[1..]
+        .iter()
+        .map(|r| r.split(',').nth(5).unwrap().parse::<f64>().unwrap())
+        .sum::<f64>()
+        / 1000.0;
+    let want = (13.6 + 0.0005596 * t - 0.03862) / (1.099 - 0.0029 * t);
+    assert!((gy - want).abs() < 0.01, "{gy} vs {want}");
+    assert!((t - 40.0).abs() < 1.0);
+}
+
+#[test]
+fn session_with_flags_and_config_then_average() {
+    let d = TempDir::new("sess");
+    let cfg = d.file(
+        "sim.toml",
+        b"rate_hz = 50.0\n[noise]\narw_deg_per_sqrt_h = 0.5\n",
+    );
+    let out = d.0.join("s.csv");
+    let truth = d.0.join("t.json");
+    let o = gyrocal(&[
+        "simulate",
+        "session",
+        "--out",
+        p(&out),
+        "--config",
+        p(&cfg),
+        "--samples",
+        "500",
+        "--temp-c",
+        "-10",
+        "--temp-end-c",
+        "5",
+        "--warmup-tau-s",
+        "3",
+        "--rotate",
+        "z",
+        "--rate-dps",
+        "-13.6",
+        "--truth",
+        p(&truth),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
+    assert_eq!(t["sensor"]["rate_hz"], 50.0);
+    assert_eq!(t["true_rate_dps"][2], -13.6);
+    let avg = d.0.join("avg.csv");
+    let o = gyrocal(&["average", p(&out), "--window-s", "0.2", "--out", p(&avg)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let text = std::fs::read_to_string(&avg).unwrap();
+    let src = std::fs::read_to_string(&out).unwrap();
+    let col = |s: &str, k: usize| -> Vec<f64> {
+        s.lines()
+            .filter(|l| !l.starts_with('#'))
+            .skip(1)
+            .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (raw, got) = (col(&src, 4), col(&text, 3));
+    assert_eq!(got.len(), 500);
+    // window 0.2 s at 50 Hz = 10 samples
+    for k in [0usize, 5, 9, 10, 250, 499] {
+        let lo = (k + 1).saturating_sub(10);
+        let want: f64 = raw[lo..=k].iter().sum::<f64>() / (k + 1 - lo) as f64;
+        assert!(
+            (got[k] - want).abs() < 1e-9,
+            "row {k}: {} vs {want}",
+            got[k]
+        );
+    }
+}
+
+#[test]
+fn bad_simulator_input() {
+    let d = TempDir::new("simbad");
+    let out = d.0.join("s.csv");
+    let o = gyrocal(&[
+        "simulate",
+        "session",
+        "--out",
+        p(&out),
+        "--full-scale-dps",
+        "300",
+    ]);
+    assert_eq!(o.code, 1);
+    assert!(
+        o.stderr.contains("full_scale_dps must be one of"),
+        "{}",
+        o.stderr
+    );
+    let cfg = d.file("bad.toml", b"rate_hz = 10.0\n[noise]\narw = 0.5\n");
+    let o = gyrocal(&["simulate", "session", "--out", p(&out), "--config", p(&cfg)]);
+    assert_eq!(o.code, 1);
+    assert!(
+        o.stderr.contains("bad.toml") && o.stderr.contains("line 3"),
+        "{}",
+        o.stderr
+    );
+    let o = gyrocal(&[
+        "simulate",
+        "session",
+        "--out",
+        p(&out),
+        "--arw-deg-per-sqrt-h=-1",
+    ]);
+    assert_eq!(o.code, 1);
+    assert!(o.stderr.contains("arw_deg_per_sqrt_h"), "{}", o.stderr);
+    let o = gyrocal(&[
+        "simulate",
+        "session",
+        "--out",
+        p(&out),
+        "--rotate",
+        "w",
+        "--rate-dps",
+        "1",
+    ]);
+    assert_eq!(o.code, 1);
+    let o = gyrocal(&[
+        "simulate",
+        "session",
+        "--out",
+        p(&out),
+        "--rotate",
+        "x",
+        "--rate-dps",
+        "400",
+    ]);
+    assert_eq!(o.code, 1);
+    assert!(o.stderr.contains("full scale"), "{}", o.stderr);
+    assert!(!o.stderr.contains("panicked"));
+}
+
+#[test]
+fn bad_average_input() {
+    let d = TempDir::new("avgbad");
+    let f = d.file("s.csv", session(50).as_bytes());
+    let out = d.0.join("o.csv");
+    let o = gyrocal(&[
+        "average",
+        p(&f),
+        "--window-samples",
+        "100",
+        "--out",
+        p(&out),
+    ]);
+    assert_eq!(o.code, 1);
+    assert!(o.stderr.contains("longer than the log"), "{}", o.stderr);
+    let o = gyrocal(&["average", p(&f), "--window-samples", "0", "--out", p(&out)]);
+    assert_eq!(o.code, 1);
+    let o = gyrocal(&["average", p(&f), "--window-s=-1", "--out", p(&out)]);
+    assert_eq!(o.code, 1);
+    let o = gyrocal(&["average", p(&f), "--out", p(&out)]);
+    assert_eq!(o.code, 2, "no window is a usage error");
+    let bad = d.file("b.csv", set_field(&session(50), 5, 2, "abc").as_bytes());
+    let o = gyrocal(&[
+        "average",
+        p(&bad),
+        "--window-samples",
+        "4",
+        "--out",
+        p(&out),
+    ]);
+    assert_eq!(o.code, 1);
+    assert!(o.stderr.contains("b.csv:5:3"), "{}", o.stderr);
+}

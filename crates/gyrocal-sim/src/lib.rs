@@ -1,0 +1,509 @@
+//! # gyrocal-sim — a gyro close to the IIM-42652, with known truth
+//!
+//! Every later feature (noise terms, calibration fit, report) is tested against logs whose
+//! true parameters are known. Per axis and per sample:
+//!
+//! `measured_dps = (true_dps + B(T)) / S(T) + noise_dps`, then quantized by the 16-bit ADC
+//! at the full scale (`32768 / FS` LSB per deg/s);
+//! `temp_c = TEMP_DATA / 132.48 + 25` with `TEMP_DATA = round((T + offset + noise − 25)·132.48)`.
+//!
+//! `S(T)` and `B(T)` are the calibration model of [`gyrocal_model`] (so `S·measured − B`
+//! recovers the true rate), by default the seed's equations (§3.2 tables). Noise is the
+//! IEEE-952 set of [`noise`]; temperature follows a [`TempProfile`]; the platform a
+//! [`Motion`].
+#![deny(missing_docs)]
+
+pub mod noise;
+pub mod rng;
+
+use gyrocal_model::{AxisCal, Poly};
+pub use noise::{generator_avar, NoiseGen, NoiseParams};
+pub use rng::Rng;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::Path;
+
+/// Gyro full scales of the IIM-42652 (GYRO_FS_SEL), deg/s.
+pub const FULL_SCALES_DPS: [f64; 8] = [2000.0, 1000.0, 500.0, 250.0, 125.0, 62.5, 31.25, 15.625];
+
+/// Temperature sensor sensitivity, LSB/°C (TEMP_DATA / 132.48 + 25 °C).
+pub const TEMP_LSB_PER_C: f64 = 132.48;
+
+/// Axis names in order.
+pub const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// Polynomials of one axis in ascending powers of °C (TOML/JSON form).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisPolys {
+    /// S(T), dimensionless.
+    pub sensitivity: Vec<f64>,
+    /// B(T), deg/s.
+    pub bias_dps: Vec<f64>,
+}
+
+impl AxisPolys {
+    /// As the shared model type.
+    pub fn to_model(&self) -> Result<AxisCal, String> {
+        Ok(AxisCal {
+            sensitivity: Poly::new(&self.sensitivity).map_err(|e| format!("sensitivity: {e}"))?,
+            bias_dps: Poly::new(&self.bias_dps).map_err(|e| format!("bias_dps: {e}"))?,
+        })
+    }
+}
+
+/// The thermal truth per axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Thermal {
+    /// x axis.
+    pub x: AxisPolys,
+    /// y axis.
+    pub y: AxisPolys,
+    /// z axis.
+    pub z: AxisPolys,
+}
+
+impl Default for Thermal {
+    /// The seed's equations (§3.2): `X_sens = −0.0009231·T + 1.05`, `Bias_x = 0.01388·T −
+    /// 0.1716`, and so on for Y and Z.
+    fn default() -> Self {
+        Self {
+            x: AxisPolys {
+                sensitivity: vec![1.05, -0.0009231],
+                bias_dps: vec![-0.1716, 0.01388],
+            },
+            y: AxisPolys {
+                sensitivity: vec![1.099, -0.0029],
+                bias_dps: vec![-0.03862, 0.0005596],
+            },
+            z: AxisPolys {
+                sensitivity: vec![1.093, 0.002056],
+                bias_dps: vec![0.2535, 0.003362],
+            },
+        }
+    }
+}
+
+impl Thermal {
+    /// x, y, z as model axes.
+    pub fn to_model(&self) -> Result<[AxisCal; 3], String> {
+        Ok([
+            self.x.to_model().map_err(|e| format!("thermal.x.{e}"))?,
+            self.y.to_model().map_err(|e| format!("thermal.y.{e}"))?,
+            self.z.to_model().map_err(|e| format!("thermal.z.{e}"))?,
+        ])
+    }
+}
+
+/// The simulated sensor.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorConfig {
+    /// Output data rate, Hz (the seed logs at 10 Hz).
+    pub rate_hz: f64,
+    /// Gyro full scale, ±deg/s: one of [`FULL_SCALES_DPS`].
+    pub full_scale_dps: f64,
+    /// Noise terms, the same for the three axes.
+    pub noise: NoiseParams,
+    /// Bias and sensitivity against temperature.
+    pub thermal: Thermal,
+    /// White noise of the temperature reading, °C (1σ).
+    pub temp_noise_c: f64,
+    /// Offset of the temperature sensor from the true die temperature, °C (the seed's §5:
+    /// a sensor damaged by soldering).
+    pub temp_sensor_offset_c: f64,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        Self {
+            rate_hz: 10.0,
+            full_scale_dps: 250.0,
+            noise: NoiseParams::default(),
+            thermal: Thermal::default(),
+            temp_noise_c: 0.05,
+            temp_sensor_offset_c: 0.0,
+        }
+    }
+}
+
+impl SensorConfig {
+    /// Checks every parameter; the message names the one at fault.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 32_000.0) {
+            return Err(format!(
+                "rate_hz must be in (0, 32000] Hz, got {}",
+                self.rate_hz
+            ));
+        }
+        if !FULL_SCALES_DPS.contains(&self.full_scale_dps) {
+            return Err(format!(
+                "full_scale_dps must be one of {FULL_SCALES_DPS:?} (IIM-42652 GYRO_FS_SEL), got {}",
+                self.full_scale_dps
+            ));
+        }
+        self.noise.validate()?;
+        self.thermal.to_model()?;
+        for (name, v) in [
+            ("temp_noise_c", self.temp_noise_c),
+            ("temp_sensor_offset_c", self.temp_sensor_offset_c),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("{name} must be finite, got {v}"));
+            }
+        }
+        if self.temp_noise_c < 0.0 {
+            return Err("temp_noise_c must be >= 0".into());
+        }
+        Ok(())
+    }
+
+    /// One gyro LSB, deg/s.
+    pub fn lsb_dps(&self) -> f64 {
+        self.full_scale_dps / 32768.0
+    }
+
+    /// Parses a TOML configuration (all keys optional; defaults as [`Default`]).
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let c: SensorConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+/// The die temperature during a session.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TempProfile {
+    /// Settled at `temp_c`.
+    Constant {
+        /// °C.
+        temp_c: f64,
+    },
+    /// Linear from `start_c` to `end_c` over the session.
+    Drift {
+        /// °C at the start.
+        start_c: f64,
+        /// °C at the end.
+        end_c: f64,
+    },
+    /// Self-heating or thermal lag: `end + (start − end)·e^{−t/τ}`.
+    WarmUp {
+        /// °C at the start.
+        start_c: f64,
+        /// °C approached.
+        end_c: f64,
+        /// Time constant τ, s.
+        time_constant_s: f64,
+    },
+}
+
+impl TempProfile {
+    /// True temperature at `t_s` into a session of `duration_s`, °C.
+    pub fn at(&self, t_s: f64, duration_s: f64) -> f64 {
+        match *self {
+            TempProfile::Constant { temp_c } => temp_c,
+            TempProfile::Drift { start_c, end_c } => {
+                start_c + (end_c - start_c) * (t_s / duration_s.max(f64::MIN_POSITIVE))
+            }
+            TempProfile::WarmUp {
+                start_c,
+                end_c,
+                time_constant_s,
+            } => end_c + (start_c - end_c) * (-t_s / time_constant_s).exp(),
+        }
+    }
+}
+
+/// What the rotation platform does.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Motion {
+    /// At rest (Earth rate neglected: 0.004 deg/s, below the seed's resolution).
+    Static,
+    /// Constant rate about one axis.
+    Rotation {
+        /// 0 = x, 1 = y, 2 = z.
+        axis: usize,
+        /// deg/s.
+        rate_dps: f64,
+    },
+}
+
+impl Motion {
+    /// True rate per axis, deg/s.
+    pub fn true_rate_dps(&self) -> [f64; 3] {
+        match *self {
+            Motion::Static => [0.0; 3],
+            Motion::Rotation { axis, rate_dps } => {
+                let mut r = [0.0; 3];
+                r[axis.min(2)] = rate_dps;
+                r
+            }
+        }
+    }
+}
+
+/// One session to simulate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SessionSpec {
+    /// File name inside a campaign directory.
+    pub file: String,
+    /// Number of samples.
+    pub samples: usize,
+    /// Die temperature.
+    pub temp: TempProfile,
+    /// Platform.
+    pub motion: Motion,
+}
+
+/// A simulated session: what the sensor reports, and the truth behind it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionLog {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Measured rate per axis, deg/s (ADC-quantized).
+    pub rate_dps: [Vec<f64>; 3],
+    /// Raw gyro counts per axis.
+    pub raw: [Vec<i16>; 3],
+    /// Temperature reported by the sensor, °C (quantized to 1/132.48 °C).
+    pub temp_c: Vec<f64>,
+    /// Raw TEMP_DATA counts.
+    pub raw_temp: Vec<i16>,
+    /// True die temperature, °C.
+    pub true_temp_c: Vec<f64>,
+    /// True rate per axis, deg/s.
+    pub true_rate_dps: [f64; 3],
+    /// Samples where the ADC saturated, per axis.
+    pub saturated: [usize; 3],
+}
+
+fn quantize_i16(v: f64) -> i16 {
+    v.round().clamp(-32768.0, 32767.0) as i16
+}
+
+/// Simulates one session. `rng` seeds three independent axis streams and the thermometer.
+pub fn simulate_session(cfg: &SensorConfig, spec: &SessionSpec, rng: &mut Rng) -> SessionLog {
+    let n = spec.samples;
+    let tau0 = 1.0 / cfg.rate_hz;
+    let duration_s = n as f64 * tau0;
+    let thermal =
+        cfg.thermal
+            .to_model()
+            .unwrap_or([AxisCal::IDENTITY, AxisCal::IDENTITY, AxisCal::IDENTITY]);
+    let mut gens: Vec<NoiseGen> = (0..3)
+        .map(|a| NoiseGen::new(&cfg.noise, cfg.rate_hz, duration_s, rng.fork(a as u64)))
+        .collect();
+    let mut trng = rng.fork(99);
+    let truth = spec.motion.true_rate_dps();
+    let counts_per_dps = 32768.0 / cfg.full_scale_dps;
+    let mut log = SessionLog {
+        rate_hz: cfg.rate_hz,
+        rate_dps: [vec![], vec![], vec![]],
+        raw: [vec![], vec![], vec![]],
+        temp_c: Vec::with_capacity(n),
+        raw_temp: Vec::with_capacity(n),
+        true_temp_c: Vec::with_capacity(n),
+        true_rate_dps: truth,
+        saturated: [0; 3],
+    };
+    for k in 0..n {
+        let t_s = k as f64 * tau0;
+        let temp = spec.temp.at(t_s, duration_s);
+        for a in 0..3 {
+            let m = thermal[a].predict_measured(truth[a], temp) + gens[a].next_dps();
+            let c = (m * counts_per_dps).round();
+            if !(-32768.0..=32767.0).contains(&c) {
+                log.saturated[a] += 1;
+            }
+            let raw = quantize_i16(c);
+            log.raw[a].push(raw);
+            log.rate_dps[a].push(f64::from(raw) / counts_per_dps);
+        }
+        let read = temp + cfg.temp_sensor_offset_c + cfg.temp_noise_c * trng.normal();
+        let raw_t = quantize_i16((read - 25.0) * TEMP_LSB_PER_C);
+        log.raw_temp.push(raw_t);
+        log.temp_c.push(f64::from(raw_t) / TEMP_LSB_PER_C + 25.0);
+        log.true_temp_c.push(temp);
+    }
+    log
+}
+
+impl SessionLog {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.temp_c.len()
+    }
+
+    /// Whether the log has no sample.
+    pub fn is_empty(&self) -> bool {
+        self.temp_c.is_empty()
+    }
+
+    /// Writes the session CSV contract: `#` metadata lines, then
+    /// `seq,time_s,gx_dps,gy_dps,gz_dps,temp_c`.
+    pub fn write_csv(&self, w: &mut impl Write, metadata: &[String]) -> std::io::Result<()> {
+        for m in metadata {
+            writeln!(w, "# {m}")?;
+        }
+        writeln!(w, "seq,time_s,gx_dps,gy_dps,gz_dps,temp_c")?;
+        let decimals = time_decimals(self.rate_hz);
+        for k in 0..self.len() {
+            writeln!(
+                w,
+                "{k},{:.*},{},{},{},{:.4}",
+                decimals,
+                k as f64 / self.rate_hz,
+                self.rate_dps[0][k],
+                self.rate_dps[1][k],
+                self.rate_dps[2][k],
+                self.temp_c[k]
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Writes the CSV to `path` (buffered).
+    pub fn save(&self, path: &Path, metadata: &[String]) -> std::io::Result<()> {
+        let f = std::fs::File::create(path)?;
+        let mut w = std::io::BufWriter::new(f);
+        self.write_csv(&mut w, metadata)?;
+        w.flush()
+    }
+}
+
+/// Decimals of `time_s` that represent every sample time at `rate_hz` to 1e-3 of a sample.
+pub fn time_decimals(rate_hz: f64) -> usize {
+    ((rate_hz * 1000.0).log10().ceil().max(1.0) as usize).min(12)
+}
+
+/// The seed's test plan (§3.2): static at −16, 10, 25 and 40 °C; 13.6 deg/s about each
+/// axis at 25 and 40 °C; `samples` each (the seed asks for at least 1000). Each session's
+/// die temperature sits a little off its nominal set-point and drifts slightly, as a
+/// freezer or a lamp would; `rng` picks those offsets.
+pub fn seed_campaign(samples: usize, rng: &mut Rng) -> Vec<SessionSpec> {
+    let mut specs = Vec::new();
+    let temp = |nominal: f64, rng: &mut Rng| {
+        let start = nominal + (rng.uniform() - 0.5);
+        TempProfile::Drift {
+            start_c: start,
+            end_c: start + 0.4 * (rng.uniform() - 0.5),
+        }
+    };
+    for nominal in [-16.0, 10.0, 25.0, 40.0] {
+        specs.push(SessionSpec {
+            file: format!("static_{}c.csv", fmt_temp(nominal)),
+            samples,
+            temp: temp(nominal, rng),
+            motion: Motion::Static,
+        });
+    }
+    for nominal in [25.0, 40.0] {
+        for (axis, axis_name) in AXES.iter().enumerate() {
+            specs.push(SessionSpec {
+                file: format!("rot_{axis_name}_13.6dps_{}c.csv", fmt_temp(nominal)),
+                samples,
+                temp: temp(nominal, rng),
+                motion: Motion::Rotation {
+                    axis,
+                    rate_dps: 13.6,
+                },
+            });
+        }
+    }
+    specs
+}
+
+fn fmt_temp(t: f64) -> String {
+    if t < 0.0 {
+        format!("m{}", -t)
+    } else {
+        format!("{t}")
+    }
+}
+
+/// What `truth.json` records for one session.
+#[derive(Clone, Debug, Serialize)]
+pub struct SessionTruth {
+    /// File name.
+    pub file: String,
+    /// The spec it was simulated from.
+    pub spec: SessionSpec,
+    /// True rate per axis, deg/s.
+    pub true_rate_dps: [f64; 3],
+    /// Mean true die temperature, °C.
+    pub mean_true_temp_c: f64,
+    /// Mean reported temperature, °C.
+    pub mean_reported_temp_c: f64,
+}
+
+/// Everything a campaign was simulated from.
+#[derive(Clone, Debug, Serialize)]
+pub struct CampaignTruth {
+    /// Format tag.
+    pub format: &'static str,
+    /// `--seed`.
+    pub seed: u64,
+    /// The sensor.
+    pub sensor: SensorConfig,
+    /// `σ(τ)` minimum of white + rate random walk, √3·N/K, s.
+    pub allan_minimum_tau_s: Option<f64>,
+    /// Per session.
+    pub sessions: Vec<SessionTruth>,
+}
+
+/// Writes a campaign: each session's CSV, `campaign.toml` (the calibration manifest) and
+/// `truth.json`. Returns the truth.
+pub fn write_campaign(
+    dir: &Path,
+    cfg: &SensorConfig,
+    specs: &[SessionSpec],
+    seed: u64,
+    version: &str,
+) -> std::io::Result<CampaignTruth> {
+    std::fs::create_dir_all(dir)?;
+    let mut rng = Rng::new(seed);
+    let mut truth = CampaignTruth {
+        format: "gyrocal-sim-truth/1",
+        seed,
+        sensor: cfg.clone(),
+        allan_minimum_tau_s: cfg.noise.arw_rrw_minimum_tau_s(),
+        sessions: Vec::new(),
+    };
+    let mut manifest = format!(
+        "# Calibration campaign simulated by gyrocal {version} (seed {seed}).\n\
+         # The seed's test plan: static at four temperatures, 13.6 deg/s about each axis at two.\n\
+         sensor = \"simulated IIM-42652 (gyrocal simulate, seed {seed})\"\n"
+    );
+    for (i, spec) in specs.iter().enumerate() {
+        let log = simulate_session(cfg, spec, &mut rng.fork(1000 + i as u64));
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let mean_true = mean(&log.true_temp_c);
+        let meta = vec![
+            format!("gyrocal {version} simulate campaign, seed {seed}"),
+            format!("session {}: {:?}, {:?}", spec.file, spec.motion, spec.temp),
+            format!(
+                "rate_hz {} full_scale_dps {}",
+                cfg.rate_hz, cfg.full_scale_dps
+            ),
+        ];
+        log.save(&dir.join(&spec.file), &meta)?;
+        let r = log.true_rate_dps;
+        manifest.push_str(&format!(
+            "\n[[session]]\nfile = \"{}\"\ntrue_rate_dps = [{:?}, {:?}, {:?}]\nref_temp_c = {:.2}\n",
+            spec.file, r[0], r[1], r[2], mean_true
+        ));
+        truth.sessions.push(SessionTruth {
+            file: spec.file.clone(),
+            spec: spec.clone(),
+            true_rate_dps: r,
+            mean_true_temp_c: mean_true,
+            mean_reported_temp_c: mean(&log.temp_c),
+        });
+    }
+    std::fs::write(dir.join("campaign.toml"), manifest)?;
+    let json = serde_json::to_string_pretty(&truth).map_err(std::io::Error::other)?;
+    std::fs::write(dir.join("truth.json"), json + "\n")?;
+    Ok(truth)
+}
