@@ -5,6 +5,7 @@
 
 mod allan;
 mod average;
+mod noise;
 mod simulate;
 mod units;
 
@@ -23,6 +24,7 @@ struct Cli {
 enum Command {
     Allan(allan::AllanArgs),
     Average(average::AverageArgs),
+    Noise(noise::NoiseArgs),
     Simulate(simulate::SimulateArgs),
 }
 
@@ -31,6 +33,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Allan(a) => allan::run(a),
         Command::Average(a) => average::run(a),
+        Command::Noise(a) => noise::run(a),
         Command::Simulate(a) => simulate::run(a),
     };
     match result {
@@ -46,5 +49,17 @@ fn main() -> ExitCode {
             eprintln!("gyrocal: error: {e:#}");
             ExitCode::from(1)
         }
+    }
+}
+
+/// Writes `text` to `path`, or to stdout when `path` is "-".
+pub fn write_text(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
+    use anyhow::Context;
+    use std::io::Write;
+    if path.as_os_str() == "-" {
+        std::io::stdout().write_all(text.as_bytes())?;
+        Ok(())
+    } else {
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
     }
 }

@@ -1,0 +1,398 @@
+//! `gyrocal noise`: IEEE-952 noise terms per axis, the averaging window, Kalibr export.
+
+use crate::write_text;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use gyrocal_io::{read, ReadOptions};
+use gyrocal_noise::{characterize, NoiseFit, Term, TERMS};
+use gyrocal_plot::{Axis, Figure, Series as PlotSeries};
+use gyrocal_stats::Row;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const AFTER_HELP: &str = "\
+Examples:
+  gyrocal noise static_long.csv
+  gyrocal noise static_long.csv --json noise.json --kalibr imu.yaml --plot noise.svg
+
+Fits sigma^2(tau) = 3Q^2/tau^2 + N^2/tau + (2 ln2/pi) B^2 + K^2 tau/3 + R^2 tau^2/2 to the
+overlapping Allan variance (octave taus) by weighted non-negative least squares, weights from
+the confidence intervals' EDF. Units are continuous-time: N in deg/sqrt(h), B in deg/h,
+K in deg/h/sqrt(h), R in deg/h^2, Q in deg. A term the data cannot show is reported as not
+identifiable (null in JSON) with the reason. The classic slope read-offs are printed beside.
+The recommended averaging window is the tau at the minimum of the fitted curve.";
+
+/// IEEE-952 noise terms (Q, N, B, K, R) with standard errors, and the averaging window.
+#[derive(Args, Debug)]
+#[command(after_help = AFTER_HELP)]
+pub struct NoiseArgs {
+    /// A long static log: session CSV, .txt/.dat or .npy.
+    pub file: PathBuf,
+    /// Sample rate in Hz (required for .npy; overrides the CSV's time_s spacing).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Column to analyse (repeatable; default gx_dps, gy_dps, gz_dps).
+    #[arg(long = "column", value_name = "NAME")]
+    pub columns: Vec<String>,
+    /// Write the results as JSON ("-" for stdout).
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
+    /// Write a Kalibr imu.yaml (gyroscope part; worst axis).
+    #[arg(long, value_name = "PATH")]
+    pub kalibr: Option<PathBuf>,
+    /// Write the Allan deviation with the fitted terms as SVG.
+    #[arg(long, value_name = "PATH.svg")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Per-series JSON (the contract of issue 3).
+#[derive(Serialize, Debug)]
+pub struct NoiseSeriesOut {
+    pub column: String,
+    pub samples: usize,
+    pub quantization_deg: Option<f64>,
+    pub quantization_deg_stderr: Option<f64>,
+    pub arw_deg_per_sqrt_h: Option<f64>,
+    pub arw_deg_per_sqrt_h_stderr: Option<f64>,
+    pub bias_instability_deg_per_h: Option<f64>,
+    pub bias_instability_deg_per_h_stderr: Option<f64>,
+    pub bias_instability_tau_s: f64,
+    pub rrw_deg_per_h_per_sqrt_h: Option<f64>,
+    pub rrw_deg_per_h_per_sqrt_h_stderr: Option<f64>,
+    pub rate_ramp_deg_per_h2: Option<f64>,
+    pub rate_ramp_deg_per_h2_stderr: Option<f64>,
+    pub recommended_window_s: f64,
+    pub recommended_window_samples: usize,
+    pub recommended_window_residual_dps: f64,
+    pub recommended_window_at_edge: bool,
+    pub fit_residual: f64,
+    pub fit_rms_log_residual: f64,
+    pub fit_points: usize,
+    pub notes: BTreeMap<&'static str, String>,
+    pub slope_method: gyrocal_noise::SlopeReadoff,
+    pub allan: AllanPoints,
+}
+
+#[derive(Serialize, Debug)]
+pub struct AllanPoints {
+    pub tau_s: Vec<f64>,
+    pub oadev_dps: Vec<f64>,
+    pub ci_low_dps: Vec<Option<f64>>,
+    pub ci_high_dps: Vec<Option<f64>>,
+}
+
+#[derive(Serialize, Debug)]
+pub struct NoiseOut {
+    pub input: String,
+    pub rate_hz: f64,
+    pub ci_level: f64,
+    pub model: &'static str,
+    pub series: Vec<NoiseSeriesOut>,
+}
+
+fn key(t: Term) -> &'static str {
+    match t {
+        Term::Quantization => "quantization_deg",
+        Term::AngleRandomWalk => "arw_deg_per_sqrt_h",
+        Term::BiasInstability => "bias_instability_deg_per_h",
+        Term::RateRandomWalk => "rrw_deg_per_h_per_sqrt_h",
+        Term::RateRamp => "rate_ramp_deg_per_h2",
+    }
+}
+
+/// The JSON record of one fitted series.
+pub fn series_out(column: &str, samples: usize, rows: &[Row], f: &NoiseFit) -> NoiseSeriesOut {
+    let v = |t| f.get(t).value;
+    let e = |t| f.get(t).stderr;
+    NoiseSeriesOut {
+        column: column.to_string(),
+        samples,
+        quantization_deg: v(Term::Quantization),
+        quantization_deg_stderr: e(Term::Quantization),
+        arw_deg_per_sqrt_h: v(Term::AngleRandomWalk),
+        arw_deg_per_sqrt_h_stderr: e(Term::AngleRandomWalk),
+        bias_instability_deg_per_h: v(Term::BiasInstability),
+        bias_instability_deg_per_h_stderr: e(Term::BiasInstability),
+        bias_instability_tau_s: f.slope.bias_instability_tau_s,
+        rrw_deg_per_h_per_sqrt_h: v(Term::RateRandomWalk),
+        rrw_deg_per_h_per_sqrt_h_stderr: e(Term::RateRandomWalk),
+        rate_ramp_deg_per_h2: v(Term::RateRamp),
+        rate_ramp_deg_per_h2_stderr: e(Term::RateRamp),
+        recommended_window_s: f.window.tau_s,
+        recommended_window_samples: f.window.samples,
+        recommended_window_residual_dps: f.window.residual_dps,
+        recommended_window_at_edge: f.window.at_edge,
+        fit_residual: f.chi2_per_dof,
+        fit_rms_log_residual: f.rms_log_residual,
+        fit_points: f.points,
+        notes: TERMS
+            .iter()
+            .filter_map(|&t| f.get(t).note.clone().map(|n| (key(t), n)))
+            .collect(),
+        slope_method: f.slope.clone(),
+        allan: AllanPoints {
+            tau_s: rows.iter().map(|r| r.tau_s).collect(),
+            oadev_dps: rows.iter().map(|r| r.dev).collect(),
+            ci_low_dps: rows.iter().map(|r| r.ci_low).collect(),
+            ci_high_dps: rows.iter().map(|r| r.ci_high).collect(),
+        },
+    }
+}
+
+pub fn run(a: NoiseArgs) -> Result<()> {
+    if let Some(r) = a.rate {
+        if !(r.is_finite() && r > 0.0) {
+            bail!("--rate must be a positive number of Hz, got {r}");
+        }
+    }
+    let ds = read(
+        &a.file,
+        &ReadOptions {
+            rate_hz: a.rate,
+            columns: a.columns.clone(),
+            allow_gaps: false,
+        },
+    )?;
+    for w in &ds.warnings {
+        eprintln!("gyrocal: warning: {w}");
+    }
+    let ci = gyrocal_stats::DEFAULT_CI_LEVEL;
+    let mut fits = Vec::new();
+    for s in &ds.series {
+        let (rows, f) = characterize(&s.values, ds.rate_hz, ci)
+            .map_err(|e| anyhow::anyhow!("{}: column '{}': {e}", a.file.display(), s.column))?;
+        fits.push((s.column.clone(), s.values.len(), rows, f));
+    }
+    let out = NoiseOut {
+        input: a.file.display().to_string(),
+        rate_hz: ds.rate_hz,
+        ci_level: ci,
+        model: "sigma^2(tau) = 3Q^2/tau^2 + N^2/tau + (2ln2/pi)B^2 + K^2 tau/3 + R^2 tau^2/2 (IEEE Std 952-1997 Annex C)",
+        series: fits
+            .iter()
+            .map(|(c, n, rows, f)| series_out(c, *n, rows, f))
+            .collect(),
+    };
+    if let Some(p) = &a.json {
+        write_text(p, &(serde_json::to_string_pretty(&out)? + "\n"))?;
+    }
+    if let Some(p) = &a.kalibr {
+        write_text(p, &kalibr_yaml(&out, &a.file))?;
+    }
+    if let Some(p) = &a.plot {
+        let fig = figure(
+            &fits[0].0,
+            &fits
+                .iter()
+                .map(|(c, _, r, f)| (c.as_str(), r.as_slice(), f))
+                .collect::<Vec<_>>(),
+        );
+        write_svg(p, &fig)?;
+    }
+    if a.json.as_deref().is_none_or(|p| p.as_os_str() != "-") {
+        print!("{}", table(&out, &fits));
+    }
+    Ok(())
+}
+
+fn write_svg(p: &Path, fig: &Figure) -> Result<()> {
+    if p.extension().and_then(|e| e.to_str()) != Some("svg") {
+        bail!("--plot {}: only .svg is supported", p.display());
+    }
+    std::fs::write(p, fig.to_svg(900.0, 600.0))
+        .with_context(|| format!("cannot write {}", p.display()))
+}
+
+fn fmt_term(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".into(), |x| format!("{x:.4}"))
+}
+
+/// The readable table.
+pub fn table(out: &NoiseOut, fits: &[(String, usize, Vec<Row>, NoiseFit)]) -> String {
+    let mut s = String::new();
+    for (o, (_, _, _, f)) in out.series.iter().zip(fits) {
+        let _ = writeln!(
+            s,
+            "# noise terms of {} (deg/s), {} samples at {} Hz, {} OADEV points",
+            o.column, o.samples, out.rate_hz, f.points
+        );
+        let _ = writeln!(
+            s,
+            "{:<22} {:>12} {:>12}  {:<14} slope method",
+            "term", "value", "stderr", "unit"
+        );
+        for &t in &TERMS {
+            let e = f.get(t);
+            let slope = match t {
+                Term::AngleRandomWalk => o.slope_method.arw_deg_per_sqrt_h.map(|v| {
+                    format!(
+                        "{v:.4} (slope -1/2 at tau {} s)",
+                        o.slope_method.arw_tau_s.unwrap_or(f64::NAN)
+                    )
+                }),
+                Term::BiasInstability => Some(format!(
+                    "{:.4} (floor/0.664 at tau {} s)",
+                    o.slope_method.bias_instability_deg_per_h,
+                    o.slope_method.bias_instability_tau_s
+                )),
+                Term::RateRandomWalk => o.slope_method.rrw_deg_per_h_per_sqrt_h.map(|v| {
+                    format!(
+                        "{v:.4} (slope +1/2 at tau {} s)",
+                        o.slope_method.rrw_tau_s.unwrap_or(f64::NAN)
+                    )
+                }),
+                _ => None,
+            }
+            .unwrap_or_else(|| "-".into());
+            let _ = writeln!(
+                s,
+                "{:<22} {:>12} {:>12}  {:<14} {}",
+                t.name(),
+                fmt_term(e.value),
+                fmt_term(e.stderr),
+                t.unit(),
+                slope
+            );
+            if let Some(n) = &e.note {
+                let _ = writeln!(s, "    {n}");
+            }
+        }
+        let _ = writeln!(
+            s,
+            "recommended averaging window: {:.3} s = {} samples at {} Hz, leaving {:.3e} deg/s (Allan deviation there){}; the seed chose 10 s",
+            o.recommended_window_s,
+            o.recommended_window_samples,
+            out.rate_hz,
+            o.recommended_window_residual_dps,
+            if o.recommended_window_at_edge { " — at the longest tau measured: a longer log may justify a longer window" } else { "" }
+        );
+        let _ = writeln!(
+            s,
+            "fit: chi2/dof {:.3}, rms log residual {:.3}\n",
+            o.fit_residual, o.fit_rms_log_residual
+        );
+    }
+    s
+}
+
+/// Kalibr `imu.yaml`: continuous-time noise densities of the worst axis.
+fn kalibr_yaml(out: &NoiseOut, file: &Path) -> String {
+    let deg2rad = std::f64::consts::PI / 180.0;
+    let worst = |get: &dyn Fn(&NoiseSeriesOut) -> Option<f64>| {
+        out.series
+            .iter()
+            .filter_map(get)
+            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+    };
+    // N deg/sqrt(h) -> deg/s/sqrt(Hz): /60; K deg/h/sqrt(h) -> deg/s^2/sqrt(Hz): /216000
+    let nd = worst(&|s| s.arw_deg_per_sqrt_h).map(|n| n / 60.0 * deg2rad);
+    let rw = worst(&|s| s.rrw_deg_per_h_per_sqrt_h).map(|k| k / 216_000.0 * deg2rad);
+    let mut y = String::new();
+    let _ = writeln!(
+        y,
+        "# Kalibr IMU noise model, gyroscope part, from `gyrocal noise {}`.",
+        file.display()
+    );
+    let _ = writeln!(
+        y,
+        "# Continuous-time densities of the worst of the {} axes (Kalibr's convention):",
+        out.series.len()
+    );
+    let _ = writeln!(
+        y,
+        "#   gyroscope_noise_density = N (angle random walk), rad/s/sqrt(Hz)"
+    );
+    let _ = writeln!(
+        y,
+        "#   gyroscope_random_walk   = K (rate random walk),  rad/s^2/sqrt(Hz)"
+    );
+    let _ = writeln!(
+        y,
+        "# Values are as measured, not inflated; Kalibr's wiki suggests inflating for"
+    );
+    let _ = writeln!(
+        y,
+        "# unmodelled effects (vibration, temperature) — decide that per application."
+    );
+    let _ = writeln!(
+        y,
+        "# Accelerometer terms are not measured by gyrocal: fill them in before use."
+    );
+    let _ = writeln!(y, "rostopic: /imu0");
+    let _ = writeln!(y, "update_rate: {}", out.rate_hz);
+    match nd {
+        Some(v) => {
+            let _ = writeln!(y, "gyroscope_noise_density: {v:.6e}");
+        }
+        None => {
+            let _ = writeln!(
+                y,
+                "# gyroscope_noise_density: not identifiable from this log"
+            );
+        }
+    }
+    match rw {
+        Some(v) => {
+            let _ = writeln!(y, "gyroscope_random_walk: {v:.6e}");
+        }
+        None => {
+            let _ = writeln!(
+                y,
+                "# gyroscope_random_walk: not identifiable from this log (record longer)"
+            );
+        }
+    }
+    let _ = writeln!(y, "# accelerometer_noise_density: <fill in>");
+    let _ = writeln!(y, "# accelerometer_random_walk: <fill in>");
+    y
+}
+
+/// Allan deviation with intervals, fitted curve and each identified term's line.
+pub fn figure(title_col: &str, fits: &[(&str, &[Row], &NoiseFit)]) -> Figure {
+    let mut fig = Figure::new(
+        &format!(
+            "Allan deviation and IEEE-952 noise terms ({title_col}{})",
+            if fits.len() > 1 { ", …" } else { "" }
+        ),
+        Axis::log("averaging time tau (s)"),
+        Axis::log("overlapping Allan deviation (deg/s)"),
+    );
+    for (col, rows, f) in fits {
+        let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.tau_s, r.dev)).collect();
+        let bars = rows
+            .iter()
+            .map(|r| (r.ci_low.unwrap_or(r.dev), r.ci_high.unwrap_or(r.dev)))
+            .collect();
+        fig.series.push(PlotSeries::measured(
+            &format!("{col} measured"),
+            pts,
+            Some(bars),
+        ));
+        let (lo, hi) = (
+            rows.first().map_or(1.0, |r| r.tau_s),
+            rows.last().map_or(10.0, |r| r.tau_s),
+        );
+        let grid: Vec<f64> = (0..=80)
+            .map(|k| (lo.ln() + (hi / lo).ln() * k as f64 / 80.0).exp())
+            .collect();
+        fig.series.push(PlotSeries::line(
+            &format!("{col} fit"),
+            grid.iter().map(|&t| (t, f.avar(t).sqrt())).collect(),
+        ));
+        if fits.len() == 1 {
+            for &t in &TERMS {
+                if f.get(t).value.is_some() {
+                    fig.series.push(PlotSeries::dashed(
+                        t.name(),
+                        grid.iter()
+                            .map(|&x| (x, f.term_avar(t, x).sqrt()))
+                            .collect(),
+                    ));
+                }
+            }
+        }
+    }
+    fig
+}

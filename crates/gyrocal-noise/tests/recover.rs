@@ -1,0 +1,132 @@
+//! `fit` recovers the simulator's known noise terms (issue 3's proof).
+use gyrocal_noise::{fit, NoiseFit, Term};
+use gyrocal_sim::{
+    simulate_session, Motion, NoiseParams, Rng, SensorConfig, SessionSpec, TempProfile,
+};
+use gyrocal_stats::{analyze, averaging_factors, rate_to_phase, Stat, TauSpec};
+
+fn fit_sim(noise: NoiseParams, rate_hz: f64, samples: usize, seed: u64) -> Vec<NoiseFit> {
+    let cfg = SensorConfig {
+        rate_hz,
+        full_scale_dps: 31.25,
+        noise,
+        ..SensorConfig::default()
+    };
+    let spec = SessionSpec {
+        file: "s.csv".into(),
+        samples,
+        temp: TempProfile::Constant { temp_c: 25.0 },
+        motion: Motion::Static,
+    };
+    let log = simulate_session(&cfg, &spec, &mut Rng::new(seed));
+    (0..3)
+        .map(|a| {
+            let phase = rate_to_phase(&log.rate_dps[a], rate_hz);
+            let ms = averaging_factors(Stat::Oadev, &TauSpec::Octave, phase.len(), rate_hz);
+            let rows = analyze(Stat::Oadev, &phase, rate_hz, &ms, 0.683);
+            fit(&rows, rate_hz, samples).unwrap()
+        })
+        .collect()
+}
+
+fn rel(got: Option<f64>, want: f64) -> f64 {
+    (got.expect("term not identified") / want - 1.0).abs()
+}
+
+#[test]
+fn four_hours_at_100hz_recovers_arw_bi_rrw_and_the_window() {
+    let truth = NoiseParams::default();
+    let min_tau = truth.arw_rrw_minimum_tau_s().unwrap();
+    for seed in [1u64, 2] {
+        for (axis, f) in fit_sim(truth, 100.0, 4 * 3600 * 100, seed)
+            .iter()
+            .enumerate()
+        {
+            let n = f.get(Term::AngleRandomWalk).value;
+            let b = f.get(Term::BiasInstability).value;
+            let k = f.get(Term::RateRandomWalk).value;
+            let msg = format!(
+                "seed {seed} axis {axis}: N {n:?} B {b:?} K {k:?} window {:?}",
+                f.window
+            );
+            assert!(rel(n, truth.arw_deg_per_sqrt_h) < 0.05, "{msg}");
+            assert!(rel(b, truth.bias_instability_deg_per_h) < 0.25, "{msg}");
+            assert!(rel(k, truth.rrw_deg_per_h_per_sqrt_h) < 0.30, "{msg}");
+            let ratio = f.window.tau_s / min_tau;
+            assert!(
+                (1.0 / 2.5..2.5).contains(&ratio),
+                "{msg}: window ratio {ratio}"
+            );
+            assert_eq!(f.window.samples, (f.window.tau_s * 100.0).round() as usize);
+            // standard errors are finite and smaller than the values
+            for t in [
+                Term::AngleRandomWalk,
+                Term::BiasInstability,
+                Term::RateRandomWalk,
+            ] {
+                let e = f.get(t);
+                assert!(e.stderr.unwrap() < e.value.unwrap(), "{msg}: {e:?}");
+            }
+            // slope read-offs agree on N, the classic B reads the floor
+            assert!(
+                rel(f.slope.arw_deg_per_sqrt_h, truth.arw_deg_per_sqrt_h) < 0.15,
+                "{msg}: {:?}",
+                f.slope
+            );
+            assert!(
+                f.chi2_per_dof.is_finite() && f.rms_log_residual < 0.5,
+                "{msg}: {} {}",
+                f.chi2_per_dof,
+                f.rms_log_residual
+            );
+        }
+    }
+}
+
+#[test]
+fn short_log_says_rate_random_walk_is_not_identifiable() {
+    let truth = NoiseParams {
+        rrw_deg_per_h_per_sqrt_h: 2.0,
+        ..NoiseParams::default()
+    };
+    // 10 minutes at 10 Hz: white noise and a hint of flicker, no rate random walk visible
+    for f in fit_sim(truth, 10.0, 6000, 3) {
+        let k = f.get(Term::RateRandomWalk);
+        assert!(k.value.is_none(), "{k:?}");
+        assert!(
+            k.note.as_deref().unwrap().contains("not identifiable"),
+            "{k:?}"
+        );
+        assert!(rel(f.get(Term::AngleRandomWalk).value, truth.arw_deg_per_sqrt_h) < 0.05);
+        assert_eq!(f.get(Term::RateRamp).value, None);
+    }
+}
+
+#[test]
+fn quantization_and_ramp_when_present() {
+    let truth = NoiseParams {
+        quantization_deg: 5e-4,
+        arw_deg_per_sqrt_h: 0.05,
+        bias_instability_deg_per_h: 0.0,
+        rrw_deg_per_h_per_sqrt_h: 0.0,
+        rate_ramp_deg_per_h2: 2000.0,
+    };
+    for f in fit_sim(truth, 100.0, 360_000, 4) {
+        assert!(
+            rel(f.get(Term::Quantization).value, 5e-4) < 0.1,
+            "{:?}",
+            f.terms
+        );
+        assert!(
+            rel(f.get(Term::RateRamp).value, 2000.0) < 0.5,
+            "{:?}",
+            f.terms
+        );
+    }
+}
+
+#[test]
+fn too_few_points_is_an_error() {
+    let e = fit(&[], 10.0, 3).unwrap_err();
+    assert!(e.0.contains("3 or more"), "{e}");
+}
