@@ -5,6 +5,7 @@
 
 mod allan;
 mod average;
+mod cal;
 mod noise;
 mod simulate;
 mod units;
@@ -25,6 +26,9 @@ enum Command {
     Allan(allan::AllanArgs),
     Average(average::AverageArgs),
     Noise(noise::NoiseArgs),
+    Fit(cal::FitArgs),
+    Apply(cal::ApplyArgs),
+    Export(cal::ExportArgs),
     Simulate(simulate::SimulateArgs),
 }
 
@@ -34,6 +38,9 @@ fn main() -> ExitCode {
         Command::Allan(a) => allan::run(a),
         Command::Average(a) => average::run(a),
         Command::Noise(a) => noise::run(a),
+        Command::Fit(a) => cal::run_fit(a),
+        Command::Apply(a) => cal::run_apply(a),
+        Command::Export(a) => cal::run_export(a),
         Command::Simulate(a) => simulate::run(a),
     };
     match result {

@@ -19,10 +19,12 @@
 mod csv;
 mod error;
 mod npy;
+mod table;
 mod text;
 
 pub use error::{InputError, Location};
 pub use npy::{NpyArray, NpyDtype};
+pub use table::{read_raw, RawLine, RawTable};
 
 use std::path::Path;
 

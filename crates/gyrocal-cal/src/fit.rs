@@ -1,0 +1,518 @@
+//! The two fits: the seed's procedure, exactly, and the joint weighted least squares.
+
+use crate::linalg::{congruence, mat_vec, ols_line, spd_inverse, unscale_matrix};
+use crate::manifest::{err, mean, CalError, Session};
+use gyrocal_model::{AxisCal, Poly, MAX_COEFFS};
+use serde::Serialize;
+
+/// Axis names.
+pub const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// A new temperature group starts where a session's mean temperature is more than this
+/// from the group's first session (°C), as the seed groups "25 °C" and "40 °C" sessions.
+pub const GROUP_TOLERANCE_C: f64 = 2.5;
+
+/// Highest polynomial order tried by cross-validation.
+pub const MAX_CV_ORDER: usize = 3;
+
+/// How the calibration was fitted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The seed's Excel procedure, reproduced exactly.
+    Seed,
+    /// Joint weighted least squares over all samples.
+    Joint,
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "seed" => Ok(Method::Seed),
+            "joint" => Ok(Method::Joint),
+            _ => Err(format!("unknown method '{s}': use joint or seed")),
+        }
+    }
+}
+
+impl Method {
+    /// Name as in cal.json.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Seed => "seed",
+            Method::Joint => "joint",
+        }
+    }
+}
+
+/// One axis of a fitted calibration: `calibrated = S(T)·measured − B(T)`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AxisFit {
+    /// S(T), ascending powers of temp_c.
+    pub sensitivity: Vec<f64>,
+    /// B(T) in deg/s, ascending powers of temp_c.
+    pub bias_dps: Vec<f64>,
+    /// Standard errors of `sensitivity`.
+    pub sensitivity_stderr: Vec<f64>,
+    /// Standard errors of `bias_dps`, deg/s.
+    pub bias_stderr_dps: Vec<f64>,
+    /// Covariance of (sensitivity…, bias…), for bands on plots.
+    #[serde(skip)]
+    pub cov: Vec<Vec<f64>>,
+}
+
+impl AxisFit {
+    /// As the shared model type (the same evaluation as the MCU).
+    pub fn model(&self) -> AxisCal {
+        AxisCal {
+            sensitivity: Poly::new(&self.sensitivity).unwrap_or(Poly::constant(1.0)),
+            bias_dps: Poly::new(&self.bias_dps).unwrap_or(Poly::constant(0.0)),
+        }
+    }
+
+    /// Standard error of S(T) at `t` (from the covariance).
+    pub fn sensitivity_se_at(&self, t: f64) -> f64 {
+        let p = self.sensitivity.len();
+        let g: Vec<f64> = (0..p).map(|k| t.powi(k as i32)).collect();
+        quad(&self.cov, &g, 0).sqrt()
+    }
+
+    /// Standard error of the calibrated rate `S(t)·m − B(t)` from the coefficient
+    /// covariance (deg/s): gradient `[t^j·m …, −t^j …]`.
+    pub fn prediction_se(&self, measured_dps: f64, t: f64) -> f64 {
+        let mut g: Vec<f64> = (0..self.sensitivity.len())
+            .map(|k| t.powi(k as i32) * measured_dps)
+            .collect();
+        g.extend((0..self.bias_dps.len()).map(|k| -t.powi(k as i32)));
+        quad(&self.cov, &g, 0).sqrt()
+    }
+
+    /// Standard error of B(T) at `t`, deg/s.
+    pub fn bias_se_at(&self, t: f64) -> f64 {
+        let p = self.bias_dps.len();
+        let g: Vec<f64> = (0..p).map(|k| t.powi(k as i32)).collect();
+        quad(&self.cov, &g, self.sensitivity.len()).sqrt()
+    }
+}
+
+fn quad(cov: &[Vec<f64>], g: &[f64], off: usize) -> f64 {
+    if cov.len() < off + g.len() {
+        return 0.0;
+    }
+    let mut s = 0.0;
+    for i in 0..g.len() {
+        for j in 0..g.len() {
+            s += g[i] * cov[off + i][off + j] * g[j];
+        }
+    }
+    s.max(0.0)
+}
+
+/// Sessions grouped by temperature: indices into `sessions`, groups in increasing
+/// temperature, sessions inside by increasing mean temperature.
+pub fn temperature_groups(sessions: &[Session]) -> Vec<Vec<usize>> {
+    let mut order: Vec<usize> = (0..sessions.len()).collect();
+    let means: Vec<f64> = sessions.iter().map(Session::mean_temp_c).collect();
+    order.sort_by(|&a, &b| means[a].total_cmp(&means[b]));
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for i in order {
+        match groups.last_mut() {
+            Some(g) if (means[i] - means[g[0]]).abs() <= GROUP_TOLERANCE_C => g.push(i),
+            _ => groups.push(vec![i]),
+        }
+    }
+    groups
+}
+
+/// The seed's slope for one axis and group: OLS of true rate on measured rate over all
+/// samples of the group's static sessions and rotations about `axis`; with the group's
+/// temperature, the mean temp_c over those samples. `None` if the group lacks either kind.
+pub fn seed_group_slope(sessions: &[Session], group: &[usize], axis: usize) -> Option<(f64, f64)> {
+    let members: Vec<&Session> = group.iter().map(|&i| &sessions[i]).collect();
+    let has_static = members.iter().any(|s| s.is_static());
+    let has_rot = members.iter().any(|s| s.rotates_about(axis));
+    if !(has_static && has_rot) {
+        return None;
+    }
+    let (mut x, mut y, mut t) = (Vec::new(), Vec::new(), Vec::new());
+    for s in members
+        .iter()
+        .filter(|s| s.is_static() || s.rotates_about(axis))
+    {
+        x.extend_from_slice(&s.rate_dps[axis]);
+        y.extend(std::iter::repeat_n(s.entry.true_rate_dps[axis], s.len()));
+        t.extend_from_slice(&s.temp_c);
+    }
+    let (slope, _) = ols_line(&x, &y)?;
+    Some((mean(&t), slope))
+}
+
+/// The seed's procedure for one axis (see the crate docs): S(T) the OLS line through the
+/// groups' (temperature, slope); Bias(T) the OLS line through each static session's
+/// (mean temp_c, mean measured rate). Returns the fit and the per-group slopes.
+pub fn fit_seed_axis(
+    sessions: &[Session],
+    groups: &[Vec<usize>],
+    axis: usize,
+) -> Result<(AxisFit, Vec<(f64, f64)>), CalError> {
+    let slopes: Vec<(f64, f64)> = groups
+        .iter()
+        .filter_map(|g| seed_group_slope(sessions, g, axis))
+        .collect();
+    let name = AXES[axis];
+    if slopes.len() < 2 {
+        return err(format!(
+            "the seed method needs, for axis {name}, a static session and a rotation about {name} at two or more temperatures; found {} such temperature(s): record a rotation about {name} (e.g. 13.6 deg/s) at another temperature, e.g. 40 degC",
+            slopes.len()
+        ));
+    }
+    let (ts, ss): (Vec<f64>, Vec<f64>) = slopes.iter().cloned().unzip();
+    let (s1, s0) = ols_line(&ts, &ss)
+        .ok_or_else(|| CalError(format!("axis {name}: the slope temperatures are all equal")))?;
+    let statics: Vec<&Session> = sessions.iter().filter(|s| s.is_static()).collect();
+    let bt: Vec<f64> = statics.iter().map(|s| s.mean_temp_c()).collect();
+    let bm: Vec<f64> = statics.iter().map(|s| mean(&s.rate_dps[axis])).collect();
+    let (b1, b0) = ols_line(&bt, &bm).ok_or_else(|| {
+        CalError(format!(
+            "the seed method needs static sessions at two or more temperatures for the bias line; found {}: record static sessions at other temperatures (the seed: -16, 10, 25, 40 degC)",
+            statics.len()
+        ))
+    })?;
+    Ok((
+        AxisFit {
+            sensitivity: vec![s0, s1],
+            bias_dps: vec![b0, b1],
+            sensitivity_stderr: line_stderr(&ts, &ss, s1, s0),
+            bias_stderr_dps: line_stderr(&bt, &bm, b1, b0),
+            cov: Vec::new(),
+        },
+        slopes,
+    ))
+}
+
+/// Standard errors of an OLS line's [intercept, slope] (NaN with two points: no residual
+/// degrees of freedom).
+fn line_stderr(x: &[f64], y: &[f64], slope: f64, intercept: f64) -> Vec<f64> {
+    let n = x.len();
+    if n <= 2 {
+        return vec![f64::NAN, f64::NAN];
+    }
+    let mx = mean(x);
+    let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
+    let rss: f64 = x
+        .iter()
+        .zip(y)
+        .map(|(a, b)| (b - slope * a - intercept).powi(2))
+        .sum();
+    let s2 = rss / (n - 2) as f64;
+    vec![
+        (s2 * (1.0 / n as f64 + mx * mx / sxx)).sqrt(),
+        (s2 / sxx).sqrt(),
+    ]
+}
+
+/// Orders of one axis's polynomials.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Orders {
+    /// Order of S(T).
+    pub sensitivity: usize,
+    /// Order of B(T).
+    pub bias: usize,
+}
+
+/// Temperature centring and scale of the joint fit's basis, `u = (T − tc)/ts`.
+const TEMP_SCALE_C: f64 = 20.0;
+
+/// What the joint fit of one axis can support with these sessions: (groups with rotations
+/// about the axis, all groups).
+pub fn support(
+    sessions: &[Session],
+    groups: &[Vec<usize>],
+    subset: &[usize],
+    axis: usize,
+) -> (usize, usize) {
+    let in_subset = |i: &usize| subset.contains(i);
+    let rot = groups
+        .iter()
+        .filter(|g| {
+            g.iter()
+                .filter(|i| in_subset(i))
+                .any(|&i| sessions[i].rotates_about(axis))
+        })
+        .count();
+    let all = groups.iter().filter(|g| g.iter().any(in_subset)).count();
+    (rot, all)
+}
+
+/// Joint least squares for one axis over the sessions `subset`:
+/// `true = Σ_j s_j u^j · m − Σ_j b_j u^j`, `u = (T − tc)/ts`, every sample with its own
+/// temperature.
+///
+/// Samples within a session are not independent: bias instability and rate random walk
+/// give each session its own slowly varying offset. The error model is therefore a random
+/// effect: residual = session offset (variance τ²) + white noise (variance σ_g² in session
+/// g). Each sample of session g gets the weight `w_g = 1/(σ_g² + n_g τ²)`, so a session
+/// counts as the inverse variance of its mean, `1/(σ_g²/n_g + τ²)` (full GLS would also
+/// regress on the within-session scatter of the noisy measured rate, which biases S
+/// towards zero; this does not). σ_g² is the within-session residual variance, τ² the
+/// method-of-moments estimate from the session mean residuals (G − p degrees of freedom),
+/// iterated. The covariance is the sandwich `A⁻¹ [Σ_g w_g² (σ_g² Σxxᵀ + τ² ΣxΣxᵀ)] A⁻¹`
+/// with `A = Σ_g w_g Σxxᵀ`: an offset that a high-leverage session (one of two rotations
+/// setting S) cannot reveal in its own residual still widens the errors. Coefficients are
+/// returned in ascending powers of T.
+pub fn fit_joint_axis(
+    sessions: &[Session],
+    subset: &[usize],
+    axis: usize,
+    orders: Orders,
+) -> Result<AxisFit, CalError> {
+    let ps = orders.sensitivity + 1;
+    let pb = orders.bias + 1;
+    let p = ps + pb;
+    if ps > MAX_COEFFS || pb > MAX_COEFFS {
+        return err(format!(
+            "polynomial order above {} is not supported",
+            MAX_COEFFS - 1
+        ));
+    }
+    let (tsum, tn) = subset.iter().fold((0.0, 0usize), |(s, n), &i| {
+        (
+            s + sessions[i].temp_c.iter().sum::<f64>(),
+            n + sessions[i].len(),
+        )
+    });
+    let tc = tsum / tn.max(1) as f64;
+    let feats = |m: f64, t: f64, out: &mut [f64]| {
+        let u = (t - tc) / TEMP_SCALE_C;
+        let mut up = 1.0;
+        for j in 0..ps.max(pb) {
+            if j < ps {
+                out[j] = up * m;
+            }
+            if j < pb {
+                out[ps + j] = -up;
+            }
+            up *= u;
+        }
+    };
+    // per-session sufficient statistics: Σxxᵀ, Σx, n, and the session's true rate y
+    struct Stats {
+        sxx: Vec<Vec<f64>>,
+        sx: Vec<f64>,
+        n: f64,
+        y: f64,
+    }
+    let mut x = vec![0.0; p];
+    let stats: Vec<Stats> = subset
+        .iter()
+        .map(|&i| {
+            let s = &sessions[i];
+            let mut st = Stats {
+                sxx: vec![vec![0.0; p]; p],
+                sx: vec![0.0; p],
+                n: s.len() as f64,
+                y: s.entry.true_rate_dps[axis],
+            };
+            for k in 0..s.len() {
+                feats(s.rate_dps[axis][k], s.temp_c[k], &mut x);
+                for r in 0..p {
+                    st.sx[r] += x[r];
+                    for c in 0..=r {
+                        st.sxx[r][c] += x[r] * x[c];
+                    }
+                }
+            }
+            for r in 0..p {
+                for c in r + 1..p {
+                    st.sxx[r][c] = st.sxx[c][r];
+                }
+            }
+            st
+        })
+        .collect();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    // residual mean and within-session variance of each session for coefficients β
+    let resid = |beta: &[f64]| -> Vec<(f64, f64)> {
+        stats
+            .iter()
+            .map(|st| {
+                let sxb = dot(&st.sx, beta);
+                let bsb = dot(beta, &mat_vec(&st.sxx, beta));
+                let mean = st.y - sxb / st.n;
+                let ss = st.n * st.y * st.y - 2.0 * st.y * sxb + bsb; // Σ r²
+                let var = ((ss - st.n * mean * mean) / (st.n - 1.0).max(1.0)).max(0.0);
+                (mean, var)
+            })
+            .collect()
+    };
+    let g = stats.len();
+    let mut sigma2: Vec<f64> = vec![1.0; g];
+    let mut tau2 = 0.0f64;
+    let mut beta = vec![0.0; p];
+    let mut ainv = Vec::new();
+    let mut weights = vec![1.0; g];
+    for iter in 0..10 {
+        let mut a = vec![vec![0.0; p]; p];
+        let mut b = vec![0.0; p];
+        for (k, st) in stats.iter().enumerate() {
+            let w = weights[k];
+            for r in 0..p {
+                b[r] += w * st.y * st.sx[r];
+                for cc in 0..p {
+                    a[r][cc] += w * st.sxx[r][cc];
+                }
+            }
+        }
+        ainv = spd_inverse(&a).ok_or_else(|| {
+            CalError(format!(
+                "axis {}: the data cannot determine S(T) of order {} and B(T) of order {} (too few temperatures or rotations)",
+                AXES[axis], orders.sensitivity, orders.bias
+            ))
+        })?;
+        beta = mat_vec(&ainv, &b);
+        let r = resid(&beta);
+        for (k, &(_, v)) in r.iter().enumerate() {
+            sigma2[k] = v.max(1e-12);
+        }
+        let new_tau2 = if g > p {
+            let excess: f64 = r
+                .iter()
+                .zip(&stats)
+                .map(|(&(m, v), st)| m * m - v / st.n)
+                .sum();
+            (excess / (g - p) as f64).max(0.0)
+        } else {
+            0.0
+        };
+        let converged = iter > 0 && (new_tau2 - tau2).abs() <= 1e-6 * tau2.max(1e-18);
+        tau2 = new_tau2;
+        for (k, st) in stats.iter().enumerate() {
+            weights[k] = 1.0 / (sigma2[k] + st.n * tau2);
+        }
+        if converged {
+            break;
+        }
+    }
+    // sandwich covariance under the random-effect model
+    let mut meat = vec![vec![0.0; p]; p];
+    for (k, st) in stats.iter().enumerate() {
+        let w2 = weights[k] * weights[k];
+        for r in 0..p {
+            for cc in 0..p {
+                meat[r][cc] += w2 * (sigma2[k] * st.sxx[r][cc] + tau2 * st.sx[r] * st.sx[cc]);
+            }
+        }
+    }
+    // A⁻¹ is symmetric: A⁻¹ M A⁻¹ = A⁻¹ M (A⁻¹)ᵀ
+    let cov = congruence(&ainv, &meat);
+    let coef = beta;
+    // to ascending powers of T: c = J a, cov_c = J cov Jᵀ (block-diagonal J)
+    let js = unscale_matrix(orders.sensitivity, tc, TEMP_SCALE_C);
+    let jb = unscale_matrix(orders.bias, tc, TEMP_SCALE_C);
+    let mut jfull = vec![vec![0.0; p]; p];
+    for r in 0..ps {
+        jfull[r][..ps].copy_from_slice(&js[r]);
+    }
+    for r in 0..pb {
+        jfull[ps + r][ps..].copy_from_slice(&jb[r]);
+    }
+    let c = mat_vec(&jfull, &coef);
+    let cov_c = congruence(&jfull, &cov);
+    let se: Vec<f64> = (0..p).map(|i| cov_c[i][i].max(0.0).sqrt()).collect();
+    Ok(AxisFit {
+        sensitivity: c[..ps].to_vec(),
+        bias_dps: c[ps..].to_vec(),
+        sensitivity_stderr: se[..ps].to_vec(),
+        bias_stderr_dps: se[ps..].to_vec(),
+        cov: cov_c,
+    })
+}
+
+/// Calibration error (calibrated − true, deg/s) of every sample of `s` on `axis`.
+pub fn errors(s: &Session, axis: usize, cal: &AxisCal, temp_range_c: [f64; 2]) -> Vec<f64> {
+    let yt = s.entry.true_rate_dps[axis];
+    (0..s.len())
+        .map(|k| {
+            let t = s.temp_c[k].clamp(temp_range_c[0], temp_range_c[1]);
+            cal.apply(s.rate_dps[axis][k], t) - yt
+        })
+        .collect()
+}
+
+/// One candidate's leave-one-temperature-out score.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CvCandidate {
+    /// Orders tried.
+    pub orders: Orders,
+    /// RMS calibration error over all held-out samples, deg/s.
+    pub rms_dps: f64,
+    /// Folds (temperatures) that could be held out.
+    pub folds: usize,
+}
+
+/// The sessions outside temperature group `gi`.
+pub fn without_group(groups: &[Vec<usize>], gi: usize) -> Vec<usize> {
+    groups
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| *k != gi)
+        .flat_map(|(_, g)| g.iter().copied())
+        .collect()
+}
+
+/// Temperature groups that can be held out while the rest still determines S(T) of order
+/// `max.sensitivity` and B(T) of order `max.bias` for `axis`.
+pub fn valid_folds(
+    sessions: &[Session],
+    groups: &[Vec<usize>],
+    axis: usize,
+    max: Orders,
+) -> Vec<usize> {
+    (0..groups.len())
+        .filter(|&gi| {
+            let (rot, all) = support(sessions, groups, &without_group(groups, gi), axis);
+            rot > max.sensitivity && all > max.bias
+        })
+        .collect()
+}
+
+/// Leave-one-temperature-out cross-validation of the joint fit for one axis: each
+/// temperature group in `folds` is held out in turn, the model refitted on the rest and
+/// the held-out samples calibrated. Candidates are compared on the same folds.
+pub fn cross_validate(
+    sessions: &[Session],
+    groups: &[Vec<usize>],
+    folds: &[usize],
+    axis: usize,
+    orders: Orders,
+    temp_range_c: [f64; 2],
+) -> CvCandidate {
+    let mut sq = 0.0;
+    let mut n = 0usize;
+    let mut done = 0;
+    for &gi in folds {
+        let g = &groups[gi];
+        let train = without_group(groups, gi);
+        let Ok(f) = fit_joint_axis(sessions, &train, axis, orders) else {
+            continue;
+        };
+        let model = f.model();
+        done += 1;
+        for &i in g {
+            for e in errors(&sessions[i], axis, &model, temp_range_c) {
+                sq += e * e;
+                n += 1;
+            }
+        }
+    }
+    CvCandidate {
+        orders,
+        rms_dps: if n > 0 {
+            (sq / n as f64).sqrt()
+        } else {
+            f64::NAN
+        },
+        folds: done,
+    }
+}

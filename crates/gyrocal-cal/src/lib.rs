@@ -1,0 +1,677 @@
+//! # gyrocal-cal — temperature calibration of a three-axis gyro
+//!
+//! The seed's model (§3.2), per axis: `calibrated = S(T)·measured − B(T)`, with S
+//! (dimensionless) and B (deg/s) polynomials in the sensor temperature T (°C).
+//!
+//! * [`Method::Seed`] reproduces the seed's Excel procedure exactly: sessions sorted by
+//!   mean temperature form groups (a new group where a session's mean is over 2.5 °C from
+//!   the group's first); per axis and group with a static session and a rotation about the
+//!   axis, the OLS slope of true on measured over their samples, at the mean temp_c of
+//!   those samples; S(T) the OLS line through (temperature, slope); Bias(T) the OLS line
+//!   through each static session's (mean temp_c, mean measured).
+//! * [`Method::Joint`] (default) fits the same model properly: weighted least squares over
+//!   every sample of every session at once with its own temperature, polynomial orders by
+//!   leave-one-temperature-out cross-validation, and cluster-robust standard errors. The
+//!   seed's Bias(T) is the static mean `B/S`, not `B`, so it is off by `B·(1 − 1/S)`
+//!   (about 5 % of the bias for S ≈ 1.05): the summary reports the difference.
+#![deny(missing_docs)]
+// Index loops in the small dense solvers read like the textbook formulas.
+#![allow(clippy::needless_range_loop)]
+
+pub mod checks;
+pub mod export;
+pub mod fit;
+pub mod linalg;
+pub mod manifest;
+
+pub use checks::{check, CheckLimits, SessionChecks};
+pub use fit::{
+    cross_validate, errors, fit_joint_axis, fit_seed_axis, temperature_groups, valid_folds,
+    without_group, AxisFit, CvCandidate, Method, Orders, AXES, MAX_CV_ORDER,
+};
+pub use manifest::{load_sessions, mean, CalError, Manifest, Session};
+
+use fit::support;
+use gyrocal_model::{AxisCal, Calibration, Poly};
+use manifest::err;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The `format` tag of cal.json.
+pub const FORMAT: &str = "gyrocal-calibration/1";
+
+/// Fit options.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitOptions {
+    /// Which fit.
+    pub method: Method,
+    /// Force the order of B(T) (joint only).
+    pub order_bias: Option<usize>,
+    /// Force the order of S(T) (joint only).
+    pub order_sens: Option<usize>,
+    /// Check thresholds.
+    pub limits: CheckLimits,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            method: Method::Joint,
+            order_bias: None,
+            order_sens: None,
+            limits: CheckLimits::default(),
+        }
+    }
+}
+
+/// Mean and RMS of calibration error per axis, deg/s.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ErrorStats {
+    /// Mean of (value − true), x y z.
+    pub mean_error_dps: [f64; 3],
+    /// RMS of (value − true), x y z.
+    pub rms_error_dps: [f64; 3],
+}
+
+fn error_stats(per_axis: [Vec<f64>; 3]) -> ErrorStats {
+    let m = |v: &Vec<f64>| mean(v);
+    let r = |v: &Vec<f64>| (v.iter().map(|e| e * e).sum::<f64>() / v.len().max(1) as f64).sqrt();
+    ErrorStats {
+        mean_error_dps: [m(&per_axis[0]), m(&per_axis[1]), m(&per_axis[2])],
+        rms_error_dps: [r(&per_axis[0]), r(&per_axis[1]), r(&per_axis[2])],
+    }
+}
+
+/// One session in cal.json.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SessionReport {
+    /// File as in the manifest.
+    pub file: String,
+    /// Samples.
+    pub samples: usize,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Mean sensor temperature, °C.
+    pub mean_temp_c: f64,
+    /// Platform truth, deg/s.
+    pub true_rate_dps: [f64; 3],
+    /// Reference thermometer, °C.
+    pub ref_temp_c: Option<f64>,
+    /// Raw measured − true.
+    pub before: ErrorStats,
+    /// Calibrated − true.
+    pub after: ErrorStats,
+    /// Check results.
+    pub checks: SessionChecks,
+}
+
+/// One axis in cal.json.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisOut {
+    /// S(T), ascending powers of temp_c.
+    pub sensitivity: Vec<f64>,
+    /// B(T), deg/s, ascending powers of temp_c.
+    pub bias_dps: Vec<f64>,
+    /// Standard errors of `sensitivity` (null where not estimable).
+    #[serde(default)]
+    pub sensitivity_stderr: Vec<Option<f64>>,
+    /// Standard errors of `bias_dps`, deg/s.
+    #[serde(default)]
+    pub bias_stderr_dps: Vec<Option<f64>>,
+}
+
+/// Cross-validation of one axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisCv {
+    /// RMS held-out calibration error of the chosen orders, deg/s.
+    pub rms_dps: f64,
+    /// Chosen orders of S and B.
+    pub sensitivity_order: usize,
+    /// Chosen order of B.
+    pub bias_order: usize,
+    /// How the orders were chosen.
+    pub chosen_by: String,
+    /// Every candidate tried: (sensitivity order, bias order, RMS deg/s, folds).
+    pub candidates: Vec<(usize, usize, f64, usize)>,
+}
+
+/// The comparison of the joint fit with the seed's procedure, per axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MethodComparison {
+    /// Largest |S_joint − S_seed| over the calibrated range.
+    pub max_sensitivity_diff: f64,
+    /// Largest |B_joint − B_seed| over the range, deg/s.
+    pub max_bias_diff_dps: f64,
+    /// RMS calibration error over all sessions with the seed's coefficients, deg/s.
+    pub seed_rms_error_dps: f64,
+    /// The same with the joint coefficients, deg/s.
+    pub joint_rms_error_dps: f64,
+}
+
+/// cal.json.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CalFile {
+    /// [`FORMAT`].
+    pub format: String,
+    /// Sensor from the manifest.
+    pub sensor: Option<String>,
+    /// `joint` or `seed`.
+    pub method: String,
+    /// `[low, high]` °C; apply clamps to it.
+    pub temp_range_c: [f64; 2],
+    /// x, y, z.
+    pub axes: BTreeMap<String, AxisOut>,
+    /// Per session, before and after.
+    #[serde(default)]
+    pub sessions: Vec<SessionReport>,
+    /// Leave-one-temperature-out RMS error per axis (joint), deg/s.
+    #[serde(default)]
+    pub cross_validation_dps: Option<BTreeMap<String, AxisCv>>,
+    /// The seed's per-temperature slopes per axis: [[temp_c, slope], …].
+    #[serde(default)]
+    pub seed_slopes: BTreeMap<String, Vec<[f64; 2]>>,
+    /// Joint vs seed, per axis (when both could be fitted).
+    #[serde(default)]
+    pub comparison: Option<BTreeMap<String, MethodComparison>>,
+    /// gyrocal version that wrote the file.
+    #[serde(default)]
+    pub gyrocal_version: String,
+}
+
+impl CalFile {
+    /// Parses and validates cal.json text (`what` names it in messages).
+    pub fn parse(text: &str, what: &str) -> Result<CalFile, CalError> {
+        let c: CalFile = serde_json::from_str(text)
+            .map_err(|e| CalError(format!("{what}: not a gyrocal calibration file: {e}")))?;
+        if c.format != FORMAT {
+            return err(format!("{what}: format '{}' is not {FORMAT}", c.format));
+        }
+        let [lo, hi] = c.temp_range_c;
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return err(format!("{what}: temp_range_c [{lo}, {hi}] is not a range"));
+        }
+        c.model()
+            .map_err(|e| CalError(format!("{what}: {}", e.0)))?;
+        Ok(c)
+    }
+
+    /// The shared no_std model.
+    pub fn model(&self) -> Result<Calibration, CalError> {
+        let mut axes = [AxisCal::IDENTITY; 3];
+        for (i, name) in AXES.iter().enumerate() {
+            let Some(a) = self.axes.get(*name) else {
+                return err(format!("axes.{name} is missing"));
+            };
+            if a.sensitivity
+                .iter()
+                .chain(&a.bias_dps)
+                .any(|v| !v.is_finite())
+            {
+                return err(format!("axes.{name}: coefficients must be finite numbers"));
+            }
+            axes[i] = AxisCal {
+                sensitivity: Poly::new(&a.sensitivity)
+                    .map_err(|e| CalError(format!("axes.{name}.sensitivity: {e}")))?,
+                bias_dps: Poly::new(&a.bias_dps)
+                    .map_err(|e| CalError(format!("axes.{name}.bias_dps: {e}")))?,
+            };
+        }
+        Ok(Calibration {
+            temp_range_c: self.temp_range_c,
+            axes,
+        })
+    }
+}
+
+/// Everything `gyrocal fit` produces.
+#[derive(Clone, Debug)]
+pub struct CalResult {
+    /// cal.json.
+    pub file: CalFile,
+    /// Fitted axes of the chosen method (with covariances).
+    pub axes: Vec<AxisFit>,
+    /// The seed's fit, when the campaign supports it.
+    pub seed_axes: Option<Vec<AxisFit>>,
+    /// Warnings (not errors) for the user.
+    pub warnings: Vec<String>,
+}
+
+fn opt(v: &[f64]) -> Vec<Option<f64>> {
+    v.iter().map(|x| x.is_finite().then_some(*x)).collect()
+}
+
+/// Fits a campaign.
+pub fn calibrate(
+    m: &Manifest,
+    sessions: &[Session],
+    o: &FitOptions,
+) -> Result<CalResult, CalError> {
+    if sessions.is_empty() {
+        return err(format!("{}: no sessions", m.path.display()));
+    }
+    let groups = temperature_groups(sessions);
+    let all: Vec<usize> = (0..sessions.len()).collect();
+    let mut warnings = Vec::new();
+    for s in sessions {
+        warnings.extend(s.warnings.iter().cloned());
+    }
+    // what the campaign can determine
+    if groups.len() < 2 {
+        return err(format!(
+            "{}: all sessions are at one temperature (about {:.1} degC): the temperature dependence cannot be determined; record static sessions at other temperatures (the seed: -16, 10, 25, 40 degC) and rotations at two of them",
+            m.path.display(),
+            sessions[0].mean_temp_c()
+        ));
+    }
+    for (axis, name) in AXES.iter().enumerate() {
+        let (rot, _) = support(sessions, &groups, &all, axis);
+        if rot == 0 {
+            return err(format!(
+                "{}: no session rotates about {name}: the sensitivity of {name} cannot be determined; record a rotation about {name} at a known rate (the seed: 13.6 deg/s) at two temperatures (e.g. 25 and 40 degC)",
+                m.path.display()
+            ));
+        }
+        if rot == 1 {
+            warnings.push(format!(
+                "rotations about {name} at one temperature only: S_{name}(T) is fitted as a constant; record a rotation at a second temperature to see its temperature dependence"
+            ));
+        }
+    }
+    if !sessions.iter().any(Session::is_static) {
+        warnings.push("no static session: the bias rests on the rotation sessions alone".into());
+    }
+    let lo = sessions
+        .iter()
+        .flat_map(|s| s.temp_c.iter().copied())
+        .fold(f64::INFINITY, f64::min);
+    let hi = sessions
+        .iter()
+        .flat_map(|s| s.temp_c.iter().copied())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let range = [lo, hi];
+
+    let mut seed_slopes = BTreeMap::new();
+    let mut seed_axes = Vec::new();
+    let mut seed_err = None;
+    for axis in 0..3 {
+        match fit_seed_axis(sessions, &groups, axis) {
+            Ok((f, sl)) => {
+                seed_slopes.insert(
+                    AXES[axis].to_string(),
+                    sl.iter().map(|&(t, s)| [t, s]).collect(),
+                );
+                seed_axes.push(f);
+            }
+            Err(e) => {
+                seed_slopes.insert(
+                    AXES[axis].to_string(),
+                    groups
+                        .iter()
+                        .filter_map(|g| fit::seed_group_slope(sessions, g, axis))
+                        .map(|(t, s)| [t, s])
+                        .collect(),
+                );
+                seed_err = Some(e);
+            }
+        }
+    }
+    let seed_axes = if seed_axes.len() == 3 {
+        Some(seed_axes)
+    } else {
+        None
+    };
+
+    let (axes, cv) = match o.method {
+        Method::Seed => {
+            if o.order_bias.is_some() || o.order_sens.is_some() {
+                return err("--order-bias and --order-sens apply to --method joint; the seed method fits straight lines");
+            }
+            match &seed_axes {
+                Some(a) => (a.clone(), None),
+                None => {
+                    return Err(seed_err
+                        .unwrap_or(CalError("the seed method cannot fit this campaign".into())))
+                }
+            }
+        }
+        Method::Joint => {
+            let mut axes = Vec::new();
+            let mut cvs = BTreeMap::new();
+            for axis in 0..3 {
+                let (f, cv) = joint_axis_with_orders(sessions, &groups, axis, o, range)?;
+                axes.push(f);
+                cvs.insert(AXES[axis].to_string(), cv);
+            }
+            (axes, Some(cvs))
+        }
+    };
+
+    let model = Calibration {
+        temp_range_c: range,
+        axes: [axes[0].model(), axes[1].model(), axes[2].model()],
+    };
+    let mut reports = Vec::new();
+    for s in sessions {
+        let before = error_stats([0, 1, 2].map(|a| {
+            s.rate_dps[a]
+                .iter()
+                .map(|v| v - s.entry.true_rate_dps[a])
+                .collect()
+        }));
+        let after = error_stats([0, 1, 2].map(|a| errors(s, a, &model.axes[a], range)));
+        reports.push(SessionReport {
+            file: s.entry.file.clone(),
+            samples: s.len(),
+            rate_hz: s.rate_hz,
+            mean_temp_c: s.mean_temp_c(),
+            true_rate_dps: s.entry.true_rate_dps,
+            ref_temp_c: s.entry.ref_temp_c,
+            before,
+            after,
+            checks: check(s, &o.limits),
+        });
+    }
+    let comparison = match (&seed_axes, o.method) {
+        (Some(seed), Method::Joint) => Some(compare(sessions, seed, &axes, range)),
+        _ => None,
+    };
+    let file = CalFile {
+        format: FORMAT.into(),
+        sensor: m.sensor.clone(),
+        method: o.method.name().into(),
+        temp_range_c: range,
+        axes: AXES
+            .iter()
+            .zip(&axes)
+            .map(|(n, f)| {
+                (
+                    n.to_string(),
+                    AxisOut {
+                        sensitivity: f.sensitivity.clone(),
+                        bias_dps: f.bias_dps.clone(),
+                        sensitivity_stderr: opt(&f.sensitivity_stderr),
+                        bias_stderr_dps: opt(&f.bias_stderr_dps),
+                    },
+                )
+            })
+            .collect(),
+        sessions: reports,
+        cross_validation_dps: cv,
+        seed_slopes,
+        comparison,
+        gyrocal_version: env!("CARGO_PKG_VERSION").into(),
+    };
+    Ok(CalResult {
+        file,
+        axes,
+        seed_axes,
+        warnings,
+    })
+}
+
+fn joint_axis_with_orders(
+    sessions: &[Session],
+    groups: &[Vec<usize>],
+    axis: usize,
+    o: &FitOptions,
+    range: [f64; 2],
+) -> Result<(AxisFit, AxisCv), CalError> {
+    let all: Vec<usize> = (0..sessions.len()).collect();
+    let (rot, n_groups) = support(sessions, groups, &all, axis);
+    let name = AXES[axis];
+    if let Some(k) = o.order_sens {
+        if k + 1 > rot {
+            return err(format!(
+                "--order-sens {k} needs rotations about {name} at {} or more temperatures; the campaign has {rot}",
+                k + 1
+            ));
+        }
+    }
+    if let Some(k) = o.order_bias {
+        if k + 1 > n_groups {
+            return err(format!(
+                "--order-bias {k} needs sessions at {} or more temperatures; the campaign has {n_groups}",
+                k + 1
+            ));
+        }
+    }
+    // candidate orders: what leave-one-temperature-out can still judge
+    let sens_cands: Vec<usize> = match o.order_sens {
+        Some(k) => vec![k],
+        None if rot >= 3 => (0..=MAX_CV_ORDER.min(rot - 2)).collect(),
+        None => vec![rot - 1],
+    };
+    let bias_cands: Vec<usize> = match o.order_bias {
+        Some(k) => vec![k],
+        None if n_groups >= 3 => (0..=MAX_CV_ORDER.min(n_groups - 2)).collect(),
+        None => vec![n_groups - 1],
+    };
+    let max = Orders {
+        sensitivity: *sens_cands.iter().max().unwrap_or(&0),
+        bias: *bias_cands.iter().max().unwrap_or(&0),
+    };
+    let folds = fit::valid_folds(sessions, groups, axis, max);
+    let held: Vec<String> = folds
+        .iter()
+        .map(|&g| {
+            format!(
+                "{:.1}",
+                mean(
+                    &groups[g]
+                        .iter()
+                        .map(|&i| sessions[i].mean_temp_c())
+                        .collect::<Vec<_>>()
+                )
+            )
+        })
+        .collect();
+    let mut cands = Vec::new();
+    if !folds.is_empty() {
+        for &s in &sens_cands {
+            for &b in &bias_cands {
+                cands.push(cross_validate(
+                    sessions,
+                    groups,
+                    &folds,
+                    axis,
+                    Orders {
+                        sensitivity: s,
+                        bias: b,
+                    },
+                    range,
+                ));
+            }
+        }
+    }
+    let best = cands
+        .iter()
+        .map(|c| c.rms_dps)
+        .filter(|v| v.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    // parsimony: the lowest total order within 5 % of the best held-out error
+    let chosen = cands
+        .iter()
+        .filter(|c| c.rms_dps.is_finite() && c.rms_dps <= 1.05 * best)
+        .min_by_key(|c| (c.orders.sensitivity + c.orders.bias, c.orders.bias))
+        .cloned();
+    let (chosen, chosen_by) = match chosen {
+        Some(c) if cands.len() > 1 => (
+            c,
+            format!("leave-one-temperature-out cross-validation holding out {} degC (lowest order within 5 % of the best)", held.join(", ")),
+        ),
+        Some(c) => (
+            c,
+            if o.order_sens.is_some() || o.order_bias.is_some() {
+                format!("given orders; held out {} degC", held.join(", "))
+            } else {
+                format!("the only orders the temperatures allow; held out {} degC", held.join(", "))
+            },
+        ),
+        None => (
+            CvCandidate {
+                orders: Orders {
+                    sensitivity: o.order_sens.unwrap_or(1.min(rot - 1)),
+                    bias: o.order_bias.unwrap_or(1.min(n_groups - 1)),
+                },
+                rms_dps: f64::NAN,
+                folds: 0,
+            },
+            "no temperature can be held out and still determine the model: straight lines, as the seed".to_string(),
+        ),
+    };
+    let f = fit_joint_axis(sessions, &all, axis, chosen.orders)?;
+    let cv = AxisCv {
+        rms_dps: chosen.rms_dps,
+        sensitivity_order: chosen.orders.sensitivity,
+        bias_order: chosen.orders.bias,
+        chosen_by,
+        candidates: cands
+            .iter()
+            .map(|c| (c.orders.sensitivity, c.orders.bias, c.rms_dps, c.folds))
+            .collect(),
+    };
+    Ok((f, cv))
+}
+
+fn compare(
+    sessions: &[Session],
+    seed: &[AxisFit],
+    joint: &[AxisFit],
+    range: [f64; 2],
+) -> BTreeMap<String, MethodComparison> {
+    let mut out = BTreeMap::new();
+    for axis in 0..3 {
+        let (ms, mj) = (seed[axis].model(), joint[axis].model());
+        let grid: Vec<f64> = (0..=50)
+            .map(|k| range[0] + (range[1] - range[0]) * k as f64 / 50.0)
+            .collect();
+        let ds = grid
+            .iter()
+            .map(|&t| (ms.sensitivity.eval(t) - mj.sensitivity.eval(t)).abs())
+            .fold(0.0, f64::max);
+        let db = grid
+            .iter()
+            .map(|&t| (ms.bias_dps.eval(t) - mj.bias_dps.eval(t)).abs())
+            .fold(0.0, f64::max);
+        let rms = |m: &AxisCal| {
+            let (mut sq, mut n) = (0.0, 0usize);
+            for s in sessions {
+                for e in errors(s, axis, m, range) {
+                    sq += e * e;
+                    n += 1;
+                }
+            }
+            (sq / n.max(1) as f64).sqrt()
+        };
+        out.insert(
+            AXES[axis].to_string(),
+            MethodComparison {
+                max_sensitivity_diff: ds,
+                max_bias_diff_dps: db,
+                seed_rms_error_dps: rms(&ms),
+                joint_rms_error_dps: rms(&mj),
+            },
+        );
+    }
+    out
+}
+
+/// A polynomial as the seed writes it: `-0.0009231 * T(°C) + 1.05`, highest power first,
+/// four significant digits.
+pub fn equation(c: &[f64]) -> String {
+    let mut s = String::new();
+    for (k, &v) in c.iter().enumerate().rev() {
+        let mag = fmt_sig(v.abs());
+        let term = match k {
+            0 => mag,
+            1 => format!("{mag} * T(°C)"),
+            _ => format!("{mag} * T(°C)^{k}"),
+        };
+        if s.is_empty() {
+            if v < 0.0 {
+                s.push('-');
+            }
+            s.push_str(&term);
+        } else {
+            s.push_str(if v < 0.0 { " - " } else { " + " });
+            s.push_str(&term);
+        }
+    }
+    s
+}
+
+/// Four significant digits, plain notation where reasonable.
+pub fn fmt_sig(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-5..6).contains(&e) {
+        let decimals = (3 - e).max(0) as usize;
+        let t = format!("{v:.decimals$}");
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t
+        }
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// The seed's two tables (Axis | Slope at each temperature | Sensitivity equation; Axis |
+/// Bias equation) for a calibration.
+pub fn seed_tables(c: &CalFile) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let temps: Vec<f64> = c
+        .seed_slopes
+        .values()
+        .flat_map(|v| v.iter().map(|p| p[0]))
+        .collect();
+    // columns: the distinct slope temperatures (rounded to 0.1 °C), ascending
+    let mut cols: Vec<f64> = Vec::new();
+    let mut sorted = temps.clone();
+    sorted.sort_by(f64::total_cmp);
+    for t in sorted {
+        if cols
+            .last()
+            .is_none_or(|&l| (t - l).abs() > fit::GROUP_TOLERANCE_C)
+        {
+            cols.push(t);
+        }
+    }
+    let _ = write!(out, "{:<5}", "Axis");
+    for t in &cols {
+        let _ = write!(out, " {:>15}", format!("Slope ({t:.1} °C)"));
+    }
+    let _ = writeln!(out, "  Sensitivity equation ({})", c.method);
+    for name in AXES {
+        let _ = write!(out, "{:<5}", name.to_uppercase());
+        let sl = c.seed_slopes.get(name).cloned().unwrap_or_default();
+        for t in &cols {
+            let v = sl
+                .iter()
+                .find(|p| (p[0] - t).abs() <= fit::GROUP_TOLERANCE_C)
+                .map(|p| fmt_sig(p[1]));
+            let _ = write!(out, " {:>15}", v.unwrap_or_else(|| "-".into()));
+        }
+        let a = &c.axes[name];
+        let _ = writeln!(
+            out,
+            "  {}_sens = {}",
+            name.to_uppercase(),
+            equation(&a.sensitivity)
+        );
+    }
+    let _ = writeln!(out, "\n{:<5}  Bias equation ({}), deg/s", "Axis", c.method);
+    for name in AXES {
+        let _ = writeln!(
+            out,
+            "{:<5}  Bias = {}",
+            name.to_uppercase(),
+            equation(&c.axes[name].bias_dps)
+        );
+    }
+    out
+}

@@ -1,0 +1,439 @@
+//! Calibration on simulated campaigns with the seed's equations as truth (issue 4's proof).
+#![allow(clippy::needless_range_loop)]
+use gyrocal_cal::{
+    calibrate, errors, load_sessions, CalFile, FitOptions, Manifest, Method, Session,
+};
+use gyrocal_model::AxisCal;
+use gyrocal_sim::{
+    seed_campaign, write_campaign, Motion, Rng, SensorConfig, SessionSpec, TempProfile, Thermal,
+};
+use std::path::{Path, PathBuf};
+
+struct Dir(PathBuf);
+impl Dir {
+    fn new(tag: &str) -> Dir {
+        let p = std::env::temp_dir().join(format!("gyrocal-cal-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        Dir(p)
+    }
+}
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn campaign(dir: &Path, seed: u64, specs: Option<Vec<SessionSpec>>) -> (Manifest, Vec<Session>) {
+    let cfg = SensorConfig::default();
+    let specs = specs.unwrap_or_else(|| seed_campaign(1200, &mut Rng::new(seed)));
+    write_campaign(dir, &cfg, &specs, seed, "test").unwrap();
+    let m = Manifest::load(&dir.join("campaign.toml")).unwrap();
+    let s = load_sessions(&m).unwrap();
+    (m, s)
+}
+
+fn truth() -> [AxisCal; 3] {
+    Thermal::default().to_model().unwrap()
+}
+
+/// An independent implementation of the seed's procedure: raw (uncentred) sums, its own
+/// grouping loop.
+fn seed_reference(sessions: &[Session], axis: usize) -> ([f64; 2], [f64; 2]) {
+    fn line(pts: &[(f64, f64)]) -> [f64; 2] {
+        let n = pts.len() as f64;
+        let (sx, sy, sxx, sxy) = pts.iter().fold((0.0, 0.0, 0.0, 0.0), |a, &(x, y)| {
+            (a.0 + x, a.1 + y, a.2 + x * x, a.3 + x * y)
+        });
+        let slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+        [(sy - slope * sx) / n, slope]
+    }
+    let avg = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let mut idx: Vec<usize> = (0..sessions.len()).collect();
+    idx.sort_by(|&a, &b| {
+        avg(&sessions[a].temp_c)
+            .partial_cmp(&avg(&sessions[b].temp_c))
+            .unwrap()
+    });
+    let mut groups: Vec<Vec<usize>> = vec![];
+    let mut first = f64::NAN;
+    for i in idx {
+        let t = avg(&sessions[i].temp_c);
+        if groups.is_empty() || (t - first).abs() > 2.5 {
+            groups.push(vec![]);
+            first = t;
+        }
+        groups.last_mut().unwrap().push(i);
+    }
+    let is_static = |s: &Session| s.entry.true_rate_dps == [0.0; 3];
+    let mut slope_pts = vec![];
+    for g in &groups {
+        let use_: Vec<&Session> = g
+            .iter()
+            .map(|&i| &sessions[i])
+            .filter(|s| is_static(s) || s.entry.true_rate_dps[axis] != 0.0)
+            .collect();
+        if !(use_.iter().any(|s| is_static(s)) && use_.iter().any(|s| !is_static(s))) {
+            continue;
+        }
+        let mut pts = vec![];
+        let mut temps = vec![];
+        for s in use_ {
+            for k in 0..s.len() {
+                pts.push((s.rate_dps[axis][k], s.entry.true_rate_dps[axis]));
+                temps.push(s.temp_c[k]);
+            }
+        }
+        slope_pts.push((avg(&temps), line(&pts)[1]));
+    }
+    let bias_pts: Vec<(f64, f64)> = sessions
+        .iter()
+        .filter(|s| is_static(s))
+        .map(|s| (avg(&s.temp_c), avg(&s.rate_dps[axis])))
+        .collect();
+    (line(&slope_pts), line(&bias_pts))
+}
+
+#[test]
+fn seed_method_matches_an_independent_implementation() {
+    let d = Dir::new("seed");
+    let (m, s) = campaign(&d.0, 21, None);
+    let r = calibrate(
+        &m,
+        &s,
+        &FitOptions {
+            method: Method::Seed,
+            ..FitOptions::default()
+        },
+    )
+    .unwrap();
+    for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+        let (sens, bias) = seed_reference(&s, axis);
+        let a = &r.file.axes[*name];
+        for k in 0..2 {
+            assert!(
+                (a.sensitivity[k] - sens[k]).abs() <= 1e-9 * sens[k].abs().max(1.0),
+                "{name} S{k}: {} vs {}",
+                a.sensitivity[k],
+                sens[k]
+            );
+            assert!(
+                (a.bias_dps[k] - bias[k]).abs() <= 1e-9 * bias[k].abs().max(1.0),
+                "{name} B{k}: {} vs {}",
+                a.bias_dps[k],
+                bias[k]
+            );
+        }
+    }
+    assert_eq!(r.file.method, "seed");
+    assert!(r.file.cross_validation_dps.is_none());
+}
+
+#[test]
+fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
+    let d = Dir::new("joint");
+    let truth = truth();
+    for seed in [3u64, 4] {
+        let (m, s) = campaign(&d.0.join(seed.to_string()), seed, None);
+        let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
+        let range = r.file.temp_range_c;
+        for axis in 0..3 {
+            let f = &r.axes[axis];
+            let model = f.model();
+            for t in [-15.0, 0.0, 10.0, 25.0, 40.0] {
+                let ds = model.sensitivity.eval(t) - truth[axis].sensitivity.eval(t);
+                let db = model.bias_dps.eval(t) - truth[axis].bias_dps.eval(t);
+                let (ss, sb) = (f.sensitivity_se_at(t), f.bias_se_at(t));
+                // as good as its stated uncertainty (an ideal least-squares fit is), and small
+                assert!(
+                    ds.abs() < 4.0 * ss + 1e-4,
+                    "seed {seed} axis {axis} T {t}: dS {ds} se {ss}"
+                );
+                assert!(
+                    db.abs() < 4.0 * sb + 2e-3,
+                    "seed {seed} axis {axis} T {t}: dB {db} se {sb}"
+                );
+                assert!(
+                    ds.abs() < 2e-3 && db.abs() < 0.01,
+                    "seed {seed} axis {axis} T {t}: dS {ds} dB {db}"
+                );
+            }
+        }
+        // held-out sessions: other temperatures and rates, not used in the fit
+        let held = vec![
+            SessionSpec {
+                file: "h_static_0c.csv".into(),
+                samples: 1200,
+                temp: TempProfile::Constant { temp_c: 0.0 },
+                motion: Motion::Static,
+            },
+            SessionSpec {
+                file: "h_roty_5dps_32c.csv".into(),
+                samples: 1200,
+                temp: TempProfile::Constant { temp_c: 32.0 },
+                motion: Motion::Rotation {
+                    axis: 1,
+                    rate_dps: 5.0,
+                },
+            },
+            SessionSpec {
+                file: "h_rotz_m20dps_15c.csv".into(),
+                samples: 1200,
+                temp: TempProfile::Constant { temp_c: 15.0 },
+                motion: Motion::Rotation {
+                    axis: 2,
+                    rate_dps: -20.0,
+                },
+            },
+            SessionSpec {
+                file: "h_rotx_30dps_m5c.csv".into(),
+                samples: 1200,
+                temp: TempProfile::Constant { temp_c: -5.0 },
+                motion: Motion::Rotation {
+                    axis: 0,
+                    rate_dps: 30.0,
+                },
+            },
+        ];
+        let hd = d.0.join(format!("held{seed}"));
+        let (_, hs) = campaign(&hd, seed + 100, Some(held));
+        let model = r.file.model().unwrap();
+        for h in &hs {
+            for axis in 0..3 {
+                let e = errors(h, axis, &model.axes[axis], range);
+                let mean = e.iter().sum::<f64>() / e.len() as f64;
+                let raw_mean = h.rate_dps[axis].iter().sum::<f64>() / h.len() as f64
+                    - h.entry.true_rate_dps[axis];
+                let m_mean = h.rate_dps[axis].iter().sum::<f64>() / h.len() as f64;
+                let se = r.axes[axis].prediction_se(m_mean, h.mean_temp_c());
+                // within the calibration's own uncertainty plus the session's noise (white
+                // 0.012 deg/s per sample, bias instability and random walk a few mdeg/s),
+                // and far below the raw error
+                let bound = 3.0 * (se * se + 0.003f64.powi(2)).sqrt();
+                let msg = format!("seed {seed} {} axis {axis}: mean error {mean}, bound {bound} (se {se}), raw {raw_mean}", h.entry.file);
+                assert!(mean.abs() < bound, "{msg}");
+                assert!(
+                    mean.abs() < 0.03 && mean.abs() < 0.05 * raw_mean.abs().max(0.2),
+                    "{msg}"
+                );
+            }
+        }
+        // the joint fit beats the seed's method on these sessions where 1/S matters (z)
+        let cmp = r.file.comparison.as_ref().unwrap();
+        assert!(cmp["z"].joint_rms_error_dps < cmp["z"].seed_rms_error_dps);
+        let cv = r.file.cross_validation_dps.as_ref().unwrap();
+        assert!(cv["x"].rms_dps < 0.05, "{:?}", cv["x"]);
+    }
+}
+
+#[test]
+fn cal_json_round_trips_and_corrupt_files_are_errors() {
+    let d = Dir::new("json");
+    let (m, s) = campaign(&d.0, 8, None);
+    let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
+    let text = serde_json::to_string_pretty(&r.file).unwrap();
+    let back = CalFile::parse(&text, "cal.json").unwrap();
+    assert_eq!(back.model().unwrap(), r.file.model().unwrap());
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["format"], "gyrocal-calibration/1");
+    for k in [
+        "sensor",
+        "method",
+        "temp_range_c",
+        "axes",
+        "sessions",
+        "cross_validation_dps",
+    ] {
+        assert!(v.get(k).is_some(), "{k}");
+    }
+    for k in [
+        "sensitivity",
+        "bias_dps",
+        "sensitivity_stderr",
+        "bias_stderr_dps",
+    ] {
+        assert!(v["axes"]["y"].get(k).is_some(), "{k}");
+    }
+    for (bad, needle) in [
+        ("{", "not a gyrocal calibration file"),
+        (&text.replace("gyrocal-calibration/1", "other/2"), "format"),
+        (&text.replacen("\"sensitivity\": [", "\"sensitivity\": [1e999, ", 1), "not a gyrocal calibration file"),
+        ("{\"format\":\"gyrocal-calibration/1\",\"sensor\":null,\"method\":\"joint\",\"temp_range_c\":[0,1],\"axes\":{}}", "axes.x is missing"),
+    ] {
+        let e = CalFile::parse(bad, "cal.json").unwrap_err();
+        assert!(e.0.contains(needle), "{e}");
+    }
+}
+
+#[test]
+fn unusable_campaigns_say_what_to_measure() {
+    let d = Dir::new("bad");
+    let one_temp = vec![
+        SessionSpec {
+            file: "a.csv".into(),
+            samples: 1000,
+            temp: TempProfile::Constant { temp_c: 25.0 },
+            motion: Motion::Static,
+        },
+        SessionSpec {
+            file: "b.csv".into(),
+            samples: 1000,
+            temp: TempProfile::Constant { temp_c: 25.5 },
+            motion: Motion::Rotation {
+                axis: 0,
+                rate_dps: 13.6,
+            },
+        },
+    ];
+    let (m, s) = campaign(&d.0.join("1"), 1, Some(one_temp));
+    let e = calibrate(&m, &s, &FitOptions::default()).unwrap_err();
+    assert!(
+        e.0.contains("one temperature") && e.0.contains("record static sessions"),
+        "{e}"
+    );
+    let no_rot = vec![
+        SessionSpec {
+            file: "a.csv".into(),
+            samples: 1000,
+            temp: TempProfile::Constant { temp_c: 25.0 },
+            motion: Motion::Static,
+        },
+        SessionSpec {
+            file: "b.csv".into(),
+            samples: 1000,
+            temp: TempProfile::Constant { temp_c: 40.0 },
+            motion: Motion::Static,
+        },
+        SessionSpec {
+            file: "c.csv".into(),
+            samples: 1000,
+            temp: TempProfile::Constant { temp_c: 40.0 },
+            motion: Motion::Rotation {
+                axis: 0,
+                rate_dps: 13.6,
+            },
+        },
+    ];
+    let (m, s) = campaign(&d.0.join("2"), 1, Some(no_rot));
+    let e = calibrate(&m, &s, &FitOptions::default()).unwrap_err();
+    assert!(
+        e.0.contains("no session rotates about y") && e.0.contains("record a rotation about y"),
+        "{e}"
+    );
+    // the seed method needs rotations at two temperatures
+    let (m, s) = campaign(
+        &d.0.join("3"),
+        2,
+        Some(vec![
+            SessionSpec {
+                file: "a.csv".into(),
+                samples: 1000,
+                temp: TempProfile::Constant { temp_c: 10.0 },
+                motion: Motion::Static,
+            },
+            SessionSpec {
+                file: "b.csv".into(),
+                samples: 1000,
+                temp: TempProfile::Constant { temp_c: 40.0 },
+                motion: Motion::Static,
+            },
+            SessionSpec {
+                file: "c.csv".into(),
+                samples: 1000,
+                temp: TempProfile::Constant { temp_c: 40.0 },
+                motion: Motion::Rotation {
+                    axis: 0,
+                    rate_dps: 13.6,
+                },
+            },
+            SessionSpec {
+                file: "d.csv".into(),
+                samples: 1000,
+                temp: TempProfile::Constant { temp_c: 40.0 },
+                motion: Motion::Rotation {
+                    axis: 1,
+                    rate_dps: 13.6,
+                },
+            },
+            SessionSpec {
+                file: "e.csv".into(),
+                samples: 1000,
+                temp: TempProfile::Constant { temp_c: 40.0 },
+                motion: Motion::Rotation {
+                    axis: 2,
+                    rate_dps: 13.6,
+                },
+            },
+        ]),
+    );
+    let e = calibrate(
+        &m,
+        &s,
+        &FitOptions {
+            method: Method::Seed,
+            ..FitOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        e.0.contains("two or more temperatures") && e.0.contains("another temperature"),
+        "{e}"
+    );
+    // the joint fit still works, with a constant S and a warning
+    let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
+    assert!(r
+        .warnings
+        .iter()
+        .any(|w| w.contains("one temperature only")));
+    assert_eq!(r.file.axes["x"].sensitivity.len(), 1);
+    let e = calibrate(
+        &m,
+        &s,
+        &FitOptions {
+            order_sens: Some(1),
+            ..FitOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.0.contains("--order-sens 1"), "{e}");
+}
+
+#[test]
+fn manifest_errors_name_the_place() {
+    let p = Path::new("/lab/campaign.toml");
+    let e = Manifest::parse(
+        "sensor = \"a\"\n[[session]]\nfile = \"x.csv\"\ntrue_rate_dps = [0.0, 0.0\n",
+        p,
+    )
+    .unwrap_err();
+    assert!(
+        e.0.contains("campaign.toml") && e.0.contains("line 4"),
+        "{e}"
+    );
+    let e = Manifest::parse("[[session]]\nfile = \"x.csv\"\n", p).unwrap_err();
+    assert!(
+        e.0.contains("session 1 ('x.csv')") && e.0.contains("no true_rate_dps"),
+        "{e}"
+    );
+    let e =
+        Manifest::parse("[[session]]\nfile = \"x.csv\"\ntrue_rate_dps = [1.0]\n", p).unwrap_err();
+    assert!(e.0.contains("three finite numbers"), "{e}");
+    let e = Manifest::parse("sensor = \"a\"\n", p).unwrap_err();
+    assert!(e.0.contains("no [[session]]"), "{e}");
+    let e = Manifest::parse(
+        "[[session]]\nfile = \"x.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\nrate = 3\n",
+        p,
+    )
+    .unwrap_err();
+    assert!(e.0.contains("unknown field"), "{e}");
+    let m = Manifest::parse(
+        "[[session]]\nfile = \"missing.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n",
+        p,
+    )
+    .unwrap();
+    let e = load_sessions(&m).unwrap_err();
+    assert!(
+        e.0.contains("missing.csv") && e.0.contains("not found"),
+        "{e}"
+    );
+}

@@ -1,0 +1,112 @@
+//! The Rust export compiles (it is included here) and evaluates exactly as the host model;
+//! the C header compiles with gcc -std=c99 -Wall -Wextra -Werror and agrees with it.
+use gyrocal_cal::export::{c_header, rust_const};
+use gyrocal_cal::CalFile;
+
+mod generated {
+    include!("fixtures/cal_const.rs");
+}
+
+fn fixture() -> CalFile {
+    CalFile::parse(include_str!("fixtures/cal.json"), "fixtures/cal.json").unwrap()
+}
+
+#[test]
+fn rust_export_is_current_and_exact() {
+    let text = rust_const(&fixture());
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/cal_const.rs");
+    if std::env::var_os("GYROCAL_BLESS").is_some() {
+        std::fs::write(path, &text).unwrap();
+    }
+    assert_eq!(
+        text,
+        std::fs::read_to_string(path).unwrap(),
+        "tests/fixtures/cal_const.rs is stale: rerun with GYROCAL_BLESS=1"
+    );
+    let host = fixture().model().unwrap();
+    assert_eq!(generated::CALIBRATION, host);
+    for t in [-30.0, -16.25, 0.0, 12.5, 40.5, 60.0] {
+        for m in [-13.6, 0.0, 0.3, 250.0] {
+            assert_eq!(
+                generated::CALIBRATION.apply([m, m, m], t),
+                host.apply([m, m, m], t)
+            );
+        }
+    }
+}
+
+#[test]
+fn c_header_compiles_and_agrees() {
+    let dir = std::env::temp_dir().join(format!("gyrocal-c-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("gyro_cal.h"), c_header(&fixture())).unwrap();
+    std::fs::write(
+        dir.join("main.c"),
+        "#include <stdio.h>\n#include \"gyro_cal.h\"\nint main(void) {\n  float m[3], t, c[3];\n  while (scanf(\"%f %f %f %f\", &m[0], &m[1], &m[2], &t) == 4) {\n    gyro_cal_apply(m, t, c);\n    printf(\"%.9g %.9g %.9g\\n\", c[0], c[1], c[2]);\n  }\n  return 0;\n}\n",
+    )
+    .unwrap();
+    let exe = dir.join("cal");
+    let cc = std::process::Command::new("gcc")
+        .args([
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-O2",
+            "-o",
+        ])
+        .arg(&exe)
+        .arg(dir.join("main.c"))
+        .output()
+        .expect("gcc is needed for this test (Debian: build-essential)");
+    assert!(
+        cc.status.success(),
+        "gcc: {}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
+    let host = fixture().model().unwrap();
+    let mut input = String::new();
+    let mut want = Vec::new();
+    for t in [-30.0f32, -16.25, 0.0, 12.5, 40.5, 60.0] {
+        for m in [-13.6f32, 0.0, 0.3, 250.0] {
+            input.push_str(&format!("{m} {} {} {t}\n", -m, 0.5 * m));
+            want.push(
+                host.apply(
+                    [f64::from(m), -f64::from(m), 0.5 * f64::from(m)],
+                    f64::from(t),
+                )
+                .rate_dps,
+            );
+        }
+    }
+    use std::io::Write;
+    let mut child = std::process::Command::new(&exe)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let got: Vec<Vec<f64>> = text
+        .lines()
+        .map(|l| l.split(' ').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(got.len(), want.len());
+    for (g, w) in got.iter().zip(&want) {
+        for k in 0..3 {
+            // float (C) against f64 (host): a few float ULPs of the larger operand
+            assert!(
+                (g[k] - w[k]).abs() <= 2e-6 * (1.0 + w[k].abs()),
+                "{g:?} vs {w:?}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

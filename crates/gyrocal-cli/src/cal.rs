@@ -1,0 +1,286 @@
+//! `gyrocal fit`, `gyrocal apply`, `gyrocal export`: temperature calibration.
+
+use crate::write_text;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use gyrocal_cal::export::{export, Format};
+use gyrocal_cal::{
+    calibrate, load_sessions, seed_tables, CalFile, FitOptions, Manifest, Method, AXES,
+};
+use gyrocal_io::{read, read_raw, RawLine, ReadOptions};
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+const FIT_HELP: &str = "\
+Examples:
+  gyrocal fit campaign.toml --out cal.json                 joint fit (default), orders by cross-validation
+  gyrocal fit campaign.toml --out cal_seed.json --method seed
+  gyrocal fit campaign.toml --out cal.json --order-bias 2 --order-sens 1
+
+The manifest lists each session with its platform truth:
+  sensor = \"IIM-42652 SN 0042\"
+  [[session]]
+  file = \"static_25c.csv\"          # relative to the manifest
+  true_rate_dps = [0.0, 0.0, 0.0]  # x, y, z
+  ref_temp_c = 25.0                # optional external thermometer
+
+Model per axis: calibrated = S(T) * measured - B(T), T = temp_c of each sample.
+cal.json coefficients are ascending powers of temp_c (degC); bias in deg/s.";
+
+/// Fit bias(T) and sensitivity(T) per axis from a campaign of static and rotating sessions.
+#[derive(Args, Debug)]
+#[command(after_help = FIT_HELP)]
+pub struct FitArgs {
+    /// Campaign manifest (TOML).
+    pub campaign: PathBuf,
+    /// Output calibration file.
+    #[arg(long, value_name = "cal.json")]
+    pub out: PathBuf,
+    /// joint (weighted least squares, default) or seed (the seed's Excel procedure).
+    #[arg(long, default_value = "joint")]
+    pub method: Method,
+    /// Order of the bias polynomial B(T) (joint; default by cross-validation).
+    #[arg(long, value_name = "K")]
+    pub order_bias: Option<usize>,
+    /// Order of the sensitivity polynomial S(T) (joint; default by cross-validation).
+    #[arg(long, value_name = "K")]
+    pub order_sens: Option<usize>,
+    /// Largest temperature drift within a session before it is flagged, degC.
+    #[arg(long, value_name = "DEGC", default_value_t = 1.0)]
+    pub max_drift_c: f64,
+    /// Largest difference from ref_temp_c before it is flagged, degC.
+    #[arg(long, value_name = "DEGC", default_value_t = 3.0)]
+    pub max_ref_diff_c: f64,
+}
+
+pub fn run_fit(a: FitArgs) -> Result<()> {
+    let m = Manifest::load(&a.campaign)?;
+    let sessions = load_sessions(&m)?;
+    let mut opts = FitOptions {
+        method: a.method,
+        order_bias: a.order_bias,
+        order_sens: a.order_sens,
+        ..FitOptions::default()
+    };
+    opts.limits.max_drift_c = a.max_drift_c;
+    opts.limits.max_ref_diff_c = a.max_ref_diff_c;
+    let r = calibrate(&m, &sessions, &opts)?;
+    for w in &r.warnings {
+        eprintln!("gyrocal: warning: {w}");
+    }
+    write_text(&a.out, &(serde_json::to_string_pretty(&r.file)? + "\n"))?;
+    print!("{}", summary(&r.file));
+    eprintln!("gyrocal: wrote {}", a.out.display());
+    Ok(())
+}
+
+/// The stdout summary of a fit: the seed's tables, standard errors, sessions, checks.
+pub fn summary(c: &CalFile) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# calibration ({} method), {} sessions, temperatures {:.1} .. {:.1} degC",
+        c.method,
+        c.sessions.len(),
+        c.temp_range_c[0],
+        c.temp_range_c[1]
+    );
+    s.push_str(&seed_tables(c));
+    let _ = writeln!(s, "\nstandard errors (ascending powers of T):");
+    for n in AXES {
+        let a = &c.axes[n];
+        let f = |v: &[Option<f64>]| {
+            v.iter()
+                .map(|x| x.map_or("-".into(), gyrocal_cal::fmt_sig))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = writeln!(
+            s,
+            "  {}: sensitivity [{}]; bias [{}] deg/s",
+            n.to_uppercase(),
+            f(&a.sensitivity_stderr),
+            f(&a.bias_stderr_dps)
+        );
+    }
+    if let Some(cv) = &c.cross_validation_dps {
+        let _ = writeln!(s, "\nleave-one-temperature-out cross-validation:");
+        for n in AXES {
+            if let Some(v) = cv.get(n) {
+                let _ = writeln!(
+                    s,
+                    "  {}: RMS {:.4} deg/s with S order {}, B order {} ({})",
+                    n.to_uppercase(),
+                    v.rms_dps,
+                    v.sensitivity_order,
+                    v.bias_order,
+                    v.chosen_by
+                );
+            }
+        }
+    }
+    if let Some(cmp) = &c.comparison {
+        let _ = writeln!(
+            s,
+            "\njoint vs the seed's method (over {:.1} .. {:.1} degC):",
+            c.temp_range_c[0], c.temp_range_c[1]
+        );
+        for n in AXES {
+            if let Some(v) = cmp.get(n) {
+                let _ = writeln!(s, "  {}: max |dS| {:.5}, max |dB| {:.4} deg/s; RMS error over all sessions: seed {:.4}, joint {:.4} deg/s", n.to_uppercase(), v.max_sensitivity_diff, v.max_bias_diff_dps, v.seed_rms_error_dps, v.joint_rms_error_dps);
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\n{:<28} {:>8} {:>8}  {:>26}  {:>26}",
+        "session", "samples", "T degC", "mean error before x/y/z", "mean error after x/y/z"
+    );
+    for r in &c.sessions {
+        let f = |v: [f64; 3]| format!("{:+.3}/{:+.3}/{:+.3}", v[0], v[1], v[2]);
+        let _ = writeln!(
+            s,
+            "{:<28} {:>8} {:>8.2}  {:>26}  {:>26}",
+            r.file,
+            r.samples,
+            r.mean_temp_c,
+            f(r.before.mean_error_dps),
+            f(r.after.mean_error_dps)
+        );
+        for finding in &r.checks.findings {
+            let _ = writeln!(s, "    ! {finding}");
+        }
+    }
+    s
+}
+
+fn load_cal(p: &Path) -> Result<CalFile> {
+    let text = std::fs::read_to_string(p)
+        .with_context(|| format!("{}: cannot read the calibration file", p.display()))?;
+    Ok(CalFile::parse(&text, &p.display().to_string())?)
+}
+
+/// Apply a calibration to a session CSV, sample by sample, with each sample's temperature.
+#[derive(Args, Debug)]
+#[command(
+    after_help = "Example:\n  gyrocal apply --cal cal.json rot_x_25c.csv --out rot_x_25c_cal.csv\n\nReplaces gx_dps, gy_dps, gz_dps with S(T)*measured - B(T); every other column and comment is\nkept. Temperatures outside the calibrated range are clamped (a warning counts them)."
+)]
+pub struct ApplyArgs {
+    /// Calibration file from `gyrocal fit`.
+    #[arg(long, value_name = "cal.json")]
+    pub cal: PathBuf,
+    /// Session CSV.
+    pub input: PathBuf,
+    /// Output CSV.
+    #[arg(long, value_name = "OUT.csv")]
+    pub out: PathBuf,
+}
+
+pub fn run_apply(a: ApplyArgs) -> Result<()> {
+    let cal = load_cal(&a.cal)?;
+    let model = cal.model()?;
+    let ds = read(&a.input, &ReadOptions::default())?;
+    for w in &ds.warnings {
+        eprintln!("gyrocal: warning: {w}");
+    }
+    let Some(temp) = &ds.temp_c else {
+        bail!(
+            "{}: no temp_c column: the calibration needs each sample's temperature",
+            a.input.display()
+        );
+    };
+    if let Some(k) = temp.iter().position(|t| t.is_nan()) {
+        bail!(
+            "{}: data row {}: temp_c is not a number",
+            a.input.display(),
+            k + 1
+        );
+    }
+    let mut raw = read_raw(&a.input)?;
+    let n = temp.len();
+    while raw.data_rows() > n {
+        raw.drop_last_data_row();
+    }
+    if raw.data_rows() != n {
+        bail!(
+            "{}: cannot line up {} data rows with {n} samples",
+            a.input.display(),
+            raw.data_rows()
+        );
+    }
+    let idx: Vec<usize> = ["gx_dps", "gy_dps", "gz_dps"]
+        .iter()
+        .filter_map(|c| raw.column(c))
+        .collect();
+    let file = std::fs::File::create(&a.out)
+        .with_context(|| format!("{}: cannot create", a.out.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    writeln!(
+        w,
+        "# calibrated by gyrocal {} apply with {} (method {}, temp range {} .. {} degC)",
+        env!("CARGO_PKG_VERSION"),
+        a.cal.display(),
+        cal.method,
+        cal.temp_range_c[0],
+        cal.temp_range_c[1]
+    )?;
+    let mut k = 0;
+    let mut clamped = 0usize;
+    for line in &raw.lines {
+        match line {
+            RawLine::Other(t) => writeln!(w, "{t}")?,
+            RawLine::Header(h) => writeln!(w, "{}", h.join(","))?,
+            RawLine::Data(f) => {
+                let m = [
+                    ds.series[0].values[k],
+                    ds.series[1].values[k],
+                    ds.series[2].values[k],
+                ];
+                let out = model.apply(m, temp[k]);
+                clamped += usize::from(out.clamped);
+                let mut f = f.clone();
+                for (j, &i) in idx.iter().enumerate() {
+                    f[i] = format!("{}", out.rate_dps[j]);
+                }
+                writeln!(w, "{}", f.join(","))?;
+                k += 1;
+            }
+        }
+    }
+    w.flush()
+        .with_context(|| format!("{}: cannot write", a.out.display()))?;
+    if clamped > 0 {
+        eprintln!(
+            "gyrocal: warning: {clamped} of {n} samples had temperatures outside the calibrated range {:.2} .. {:.2} degC and were clamped to it",
+            cal.temp_range_c[0], cal.temp_range_c[1]
+        );
+    }
+    eprintln!(
+        "gyrocal: wrote {} ({n} samples calibrated)",
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// Export a calibration as a C header (STM32CubeIDE), Rust const (gyrocal-model) or JSON.
+#[derive(Args, Debug)]
+#[command(
+    after_help = "Examples:\n  gyrocal export --cal cal.json --format c --out Core/Inc/gyro_cal.h\n  gyrocal export --cal cal.json --format rust --out firmware/nucleo-l476rg/src/cal.rs\n\nThe C header defines static inline void gyro_cal_apply(const float measured_dps[3],\nfloat temp_c, float calibrated_dps[3]) with clamping and Horner evaluation (C99)."
+)]
+pub struct ExportArgs {
+    /// Calibration file from `gyrocal fit`.
+    #[arg(long, value_name = "cal.json")]
+    pub cal: PathBuf,
+    /// c, rust or json.
+    #[arg(long)]
+    pub format: Format,
+    /// Output file ("-" for stdout).
+    #[arg(long, value_name = "PATH")]
+    pub out: PathBuf,
+}
+
+pub fn run_export(a: ExportArgs) -> Result<()> {
+    let cal = load_cal(&a.cal)?;
+    write_text(&a.out, &export(&cal, a.format))
+}

@@ -1,0 +1,247 @@
+//! `gyrocal fit`, `apply` and `export` through the real binary.
+
+mod common;
+use common::*;
+
+fn campaign(d: &TempDir) -> std::path::PathBuf {
+    let dir = d.0.join("camp");
+    let o = gyrocal(&["simulate", "campaign", "--out", p(&dir), "--seed", "11"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    dir
+}
+
+#[test]
+fn fit_apply_export_and_the_c_header_agree_with_apply() {
+    let d = TempDir::new("calflow");
+    let dir = campaign(&d);
+    let cal = d.0.join("cal.json");
+    let o = gyrocal(&["fit", p(&dir.join("campaign.toml")), "--out", p(&cal)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stdout.contains("Sensitivity equation") && o.stdout.contains("Bias equation"),
+        "{}",
+        o.stdout
+    );
+    assert!(o.stdout.contains("X_sens = "), "{}", o.stdout);
+    let seed = d.0.join("cal_seed.json");
+    let o = gyrocal(&[
+        "fit",
+        p(&dir.join("campaign.toml")),
+        "--out",
+        p(&seed),
+        "--method",
+        "seed",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+
+    // apply keeps other columns and comments, replaces the rates
+    let input = dir.join("rot_x_13.6dps_40c.csv");
+    let out = d.0.join("cal.csv");
+    let o = gyrocal(&["apply", "--cal", p(&cal), p(&input), "--out", p(&out)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let src = std::fs::read_to_string(&input).unwrap();
+    let dst = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        src.lines().filter(|l| l.starts_with('#')).count() + 1,
+        dst.lines().filter(|l| l.starts_with('#')).count()
+    );
+    let rows = |s: &str| -> Vec<Vec<String>> {
+        s.lines()
+            .filter(|l| !l.starts_with('#'))
+            .skip(1)
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect()
+    };
+    let (a, b) = (rows(&src), rows(&dst));
+    assert_eq!(a.len(), b.len());
+    let gx: f64 = b.iter().map(|r| r[2].parse::<f64>().unwrap()).sum::<f64>() / b.len() as f64;
+    assert!((gx - 13.6).abs() < 0.02, "calibrated mean {gx}");
+    for (ra, rb) in a.iter().zip(&b) {
+        assert_eq!(ra[0], rb[0]);
+        assert_eq!(ra[1], rb[1]);
+        assert_eq!(ra[5], rb[5]);
+    }
+
+    // the C header, compiled, gives the numbers apply wrote
+    let h = d.0.join("gyro_cal.h");
+    let o = gyrocal(&["export", "--cal", p(&cal), "--format", "c", "--out", p(&h)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let main = d.file("main.c", b"#include <stdio.h>\n#include \"gyro_cal.h\"\nint main(void){float m[3],t,c[3];while(scanf(\"%f %f %f %f\",&m[0],&m[1],&m[2],&t)==4){gyro_cal_apply(m,t,c);printf(\"%.9g %.9g %.9g\\n\",c[0],c[1],c[2]);}return 0;}\n");
+    let exe = d.0.join("calc");
+    let cc = std::process::Command::new("gcc")
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-o"])
+        .arg(&exe)
+        .arg(&main)
+        .output()
+        .unwrap();
+    assert!(
+        cc.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
+    let stdin: String = a
+        .iter()
+        .map(|r| format!("{} {} {} {}\n", r[2], r[3], r[4], r[5]))
+        .collect();
+    use std::io::Write;
+    let mut child = std::process::Command::new(&exe)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(stdin.as_bytes())
+        .unwrap();
+    let c_out = String::from_utf8(child.wait_with_output().unwrap().stdout).unwrap();
+    for (line, rb) in c_out.lines().zip(&b) {
+        for (k, v) in line.split(' ').enumerate() {
+            let c: f64 = v.parse().unwrap();
+            let host: f64 = rb[2 + k].parse().unwrap();
+            assert!(
+                (c - host).abs() <= 2e-6 * (1.0 + host.abs()),
+                "C {c} vs apply {host}"
+            );
+        }
+    }
+    for fmt in ["rust", "json"] {
+        let o = gyrocal(&["export", "--cal", p(&cal), "--format", fmt, "--out", "-"]);
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        assert!(o.stdout.contains(if fmt == "rust" {
+            "pub const CALIBRATION"
+        } else {
+            "gyrocal-calibration/1"
+        }));
+    }
+}
+
+#[test]
+fn clamped_temperatures_are_counted() {
+    let d = TempDir::new("clamp");
+    let dir = campaign(&d);
+    let cal = d.0.join("cal.json");
+    assert_eq!(
+        gyrocal(&["fit", p(&dir.join("campaign.toml")), "--out", p(&cal)]).code,
+        0
+    );
+    let hot = d.0.join("hot.csv");
+    assert_eq!(
+        gyrocal(&[
+            "simulate",
+            "session",
+            "--out",
+            p(&hot),
+            "--samples",
+            "300",
+            "--temp-c",
+            "60"
+        ])
+        .code,
+        0
+    );
+    let o = gyrocal(&[
+        "apply",
+        "--cal",
+        p(&cal),
+        p(&hot),
+        "--out",
+        p(&d.0.join("o.csv")),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stderr.contains("300 of 300 samples") && o.stderr.contains("clamped"),
+        "{}",
+        o.stderr
+    );
+}
+
+#[test]
+fn bad_calibration_input() {
+    let d = TempDir::new("calbad");
+    let dir = campaign(&d);
+    let out = d.0.join("cal.json");
+    let bad = d.file(
+        "bad.toml",
+        b"sensor = \"x\"\n[[session]]\nfile = \"a.csv\"\ntrue_rate_dps = [0.0, 0.0,\n",
+    );
+    let o = gyrocal(&["fit", p(&bad), "--out", p(&out)]);
+    assert_bad(&o, &["bad.toml", "line 4"]);
+    let missing = d.file(
+        "m.toml",
+        b"[[session]]\nfile = \"nope.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n",
+    );
+    assert_bad(
+        &gyrocal(&["fit", p(&missing), "--out", p(&out)]),
+        &["nope.csv", "not found"],
+    );
+    let no_truth = d.file("t.toml", b"[[session]]\nfile = \"camp/static_25c.csv\"\n");
+    assert_bad(
+        &gyrocal(&["fit", p(&no_truth), "--out", p(&out)]),
+        &["static_25c.csv", "true_rate_dps"],
+    );
+    let one = d.file("one.toml", b"[[session]]\nfile = \"camp/static_25c.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n[[session]]\nfile = \"camp/rot_x_13.6dps_25c.csv\"\ntrue_rate_dps = [13.6, 0.0, 0.0]\n");
+    assert_bad(
+        &gyrocal(&["fit", p(&one), "--out", p(&out)]),
+        &["one temperature"],
+    );
+    let o = gyrocal(&[
+        "fit",
+        p(&dir.join("campaign.toml")),
+        "--out",
+        p(&out),
+        "--method",
+        "excel",
+    ]);
+    assert_eq!(o.code, 2);
+    let corrupt = d.file(
+        "c.json",
+        b"{\"format\": \"gyrocal-calibration/1\", \"axes\": ",
+    );
+    let input = dir.join("static_10c.csv");
+    assert_bad(
+        &gyrocal(&[
+            "apply",
+            "--cal",
+            p(&corrupt),
+            p(&input),
+            "--out",
+            p(&d.0.join("o.csv")),
+        ]),
+        &["c.json", "not a gyrocal calibration file"],
+    );
+    assert_bad(
+        &gyrocal(&[
+            "export",
+            "--cal",
+            p(&corrupt),
+            "--format",
+            "c",
+            "--out",
+            "-",
+        ]),
+        &["c.json"],
+    );
+    assert_eq!(
+        gyrocal(&["fit", p(&dir.join("campaign.toml")), "--out", p(&out)]).code,
+        0
+    );
+    let no_temp = d.file(
+        "nt.csv",
+        b"time_s,gx_dps,gy_dps,gz_dps\n0,1,2,3\n0.1,1,2,3\n",
+    );
+    assert_bad(
+        &gyrocal(&[
+            "apply",
+            "--cal",
+            p(&out),
+            p(&no_temp),
+            "--out",
+            p(&d.0.join("o.csv")),
+        ]),
+        &["nt.csv", "temp_c"],
+    );
+    let o = gyrocal(&["export", "--cal", p(&out), "--format", "pdf", "--out", "-"]);
+    assert_eq!(o.code, 2);
+}
