@@ -350,27 +350,7 @@ pub fn calibrate(
         temp_range_c: range,
         axes: [axes[0].model(), axes[1].model(), axes[2].model()],
     };
-    let mut reports = Vec::new();
-    for s in sessions {
-        let before = error_stats([0, 1, 2].map(|a| {
-            s.rate_dps[a]
-                .iter()
-                .map(|v| v - s.entry.true_rate_dps[a])
-                .collect()
-        }));
-        let after = error_stats([0, 1, 2].map(|a| errors(s, a, &model.axes[a], range)));
-        reports.push(SessionReport {
-            file: s.entry.file.clone(),
-            samples: s.len(),
-            rate_hz: s.rate_hz,
-            mean_temp_c: s.mean_temp_c(),
-            true_rate_dps: s.entry.true_rate_dps,
-            ref_temp_c: s.entry.ref_temp_c,
-            before,
-            after,
-            checks: check(s, &o.limits),
-        });
-    }
+    let reports = session_reports(sessions, &model, &o.limits);
     let comparison = match (&seed_axes, o.method) {
         (Some(seed), Method::Joint) => Some(compare(sessions, seed, &axes, range)),
         _ => None,
@@ -407,6 +387,34 @@ pub fn calibrate(
         seed_axes,
         warnings,
     })
+}
+
+/// Before/after errors and checks of every session under `model` (sample temperatures
+/// clamped to its range).
+pub fn session_reports(
+    sessions: &[Session],
+    model: &Calibration,
+    limits: &CheckLimits,
+) -> Vec<SessionReport> {
+    sessions
+        .iter()
+        .map(|s| SessionReport {
+            file: s.entry.file.clone(),
+            samples: s.len(),
+            rate_hz: s.rate_hz,
+            mean_temp_c: s.mean_temp_c(),
+            true_rate_dps: s.entry.true_rate_dps,
+            ref_temp_c: s.entry.ref_temp_c,
+            before: error_stats([0, 1, 2].map(|a| {
+                s.rate_dps[a]
+                    .iter()
+                    .map(|v| v - s.entry.true_rate_dps[a])
+                    .collect()
+            })),
+            after: error_stats([0, 1, 2].map(|a| errors(s, a, &model.axes[a], model.temp_range_c))),
+            checks: check(s, limits),
+        })
+        .collect()
 }
 
 fn joint_axis_with_orders(

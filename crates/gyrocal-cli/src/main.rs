@@ -7,6 +7,7 @@ mod allan;
 mod average;
 mod cal;
 mod noise;
+mod report;
 mod simulate;
 mod units;
 
@@ -29,6 +30,8 @@ enum Command {
     Fit(cal::FitArgs),
     Apply(cal::ApplyArgs),
     Export(cal::ExportArgs),
+    Report(report::ReportArgs),
+    Demo(report::DemoArgs),
     Simulate(simulate::SimulateArgs),
 }
 
@@ -41,6 +44,8 @@ fn main() -> ExitCode {
         Command::Fit(a) => cal::run_fit(a),
         Command::Apply(a) => cal::run_apply(a),
         Command::Export(a) => cal::run_export(a),
+        Command::Report(a) => report::run_report(a),
+        Command::Demo(a) => report::run_demo(a),
         Command::Simulate(a) => simulate::run(a),
     };
     match result {

@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use gyrocal_io::{read, ReadOptions};
 use gyrocal_noise::{characterize, NoiseFit, Term, TERMS};
-use gyrocal_plot::{Axis, Figure, Series as PlotSeries};
+use gyrocal_plot::Figure;
 use gyrocal_stats::Row;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -182,8 +182,8 @@ pub fn run(a: NoiseArgs) -> Result<()> {
         write_text(p, &kalibr_yaml(&out, &a.file))?;
     }
     if let Some(p) = &a.plot {
-        let fig = figure(
-            &fits[0].0,
+        let fig = gyrocal_report::allan_figure(
+            "Allan deviation and IEEE-952 noise terms",
             &fits
                 .iter()
                 .map(|(c, _, r, f)| (c.as_str(), r.as_slice(), f))
@@ -347,52 +347,4 @@ fn kalibr_yaml(out: &NoiseOut, file: &Path) -> String {
     let _ = writeln!(y, "# accelerometer_noise_density: <fill in>");
     let _ = writeln!(y, "# accelerometer_random_walk: <fill in>");
     y
-}
-
-/// Allan deviation with intervals, fitted curve and each identified term's line.
-pub fn figure(title_col: &str, fits: &[(&str, &[Row], &NoiseFit)]) -> Figure {
-    let mut fig = Figure::new(
-        &format!(
-            "Allan deviation and IEEE-952 noise terms ({title_col}{})",
-            if fits.len() > 1 { ", …" } else { "" }
-        ),
-        Axis::log("averaging time tau (s)"),
-        Axis::log("overlapping Allan deviation (deg/s)"),
-    );
-    for (col, rows, f) in fits {
-        let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.tau_s, r.dev)).collect();
-        let bars = rows
-            .iter()
-            .map(|r| (r.ci_low.unwrap_or(r.dev), r.ci_high.unwrap_or(r.dev)))
-            .collect();
-        fig.series.push(PlotSeries::measured(
-            &format!("{col} measured"),
-            pts,
-            Some(bars),
-        ));
-        let (lo, hi) = (
-            rows.first().map_or(1.0, |r| r.tau_s),
-            rows.last().map_or(10.0, |r| r.tau_s),
-        );
-        let grid: Vec<f64> = (0..=80)
-            .map(|k| (lo.ln() + (hi / lo).ln() * k as f64 / 80.0).exp())
-            .collect();
-        fig.series.push(PlotSeries::line(
-            &format!("{col} fit"),
-            grid.iter().map(|&t| (t, f.avar(t).sqrt())).collect(),
-        ));
-        if fits.len() == 1 {
-            for &t in &TERMS {
-                if f.get(t).value.is_some() {
-                    fig.series.push(PlotSeries::dashed(
-                        t.name(),
-                        grid.iter()
-                            .map(|&x| (x, f.term_avar(t, x).sqrt()))
-                            .collect(),
-                    ));
-                }
-            }
-        }
-    }
-    fig
 }

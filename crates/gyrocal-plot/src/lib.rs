@@ -270,7 +270,8 @@ impl Figure {
     /// Renders the figure as a standalone SVG document of `width` × `height` px.
     pub fn to_svg(&self, width: f64, height: f64) -> String {
         let (ml, mr, mt, mb) = (78.0, 18.0, 34.0, 54.0);
-        let legend_rows = self.series.len();
+        // series with an empty name (a band's second edge) get no legend row
+        let legend_rows = self.series.iter().filter(|s| !s.name.is_empty()).count();
         let xr = self.x.range.or_else(|| {
             data_range(
                 self.series
@@ -456,12 +457,18 @@ impl Figure {
                 r##"<rect x="{lx}" y="{ly}" width="{lw}" height="{}" fill="white" fill-opacity="0.85" stroke="#999"/>"##,
                 16.0 * legend_rows as f64 + 6.0
             );
-            for (k, s) in self.series.iter().enumerate() {
+            for (row, (k, s)) in self
+                .series
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| !s.name.is_empty())
+                .enumerate()
+            {
                 let color = s
                     .color
                     .clone()
                     .unwrap_or_else(|| PALETTE[k % PALETTE.len()].to_string());
-                let y = ly + 14.0 + 16.0 * k as f64;
+                let y = ly + 14.0 + 16.0 * row as f64;
                 let dash = if s.style == Style::Dashed {
                     r#" stroke-dasharray="6 4""#
                 } else {

@@ -1,0 +1,407 @@
+//! `gyrocal report` and `gyrocal demo`.
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use gyrocal_cal::export::{export, Format};
+use gyrocal_cal::{
+    calibrate, load_sessions, session_reports, CalFile, CalResult, FitOptions, Manifest, Method,
+    Session,
+};
+use gyrocal_io::{read, ReadOptions};
+use gyrocal_noise::{characterize, Term};
+use gyrocal_report::{write_report, AxisNoise, ReportInput, ReportOutput, Requirements};
+use gyrocal_sim::{
+    seed_campaign, simulate_session, write_campaign, Motion, Rng, SensorConfig, SessionSpec,
+    TempProfile, Thermal,
+};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+const REPORT_HELP: &str = "\
+Examples:
+  gyrocal report campaign.toml --static static_4h.csv --out report/
+  gyrocal report campaign.toml --cal cal.json --out report/ --requirements req.toml
+
+Writes DIR/report.html (one self-contained file: inline SVG and CSS, prints to PDF),
+DIR/figures/*.svg (and *.png when a headless Chromium is installed) and DIR/tables/*.csv.
+Sections follow the lab procedure: set-up, Allan characterization, temperature
+characterization, calibration tables (chosen method and the seed's side by side),
+verification, anomalies, conclusions.
+Requirements (TOML, all optional): max_static_bias_dps = 0.05, max_rate_error_pct = 0.5,
+max_arw_deg_per_sqrt_h = 0.5, max_bias_instability_deg_per_h = 10.0,
+temp_range_c = [-15.0, 40.0].";
+
+/// Write the test report (HTML with figures and tables) for a calibration campaign.
+#[derive(Args, Debug)]
+#[command(after_help = REPORT_HELP)]
+pub struct ReportArgs {
+    /// Campaign manifest (TOML).
+    pub campaign: PathBuf,
+    /// Calibration to report (default: fit the campaign with the joint method).
+    #[arg(long, value_name = "cal.json")]
+    pub cal: Option<PathBuf>,
+    /// A long static log for the Allan characterization and noise terms.
+    #[arg(long = "static", value_name = "LONG_LOG")]
+    pub static_log: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Pass/fail thresholds (TOML).
+    #[arg(long, value_name = "TOML")]
+    pub requirements: Option<PathBuf>,
+    /// Do not render PNG copies of the figures.
+    #[arg(long)]
+    pub no_png: bool,
+}
+
+/// Noise terms of each axis of a long static log.
+pub fn load_noise(path: &Path) -> Result<Vec<AxisNoise>> {
+    let ds = read(path, &ReadOptions::default())?;
+    for w in &ds.warnings {
+        eprintln!("gyrocal: warning: {w}");
+    }
+    ds.series
+        .iter()
+        .map(|s| {
+            let (rows, fit) = characterize(&s.values, ds.rate_hz, gyrocal_stats::DEFAULT_CI_LEVEL)
+                .map_err(|e| anyhow::anyhow!("{}: column '{}': {e}", path.display(), s.column))?;
+            Ok(AxisNoise {
+                column: s.column.clone(),
+                samples: s.values.len(),
+                rate_hz: ds.rate_hz,
+                rows,
+                fit,
+            })
+        })
+        .collect()
+}
+
+struct Fitted {
+    manifest: Manifest,
+    sessions: Vec<Session>,
+    joint: CalResult,
+    seed: Option<CalResult>,
+}
+
+fn fit_both(campaign: &Path) -> Result<Fitted> {
+    let manifest = Manifest::load(campaign)?;
+    let sessions = load_sessions(&manifest)?;
+    let joint = calibrate(&manifest, &sessions, &FitOptions::default())?;
+    for w in &joint.warnings {
+        eprintln!("gyrocal: warning: {w}");
+    }
+    let seed = calibrate(
+        &manifest,
+        &sessions,
+        &FitOptions {
+            method: Method::Seed,
+            ..FitOptions::default()
+        },
+    )
+    .ok();
+    Ok(Fitted {
+        manifest,
+        sessions,
+        joint,
+        seed,
+    })
+}
+
+/// Where and how to write a report.
+struct Target<'a> {
+    dir: &'a Path,
+    png: bool,
+    generator: String,
+}
+
+fn report(
+    f: &Fitted,
+    cal: &CalFile,
+    noise: &[AxisNoise],
+    noise_source: Option<String>,
+    req: &Requirements,
+    target: Target,
+) -> Result<ReportOutput> {
+    let (out, png, generator) = (target.dir, target.png, target.generator);
+    let input = ReportInput {
+        manifest: &f.manifest,
+        sessions: &f.sessions,
+        cal,
+        joint: &f.joint,
+        seed: f.seed.as_ref(),
+        noise,
+        noise_source,
+        requirements: req,
+        generator,
+    };
+    let o = write_report(&input, out, png)
+        .with_context(|| format!("{}: cannot write the report", out.display()))?;
+    for n in &o.notes {
+        eprintln!("gyrocal: note: {n}");
+    }
+    Ok(o)
+}
+
+pub fn run_report(a: ReportArgs) -> Result<()> {
+    let req = match &a.requirements {
+        Some(p) => {
+            let t = std::fs::read_to_string(p)
+                .with_context(|| format!("{}: cannot read", p.display()))?;
+            Requirements::from_toml(&t).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+        }
+        None => Requirements::default(),
+    };
+    let f = fit_both(&a.campaign)?;
+    let cal = match &a.cal {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("{}: cannot read the calibration file", p.display()))?;
+            let mut c = CalFile::parse(&text, &p.display().to_string())?;
+            let model = c.model()?;
+            c.sessions = session_reports(&f.sessions, &model, &gyrocal_cal::CheckLimits::default());
+            if c.seed_slopes.is_empty() {
+                c.seed_slopes = f.joint.file.seed_slopes.clone();
+            }
+            c
+        }
+        None => f.joint.file.clone(),
+    };
+    let noise = match &a.static_log {
+        Some(p) => load_noise(p)?,
+        None => Vec::new(),
+    };
+    let o = report(
+        &f,
+        &cal,
+        &noise,
+        a.static_log.as_ref().map(|p| p.display().to_string()),
+        &req,
+        Target {
+            dir: &a.out,
+            png: !a.no_png,
+            generator: format!("gyrocal {} report", env!("CARGO_PKG_VERSION")),
+        },
+    )?;
+    print_outcome(&o);
+    Ok(())
+}
+
+fn print_outcome(o: &ReportOutput) {
+    let pass = o.verdicts.iter().filter(|v| v.pass).count();
+    println!("report: {}", o.html.display());
+    println!(
+        "figures: {} files, tables: {} CSV files",
+        o.figures.len(),
+        o.tables.len()
+    );
+    println!(
+        "requirements: {pass} of {} pass{}",
+        o.verdicts.len(),
+        if o.anomalies.is_empty() {
+            ", no anomalies".to_string()
+        } else {
+            format!(", {} anomalies", o.anomalies.len())
+        }
+    );
+    for v in o.verdicts.iter().filter(|v| !v.pass) {
+        println!("  FAIL {}: {}", v.requirement, v.measured);
+    }
+}
+
+/// The main job with nothing but the binary: simulate the seed's campaign and a long static
+/// log, characterize, fit, verify and write the report.
+#[derive(Args, Debug)]
+#[command(
+    after_help = "Example:\n  gyrocal demo --out gyrocal-demo\n\nSimulates an IIM-42652 with the seed's equations as truth: the seed's test plan (static at\n-16, 10, 25, 40 degC; 13.6 deg/s about each axis at 25 and 40 degC) and a 4 h static log at\n100 Hz; then noise terms, joint and seed fits, exports (C header, Rust const) and the report.\nPrints recovered against true values."
+)]
+pub struct DemoArgs {
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "gyrocal-demo")]
+    pub out: PathBuf,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Hours of the long static log (at 100 Hz).
+    #[arg(long, value_name = "H", default_value_t = 4.0)]
+    pub static_hours: f64,
+    /// Do not render PNG copies of the figures.
+    #[arg(long)]
+    pub no_png: bool,
+}
+
+fn step(t0: &Instant, what: &str) {
+    eprintln!("gyrocal demo [{:5.1} s] {what}", t0.elapsed().as_secs_f64());
+}
+
+pub fn run_demo(a: DemoArgs) -> Result<()> {
+    if !(a.static_hours.is_finite() && a.static_hours > 0.0 && a.static_hours <= 48.0) {
+        bail!("--static-hours must be in (0, 48], got {}", a.static_hours);
+    }
+    let t0 = Instant::now();
+    let out = &a.out;
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let cfg = SensorConfig::default();
+    let version = env!("CARGO_PKG_VERSION");
+    step(
+        &t0,
+        "simulating the seed's campaign (10 sessions, 1200 samples at 10 Hz each)",
+    );
+    let camp = out.join("campaign");
+    let specs = seed_campaign(1200, &mut Rng::new(a.seed ^ 0xC0FFEE));
+    write_campaign(&camp, &cfg, &specs, a.seed, version)
+        .with_context(|| format!("{}: cannot write", camp.display()))?;
+    let samples = (a.static_hours * 3600.0 * 100.0).round() as usize;
+    step(
+        &t0,
+        &format!(
+            "simulating a {} h static log at 100 Hz ({samples} samples)",
+            a.static_hours
+        ),
+    );
+    let long_cfg = SensorConfig {
+        rate_hz: 100.0,
+        ..cfg.clone()
+    };
+    let long_spec = SessionSpec {
+        file: "static_long.csv".into(),
+        samples,
+        temp: TempProfile::Constant { temp_c: 25.0 },
+        motion: Motion::Static,
+    };
+    let log = simulate_session(
+        &long_cfg,
+        &long_spec,
+        &mut Rng::new(a.seed.wrapping_add(77)),
+    );
+    let long_path = out.join("static_long.csv");
+    log.save(
+        &long_path,
+        &[format!(
+            "gyrocal {version} demo: long static log, 25 degC, seed {}",
+            a.seed
+        )],
+    )
+    .with_context(|| format!("{}: cannot write", long_path.display()))?;
+    step(&t0, "Allan characterization and noise terms");
+    let noise = load_noise(&long_path)?;
+    step(&t0, "fitting the calibration (joint and the seed's method)");
+    let f = fit_both(&camp.join("campaign.toml"))?;
+    std::fs::write(
+        out.join("cal.json"),
+        serde_json::to_string_pretty(&f.joint.file)? + "\n",
+    )?;
+    if let Some(s) = &f.seed {
+        std::fs::write(
+            out.join("cal_seed.json"),
+            serde_json::to_string_pretty(&s.file)? + "\n",
+        )?;
+    }
+    std::fs::write(out.join("gyro_cal.h"), export(&f.joint.file, Format::C))?;
+    std::fs::write(out.join("gyro_cal.rs"), export(&f.joint.file, Format::Rust))?;
+    step(&t0, "writing the report");
+    let o = report(
+        &f,
+        &f.joint.file,
+        &noise,
+        Some(long_path.display().to_string()),
+        &Requirements::default(),
+        Target {
+            dir: &out.join("report"),
+            png: !a.no_png,
+            generator: format!(
+                "gyrocal {version} demo (simulated IIM-42652, seed {})",
+                a.seed
+            ),
+        },
+    )?;
+    step(&t0, "done");
+    print!("{}", gyrocal_cal::seed_tables(&f.joint.file));
+    println!();
+    println!("{}", recovered_vs_true(&f, &noise, &cfg));
+    print_outcome(&o);
+    println!("files: {}/ (campaign/, static_long.csv, cal.json, cal_seed.json, gyro_cal.h, gyro_cal.rs, report/)", out.display());
+    Ok(())
+}
+
+fn recovered_vs_true(f: &Fitted, noise: &[AxisNoise], cfg: &SensorConfig) -> String {
+    use std::fmt::Write;
+    let truth = Thermal::default()
+        .to_model()
+        .unwrap_or([gyrocal_model::AxisCal::IDENTITY; 3]);
+    let mut s = String::from("recovered vs true (simulated truth = the seed's equations):\n");
+    let _ = writeln!(
+        s,
+        "{:<5} {:<12} {:>12} {:>22} {:>12}",
+        "axis", "coefficient", "true", "joint ± stderr", "seed"
+    );
+    for (axis, name) in gyrocal_cal::AXES.iter().enumerate() {
+        let j = &f.joint.axes[axis];
+        let sd = f.seed.as_ref().map(|s| &s.axes[axis]);
+        let rows = [
+            (
+                "S0",
+                truth[axis].sensitivity.coeffs().first(),
+                j.sensitivity.first(),
+                j.sensitivity_stderr.first(),
+                sd.and_then(|a| a.sensitivity.first()),
+            ),
+            (
+                "S1 (/degC)",
+                truth[axis].sensitivity.coeffs().get(1),
+                j.sensitivity.get(1),
+                j.sensitivity_stderr.get(1),
+                sd.and_then(|a| a.sensitivity.get(1)),
+            ),
+            (
+                "B0 (deg/s)",
+                truth[axis].bias_dps.coeffs().first(),
+                j.bias_dps.first(),
+                j.bias_stderr_dps.first(),
+                sd.and_then(|a| a.bias_dps.first()),
+            ),
+            (
+                "B1",
+                truth[axis].bias_dps.coeffs().get(1),
+                j.bias_dps.get(1),
+                j.bias_stderr_dps.get(1),
+                sd.and_then(|a| a.bias_dps.get(1)),
+            ),
+        ];
+        for (label, t, v, e, sv) in rows {
+            let g = |x: Option<&f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
+            let je = match (v, e) {
+                (Some(v), Some(e)) => format!("{v:.6} ± {e:.6}"),
+                _ => "-".into(),
+            };
+            let _ = writeln!(
+                s,
+                "{:<5} {:<12} {:>12} {:>22} {:>12}",
+                name.to_uppercase(),
+                label,
+                g(t),
+                je,
+                g(sv)
+            );
+        }
+    }
+    let n = &cfg.noise;
+    let _ = writeln!(s, "\nnoise terms (true: N {} deg/sqrt(h), B {} deg/h, K {} deg/h/sqrt(h); Allan minimum of N and K sqrt(3)N/K = {:.1} s):", n.arw_deg_per_sqrt_h, n.bias_instability_deg_per_h, n.rrw_deg_per_h_per_sqrt_h, n.arw_rrw_minimum_tau_s().unwrap_or(f64::NAN));
+    for a in noise {
+        let v = |t: Term| {
+            a.fit
+                .get(t)
+                .value
+                .map_or("n/a".to_string(), |v| format!("{v:.4}"))
+        };
+        let _ = writeln!(
+            s,
+            "  {}: N {}  B {}  K {}  window {:.1} s",
+            a.column,
+            v(Term::AngleRandomWalk),
+            v(Term::BiasInstability),
+            v(Term::RateRandomWalk),
+            a.fit.window.tau_s
+        );
+    }
+    s
+}

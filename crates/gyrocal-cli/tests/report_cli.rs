@@ -1,0 +1,261 @@
+//! `gyrocal demo` and `gyrocal report` through the real binary: every section and figure is
+//! in the HTML, the tables are written, and headless Chromium renders a non-blank page.
+
+mod common;
+use common::*;
+
+const SECTIONS: [&str; 7] = [
+    "1. Test description and set-up",
+    "2. Allan variance characterization",
+    "3. Temperature characterization",
+    "4. Calibration tables",
+    "5. Verification",
+    "6. Anomalies",
+    "7. Conclusions",
+];
+
+fn check_report(dir: &std::path::Path, with_noise: bool) -> String {
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    for s in SECTIONS {
+        assert!(
+            html.contains(&format!("<h2>{s}</h2>")),
+            "section {s} missing"
+        );
+    }
+    let mut figs = vec![
+        "real_vs_measured_x",
+        "real_vs_measured_y",
+        "real_vs_measured_z",
+        "sensitivity_vs_temperature",
+        "bias_vs_temperature_x",
+        "bias_vs_temperature_y",
+        "bias_vs_temperature_z",
+        "verify_rot_x_13_6dps_25c",
+        "verify_rot_z_13_6dps_40c",
+    ];
+    if with_noise {
+        figs.extend(["allan_gx_dps", "allan_gy_dps", "allan_gz_dps"]);
+    }
+    for f in figs {
+        assert!(
+            html.contains(&format!("data-figure=\"{f}\"")),
+            "figure {f} missing from the HTML"
+        );
+        let svg = std::fs::read_to_string(dir.join("figures").join(format!("{f}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("</svg>") && svg.contains("polyline"),
+            "figure {f} is empty"
+        );
+    }
+    for t in [
+        "sessions",
+        "sensitivity",
+        "bias",
+        "verification",
+        "conclusions",
+    ] {
+        assert!(
+            html.contains(&format!("data-table=\"{t}\"")),
+            "table {t} missing"
+        );
+        let csv = std::fs::read_to_string(dir.join("tables").join(format!("{t}.csv"))).unwrap();
+        assert!(csv.lines().count() >= 2, "table {t} has no rows");
+    }
+    // self-contained: no external resources
+    assert!(
+        !html.contains("<link")
+            && !html.contains("src=")
+            && !html.contains("<script")
+            && !html.contains("url("),
+        "the report must not load anything"
+    );
+    assert!(html.contains("X_sens = ") && html.contains("Bias = "));
+    html
+}
+
+#[test]
+fn demo_writes_the_whole_chain() {
+    let d = TempDir::new("demo");
+    let out = d.0.join("demo");
+    let o = gyrocal(&[
+        "demo",
+        "--out",
+        p(&out),
+        "--static-hours",
+        "0.5",
+        "--no-png",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stdout.contains("recovered vs true") && o.stdout.contains("report:"),
+        "{}",
+        o.stdout
+    );
+    for f in [
+        "campaign/campaign.toml",
+        "campaign/truth.json",
+        "static_long.csv",
+        "cal.json",
+        "cal_seed.json",
+        "gyro_cal.h",
+        "gyro_cal.rs",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let html = check_report(&out.join("report"), true);
+    assert!(html.contains("recommended averaging window"));
+    assert!(html.contains("the seed chose 10 s") || html.contains("The seed chose 10 s"));
+}
+
+#[test]
+fn report_with_a_given_cal_and_anomalies() {
+    let d = TempDir::new("report");
+    let camp = d.0.join("camp");
+    assert_eq!(
+        gyrocal(&["simulate", "campaign", "--out", p(&camp), "--seed", "3"]).code,
+        0
+    );
+    // a session whose temperature sensor reads 3.5 °C below the reference thermometer
+    let bad = camp.join("static_10c.csv");
+    assert_eq!(
+        gyrocal(&[
+            "simulate",
+            "session",
+            "--out",
+            p(&bad),
+            "--samples",
+            "1200",
+            "--temp-c",
+            "10.3",
+            "--temp-offset-c=-3.5",
+            "--seed",
+            "9"
+        ])
+        .code,
+        0
+    );
+    let cal = d.0.join("cal.json");
+    assert_eq!(
+        gyrocal(&[
+            "fit",
+            p(&camp.join("campaign.toml")),
+            "--out",
+            p(&cal),
+            "--method",
+            "seed"
+        ])
+        .code,
+        0
+    );
+    let req = d.file("req.toml", b"max_static_bias_dps = 0.001\n");
+    let out = d.0.join("rep");
+    let o = gyrocal(&[
+        "report",
+        p(&camp.join("campaign.toml")),
+        "--cal",
+        p(&cal),
+        "--out",
+        p(&out),
+        "--requirements",
+        p(&req),
+        "--no-png",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stdout.contains("FAIL static bias"), "{}", o.stdout);
+    let html = check_report(&out, false);
+    assert!(
+        html.contains("differs from the reference thermometer"),
+        "anomaly missing"
+    );
+    assert!(html.contains("No long static log was given"));
+    assert!(html.contains("method <b>seed</b>"));
+    // bad requirements file and missing campaign
+    let badreq = d.file("bad.toml", b"max_static_bias = 1\n");
+    let o = gyrocal(&[
+        "report",
+        p(&camp.join("campaign.toml")),
+        "--out",
+        p(&out),
+        "--requirements",
+        p(&badreq),
+        "--no-png",
+    ]);
+    assert_bad(&o, &["bad.toml", "unknown field"]);
+    assert_bad(
+        &gyrocal(&["report", p(&d.0.join("none.toml")), "--out", p(&out)]),
+        &["none.toml"],
+    );
+}
+
+/// Headless Chromium renders the report to a PNG that is not blank. `.ci/run` installs
+/// Debian's chromium and sets GYROCAL_REQUIRE_CHROMIUM=1; elsewhere the test is skipped
+/// with a message when no Chromium is installed.
+#[test]
+fn chromium_renders_a_non_blank_report() {
+    let chromium = ["chromium", "chromium-browser", "google-chrome"]
+        .iter()
+        .find_map(|n| {
+            std::env::var_os("PATH").and_then(|p| {
+                std::env::split_paths(&p)
+                    .map(|d| d.join(n))
+                    .find(|c| c.is_file())
+            })
+        });
+    let Some(chromium) = chromium else {
+        assert!(
+            std::env::var_os("GYROCAL_REQUIRE_CHROMIUM").is_none(),
+            "GYROCAL_REQUIRE_CHROMIUM is set but no chromium is installed"
+        );
+        eprintln!("skipped: no headless Chromium installed");
+        return;
+    };
+    let d = TempDir::new("chromium");
+    let out = d.0.join("demo");
+    let o = gyrocal(&["demo", "--out", p(&out), "--static-hours", "0.25"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    // PNG figures were made beside the SVGs
+    assert!(out
+        .join("report/figures/sensitivity_vs_temperature.png")
+        .is_file());
+    let shot = |url: &str, png: &std::path::Path| {
+        let s = std::process::Command::new(&chromium)
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--hide-scrollbars",
+                "--window-size=1000,3000",
+            ])
+            .arg(format!("--screenshot={}", png.display()))
+            .arg(url)
+            .output()
+            .unwrap();
+        assert!(
+            s.status.success() && png.is_file(),
+            "chromium failed: {}",
+            String::from_utf8_lossy(&s.stderr)
+        );
+        std::fs::metadata(png).unwrap().len()
+    };
+    let blank_html = d.file("blank.html", b"<!DOCTYPE html><html><body></body></html>");
+    let blank = shot(
+        &format!("file://{}", blank_html.display()),
+        &d.0.join("blank.png"),
+    );
+    let report = shot(
+        &format!(
+            "file://{}",
+            std::fs::canonicalize(out.join("report/report.html"))
+                .unwrap()
+                .display()
+        ),
+        &d.0.join("report.png"),
+    );
+    let bytes = std::fs::read(d.0.join("report.png")).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    // a blank page compresses to almost nothing; text, tables and plots do not
+    assert!(
+        report > 20 * blank && report > 100_000,
+        "report screenshot {report} bytes vs blank {blank}: looks blank"
+    );
+}

@@ -1,0 +1,890 @@
+//! Builds the HTML, figures and tables.
+
+use crate::{ReportInput, Verdict};
+use gyrocal_cal::{equation, fmt_sig, mean, CalFile, Session, AXES};
+use gyrocal_filter::MovingAverage;
+use gyrocal_model::Calibration;
+use gyrocal_noise::{NoiseFit, Term, TERMS};
+use gyrocal_plot::{Axis, Figure, Series, PALETTE};
+use gyrocal_stats::Row;
+use std::fmt::Write;
+
+pub struct Built {
+    pub html: String,
+    pub figures: Vec<(String, String)>,
+    pub tables: Vec<(String, String)>,
+    pub verdicts: Vec<Verdict>,
+    pub anomalies: Vec<String>,
+}
+
+const W: f64 = 900.0;
+const H: f64 = 600.0;
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Allan deviation with intervals, the fitted curve and, for a single axis, each term.
+pub fn allan_figure(title: &str, fits: &[(&str, &[Row], &NoiseFit)]) -> Figure {
+    let mut fig = Figure::new(
+        title,
+        Axis::log("averaging time τ (s)"),
+        Axis::log("overlapping Allan deviation σ(τ) (deg/s)"),
+    );
+    for (k, (col, rows, f)) in fits.iter().enumerate() {
+        let c = PALETTE[k % PALETTE.len()];
+        let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.tau_s, r.dev)).collect();
+        let bars = rows
+            .iter()
+            .map(|r| (r.ci_low.unwrap_or(r.dev), r.ci_high.unwrap_or(r.dev)))
+            .collect();
+        fig.series.push(
+            Series::measured(&format!("{col} measured (68 % CI)"), pts, Some(bars)).with_color(c),
+        );
+        let (lo, hi) = (
+            rows.first().map_or(1.0, |r| r.tau_s),
+            rows.last().map_or(10.0, |r| r.tau_s),
+        );
+        let grid: Vec<f64> = (0..=80)
+            .map(|i| (lo.ln() + (hi / lo).ln() * i as f64 / 80.0).exp())
+            .collect();
+        fig.series.push(
+            Series::line(
+                &format!("{col} IEEE-952 fit"),
+                grid.iter().map(|&t| (t, f.avar(t).sqrt())).collect(),
+            )
+            .with_color(c),
+        );
+        if fits.len() == 1 {
+            for (j, &t) in TERMS.iter().enumerate() {
+                if f.get(t).value.is_some() {
+                    fig.series.push(
+                        Series::dashed(
+                            t.name(),
+                            grid.iter()
+                                .map(|&x| (x, f.term_avar(t, x).sqrt()))
+                                .collect(),
+                        )
+                        .with_color(PALETTE[(j + 3) % PALETTE.len()]),
+                    );
+                }
+            }
+        }
+    }
+    fig
+}
+
+struct Doc {
+    body: String,
+    figures: Vec<(String, String)>,
+    tables: Vec<(String, String)>,
+}
+
+impl Doc {
+    fn h2(&mut self, t: &str) {
+        let _ = writeln!(self.body, "<h2>{}</h2>", esc(t));
+    }
+    fn p(&mut self, html: &str) {
+        let _ = writeln!(self.body, "<p>{html}</p>");
+    }
+    fn figure(&mut self, name: &str, fig: &Figure, caption: &str) {
+        let svg = fig.to_svg(W, H);
+        let n = self.figures.len() + 1;
+        let _ = writeln!(
+            self.body,
+            "<figure id=\"fig-{name}\" data-figure=\"{name}\">{}<figcaption>Figure {n}. {}</figcaption></figure>",
+            svg.trim_start_matches(|c| c != '<'),
+            esc(caption)
+        );
+        self.figures.push((name.to_string(), svg));
+    }
+    /// A table in the page and as CSV.
+    fn table(&mut self, name: &str, header: &[&str], rows: &[Vec<String>]) {
+        let _ = write!(self.body, "<table data-table=\"{name}\"><thead><tr>");
+        for h in header {
+            let _ = write!(self.body, "<th>{}</th>", esc(h));
+        }
+        let _ = write!(self.body, "</tr></thead><tbody>");
+        for r in rows {
+            let _ = write!(self.body, "<tr>");
+            for c in r {
+                let _ = write!(self.body, "<td>{}</td>", esc(c));
+            }
+            let _ = write!(self.body, "</tr>");
+        }
+        let _ = writeln!(self.body, "</tbody></table>");
+        let mut csv = header
+            .iter()
+            .map(|h| csv_field(h))
+            .collect::<Vec<_>>()
+            .join(",")
+            + "\n";
+        for r in rows {
+            csv.push_str(&r.iter().map(|c| csv_field(c)).collect::<Vec<_>>().join(","));
+            csv.push('\n');
+        }
+        self.tables.push((name.to_string(), csv));
+    }
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains(',') || s.contains('"') {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn kind(s: &Session) -> String {
+    if s.is_static() {
+        "static".into()
+    } else {
+        let r = s.entry.true_rate_dps;
+        let parts: Vec<String> = AXES
+            .iter()
+            .zip(r)
+            .filter(|(_, v)| *v != 0.0)
+            .map(|(a, v)| format!("{v} deg/s about {a}"))
+            .collect();
+        format!("rotation {}", parts.join(", "))
+    }
+}
+
+fn pm(v: Option<f64>, se: Option<f64>) -> String {
+    match (v, se) {
+        (Some(v), Some(s)) => format!("{} ± {}", fmt_sig(v), fmt_sig(s)),
+        (Some(v), None) => fmt_sig(v),
+        _ => "not identifiable".into(),
+    }
+}
+
+/// Every `k`-th point so a series has at most `max` points.
+fn decimate(v: &[f64], rate_hz: f64, max: usize) -> Vec<(f64, f64)> {
+    let k = v.len().div_ceil(max.max(1)).max(1);
+    v.iter()
+        .enumerate()
+        .step_by(k)
+        .map(|(i, &y)| (i as f64 / rate_hz, y))
+        .collect()
+}
+
+fn calibrated(s: &Session, cal: &Calibration, axis: usize) -> Vec<f64> {
+    (0..s.len())
+        .map(|k| {
+            cal.apply(
+                [s.rate_dps[0][k], s.rate_dps[1][k], s.rate_dps[2][k]],
+                s.temp_c[k],
+            )
+            .rate_dps[axis]
+        })
+        .collect()
+}
+
+fn moving_average(v: &[f64], window: usize) -> Vec<f64> {
+    match MovingAverage::<f64, 65536>::new(window.clamp(1, 65536)) {
+        Ok(mut f) => v.iter().map(|&x| f.push(x)).collect(),
+        Err(_) => v.to_vec(),
+    }
+}
+
+fn std_dev(v: &[f64]) -> f64 {
+    let m = mean(v);
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64).sqrt()
+}
+
+pub fn build(inp: &ReportInput) -> Built {
+    let mut d = Doc {
+        body: String::new(),
+        figures: Vec::new(),
+        tables: Vec::new(),
+    };
+    let cal = inp.cal;
+    let model = cal.model().unwrap_or(Calibration {
+        temp_range_c: cal.temp_range_c,
+        axes: [gyrocal_model::AxisCal::IDENTITY; 3],
+    });
+    let sensor = inp
+        .manifest
+        .sensor
+        .clone()
+        .unwrap_or_else(|| "(sensor not named in the manifest)".into());
+    let mut anomalies: Vec<String> = Vec::new();
+    let mut verdicts: Vec<Verdict> = Vec::new();
+
+    // 1. description and set-up
+    d.h2("1. Test description and set-up");
+    d.p(&format!(
+        "Characterization and temperature calibration of the gyroscope <b>{}</b>, following the lab procedure (Allan variance characterization, then static and rotation sessions at several temperatures). Campaign manifest: <code>{}</code>. Calibration reported: method <b>{}</b>{}.",
+        esc(&sensor),
+        esc(&inp.manifest.path.display().to_string()),
+        esc(&cal.method),
+        if cal.method == "joint" { " (joint weighted least squares over all samples; the seed's own procedure is shown beside it)" } else { "" }
+    ));
+    for (k, v) in &inp.manifest.metadata {
+        d.p(&format!("<b>{}</b>: {}", esc(k), esc(v)));
+    }
+    d.p("Set-up: an STM32L476RG Nucleo acts as the on-board computer, reading the IIM-42652 over I2C (two 4.7 kΩ pull-ups) and streaming to the PC; static sessions at ambient, night, freezer and halogen-lamp temperatures; rotation sessions on a rotating platform at a known rate.");
+    let temps: Vec<f64> = inp.sessions.iter().map(Session::mean_temp_c).collect();
+    let rows: Vec<Vec<String>> = inp
+        .sessions
+        .iter()
+        .map(|s| {
+            vec![
+                s.entry.file.clone(),
+                kind(s),
+                s.len().to_string(),
+                format!("{}", s.rate_hz),
+                format!("{:.1}", s.len() as f64 / s.rate_hz),
+                format!("{:.2}", s.mean_temp_c()),
+                s.entry.ref_temp_c.map_or("-".into(), |t| format!("{t:.2}")),
+            ]
+        })
+        .collect();
+    d.table(
+        "sessions",
+        &[
+            "session",
+            "kind",
+            "samples",
+            "rate (Hz)",
+            "duration (s)",
+            "mean temp_c (°C)",
+            "reference thermometer (°C)",
+        ],
+        &rows,
+    );
+    d.p(&format!(
+        "{} sessions from {:.1} °C to {:.1} °C. Calibrated temperature range (the samples' extremes; apply clamps outside it): {:.2} … {:.2} °C.",
+        inp.sessions.len(),
+        temps.iter().cloned().fold(f64::INFINITY, f64::min),
+        temps.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        cal.temp_range_c[0],
+        cal.temp_range_c[1]
+    ));
+
+    // 2. Allan characterization
+    d.h2("2. Allan variance characterization");
+    if inp.noise.is_empty() {
+        d.p("No long static log was given (<code>--static LONG_LOG</code>): the noise terms and the averaging window are not characterized in this report.");
+    } else {
+        d.p(&format!(
+            "Long static log <code>{}</code>: {} samples at {} Hz ({:.2} h). Overlapping Allan deviation at octave τ with 68.3 % chi-square intervals (noise type by lag-1 autocorrelation, EDF by Greenhall's algorithm). The IEEE Std 952 model σ²(τ) = 3Q²/τ² + N²/τ + (2 ln2/π)B² + K²τ/3 + R²τ²/2 is fitted by weighted non-negative least squares; a term the data cannot show is reported as not identifiable.",
+            esc(inp.noise_source.as_deref().unwrap_or("?")),
+            inp.noise[0].samples,
+            inp.noise[0].rate_hz,
+            inp.noise[0].samples as f64 / inp.noise[0].rate_hz / 3600.0
+        ));
+        for n in inp.noise {
+            let fig = allan_figure(
+                &format!(
+                    "Allan deviation of {} with the fitted noise terms",
+                    n.column
+                ),
+                &[(n.column.as_str(), &n.rows, &n.fit)],
+            );
+            d.figure(&format!("allan_{}", n.column), &fig, &format!("Overlapping Allan deviation of {} (deg/s) against averaging time, with 68 % intervals, the IEEE-952 fit and its terms.", n.column));
+        }
+        let mut rows = Vec::new();
+        for &t in &TERMS {
+            let mut r = vec![format!("{} ({})", t.name(), t.unit())];
+            for n in inp.noise {
+                let e = n.fit.get(t);
+                r.push(pm(e.value, e.stderr));
+            }
+            rows.push(r);
+        }
+        let mut r = vec!["bias instability, classic read-off σ_min/0.664 (deg/h)".to_string()];
+        r.extend(inp.noise.iter().map(|n| {
+            format!(
+                "{} at τ = {} s",
+                fmt_sig(n.fit.slope.bias_instability_deg_per_h),
+                fmt_sig(n.fit.slope.bias_instability_tau_s)
+            )
+        }));
+        rows.push(r);
+        let mut r = vec!["recommended averaging window".to_string()];
+        r.extend(inp.noise.iter().map(|n| {
+            format!(
+                "{} s = {} samples at {} Hz",
+                fmt_sig(n.fit.window.tau_s),
+                n.fit.window.samples,
+                n.rate_hz
+            )
+        }));
+        rows.push(r);
+        let mut r = vec!["noise left after averaging (deg/s)".to_string()];
+        r.extend(inp.noise.iter().map(|n| fmt_sig(n.fit.window.residual_dps)));
+        rows.push(r);
+        let mut header = vec!["noise term".to_string()];
+        header.extend(inp.noise.iter().map(|n| n.column.clone()));
+        let hdr: Vec<&str> = header.iter().map(String::as_str).collect();
+        d.table("noise_terms", &hdr, &rows);
+        let win: Vec<f64> = inp.noise.iter().map(|n| n.fit.window.tau_s).collect();
+        let (wlo, whi) = (
+            win.iter().cloned().fold(f64::INFINITY, f64::min),
+            win.iter().cloned().fold(0.0, f64::max),
+        );
+        let campaign_rate = inp.sessions.first().map_or(10.0, |s| s.rate_hz);
+        let worst = inp
+            .noise
+            .iter()
+            .map(|n| n.fit.window.tau_s)
+            .fold(f64::INFINITY, f64::min);
+        d.p(&format!(
+            "<b>Averaging window.</b> The seed chose 10 s (100 samples at 10 Hz) by eye, where the Allan curve bends. The data put the minimum of the fitted curve at τ = {} … {} s across the axes: averaging longer lets rate random walk and drift back in, shorter leaves white noise. At the campaign's {} Hz that is {} samples for the shortest axis{}. The noise left after a 10 s average is {} deg/s against {} deg/s at the recommended window.",
+            fmt_sig(wlo),
+            fmt_sig(whi),
+            campaign_rate,
+            (worst * campaign_rate).round(),
+            if inp.noise.iter().any(|n| n.fit.window.at_edge) { " (the curve is still falling at the longest τ measured: a longer log could justify a longer window)" } else { "" },
+            inp.noise.iter().map(|n| fmt_sig(n.fit.avar(10.0).sqrt())).collect::<Vec<_>>().join(" / "),
+            inp.noise.iter().map(|n| fmt_sig(n.fit.window.residual_dps)).collect::<Vec<_>>().join(" / "),
+        ));
+        for n in inp.noise {
+            for &t in &TERMS {
+                if let Some(note) = &n.fit.get(t).note {
+                    if matches!(t, Term::AngleRandomWalk | Term::BiasInstability) {
+                        anomalies.push(format!("{}: {note}", n.column));
+                    }
+                }
+            }
+            let arw = n.fit.get(Term::AngleRandomWalk).value;
+            verdicts.push(Verdict {
+                requirement: format!(
+                    "{} angle random walk ≤ {} deg/√h",
+                    n.column, inp.requirements.max_arw_deg_per_sqrt_h
+                ),
+                measured: arw.map_or("not identifiable".into(), |v| {
+                    format!("{} deg/√h", fmt_sig(v))
+                }),
+                pass: arw.is_some_and(|v| v <= inp.requirements.max_arw_deg_per_sqrt_h),
+            });
+            let bi = n.fit.get(Term::BiasInstability).value;
+            verdicts.push(Verdict {
+                requirement: format!(
+                    "{} bias instability ≤ {} deg/h",
+                    n.column, inp.requirements.max_bias_instability_deg_per_h
+                ),
+                measured: bi.map_or("not identifiable".into(), |v| {
+                    format!("{} deg/h", fmt_sig(v))
+                }),
+                pass: bi.is_none_or(|v| v <= inp.requirements.max_bias_instability_deg_per_h),
+            });
+        }
+    }
+
+    // 3. temperature characterization
+    d.h2("3. Temperature characterization");
+    d.p("For each axis, the real rate against the measured rate at each temperature (static and rotation sessions; the line is the calibration at that temperature), the slope (sensitivity) against temperature, and the static reading against temperature.");
+    let groups = gyrocal_cal::temperature_groups(inp.sessions);
+    for (axis, name) in AXES.iter().enumerate() {
+        let mut fig = Figure::new(
+            &format!("Real vs measured rate, axis {name}"),
+            Axis::linear(&format!("measured g{name} (deg/s)")),
+            Axis::linear("real rate (deg/s)"),
+        );
+        for (gi, g) in groups.iter().enumerate() {
+            let c = PALETTE[gi % PALETTE.len()];
+            let tg = mean(
+                &g.iter()
+                    .map(|&i| inp.sessions[i].mean_temp_c())
+                    .collect::<Vec<_>>(),
+            );
+            let pts: Vec<(f64, f64)> = g
+                .iter()
+                .map(|&i| {
+                    (
+                        mean(&inp.sessions[i].rate_dps[axis]),
+                        inp.sessions[i].entry.true_rate_dps[axis],
+                    )
+                })
+                .collect();
+            let (lo, hi) = pts
+                .iter()
+                .fold((0.0f64, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
+            let (lo, hi) = (lo - 1.0, hi + 1.0);
+            let ax = &model.axes[axis];
+            let t = tg.clamp(cal.temp_range_c[0], cal.temp_range_c[1]);
+            fig.series
+                .push(Series::markers(&format!("{tg:.1} °C sessions"), pts).with_color(c));
+            fig.series.push(
+                Series::line(
+                    &format!("{tg:.1} °C: real = S·measured − B"),
+                    vec![(lo, ax.apply(lo, t)), (hi, ax.apply(hi, t))],
+                )
+                .with_color(c),
+            );
+        }
+        d.figure(&format!("real_vs_measured_{name}"), &fig, &format!("Axis {name}: session mean of the measured rate against the platform's real rate, per temperature group, with the calibration line at that temperature."));
+    }
+    let grid: Vec<f64> = (0..=60)
+        .map(|k| {
+            cal.temp_range_c[0] + (cal.temp_range_c[1] - cal.temp_range_c[0]) * k as f64 / 60.0
+        })
+        .collect();
+    let mut fig = Figure::new(
+        "Sensitivity (slope) against temperature",
+        Axis::linear("temperature (°C)"),
+        Axis::linear("sensitivity S (real/measured)"),
+    );
+    for (axis, name) in AXES.iter().enumerate() {
+        let c = PALETTE[axis];
+        let jf = &inp.joint.axes[axis];
+        let jm = jf.model();
+        if let Some(sl) = cal.seed_slopes.get(*name) {
+            fig.series.push(
+                Series::markers(
+                    &format!("{name}: slope per temperature (seed)"),
+                    sl.iter().map(|p| (p[0], p[1])).collect(),
+                )
+                .with_color(c),
+            );
+        }
+        fig.series.push(
+            Series::line(
+                &format!("{name}: S(T) joint"),
+                grid.iter().map(|&t| (t, jm.sensitivity.eval(t))).collect(),
+            )
+            .with_color(c),
+        );
+        fig.series.push(
+            Series::dashed(
+                &format!("{name}: ±2σ band"),
+                grid.iter()
+                    .map(|&t| (t, jm.sensitivity.eval(t) + 2.0 * jf.sensitivity_se_at(t)))
+                    .collect(),
+            )
+            .with_color(c),
+        );
+        fig.series.push(
+            Series::dashed(
+                "",
+                grid.iter()
+                    .map(|&t| (t, jm.sensitivity.eval(t) - 2.0 * jf.sensitivity_se_at(t)))
+                    .collect(),
+            )
+            .with_color(c),
+        );
+    }
+    d.figure("sensitivity_vs_temperature", &fig, "Slope of real on measured rate at each temperature (the seed's procedure, markers) and the joint fit's S(T) with its ±2 standard-error band.");
+    for (axis, name) in AXES.iter().enumerate() {
+        let jf = &inp.joint.axes[axis];
+        let jm = jf.model();
+        let mut fig = Figure::new(
+            &format!("Static reading against temperature, axis {name}"),
+            Axis::linear("temperature (°C)"),
+            Axis::linear(&format!("static g{name} (deg/s)")),
+        );
+        let pts: Vec<(f64, f64)> = inp
+            .sessions
+            .iter()
+            .filter(|s| s.is_static())
+            .map(|s| (s.mean_temp_c(), mean(&s.rate_dps[axis])))
+            .collect();
+        fig.series
+            .push(Series::markers("static sessions (mean)", pts).with_color(PALETTE[0]));
+        fig.series.push(
+            Series::line(
+                "joint: B(T)/S(T), the reading it predicts",
+                grid.iter()
+                    .map(|&t| (t, jm.bias_dps.eval(t) / jm.sensitivity.eval(t)))
+                    .collect(),
+            )
+            .with_color(PALETTE[1]),
+        );
+        fig.series.push(
+            Series::dashed(
+                "joint ±2σ on B",
+                grid.iter()
+                    .map(|&t| {
+                        (
+                            t,
+                            (jm.bias_dps.eval(t) + 2.0 * jf.bias_se_at(t)) / jm.sensitivity.eval(t),
+                        )
+                    })
+                    .collect(),
+            )
+            .with_color(PALETTE[1]),
+        );
+        fig.series.push(
+            Series::dashed(
+                "",
+                grid.iter()
+                    .map(|&t| {
+                        (
+                            t,
+                            (jm.bias_dps.eval(t) - 2.0 * jf.bias_se_at(t)) / jm.sensitivity.eval(t),
+                        )
+                    })
+                    .collect(),
+            )
+            .with_color(PALETTE[1]),
+        );
+        if let Some(seed) = inp.seed {
+            let sm = seed.axes[axis].model();
+            fig.series.push(
+                Series::dashed(
+                    "seed: Bias(T) line",
+                    grid.iter().map(|&t| (t, sm.bias_dps.eval(t))).collect(),
+                )
+                .with_color(PALETTE[2]),
+            );
+        }
+        d.figure(&format!("bias_vs_temperature_{name}"), &fig, &format!("Axis {name}: mean static reading against temperature; the joint fit's prediction B(T)/S(T) with a ±2σ band, and the seed's Bias(T) line."));
+    }
+
+    // 4. calibration tables
+    d.h2("4. Calibration tables");
+    d.p("Model per axis: <b>calibrated = S(T) · measured − B(T)</b>, T the sensor temperature in °C, B in deg/s. Standard errors in brackets.");
+    let mut cals: Vec<(&str, &CalFile)> = vec![(cal.method.as_str(), cal)];
+    if let Some(seed) = inp.seed {
+        if cal.method != "seed" {
+            cals.push(("seed", &seed.file));
+        }
+    }
+    let slope_cols: Vec<f64> = {
+        let mut ts: Vec<f64> = cal
+            .seed_slopes
+            .values()
+            .flat_map(|v| v.iter().map(|p| p[0]))
+            .collect();
+        ts.sort_by(f64::total_cmp);
+        let mut cols: Vec<f64> = Vec::new();
+        for t in ts {
+            if cols
+                .last()
+                .is_none_or(|&l| (t - l).abs() > gyrocal_cal::fit::GROUP_TOLERANCE_C)
+            {
+                cols.push(t);
+            }
+        }
+        cols
+    };
+    let se_list = |v: &[Option<f64>]| {
+        v.iter()
+            .map(|x| x.map_or("-".into(), fmt_sig))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut sens_rows = Vec::new();
+    let mut bias_rows = Vec::new();
+    for (label, c) in &cals {
+        for name in AXES {
+            let a = &c.axes[name];
+            let mut r = vec![(*label).to_string(), name.to_uppercase()];
+            for t in &slope_cols {
+                r.push(
+                    c.seed_slopes
+                        .get(name)
+                        .and_then(|sl| {
+                            sl.iter()
+                                .find(|p| (p[0] - t).abs() <= gyrocal_cal::fit::GROUP_TOLERANCE_C)
+                        })
+                        .map_or("-".into(), |p| fmt_sig(p[1])),
+                );
+            }
+            r.push(format!(
+                "{}_sens = {}",
+                name.to_uppercase(),
+                equation(&a.sensitivity)
+            ));
+            r.push(format!("[{}]", se_list(&a.sensitivity_stderr)));
+            sens_rows.push(r);
+            bias_rows.push(vec![
+                (*label).to_string(),
+                name.to_uppercase(),
+                format!("Bias = {}", equation(&a.bias_dps)),
+                format!("[{}]", se_list(&a.bias_stderr_dps)),
+            ]);
+        }
+    }
+    let mut hdr: Vec<String> = vec!["method".into(), "Axis".into()];
+    hdr.extend(slope_cols.iter().map(|t| format!("Slope ({t:.1} °C)")));
+    hdr.push("Sensitivity equation".into());
+    hdr.push("standard errors (ascending powers)".into());
+    let hdr_ref: Vec<&str> = hdr.iter().map(String::as_str).collect();
+    d.table("sensitivity", &hdr_ref, &sens_rows);
+    d.table(
+        "bias",
+        &[
+            "method",
+            "Axis",
+            "Bias equation (deg/s)",
+            "standard errors (ascending powers)",
+        ],
+        &bias_rows,
+    );
+    if let Some(cmp) = &cal.comparison {
+        let rows: Vec<Vec<String>> = AXES
+            .iter()
+            .filter_map(|n| {
+                cmp.get(*n).map(|v| {
+                    vec![
+                        n.to_uppercase(),
+                        fmt_sig(v.max_sensitivity_diff),
+                        fmt_sig(v.max_bias_diff_dps),
+                        fmt_sig(v.seed_rms_error_dps),
+                        fmt_sig(v.joint_rms_error_dps),
+                    ]
+                })
+            })
+            .collect();
+        d.p("The seed's Bias(T) is the line through the static readings, i.e. B/S rather than B, so it is off by B·(1 − 1/S); the joint fit estimates S and B together from every sample, with per-sample temperature, and says how well it knows them.");
+        d.table(
+            "method_comparison",
+            &[
+                "Axis",
+                "max |S_joint − S_seed|",
+                "max |B_joint − B_seed| (deg/s)",
+                "RMS error, seed (deg/s)",
+                "RMS error, joint (deg/s)",
+            ],
+            &rows,
+        );
+    }
+    if let Some(cv) = &cal.cross_validation_dps {
+        let rows: Vec<Vec<String>> = AXES
+            .iter()
+            .filter_map(|n| {
+                cv.get(*n).map(|v| {
+                    vec![
+                        n.to_uppercase(),
+                        v.sensitivity_order.to_string(),
+                        v.bias_order.to_string(),
+                        fmt_sig(v.rms_dps),
+                        v.chosen_by.clone(),
+                    ]
+                })
+            })
+            .collect();
+        d.table(
+            "cross_validation",
+            &[
+                "Axis",
+                "S order",
+                "B order",
+                "held-out RMS error (deg/s)",
+                "how chosen",
+            ],
+            &rows,
+        );
+    }
+
+    // 5. verification
+    d.h2("5. Verification");
+    d.p("Every session before (raw) and after calibration: mean error and RMS error against the platform's real rate.");
+    let mut rows = Vec::new();
+    let mut worst_static = 0.0f64;
+    let mut worst_rate_pct = 0.0f64;
+    for r in &cal.sessions {
+        for (a, name) in AXES.iter().enumerate() {
+            rows.push(vec![
+                r.file.clone(),
+                name.to_uppercase(),
+                format!("{}", r.true_rate_dps[a]),
+                fmt_sig(r.before.mean_error_dps[a]),
+                fmt_sig(r.before.rms_error_dps[a]),
+                fmt_sig(r.after.mean_error_dps[a]),
+                fmt_sig(r.after.rms_error_dps[a]),
+            ]);
+            if r.true_rate_dps[a] == 0.0 {
+                worst_static = worst_static.max(r.after.mean_error_dps[a].abs());
+            } else {
+                worst_rate_pct = worst_rate_pct
+                    .max(100.0 * (r.after.mean_error_dps[a] / r.true_rate_dps[a]).abs());
+            }
+        }
+    }
+    d.table(
+        "verification",
+        &[
+            "session",
+            "axis",
+            "real rate (deg/s)",
+            "mean error before (deg/s)",
+            "RMS before (deg/s)",
+            "mean error after (deg/s)",
+            "RMS after (deg/s)",
+        ],
+        &rows,
+    );
+    verdicts.push(Verdict {
+        requirement: format!(
+            "static bias after calibration ≤ {} deg/s (every session, every axis)",
+            inp.requirements.max_static_bias_dps
+        ),
+        measured: format!("worst {} deg/s", fmt_sig(worst_static)),
+        pass: worst_static <= inp.requirements.max_static_bias_dps,
+    });
+    verdicts.push(Verdict {
+        requirement: format!(
+            "rate error after calibration ≤ {} % (every rotation)",
+            inp.requirements.max_rate_error_pct
+        ),
+        measured: format!("worst {} %", fmt_sig(worst_rate_pct)),
+        pass: worst_rate_pct <= inp.requirements.max_rate_error_pct,
+    });
+    let window_s = inp
+        .noise
+        .iter()
+        .map(|n| n.fit.window.tau_s)
+        .fold(f64::INFINITY, f64::min);
+    let window_s = if window_s.is_finite() { window_s } else { 10.0 };
+    let rot: Vec<&Session> = inp.sessions.iter().filter(|s| !s.is_static()).collect();
+    let mut avg_rows = Vec::new();
+    for s in &rot {
+        let Some(axis) = (0..3).find(|&a| s.rotates_about(a)) else {
+            continue;
+        };
+        let truth = s.entry.true_rate_dps[axis];
+        let calv = calibrated(s, &model, axis);
+        let n10 = (10.0 * s.rate_hz).round() as usize;
+        let nrec = (window_s * s.rate_hz).round().max(1.0) as usize;
+        let a10 = moving_average(&calv, n10);
+        let arec = moving_average(&calv, nrec);
+        let mut fig = Figure::new(
+            &format!("{}: before and after calibration", s.entry.file),
+            Axis::linear("time (s)"),
+            Axis::linear(&format!("g{} (deg/s)", AXES[axis])),
+        );
+        fig.series.push(
+            Series::line(
+                "measured (raw)",
+                decimate(&s.rate_dps[axis], s.rate_hz, 600),
+            )
+            .with_color(PALETTE[1]),
+        );
+        fig.series.push(
+            Series::line("calibrated", decimate(&calv, s.rate_hz, 600)).with_color(PALETTE[0]),
+        );
+        fig.series.push(
+            Series::line(
+                &format!("calibrated, {} s moving average", fmt_sig(window_s)),
+                decimate(&arec, s.rate_hz, 600),
+            )
+            .with_color(PALETTE[2]),
+        );
+        fig.series.push(
+            Series::dashed(
+                "real rate",
+                vec![(0.0, truth), (s.len() as f64 / s.rate_hz, truth)],
+            )
+            .with_color(PALETTE[6]),
+        );
+        let stem = s
+            .entry
+            .file
+            .trim_end_matches(".csv")
+            .replace(|c: char| !c.is_ascii_alphanumeric(), "_");
+        d.figure(&format!("verify_{stem}"), &fig, &format!("{} at {:.1} °C: measured, calibrated and averaged rate about {} against the real {} deg/s.", s.entry.file, s.mean_temp_c(), AXES[axis], truth));
+        let skip = n10.max(nrec).min(s.len() / 2);
+        avg_rows.push(vec![
+            s.entry.file.clone(),
+            format!("{truth}"),
+            fmt_sig(mean(&calv) - truth),
+            fmt_sig(std_dev(&calv)),
+            fmt_sig(std_dev(&a10[skip..])),
+            fmt_sig(std_dev(&arec[skip..])),
+        ]);
+    }
+    if !avg_rows.is_empty() {
+        d.p(&format!("The averaging filter (the firmware's circular queue) on the calibrated rotations: scatter of the output sample by sample, after the seed's 10 s window and after the recommended {} s window (after the queue has filled).", fmt_sig(window_s)));
+        d.table(
+            "averaging",
+            &[
+                "session",
+                "real rate (deg/s)",
+                "mean error (deg/s)",
+                "std, no averaging (deg/s)",
+                "std, 10 s average (deg/s)",
+                &format!("std, {} s average (deg/s)", fmt_sig(window_s)),
+            ],
+            &avg_rows,
+        );
+    }
+
+    // 6. anomalies
+    d.h2("6. Anomalies");
+    for r in &cal.sessions {
+        for f in &r.checks.findings {
+            anomalies.push(format!("{}: {f}", r.file));
+        }
+    }
+    let [lo, hi] = inp.requirements.temp_range_c;
+    if cal.temp_range_c[0] > lo || cal.temp_range_c[1] < hi {
+        anomalies.push(format!(
+            "the calibrated range {:.1} … {:.1} °C does not cover the required {lo} … {hi} °C: samples outside are clamped",
+            cal.temp_range_c[0], cal.temp_range_c[1]
+        ));
+    }
+    verdicts.push(Verdict {
+        requirement: format!("calibration covers {lo} … {hi} °C"),
+        measured: format!("{:.1} … {:.1} °C", cal.temp_range_c[0], cal.temp_range_c[1]),
+        pass: cal.temp_range_c[0] <= lo && cal.temp_range_c[1] >= hi,
+    });
+    if anomalies.is_empty() {
+        d.p("None: every session's temperature was settled, agreed with the reference thermometer where one was given, and had enough samples without outliers.");
+    } else {
+        let _ = writeln!(d.body, "<ul class=\"anomalies\">");
+        for a in &anomalies {
+            let _ = writeln!(d.body, "<li>{}</li>", esc(a));
+        }
+        let _ = writeln!(d.body, "</ul>");
+    }
+
+    // 7. conclusions
+    d.h2("7. Conclusions");
+    let all_pass = verdicts.iter().all(|v| v.pass);
+    let rows: Vec<Vec<String>> = verdicts
+        .iter()
+        .map(|v| {
+            vec![
+                v.requirement.clone(),
+                v.measured.clone(),
+                if v.pass { "PASS".into() } else { "FAIL".into() },
+            ]
+        })
+        .collect();
+    d.table(
+        "conclusions",
+        &[
+            "requirement (configurable, defaults shown)",
+            "measured",
+            "result",
+        ],
+        &rows,
+    );
+    d.p(&if all_pass {
+        "<b class=\"pass\">All requirements are fulfilled: the test is completed.</b>".to_string()
+    } else {
+        format!("<b class=\"fail\">{} of {} requirements are not fulfilled</b>: see the table above and the anomalies.", verdicts.iter().filter(|v| !v.pass).count(), verdicts.len())
+    });
+
+    let html = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Gyroscope characterization and calibration — {}</title>\n<style>{}</style></head>\n<body>\n<h1>Gyroscope characterization and calibration</h1>\n<p class=\"meta\">{} · {} · generated by {}</p>\n{}\n</body></html>\n",
+        esc(&sensor),
+        CSS,
+        esc(&sensor),
+        esc(&format!("method {}", cal.method)),
+        esc(&inp.generator),
+        d.body
+    );
+    Built {
+        html,
+        figures: d.figures,
+        tables: d.tables,
+        verdicts,
+        anomalies,
+    }
+}
+
+const CSS: &str = "body{font-family:-apple-system,'Segoe UI',Helvetica,Arial,sans-serif;max-width:960px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
+h1{font-size:1.7em;border-bottom:2px solid #0072B2}h2{margin-top:2em;color:#0072B2;border-bottom:1px solid #ccc}\
+table{border-collapse:collapse;margin:1em 0;font-size:.85em;width:100%}th,td{border:1px solid #ccc;padding:.25em .5em;text-align:left}\
+th{background:#eef4fa}tbody tr:nth-child(even){background:#fafafa}figure{margin:1.5em 0;page-break-inside:avoid;break-inside:avoid}\
+figure svg{width:100%;height:auto;border:1px solid #eee}figcaption{font-size:.85em;color:#555}code{background:#f4f4f4;padding:0 .2em}\
+.meta{color:#666}.pass{color:#009E73}.fail{color:#D55E00}ul.anomalies li{color:#8a3b00}\
+@media print{body{max-width:none;margin:0}h2{page-break-after:avoid}table{page-break-inside:avoid}}";

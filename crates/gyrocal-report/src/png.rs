@@ -1,0 +1,103 @@
+//! PNG copies of the SVG figures, rendered by a headless Chromium when one is installed
+//! (Debian's `chromium`); nothing else on the system is needed for the SVG and HTML.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// A headless Chromium on PATH (`GYROCAL_CHROMIUM` overrides).
+pub fn find_chromium() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("GYROCAL_CHROMIUM") {
+        return Some(PathBuf::from(p));
+    }
+    let path = std::env::var_os("PATH")?;
+    for dir in std::env::split_paths(&path) {
+        for name in [
+            "chromium",
+            "chromium-browser",
+            "google-chrome",
+            "google-chrome-stable",
+        ] {
+            let p = dir.join(name);
+            if p.is_file() {
+                return Some(p);
+            }
+        }
+    }
+    None
+}
+
+/// Renders `html_or_svg` to `png` at `width`×`height` CSS px.
+pub fn screenshot(
+    chromium: &Path,
+    input: &Path,
+    png: &Path,
+    width: u32,
+    height: u32,
+) -> Result<(), String> {
+    let abs = std::fs::canonicalize(input).map_err(|e| format!("{}: {e}", input.display()))?;
+    let out = Command::new(chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--hide-scrollbars",
+            "--no-first-run",
+            "--disable-dev-shm-usage",
+            &format!("--window-size={width},{height}"),
+            &format!("--screenshot={}", png.display()),
+        ])
+        .arg(format!("file://{}", abs.display()))
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", chromium.display()))?;
+    if !out.status.success() || !png.exists() {
+        return Err(format!(
+            "{} failed on {}: {}",
+            chromium.display(),
+            input.display(),
+            String::from_utf8_lossy(&out.stderr)
+                .lines()
+                .last()
+                .unwrap_or("")
+        ));
+    }
+    Ok(())
+}
+
+/// PNG beside each SVG (900×600 px, the SVG's size), two at a time.
+pub fn convert_all(svgs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let chromium = find_chromium()
+        .ok_or("no headless Chromium found (apt-get install chromium, or set GYROCAL_CHROMIUM)")?;
+    let pngs: Vec<PathBuf> = svgs.iter().map(|s| s.with_extension("png")).collect();
+    let results: Vec<Result<(), String>> = std::thread::scope(|scope| {
+        let chunks: Vec<Vec<(PathBuf, PathBuf)>> = (0..2)
+            .map(|k| {
+                svgs.iter()
+                    .cloned()
+                    .zip(pngs.iter().cloned())
+                    .skip(k)
+                    .step_by(2)
+                    .collect()
+            })
+            .collect();
+        let handles: Vec<_> = chunks
+            .into_iter()
+            .map(|chunk| {
+                let chromium = chromium.clone();
+                scope.spawn(move || {
+                    for (svg, png) in chunk {
+                        screenshot(&chromium, &svg, &png, 900, 600)?;
+                    }
+                    Ok(())
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or(Err("PNG worker panicked".into())))
+            .collect()
+    });
+    for r in results {
+        r?;
+    }
+    Ok(pngs)
+}
