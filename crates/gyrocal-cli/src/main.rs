@@ -6,6 +6,7 @@
 mod allan;
 mod average;
 mod cal;
+mod capture;
 mod noise;
 mod report;
 mod simulate;
@@ -32,6 +33,8 @@ enum Command {
     Export(cal::ExportArgs),
     Report(report::ReportArgs),
     Demo(report::DemoArgs),
+    Emulate(capture::EmulateArgs),
+    Capture(capture::CaptureArgs),
     Simulate(simulate::SimulateArgs),
 }
 
@@ -46,6 +49,8 @@ fn main() -> ExitCode {
         Command::Export(a) => cal::run_export(a),
         Command::Report(a) => report::run_report(a),
         Command::Demo(a) => report::run_demo(a),
+        Command::Emulate(a) => capture::run_emulate(a),
+        Command::Capture(a) => capture::run_capture(a),
         Command::Simulate(a) => simulate::run(a),
     };
     match result {

@@ -1,0 +1,408 @@
+//! `gyrocal capture`: records a session from the board, losing nothing it received.
+//!
+//! Rows are handed to the kernel (`write(2)`) as soon as the read that brought them is
+//! decoded — at most one port read (≤ 100 ms) after they arrive — and the file is
+//! `fsync`ed every second, so after SIGKILL every complete row is in the file and a reader
+//! skips at most one partial last line. Frames failing the CRC are dropped and counted;
+//! sequence gaps are counted. A vanished port (cable pulled, board reset) ends the capture
+//! with an error naming it, every row kept; `reconnect` waits for it and continues.
+
+use crate::port::{Port, ReadOutcome};
+use gyrocal_proto::{
+    flags, full_scale_dps, kind, temp_c_from_raw, Command, Config, Decoder, Message, Sample,
+    MAX_FRAME,
+};
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// Capture options.
+#[derive(Clone, Debug)]
+pub struct CaptureOptions {
+    /// Serial device or PTY.
+    pub port: PathBuf,
+    /// Output session CSV.
+    pub out: PathBuf,
+    /// Stop after this many samples.
+    pub samples: Option<u64>,
+    /// Stop after this many seconds (board time).
+    pub duration_s: Option<f64>,
+    /// Baud rate (ignored by PTYs).
+    pub baud: u32,
+    /// Board configuration to set.
+    pub config: Config,
+    /// Wait for a vanished port and continue the same file.
+    pub reconnect: bool,
+    /// Overwrite an existing output file.
+    pub force: bool,
+    /// Show progress on stderr.
+    pub progress: bool,
+    /// gyrocal version for the metadata.
+    pub version: String,
+}
+
+/// What happened.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    /// Samples received and written.
+    pub written: u64,
+    /// Frames rejected (CRC, framing).
+    pub dropped: u64,
+    /// Sequence gaps seen.
+    pub gaps: u64,
+    /// Samples missing in those gaps.
+    pub missing: u64,
+    /// Samples flagged invalid by the sensor (written as NaN on that axis).
+    pub invalid: u64,
+    /// Reconnections.
+    pub reconnects: u32,
+    /// Board seconds covered.
+    pub duration_s: f64,
+}
+
+impl Summary {
+    /// One line for stderr.
+    pub fn line(&self) -> String {
+        format!(
+            "received {} samples ({:.1} s), dropped {} corrupt frames, {} sequence gaps ({} samples missing), {} invalid samples, {} reconnects",
+            self.written, self.duration_s, self.dropped, self.gaps, self.missing, self.invalid, self.reconnects
+        )
+    }
+}
+
+/// A failed capture: the message, and what was saved before.
+#[derive(Debug)]
+pub struct CaptureError {
+    /// What and where.
+    pub message: String,
+    /// Rows kept.
+    pub summary: Summary,
+}
+
+impl std::fmt::Display for CaptureError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+impl std::error::Error for CaptureError {}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Ctrl-C and SIGTERM set a flag the capture loop checks (it then stops the board, syncs
+/// and summarizes). Returns the flag.
+pub fn install_stop_signals() -> &'static AtomicBool {
+    // SAFETY: the handler only stores to an atomic.
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+    &STOP
+}
+
+/// UTC date-time of a Unix time, ISO 8601 (civil-from-days, Howard Hinnant).
+pub fn utc_iso8601(unix_s: u64) -> String {
+    let days = (unix_s / 86_400) as i64;
+    let sod = unix_s % 86_400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        sod / 3600,
+        sod / 60 % 60,
+        sod % 60
+    )
+}
+
+struct Link {
+    port: Port,
+    decoder: Decoder,
+    pending: Vec<Sample>,
+    dropped: u64,
+    firmware: u16,
+}
+
+fn fail(message: String, summary: &Summary) -> CaptureError {
+    CaptureError {
+        message,
+        summary: summary.clone(),
+    }
+}
+
+impl Link {
+    fn send(&mut self, c: &Command) -> std::io::Result<()> {
+        let mut buf = [0u8; MAX_FRAME];
+        let n = c.encode(&mut buf);
+        self.port.write_all(&buf[..n])
+    }
+
+    /// Reads for up to `ms`; samples go to `pending`, other messages are returned.
+    fn pump(&mut self, ms: i32) -> std::io::Result<(Vec<Message>, bool, bool)> {
+        let mut buf = [0u8; 4096];
+        let mut msgs = Vec::new();
+        match self.port.read(&mut buf, ms)? {
+            ReadOutcome::Data(n) => {
+                for &b in &buf[..n] {
+                    match self.decoder.push(b) {
+                        Some(Ok(p)) => match Message::parse(&p) {
+                            Ok(Message::Sample(s)) => self.pending.push(s),
+                            Ok(m) => msgs.push(m),
+                            Err(_) => self.dropped += 1,
+                        },
+                        Some(Err(_)) => self.dropped += 1,
+                        None => {}
+                    }
+                }
+                Ok((msgs, true, false))
+            }
+            ReadOutcome::Timeout => Ok((msgs, false, false)),
+            ReadOutcome::Gone => Ok((msgs, false, true)),
+        }
+    }
+
+    /// Sends `c` until `want` answers (3 tries, 1 s each).
+    fn request(&mut self, c: Command, want: impl Fn(&Message) -> bool) -> Result<Message, String> {
+        for _ in 0..3 {
+            self.send(&c).map_err(|e| format!("cannot write: {e}"))?;
+            let t = Instant::now();
+            while t.elapsed() < Duration::from_secs(1) {
+                let (msgs, _, gone) = self.pump(100).map_err(|e| format!("cannot read: {e}"))?;
+                if gone {
+                    return Err("the port closed".into());
+                }
+                if let Some(m) = msgs
+                    .into_iter()
+                    .find(|m| want(m) || matches!(m, Message::Nak { .. }))
+                {
+                    return Ok(m);
+                }
+            }
+        }
+        Err(format!("no answer from the board to {c:?} (3 tries, 1 s each): is it powered, flashed with the gyrocal firmware, and is this its port?"))
+    }
+
+    fn open(path: &Path, opts: &CaptureOptions) -> Result<Link, String> {
+        let port = Port::open(path, opts.baud).map_err(|e| format!("cannot open: {e}"))?;
+        let mut l = Link {
+            port,
+            decoder: Decoder::new(),
+            pending: Vec::new(),
+            dropped: 0,
+            firmware: 0,
+        };
+        match l.request(Command::Ping, |m| matches!(m, Message::Pong { .. }))? {
+            Message::Pong { firmware, .. } => l.firmware = firmware,
+            m => return Err(format!("unexpected answer to Ping: {m:?}")),
+        }
+        match l.request(
+            Command::Configure(opts.config),
+            |m| matches!(m, Message::Ack { command } if *command == kind::CONFIGURE),
+        )? {
+            Message::Ack { .. } => {}
+            m => {
+                return Err(format!(
+                    "the board refused the configuration {:?}: {m:?}",
+                    opts.config
+                ))
+            }
+        }
+        // samples arriving with the Ack are the stream's first: they stay in `pending`
+        l.request(
+            Command::StartStream,
+            |m| matches!(m, Message::Ack { command } if *command == kind::START),
+        )?;
+        Ok(l)
+    }
+}
+
+/// Runs a capture until the sample count or duration is reached or `stop` is set.
+pub fn capture(opts: &CaptureOptions, stop: &AtomicBool) -> Result<Summary, CaptureError> {
+    let mut sum = Summary::default();
+    let port_name = opts.port.display().to_string();
+    if full_scale_dps(opts.config.fs_sel).is_none() {
+        return Err(fail(
+            format!("full scale code {} is not 0..7", opts.config.fs_sel),
+            &sum,
+        ));
+    }
+    if opts.out.exists() && !opts.force {
+        return Err(fail(
+            format!(
+                "{}: exists; choose another name or pass --force to overwrite",
+                opts.out.display()
+            ),
+            &sum,
+        ));
+    }
+    let mut link =
+        Link::open(&opts.port, opts).map_err(|e| fail(format!("{port_name}: {e}"), &sum))?;
+    let mut file = File::create(&opts.out)
+        .map_err(|e| fail(format!("{}: cannot create: {e}", opts.out.display()), &sum))?;
+    let now = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let c = opts.config;
+    let header = format!(
+        "# gyrocal {} capture\n# port {port_name} baud {}\n# board firmware {}.{} protocol {}\n# config fs_sel {} (+/-{} deg/s) odr_sel 0x{:02X} stream_rate_hz {} window_samples {}\n# start_utc {} (unix {now})\nseq,time_s,gx_dps,gy_dps,gz_dps,temp_c\n",
+        opts.version,
+        opts.baud,
+        link.firmware >> 8,
+        link.firmware & 0xFF,
+        gyrocal_proto::PROTOCOL_VERSION,
+        c.fs_sel,
+        full_scale_dps(c.fs_sel).unwrap_or(0.0),
+        c.odr_sel,
+        c.stream_rate_hz,
+        c.window_samples,
+        utc_iso8601(now)
+    );
+    let io = |e: std::io::Error, s: &Summary| {
+        fail(format!("{}: cannot write: {e}", opts.out.display()), s)
+    };
+    file.write_all(header.as_bytes()).map_err(|e| io(e, &sum))?;
+    file.sync_data().map_err(|e| io(e, &sum))?;
+
+    let mut last_seq: Option<u32> = None;
+    let mut t_base = 0.0f64; // time_s offset after a board restart
+    let mut first_us: Option<u64> = None;
+    let mut last_t = f64::NEG_INFINITY;
+    let mut last_sync = Instant::now();
+    let mut last_data = Instant::now();
+    let mut last_progress = Instant::now();
+    let mut last_temp = f64::NAN;
+    let started = Instant::now();
+    let period = 1.0 / f64::from(c.stream_rate_hz.max(1));
+    let done = |s: &Summary| {
+        opts.samples.is_some_and(|n| s.written >= n)
+            || opts.duration_s.is_some_and(|d| s.duration_s >= d)
+    };
+    let mut rows = String::new();
+    loop {
+        if stop.load(Ordering::SeqCst) || done(&sum) {
+            let _ = link.send(&Command::Stop);
+            break;
+        }
+        let (_, got, gone) = link
+            .pump(100)
+            .map_err(|e| fail(format!("{port_name}: cannot read: {e}"), &sum))?;
+        sum.dropped = link.dropped;
+        for s in link.pending.drain(..) {
+            if done(&sum) {
+                break;
+            }
+            if let Some(prev) = last_seq {
+                let expect = prev.wrapping_add(1);
+                if s.seq != expect {
+                    if s.seq > expect {
+                        sum.gaps += 1;
+                        sum.missing += u64::from(s.seq - expect);
+                    } else {
+                        // the board restarted its stream: keep time increasing
+                        t_base = last_t + period;
+                        first_us = None;
+                    }
+                }
+            }
+            last_seq = Some(s.seq);
+            let f0 = *first_us.get_or_insert(s.board_time_us);
+            let mut t = t_base + s.board_time_us.saturating_sub(f0) as f64 * 1e-6;
+            if t <= last_t {
+                t = last_t + 1e-6;
+            }
+            last_t = t;
+            let invalid = s.flags & flags::INVALID != 0;
+            sum.invalid += u64::from(invalid);
+            let v = |a: usize| {
+                if invalid && s.gyro_raw[a] == i16::MIN {
+                    f64::NAN
+                } else {
+                    f64::from(s.rate_dps[a])
+                }
+            };
+            let temp = f64::from(temp_c_from_raw(s.temp_raw));
+            last_temp = temp;
+            use std::fmt::Write as _;
+            let _ = writeln!(
+                rows,
+                "{},{t:.6},{},{},{},{temp:.4}",
+                s.seq,
+                v(0),
+                v(1),
+                v(2)
+            );
+            sum.written += 1;
+            sum.duration_s = t;
+        }
+        if !rows.is_empty() {
+            file.write_all(rows.as_bytes()).map_err(|e| io(e, &sum))?;
+            rows.clear();
+        }
+        if last_sync.elapsed() >= Duration::from_secs(1) {
+            file.sync_data().map_err(|e| io(e, &sum))?;
+            last_sync = Instant::now();
+        }
+        if got {
+            last_data = Instant::now();
+        }
+        let silent = last_data.elapsed() > Duration::from_secs(3);
+        if gone || silent || !opts.port.exists() {
+            let _ = file.sync_data();
+            let why = if gone || !opts.port.exists() {
+                "vanished (cable pulled or board reset?)"
+            } else {
+                "sent nothing for 3 s"
+            };
+            if !opts.reconnect {
+                return Err(fail(
+                    format!(
+                        "{port_name}: the port {why} after {} samples; {} keeps every row received",
+                        sum.written,
+                        opts.out.display()
+                    ),
+                    &sum,
+                ));
+            }
+            if opts.progress {
+                eprintln!("\ngyrocal: {port_name} {why}; waiting to reconnect (Ctrl-C to finish)");
+            }
+            loop {
+                if stop.load(Ordering::SeqCst) {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(500));
+                if let Ok(l) = Link::open(&opts.port, opts) {
+                    link = l;
+                    sum.reconnects += 1;
+                    last_data = Instant::now();
+                    break;
+                }
+            }
+        }
+        if opts.progress && last_progress.elapsed() >= Duration::from_millis(500) {
+            let rate = sum.written as f64 / started.elapsed().as_secs_f64().max(1e-3);
+            let total = opts.samples.map_or(String::new(), |n| format!("/{n}"));
+            eprint!(
+                "\r{}{total} samples  {rate:.1} Hz  {last_temp:.2} degC  dropped {}  gaps {}   ",
+                sum.written, sum.dropped, sum.gaps
+            );
+            last_progress = Instant::now();
+        }
+    }
+    file.sync_data().map_err(|e| io(e, &sum))?;
+    if opts.progress {
+        eprintln!();
+    }
+    Ok(sum)
+}

@@ -1,0 +1,161 @@
+//! `gyrocal emulate` and `gyrocal capture`.
+
+use anyhow::{bail, Result};
+use clap::{Args, ValueEnum};
+use gyrocal_capture::emulator::{self, EmulatorOptions, Pattern};
+use gyrocal_capture::{capture, install_stop_signals, CaptureOptions};
+use gyrocal_proto::Config;
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PatternArg {
+    /// gx = (k mod 1000)*0.01, gy = -gx, gz = 0.5 deg/s, temp = 25 + (k mod 100)*0.01 degC.
+    Counter,
+    /// The simulated IIM-42652 at rest at 25 degC.
+    Sim,
+}
+
+/// A board emulator on a pseudo-terminal (prints the PTY path first, serves until killed).
+#[derive(Args, Debug)]
+#[command(
+    after_help = "Examples:\n  gyrocal emulate --pattern counter --rate-hz 100\n  PORT=$(gyrocal emulate --corrupt-rate 0.02 & ...)   # the first stdout line is the PTY path\n\nSpeaks the board's wire protocol (COBS frames with CRC-32): Ping, Configure, StartStream,\nStop, ReadOnce, Status."
+)]
+pub struct EmulateArgs {
+    /// Values the emulated sensor reports.
+    #[arg(long, value_enum, default_value = "sim")]
+    pub pattern: PatternArg,
+    /// Default stream rate, Hz (capture's Configure sets it).
+    #[arg(long, default_value_t = 10)]
+    pub rate_hz: u16,
+    /// Fraction of frames corrupted on the wire (0..1).
+    #[arg(long, default_value_t = 0.0)]
+    pub corrupt_rate: f64,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+pub fn run_emulate(a: EmulateArgs) -> Result<()> {
+    if !(0.0..=1.0).contains(&a.corrupt_rate) {
+        bail!("--corrupt-rate must be in 0..1, got {}", a.corrupt_rate);
+    }
+    if a.rate_hz == 0 || a.rate_hz > 2000 {
+        bail!("--rate-hz must be 1..2000, got {}", a.rate_hz);
+    }
+    let opts = EmulatorOptions {
+        pattern: match a.pattern {
+            PatternArg::Counter => Pattern::Counter,
+            PatternArg::Sim => Pattern::Simulated,
+        },
+        rate_hz: a.rate_hz,
+        corrupt_rate: a.corrupt_rate,
+        seed: a.seed,
+    };
+    emulator::run(&opts, |path| {
+        let mut out = std::io::stdout();
+        let _ = writeln!(out, "{path}");
+        let _ = out.flush();
+        eprintln!("gyrocal: emulating the board on {path} (Ctrl-C or kill to stop)");
+    })?;
+    Ok(())
+}
+
+/// Record a session from the board over its serial port (crash-safe session CSV).
+#[derive(Args, Debug)]
+#[command(
+    after_help = "Examples:\n  gyrocal capture --port /dev/ttyACM0 --out static_25c.csv --duration 600 --rate-hz 10\n  gyrocal capture --port /dev/ttyACM0 --out long.csv --duration 14400 --rate-hz 100 --reconnect\n\nRows seq,time_s,gx_dps,gy_dps,gz_dps,temp_c with # metadata; every received row is written at\nonce and the file synced each second, so a crash or pulled cable loses nothing received.\nCorrupt frames are dropped and counted; sequence gaps reported. Ctrl-C finishes cleanly."
+)]
+pub struct CaptureArgs {
+    /// Serial port (e.g. /dev/ttyACM0) or PTY.
+    #[arg(long, value_name = "PATH")]
+    pub port: PathBuf,
+    /// Output session CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+    /// Stop after N samples.
+    #[arg(long, conflicts_with = "duration")]
+    pub samples: Option<u64>,
+    /// Stop after S seconds.
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Baud rate.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Stream rate, Hz.
+    #[arg(long, default_value_t = 10)]
+    pub rate_hz: u16,
+    /// Gyro full scale, +/- deg/s (2000, 1000, 500, 250, 125, 62.5, 31.25, 15.625).
+    #[arg(long, default_value_t = 250.0)]
+    pub fs_dps: f64,
+    /// Averaging window on the board, samples (1 = raw samples).
+    #[arg(long, default_value_t = 1)]
+    pub window: u16,
+    /// Wait for a vanished port and continue the same file.
+    #[arg(long)]
+    pub reconnect: bool,
+    /// Overwrite the output file if it exists.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// GYRO_ODR code at or above a stream rate (the sensor samples at least as fast).
+fn odr_for(rate_hz: u16) -> u8 {
+    match rate_hz {
+        0..=12 => 0x0B,
+        13..=25 => 0x0A,
+        26..=50 => 0x09,
+        51..=100 => 0x08,
+        101..=200 => 0x07,
+        201..=500 => 0x0F,
+        _ => 0x06,
+    }
+}
+
+pub fn run_capture(a: CaptureArgs) -> Result<()> {
+    const FS: [f64; 8] = [2000.0, 1000.0, 500.0, 250.0, 125.0, 62.5, 31.25, 15.625];
+    let Some(fs_sel) = FS.iter().position(|&f| f == a.fs_dps) else {
+        bail!("--fs-dps must be one of {FS:?}, got {}", a.fs_dps);
+    };
+    if a.rate_hz == 0 || a.rate_hz > 2000 {
+        bail!("--rate-hz must be 1..2000, got {}", a.rate_hz);
+    }
+    if a.window == 0 || a.window > 1024 {
+        bail!("--window must be 1..1024 samples, got {}", a.window);
+    }
+    if let Some(d) = a.duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration must be a positive number of seconds, got {d}");
+        }
+    }
+    let opts = CaptureOptions {
+        port: a.port.clone(),
+        out: a.out.clone(),
+        samples: a.samples,
+        duration_s: a.duration,
+        baud: a.baud,
+        config: Config {
+            fs_sel: fs_sel as u8,
+            odr_sel: odr_for(a.rate_hz),
+            stream_rate_hz: a.rate_hz,
+            window_samples: a.window,
+        },
+        reconnect: a.reconnect,
+        force: a.force,
+        progress: std::io::stderr().is_terminal(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    let stop = install_stop_signals();
+    match capture(&opts, stop) {
+        Ok(s) => {
+            eprintln!("gyrocal: {}: {}", a.out.display(), s.line());
+            Ok(())
+        }
+        Err(e) => {
+            if e.summary.written > 0 || e.summary.dropped > 0 {
+                eprintln!("gyrocal: {}: {}", a.out.display(), e.summary.line());
+            }
+            Err(anyhow::anyhow!(e.message))
+        }
+    }
+}

@@ -1,0 +1,390 @@
+//! End to end through a real pseudo-terminal: `gyrocal emulate` as the board, `gyrocal
+//! capture` as the PC. A clean capture equals the pattern; corrupted frames never reach the
+//! file; SIGKILL leaves a valid file; a killed emulator ends the capture with an error
+//! naming the port, rows kept; Ctrl-C finishes cleanly.
+
+mod common;
+use common::*;
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+struct Emulator {
+    child: Child,
+    port: String,
+}
+
+impl Emulator {
+    fn start(args: &[&str]) -> Emulator {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_gyrocal"))
+            .arg("emulate")
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let port = line.trim().to_string();
+        assert!(
+            port.starts_with("/dev/"),
+            "first line is the PTY path, got '{port}'"
+        );
+        Emulator { child, port }
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn lsb(fs: f64) -> f64 {
+    fs / 32768.0
+}
+
+/// Data rows of a capture file, skipping a partial last line as the readers do.
+fn rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let complete = if text.ends_with('\n') {
+        &text[..]
+    } else {
+        &text[..text.rfind('\n').map_or(0, |i| i + 1)]
+    };
+    complete
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("seq"))
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect()
+}
+
+/// Every row carries the counter pattern of its sequence number, within one LSB.
+fn assert_pattern(rows: &[Vec<f64>], fs: f64) {
+    for r in rows {
+        let k = r[0] as u32;
+        let gx = f64::from(k % 1000) * 0.01;
+        let t = 25.0 + f64::from(k % 100) * 0.01;
+        assert!((r[2] - gx).abs() <= lsb(fs), "seq {k}: gx {} vs {gx}", r[2]);
+        assert!((r[3] + gx).abs() <= lsb(fs), "seq {k}: gy {}", r[3]);
+        assert!((r[4] - 0.5).abs() <= lsb(fs), "seq {k}: gz {}", r[4]);
+        assert!(
+            (r[5] - t).abs() <= 1.0 / 132.48 + 1e-4,
+            "seq {k}: temp {} vs {t}",
+            r[5]
+        );
+    }
+    assert!(
+        rows.windows(2).all(|w| w[1][1] > w[0][1]),
+        "time_s increases"
+    );
+}
+
+#[test]
+fn clean_capture_equals_the_pattern_and_reads_as_a_session() {
+    let emu = Emulator::start(&["--pattern", "counter"]);
+    let d = TempDir::new("cap-clean");
+    let out = d.0.join("s.csv");
+    let o = gyrocal(&[
+        "capture",
+        "--port",
+        &emu.port,
+        "--out",
+        p(&out),
+        "--samples",
+        "1200",
+        "--rate-hz",
+        "400",
+        "--fs-dps",
+        "15.625",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stderr.contains("received 1200 samples") && o.stderr.contains("dropped 0"),
+        "{}",
+        o.stderr
+    );
+    let r = rows(&out);
+    assert_eq!(r.len(), 1200);
+    assert_eq!(r[0][0], 0.0, "the first sample of the stream is kept");
+    assert!(r.windows(2).all(|w| w[1][0] == w[0][0] + 1.0), "no gaps");
+    assert_pattern(&r, 15.625);
+    let text = std::fs::read_to_string(&out).unwrap();
+    for m in ["# gyrocal", "# port ", "start_utc", "stream_rate_hz 400"] {
+        assert!(text.contains(m), "metadata {m} missing");
+    }
+    // the file is a valid session for the rest of gyrocal
+    let a = gyrocal(&["allan", p(&out), "--taus", "0.01,0.1"]);
+    assert_eq!(a.code, 0, "{}", a.stderr);
+    // refusing to overwrite
+    let o = gyrocal(&[
+        "capture",
+        "--port",
+        &emu.port,
+        "--out",
+        p(&out),
+        "--samples",
+        "10",
+    ]);
+    assert_bad(&o, &["exists", "--force"]);
+}
+
+#[test]
+fn corrupted_frames_never_reach_the_file_and_are_counted() {
+    let emu = Emulator::start(&[
+        "--pattern",
+        "counter",
+        "--corrupt-rate",
+        "0.02",
+        "--seed",
+        "4",
+    ]);
+    let d = TempDir::new("cap-corrupt");
+    let out = d.0.join("s.csv");
+    let o = gyrocal(&[
+        "capture",
+        "--port",
+        &emu.port,
+        "--out",
+        p(&out),
+        "--samples",
+        "3000",
+        "--rate-hz",
+        "1000",
+        "--fs-dps",
+        "15.625",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let r = rows(&out);
+    assert_eq!(r.len(), 3000);
+    assert_pattern(&r, 15.625);
+    // about 2 % of frames dropped and reported as dropped frames and sequence gaps
+    let num = |key: &str| -> u64 {
+        let i = o
+            .stderr
+            .find(key)
+            .unwrap_or_else(|| panic!("{key} in {}", o.stderr));
+        o.stderr[..i]
+            .trim_end()
+            .rsplit(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let dropped = num(" corrupt frames");
+    let missing = r.last().unwrap()[0] as u64 + 1 - 3000;
+    assert!(
+        (20..=150).contains(&dropped),
+        "dropped {dropped}: {}",
+        o.stderr
+    );
+    assert!(
+        missing >= dropped / 2 && missing <= dropped * 2,
+        "missing {missing} vs dropped {dropped}"
+    );
+    assert!(
+        o.stderr.contains(&format!("({missing} samples missing)")),
+        "{}",
+        o.stderr
+    );
+}
+
+#[test]
+fn sigkill_leaves_every_complete_row_valid() {
+    let emu = Emulator::start(&["--pattern", "counter"]);
+    let d = TempDir::new("cap-kill");
+    let out = d.0.join("s.csv");
+    let mut cap = Command::new(env!("CARGO_BIN_EXE_gyrocal"))
+        .args([
+            "capture",
+            "--port",
+            &emu.port,
+            "--out",
+            p(&out),
+            "--samples",
+            "1000000",
+            "--rate-hz",
+            "1000",
+            "--fs-dps",
+            "15.625",
+        ])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    cap.kill().unwrap(); // SIGKILL
+    cap.wait().unwrap();
+    let r = rows(&out);
+    assert!(r.len() > 500, "only {} rows after 1.5 s at 1 kHz", r.len());
+    assert_pattern(&r, 15.625);
+    // the readers accept the file (a partial last line is skipped with a warning)
+    let a = gyrocal(&["allan", p(&out), "--taus", "0.01"]);
+    assert_eq!(a.code, 0, "{}", a.stderr);
+}
+
+#[test]
+fn a_vanished_port_ends_the_capture_with_every_row_kept() {
+    let mut emu = Emulator::start(&["--pattern", "counter"]);
+    let d = TempDir::new("cap-vanish");
+    let out = d.0.join("s.csv");
+    let cap = Command::new(env!("CARGO_BIN_EXE_gyrocal"))
+        .args([
+            "capture",
+            "--port",
+            &emu.port,
+            "--out",
+            p(&out),
+            "--samples",
+            "1000000",
+            "--rate-hz",
+            "200",
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1000));
+    emu.child.kill().unwrap(); // the board goes away mid-capture
+    let t = Instant::now();
+    let o = cap.wait_with_output().unwrap();
+    assert!(
+        t.elapsed() < Duration::from_secs(5),
+        "took {:?} to notice",
+        t.elapsed()
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&emu.port) && err.contains("vanished") && err.contains("keeps every row"),
+        "{err}"
+    );
+    let r = rows(&out);
+    assert!(r.len() > 100);
+    assert_pattern(&r, 250.0);
+}
+
+#[test]
+fn ctrl_c_finishes_cleanly() {
+    let emu = Emulator::start(&["--pattern", "counter"]);
+    let d = TempDir::new("cap-int");
+    let out = d.0.join("s.csv");
+    let cap = Command::new(env!("CARGO_BIN_EXE_gyrocal"))
+        .args([
+            "capture",
+            "--port",
+            &emu.port,
+            "--out",
+            p(&out),
+            "--duration",
+            "1000",
+            "--rate-hz",
+            "100",
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    unsafe_sigint(cap.id());
+    let o = cap.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("received"), "{err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.ends_with('\n'), "clean finish: no partial line");
+    assert!(rows(&out).len() > 20);
+}
+
+#[test]
+fn no_board_and_bad_options() {
+    let d = TempDir::new("cap-bad");
+    let out = d.0.join("s.csv");
+    assert_bad(
+        &gyrocal(&[
+            "capture",
+            "--port",
+            "/dev/does-not-exist",
+            "--out",
+            p(&out),
+            "--samples",
+            "5",
+        ]),
+        &["/dev/does-not-exist", "cannot open"],
+    );
+    assert_bad(
+        &gyrocal(&[
+            "capture",
+            "--port",
+            "/dev/null",
+            "--out",
+            p(&out),
+            "--fs-dps",
+            "300",
+        ]),
+        &["--fs-dps"],
+    );
+    // a PTY with nobody behind it answers nothing
+    let emu_less = {
+        let e = Emulator::start(&["--pattern", "counter"]);
+        e.port.clone()
+    };
+    let o = gyrocal(&[
+        "capture",
+        "--port",
+        &emu_less,
+        "--out",
+        p(&out),
+        "--samples",
+        "5",
+    ]);
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(!o.stderr.contains("panicked"));
+}
+
+fn unsafe_sigint(pid: u32) {
+    let s = Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(s.success());
+}
+
+#[test]
+fn reconnect_continues_the_same_file() {
+    let d = TempDir::new("cap-reconnect");
+    let link = d.0.join("port");
+    let mut first = Emulator::start(&["--pattern", "counter"]);
+    std::os::unix::fs::symlink(&first.port, &link).unwrap();
+    let out = d.0.join("s.csv");
+    let cap = Command::new(env!("CARGO_BIN_EXE_gyrocal"))
+        .args([
+            "capture",
+            "--port",
+            p(&link),
+            "--out",
+            p(&out),
+            "--samples",
+            "600",
+            "--rate-hz",
+            "200",
+            "--reconnect",
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1000));
+    first.child.kill().unwrap(); // cable pulled
+    std::thread::sleep(Duration::from_millis(500));
+    let second = Emulator::start(&["--pattern", "counter"]); // plugged back in
+    std::fs::remove_file(&link).unwrap();
+    std::os::unix::fs::symlink(&second.port, &link).unwrap();
+    let o = cap.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("1 reconnects"), "{err}");
+    let r = rows(&out);
+    assert_eq!(r.len(), 600);
+    assert_pattern(&r, 250.0);
+}
