@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The test command README.md gives. Sets up the allantools oracle venv if missing, then runs
-# every test of the workspace. Oracle tests skip with a message when no Python is found.
+# every test of the workspace, then the board side (scripts/firmware.sh: firmware build and
+# flash size, the no_std self-test on a Cortex-M4 under QEMU). Oracle tests skip with a
+# message when no Python is found, QEMU when qemu-system-arm is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ -z "${GYROCAL_PYTHON:-}" ]; then
@@ -11,3 +13,4 @@ if [ -z "${GYROCAL_PYTHON:-}" ]; then
   [ -x .venv/bin/python ] && export GYROCAL_PYTHON="$PWD/.venv/bin/python"
 fi
 cargo test --workspace --release
+bash scripts/firmware.sh

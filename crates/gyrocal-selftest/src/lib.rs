@@ -1,0 +1,203 @@
+//! # gyrocal-selftest — the MCU crates, checked the same way on the host and the target
+//!
+//! [`run`] exercises the no_std crates the firmware uses (moving-average filter, calibration
+//! model, wire protocol), checks each against a direct computation, and writes a transcript
+//! of exact results (f64 bit patterns, frame bytes). The host prints it with
+//! `cargo run -p gyrocal-selftest --example transcript`; `firmware/qemu-selftest` prints it
+//! from a Cortex-M4 (`qemu-system-arm -machine mps2-an386`, semihosting). CI diffs the two:
+//! equal transcripts mean the board computes exactly what the PC does.
+#![no_std]
+#![deny(missing_docs)]
+
+use core::fmt::Write;
+use gyrocal_filter::MovingAverage;
+use gyrocal_model::{AxisCal, Calibration, Poly};
+use gyrocal_proto::{crc32, flags, Command, Config, Decoder, Message, Sample, MAX_FRAME};
+
+/// Deterministic test data (SplitMix64).
+struct Rng(u64);
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Checks that failed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Outcome {
+    /// Checks run.
+    pub checks: u32,
+    /// Checks failed.
+    pub failures: u32,
+}
+
+fn check(o: &mut Outcome, w: &mut impl Write, ok: bool, what: &str) {
+    o.checks += 1;
+    if !ok {
+        o.failures += 1;
+        let _ = writeln!(w, "FAIL {what}");
+    }
+}
+
+/// Runs every check, writing the transcript to `w`.
+pub fn run(w: &mut impl Write) -> Outcome {
+    let mut o = Outcome::default();
+    let _ = writeln!(w, "gyrocal selftest v1");
+
+    // moving average: every window 1..=64 against a direct mean, on i16 counts and f32 rates
+    let mut rng = Rng(42);
+    let data_i: [i16; 300] = core::array::from_fn(|_| (rng.next_u64() >> 48) as u16 as i16);
+    let data_f: [f32; 300] = core::array::from_fn(|_| (200.0 * (rng.unit() - 0.5)) as f32);
+    let mut digest = 0u64;
+    for window in 1..=64usize {
+        let (Ok(mut fi), Ok(mut ff)) = (
+            MovingAverage::<i16, 64>::new(window),
+            MovingAverage::<f32, 64>::new(window),
+        ) else {
+            check(&mut o, w, false, "filter window");
+            continue;
+        };
+        for k in 0..data_i.len() {
+            let lo = (k + 1).saturating_sub(window);
+            let n = (k + 1 - lo) as f64;
+            let want_i = data_i[lo..=k].iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+            let want_f = data_f[lo..=k].iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+            let (gi, gf) = (fi.push(data_i[k]), ff.push(data_f[k]));
+            if (gi - want_i).abs() > 1e-9 || (gf - want_f).abs() > 1e-9 * want_f.abs().max(1.0) {
+                check(&mut o, w, false, "filter mean");
+            }
+            digest = digest.rotate_left(5) ^ gi.to_bits() ^ gf.to_bits().rotate_left(17);
+        }
+        o.checks += 1;
+    }
+    let _ = writeln!(w, "filter digest {digest:016x}");
+
+    // calibration model: the seed's equations, with a cubic, over a grid with clamping
+    let cal = Calibration {
+        temp_range_c: [-16.25, 40.5],
+        axes: [
+            AxisCal {
+                sensitivity: Poly::from_array([1.05, -0.0009231, 0.0, 0.0, 0.0, 0.0], 2),
+                bias_dps: Poly::from_array([-0.1716, 0.01388, 0.0, 0.0, 0.0, 0.0], 2),
+            },
+            AxisCal {
+                sensitivity: Poly::from_array([1.099, -0.0029, 1.5e-6, 0.0, 0.0, 0.0], 3),
+                bias_dps: Poly::from_array([-0.03862, 0.0005596, -2.25e-6, 3.0e-8, 0.0, 0.0], 4),
+            },
+            AxisCal {
+                sensitivity: Poly::from_array([1.093, 0.002056, 0.0, 0.0, 0.0, 0.0], 2),
+                bias_dps: Poly::from_array([0.2535, 0.003362, 0.0, 0.0, 0.0, 0.0], 2),
+            },
+        ],
+    };
+    let mut digest = 0u64;
+    let mut clamped = 0;
+    for ti in 0..=30 {
+        let t = -30.0 + 3.0 * f64::from(ti);
+        for mi in -5..=5 {
+            let m = 2.72 * f64::from(mi);
+            let r = cal.apply([m, -m, 0.5 * m], t);
+            clamped += u32::from(r.clamped);
+            let tc = t.clamp(-16.25, 40.5);
+            let direct = (1.05 - 0.0009231 * tc) * m - (-0.1716 + 0.01388 * tc);
+            check(
+                &mut o,
+                w,
+                (r.rate_dps[0] - direct).abs() < 1e-12,
+                "calibration x",
+            );
+            for v in r.rate_dps {
+                digest = digest.rotate_left(7) ^ v.to_bits();
+            }
+        }
+    }
+    let _ = writeln!(w, "calibration digest {digest:016x} clamped {clamped}");
+
+    // protocol: CRC check value, frames byte for byte, decoding, garbage
+    check(
+        &mut o,
+        w,
+        crc32(b"123456789") == 0xCBF4_3926,
+        "crc32 check value",
+    );
+    let mut buf = [0u8; MAX_FRAME];
+    let msgs = [
+        Message::Pong {
+            version: 1,
+            firmware: 0x0100,
+        },
+        Message::Sample(Sample {
+            seq: 7,
+            board_time_us: 123_456_789,
+            gyro_raw: [131, -32768, 16384],
+            temp_raw: -1325,
+            fs_sel: 3,
+            flags: flags::AVERAGED,
+            rate_dps: [1.0, -13.6, 0.5],
+        }),
+    ];
+    for m in &msgs {
+        let n = m.encode(&mut buf);
+        let _ = write!(w, "frame");
+        for b in &buf[..n] {
+            let _ = write!(w, " {b:02x}");
+        }
+        let _ = writeln!(w);
+        let mut d = Decoder::new();
+        let got = buf[..n].iter().filter_map(|&b| d.push(b)).next();
+        let ok = matches!(got, Some(Ok(p)) if Message::parse(&p).ok() == Some(*m));
+        check(&mut o, w, ok, "frame round trip");
+    }
+    let c = Command::Configure(Config {
+        fs_sel: 7,
+        odr_sel: 8,
+        stream_rate_hz: 100,
+        window_samples: 100,
+    });
+    let n = c.encode(&mut buf);
+    let mut d = Decoder::new();
+    let got = buf[..n].iter().filter_map(|&b| d.push(b)).next();
+    check(
+        &mut o,
+        w,
+        matches!(got, Some(Ok(p)) if Command::parse(&p).ok() == Some(c)),
+        "command round trip",
+    );
+    let mut d = Decoder::new();
+    let mut rng = Rng(9);
+    let mut accepted = 0u32;
+    for _ in 0..20_000 {
+        let b = if rng.next_u64() % 16 == 0 {
+            0
+        } else {
+            (rng.next_u64() >> 56) as u8
+        };
+        if let Some(Ok(_)) = d.push(b) {
+            accepted += 1;
+        }
+    }
+    check(&mut o, w, accepted == 0, "garbage rejected");
+    let _ = writeln!(w, "checks {} failures {}", o.checks, o.failures);
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use std::string::String;
+
+    #[test]
+    fn passes_on_the_host() {
+        let mut s = String::new();
+        let o = super::run(&mut s);
+        assert_eq!(o.failures, 0, "{s}");
+        assert!(s.contains("filter digest") && s.contains("frame 0"), "{s}");
+    }
+}
