@@ -108,6 +108,22 @@ pub fn c_header(cal: &CalFile) -> String {
                 .join(", ")
         );
     }
+    // cross-axis terms (zero unless "model": "matrix"): row = output axis, column = input
+    let model = cal.model().ok();
+    let rows: Vec<String> = (0..3)
+        .map(|i| {
+            let c = model.map_or([0.0; 3], |m| m.axes[i].cross);
+            format!(
+                "{{{}}}",
+                c.iter().map(|&v| c_float(v)).collect::<Vec<_>>().join(", ")
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        h,
+        "/* cross-axis coefficients: calibrated_i += cross[i][j] * measured_j (j != i) */\nstatic const float gyro_cal_cross[3][3] = {{{}}};\n",
+        rows.join(", ")
+    );
     h.push_str(
         r#"/* Horner: c[0] + t*(c[1] + t*(c[2] + ...)) */
 static inline float gyro_cal_poly(const float *c, int n, float t)
@@ -133,10 +149,13 @@ static inline void gyro_cal_apply(const float measured_dps[3], float temp_c, flo
         t = GYRO_CAL_TEMP_MAX_C;
     }
     calibrated_dps[0] = gyro_cal_poly(gyro_cal_x_sens, GYRO_CAL_X_SENS_N, t) * measured_dps[0]
+                      + gyro_cal_cross[0][1] * measured_dps[1] + gyro_cal_cross[0][2] * measured_dps[2]
                       - gyro_cal_poly(gyro_cal_x_bias_dps, GYRO_CAL_X_BIAS_N, t);
     calibrated_dps[1] = gyro_cal_poly(gyro_cal_y_sens, GYRO_CAL_Y_SENS_N, t) * measured_dps[1]
+                      + gyro_cal_cross[1][0] * measured_dps[0] + gyro_cal_cross[1][2] * measured_dps[2]
                       - gyro_cal_poly(gyro_cal_y_bias_dps, GYRO_CAL_Y_BIAS_N, t);
     calibrated_dps[2] = gyro_cal_poly(gyro_cal_z_sens, GYRO_CAL_Z_SENS_N, t) * measured_dps[2]
+                      + gyro_cal_cross[2][0] * measured_dps[0] + gyro_cal_cross[2][1] * measured_dps[1]
                       - gyro_cal_poly(gyro_cal_z_bias_dps, GYRO_CAL_Z_BIAS_N, t);
 }
 
@@ -192,6 +211,14 @@ pub fn rust_const(cal: &CalFile) -> String {
         let _ = writeln!(r, "        AxisCal {{");
         let _ = writeln!(r, "            sensitivity: {},", poly(&a.sensitivity));
         let _ = writeln!(r, "            bias_dps: {},", poly(&a.bias_dps));
+        let cross = cal.model().map_or([0.0; 3], |m| {
+            m.axes[AXES.iter().position(|n| *n == name).unwrap_or(0)].cross
+        });
+        let _ = writeln!(
+            r,
+            "            cross: [{:?}, {:?}, {:?}],",
+            cross[0], cross[1], cross[2]
+        );
         let _ = writeln!(r, "        }},");
     }
     let _ = writeln!(r, "    ],\n}};");

@@ -46,6 +46,38 @@ impl Method {
     }
 }
 
+/// Structure of the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Model {
+    /// One sensitivity per axis (the seed's model).
+    Diagonal,
+    /// A full 3×3 scale matrix: S(T) on the diagonal plus constant cross-axis terms
+    /// (misalignment, cross-coupling), as imu_tk; needs rotations about each axis.
+    Matrix,
+}
+
+impl std::str::FromStr for Model {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "diagonal" => Ok(Model::Diagonal),
+            "matrix" => Ok(Model::Matrix),
+            _ => Err(format!("unknown model '{s}': use diagonal or matrix")),
+        }
+    }
+}
+
+impl Model {
+    /// Name as in cal.json.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Diagonal => "diagonal",
+            Model::Matrix => "matrix",
+        }
+    }
+}
+
 /// One axis of a fitted calibration: `calibrated = S(T)·measured − B(T)`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AxisFit {
@@ -57,7 +89,12 @@ pub struct AxisFit {
     pub sensitivity_stderr: Vec<f64>,
     /// Standard errors of `bias_dps`, deg/s.
     pub bias_stderr_dps: Vec<f64>,
-    /// Covariance of (sensitivity…, bias…), for bands on plots.
+    /// Cross-axis coefficients on the measured x, y, z (own entry 0); zeros without
+    /// `--model matrix`.
+    pub cross: Vec<f64>,
+    /// Their standard errors.
+    pub cross_stderr: Vec<f64>,
+    /// Covariance of (sensitivity…, bias…, cross…), for bands on plots.
     #[serde(skip)]
     pub cov: Vec<Vec<f64>>,
 }
@@ -65,9 +102,14 @@ pub struct AxisFit {
 impl AxisFit {
     /// As the shared model type (the same evaluation as the MCU).
     pub fn model(&self) -> AxisCal {
+        let mut cross = [0.0; 3];
+        for (c, v) in cross.iter_mut().zip(&self.cross) {
+            *c = *v;
+        }
         AxisCal {
             sensitivity: Poly::new(&self.sensitivity).unwrap_or(Poly::constant(1.0)),
             bias_dps: Poly::new(&self.bias_dps).unwrap_or(Poly::constant(0.0)),
+            cross,
         }
     }
 
@@ -185,6 +227,8 @@ pub fn fit_seed_axis(
             bias_dps: vec![b0, b1],
             sensitivity_stderr: line_stderr(&ts, &ss, s1, s0),
             bias_stderr_dps: line_stderr(&bt, &bm, b1, b0),
+            cross: vec![0.0; 3],
+            cross_stderr: vec![0.0; 3],
             cov: Vec::new(),
         },
         slopes,
@@ -212,13 +256,15 @@ fn line_stderr(x: &[f64], y: &[f64], slope: f64, intercept: f64) -> Vec<f64> {
     ]
 }
 
-/// Orders of one axis's polynomials.
+/// Orders of one axis's polynomials, and whether cross-axis terms are fitted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct Orders {
     /// Order of S(T).
     pub sensitivity: usize,
     /// Order of B(T).
     pub bias: usize,
+    /// Constant cross-axis coefficients on the other two measured axes (`--model matrix`).
+    pub cross: bool,
 }
 
 /// Temperature centring and scale of the joint fit's basis, `u = (T − tc)/ts`.
@@ -269,7 +315,9 @@ pub fn fit_joint_axis(
 ) -> Result<AxisFit, CalError> {
     let ps = orders.sensitivity + 1;
     let pb = orders.bias + 1;
-    let p = ps + pb;
+    let others: [usize; 2] = [(axis + 1) % 3, (axis + 2) % 3];
+    let pc = if orders.cross { 2 } else { 0 };
+    let p = ps + pb + pc;
     if ps > MAX_COEFFS || pb > MAX_COEFFS {
         return err(format!(
             "polynomial order above {} is not supported",
@@ -283,7 +331,11 @@ pub fn fit_joint_axis(
         )
     });
     let tc = tsum / tn.max(1) as f64;
-    let feats = |m: f64, t: f64, out: &mut [f64]| {
+    let feats = |m3: [f64; 3], t: f64, out: &mut [f64]| {
+        let m = m3[axis];
+        for (k, &j) in others.iter().enumerate().take(pc) {
+            out[ps + pb + k] = m3[j];
+        }
         let u = (t - tc) / TEMP_SCALE_C;
         let mut up = 1.0;
         for j in 0..ps.max(pb) {
@@ -315,7 +367,11 @@ pub fn fit_joint_axis(
                 y: s.entry.true_rate_dps[axis],
             };
             for k in 0..s.len() {
-                feats(s.rate_dps[axis][k], s.temp_c[k], &mut x);
+                feats(
+                    [s.rate_dps[0][k], s.rate_dps[1][k], s.rate_dps[2][k]],
+                    s.temp_c[k],
+                    &mut x,
+                );
                 for r in 0..p {
                     st.sx[r] += x[r];
                     for c in 0..=r {
@@ -415,16 +471,27 @@ pub fn fit_joint_axis(
         jfull[r][..ps].copy_from_slice(&js[r]);
     }
     for r in 0..pb {
-        jfull[ps + r][ps..].copy_from_slice(&jb[r]);
+        jfull[ps + r][ps..ps + pb].copy_from_slice(&jb[r]);
+    }
+    for r in ps + pb..p {
+        jfull[r][r] = 1.0;
     }
     let c = mat_vec(&jfull, &coef);
     let cov_c = congruence(&jfull, &cov);
     let se: Vec<f64> = (0..p).map(|i| cov_c[i][i].max(0.0).sqrt()).collect();
+    let mut cross = vec![0.0; 3];
+    let mut cross_stderr = vec![0.0; 3];
+    for (k, &j) in others.iter().enumerate().take(pc) {
+        cross[j] = c[ps + pb + k];
+        cross_stderr[j] = se[ps + pb + k];
+    }
     Ok(AxisFit {
         sensitivity: c[..ps].to_vec(),
-        bias_dps: c[ps..].to_vec(),
+        bias_dps: c[ps..ps + pb].to_vec(),
         sensitivity_stderr: se[..ps].to_vec(),
-        bias_stderr_dps: se[ps..].to_vec(),
+        bias_stderr_dps: se[ps..ps + pb].to_vec(),
+        cross,
+        cross_stderr,
         cov: cov_c,
     })
 }
@@ -435,7 +502,11 @@ pub fn errors(s: &Session, axis: usize, cal: &AxisCal, temp_range_c: [f64; 2]) -
     (0..s.len())
         .map(|k| {
             let t = s.temp_c[k].clamp(temp_range_c[0], temp_range_c[1]);
-            cal.apply(s.rate_dps[axis][k], t) - yt
+            cal.apply3(
+                axis,
+                [s.rate_dps[0][k], s.rate_dps[1][k], s.rate_dps[2][k]],
+                t,
+            ) - yt
         })
         .collect()
 }

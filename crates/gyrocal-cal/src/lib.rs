@@ -27,7 +27,7 @@ pub mod manifest;
 pub use checks::{check, CheckLimits, SessionChecks};
 pub use fit::{
     cross_validate, errors, fit_joint_axis, fit_seed_axis, temperature_groups, valid_folds,
-    without_group, AxisFit, CvCandidate, Method, Orders, AXES, MAX_CV_ORDER,
+    without_group, AxisFit, CvCandidate, Method, Model, Orders, AXES, MAX_CV_ORDER,
 };
 pub use manifest::{load_sessions, mean, CalError, Manifest, Session};
 
@@ -49,6 +49,8 @@ pub struct FitOptions {
     pub order_bias: Option<usize>,
     /// Force the order of S(T) (joint only).
     pub order_sens: Option<usize>,
+    /// Diagonal (per-axis) or full matrix model.
+    pub model: Model,
     /// Check thresholds.
     pub limits: CheckLimits,
 }
@@ -59,6 +61,7 @@ impl Default for FitOptions {
             method: Method::Joint,
             order_bias: None,
             order_sens: None,
+            model: Model::Diagonal,
             limits: CheckLimits::default(),
         }
     }
@@ -118,6 +121,12 @@ pub struct AxisOut {
     /// Standard errors of `bias_dps`, deg/s.
     #[serde(default)]
     pub bias_stderr_dps: Vec<Option<f64>>,
+    /// Cross-axis coefficients on the measured x, y, z (`"model": "matrix"`; own entry 0).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cross_axis: Vec<f64>,
+    /// Their standard errors.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cross_axis_stderr: Vec<Option<f64>>,
 }
 
 /// Cross-validation of one axis.
@@ -157,6 +166,9 @@ pub struct CalFile {
     pub sensor: Option<String>,
     /// `joint` or `seed`.
     pub method: String,
+    /// `diagonal` (default) or `matrix`.
+    #[serde(default = "default_model")]
+    pub model: String,
     /// `[low, high]` °C; apply clamps to it.
     pub temp_range_c: [f64; 2],
     /// x, y, z.
@@ -209,11 +221,24 @@ impl CalFile {
             {
                 return err(format!("axes.{name}: coefficients must be finite numbers"));
             }
+            let mut cross = [0.0; 3];
+            match a.cross_axis.len() {
+                0 => {}
+                3 if a.cross_axis.iter().all(|v| v.is_finite()) && a.cross_axis[i] == 0.0 => {
+                    cross.copy_from_slice(&a.cross_axis)
+                }
+                _ => {
+                    return err(format!(
+                        "axes.{name}.cross_axis must be three finite numbers [x, y, z] with {name} itself 0"
+                    ))
+                }
+            }
             axes[i] = AxisCal {
                 sensitivity: Poly::new(&a.sensitivity)
                     .map_err(|e| CalError(format!("axes.{name}.sensitivity: {e}")))?,
                 bias_dps: Poly::new(&a.bias_dps)
                     .map_err(|e| CalError(format!("axes.{name}.bias_dps: {e}")))?,
+                cross,
             };
         }
         Ok(Calibration {
@@ -221,6 +246,10 @@ impl CalFile {
             axes,
         })
     }
+}
+
+fn default_model() -> String {
+    "diagonal".into()
 }
 
 /// Everything `gyrocal fit` produces.
@@ -275,6 +304,23 @@ pub fn calibrate(
             warnings.push(format!(
                 "rotations about {name} at one temperature only: S_{name}(T) is fitted as a constant; record a rotation at a second temperature to see its temperature dependence"
             ));
+        }
+    }
+    if o.model == Model::Matrix {
+        if o.method == Method::Seed {
+            return err("--model matrix needs --method joint: the seed's procedure fits one sensitivity per axis");
+        }
+        // cross-axis terms need each axis turned on its own, so the others are separable
+        for (axis, name) in AXES.iter().enumerate() {
+            let single = sessions.iter().any(|s| {
+                s.rotates_about(axis) && (0..3).filter(|&j| s.rotates_about(j)).count() == 1
+            });
+            if !single {
+                return err(format!(
+                    "{}: --model matrix needs a rotation about {name} alone (the cross-axis terms of the other axes are measured from it); record one, or fit --model diagonal",
+                    m.path.display()
+                ));
+            }
         }
     }
     if !sessions.iter().any(Session::is_static) {
@@ -359,6 +405,7 @@ pub fn calibrate(
         format: FORMAT.into(),
         sensor: m.sensor.clone(),
         method: o.method.name().into(),
+        model: o.model.name().into(),
         temp_range_c: range,
         axes: AXES
             .iter()
@@ -371,6 +418,16 @@ pub fn calibrate(
                         bias_dps: f.bias_dps.clone(),
                         sensitivity_stderr: opt(&f.sensitivity_stderr),
                         bias_stderr_dps: opt(&f.bias_stderr_dps),
+                        cross_axis: if o.model == Model::Matrix {
+                            f.cross.clone()
+                        } else {
+                            Vec::new()
+                        },
+                        cross_axis_stderr: if o.model == Model::Matrix {
+                            opt(&f.cross_stderr)
+                        } else {
+                            Vec::new()
+                        },
                     },
                 )
             })
@@ -457,6 +514,7 @@ fn joint_axis_with_orders(
     let max = Orders {
         sensitivity: *sens_cands.iter().max().unwrap_or(&0),
         bias: *bias_cands.iter().max().unwrap_or(&0),
+        cross: o.model == Model::Matrix,
     };
     let folds = fit::valid_folds(sessions, groups, axis, max);
     let held: Vec<String> = folds
@@ -485,6 +543,7 @@ fn joint_axis_with_orders(
                     Orders {
                         sensitivity: s,
                         bias: b,
+                        cross: o.model == Model::Matrix,
                     },
                     range,
                 ));
@@ -520,6 +579,7 @@ fn joint_axis_with_orders(
                 orders: Orders {
                     sensitivity: o.order_sens.unwrap_or(1.min(rot - 1)),
                     bias: o.order_bias.unwrap_or(1.min(n_groups - 1)),
+                    cross: o.model == Model::Matrix,
                 },
                 rms_dps: f64::NAN,
                 folds: 0,

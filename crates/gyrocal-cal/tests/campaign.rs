@@ -437,3 +437,75 @@ fn manifest_errors_name_the_place() {
         "{e}"
     );
 }
+
+#[test]
+fn matrix_model_recovers_cross_axis_coupling() {
+    use gyrocal_cal::Model;
+    let d = Dir::new("matrix");
+    let mut cfg = SensorConfig::default();
+    // x senses 1 % of the rate about y, z senses −0.8 % of x (misalignment)
+    cfg.cross_axis[0][1] = 0.01;
+    cfg.cross_axis[2][0] = -0.008;
+    let specs = seed_campaign(1200, &mut Rng::new(5));
+    write_campaign(&d.0, &cfg, &specs, 5, "test").unwrap();
+    let m = Manifest::load(&d.0.join("campaign.toml")).unwrap();
+    let s = load_sessions(&m).unwrap();
+    let diag = calibrate(&m, &s, &FitOptions::default()).unwrap();
+    let mat = calibrate(
+        &m,
+        &s,
+        &FitOptions {
+            model: Model::Matrix,
+            ..FitOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(mat.file.model, "matrix");
+    let truth = truth();
+    // C_ij ≈ −E_ij·S_j(T) at the campaign's mean temperature
+    let cxy = mat.file.axes["x"].cross_axis[1];
+    let czx = mat.file.axes["z"].cross_axis[0];
+    let want_xy = -0.01 * truth[1].sensitivity.eval(30.0);
+    let want_zx = 0.008 * truth[0].sensitivity.eval(30.0);
+    assert!((cxy / want_xy - 1.0).abs() < 0.1, "C_xy {cxy} vs {want_xy}");
+    assert!((czx / want_zx - 1.0).abs() < 0.1, "C_zx {czx} vs {want_zx}");
+    assert!(
+        mat.file.axes["y"].cross_axis.iter().all(|c| c.abs() < 1e-3),
+        "{:?}",
+        mat.file.axes["y"].cross_axis
+    );
+    // rotations about y: the diagonal model leaves ~0.14 deg/s on x, the matrix model does not
+    let rot_y = |r: &gyrocal_cal::CalResult| {
+        r.file
+            .sessions
+            .iter()
+            .filter(|x| x.true_rate_dps[1] != 0.0)
+            .map(|x| x.after.mean_error_dps[0].abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(rot_y(&diag) > 0.1, "diagonal {}", rot_y(&diag));
+    assert!(rot_y(&mat) < 0.01, "matrix {}", rot_y(&mat));
+    // the seed method cannot do this, and a campaign without single-axis rotations is refused
+    let e = calibrate(
+        &m,
+        &s,
+        &FitOptions {
+            model: Model::Matrix,
+            method: Method::Seed,
+            ..FitOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.0.contains("--method joint"), "{e}");
+    let only_static: Vec<Session> = s.iter().filter(|x| !x.rotates_about(2)).cloned().collect();
+    let e = calibrate(
+        &m,
+        &only_static,
+        &FitOptions {
+            model: Model::Matrix,
+            ..FitOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.0.contains("z"), "{e}");
+}

@@ -17,6 +17,7 @@ Examples:
   gyrocal fit campaign.toml --out cal.json                 joint fit (default), orders by cross-validation
   gyrocal fit campaign.toml --out cal_seed.json --method seed
   gyrocal fit campaign.toml --out cal.json --order-bias 2 --order-sens 1
+  gyrocal fit campaign.toml --out cal.json --model matrix    misalignment / cross-axis terms
 
 The manifest lists each session with its platform truth:
   sensor = \"IIM-42652 SN 0042\"
@@ -40,6 +41,10 @@ pub struct FitArgs {
     /// joint (weighted least squares, default) or seed (the seed's Excel procedure).
     #[arg(long, default_value = "joint")]
     pub method: Method,
+    /// diagonal (one sensitivity per axis) or matrix (plus constant cross-axis terms:
+    /// misalignment; needs a rotation about each axis alone; joint only).
+    #[arg(long, default_value = "diagonal")]
+    pub model: gyrocal_cal::Model,
     /// Order of the bias polynomial B(T) (joint; default by cross-validation).
     #[arg(long, value_name = "K")]
     pub order_bias: Option<usize>,
@@ -61,6 +66,7 @@ pub fn run_fit(a: FitArgs) -> Result<()> {
         method: a.method,
         order_bias: a.order_bias,
         order_sens: a.order_sens,
+        model: a.model,
         ..FitOptions::default()
     };
     opts.limits.max_drift_c = a.max_drift_c;
@@ -103,6 +109,28 @@ pub fn summary(c: &CalFile) -> String {
             f(&a.sensitivity_stderr),
             f(&a.bias_stderr_dps)
         );
+    }
+    if c.model == "matrix" {
+        let _ = writeln!(s, "\ncross-axis terms (calibrated_i += C_ij * measured_j):");
+        for n in AXES {
+            let a = &c.axes[n];
+            let f = |k: usize| {
+                let se = a.cross_axis_stderr.get(k).copied().flatten();
+                format!(
+                    "{}{}",
+                    gyrocal_cal::fmt_sig(a.cross_axis.get(k).copied().unwrap_or(0.0)),
+                    se.map_or(String::new(), |e| format!(" ± {}", gyrocal_cal::fmt_sig(e)))
+                )
+            };
+            let _ = writeln!(
+                s,
+                "  {}: C_x {}, C_y {}, C_z {}",
+                n.to_uppercase(),
+                f(0),
+                f(1),
+                f(2)
+            );
+        }
     }
     if let Some(cv) = &c.cross_validation_dps {
         let _ = writeln!(s, "\nleave-one-temperature-out cross-validation:");

@@ -4,6 +4,9 @@
 //!
 //! `calibrated_dps = S(T) · measured_dps − B(T)`
 //!
+//! optionally with constant cross-axis terms (scale matrix with misalignment, as imu_tk):
+//! `calibrated_i = S_i(T)·m_i + Σ_{j≠i} C_ij·m_j − B_i(T)`.
+//!
 //! with `S` (dimensionless) and `B` (deg/s) polynomials in the sensor temperature `T` (°C),
 //! coefficients in ascending powers. `T` is clamped to the calibrated range before
 //! evaluation (as PX4 and ArduPilot do), so a polynomial is never extrapolated.
@@ -82,21 +85,36 @@ impl Poly {
     }
 }
 
-/// One axis: `calibrated = sensitivity(T) · measured − bias_dps(T)`.
+/// One axis: `calibrated = sensitivity(T) · measured − bias_dps(T)` (+ cross-axis terms).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AxisCal {
     /// Sensitivity S(T), dimensionless.
     pub sensitivity: Poly,
     /// Bias B(T) in deg/s.
     pub bias_dps: Poly,
+    /// Cross-axis coefficients on the measured x, y, z (the entry of this axis itself is
+    /// unused and 0): misalignment and cross-coupling, constant in T.
+    pub cross: [f64; 3],
 }
 
 impl AxisCal {
-    /// The identity calibration (S = 1, B = 0).
+    /// The identity calibration (S = 1, B = 0, no cross-axis terms).
     pub const IDENTITY: AxisCal = AxisCal {
         sensitivity: Poly::constant(1.0),
         bias_dps: Poly::constant(0.0),
+        cross: [0.0; 3],
     };
+
+    /// `S(T)·m[axis] + Σ_{j≠axis} cross[j]·m[j] − B(T)`, for all three measured rates.
+    pub fn apply3(&self, axis: usize, measured_dps: [f64; 3], temp_c: f64) -> f64 {
+        let mut acc = self.sensitivity.eval(temp_c) * measured_dps[axis % 3];
+        for (j, (&c, &m)) in self.cross.iter().zip(measured_dps.iter()).enumerate() {
+            if j != axis {
+                acc += c * m;
+            }
+        }
+        acc - self.bias_dps.eval(temp_c)
+    }
 
     /// `S(T)·measured − B(T)` at a temperature already clamped.
     pub fn apply(&self, measured_dps: f64, temp_c: f64) -> f64 {
@@ -147,11 +165,8 @@ impl Calibration {
     pub fn apply(&self, measured_dps: [f64; 3], temp_c: f64) -> Applied {
         let (t, clamped) = self.clamp_temp(temp_c);
         let mut rate_dps = [0.0; 3];
-        for (out, (axis, &m)) in rate_dps
-            .iter_mut()
-            .zip(self.axes.iter().zip(measured_dps.iter()))
-        {
-            *out = axis.apply(m, t);
+        for (i, (out, axis)) in rate_dps.iter_mut().zip(self.axes.iter()).enumerate() {
+            *out = axis.apply3(i, measured_dps, t);
         }
         Applied { rate_dps, clamped }
     }
@@ -178,6 +193,7 @@ mod tests {
         let axis = AxisCal {
             sensitivity: Poly::new(&[1.05, -0.0009231]).unwrap(),
             bias_dps: Poly::new(&[-0.1716, 0.01388]).unwrap(),
+            cross: [0.0; 3],
         };
         let cal = Calibration {
             temp_range_c: [-16.0, 40.0],
@@ -192,5 +208,11 @@ mod tests {
         assert!(hot.clamped);
         assert_eq!(hot.rate_dps[0], axis.apply(m, 40.0));
         assert!(cal.apply([0.0; 3], f64::NAN).clamped);
+        // cross-axis terms: z picks up 1 % of x
+        let mut c2 = cal;
+        c2.axes[2].cross = [0.01, 0.0, 0.0];
+        let out = c2.apply([10.0, 0.0, m], 25.0);
+        assert!((out.rate_dps[2] - (axis.apply(m, 25.0) + 0.1)).abs() < 1e-12);
+        assert_eq!(out.rate_dps[0], axis.apply(10.0, 25.0));
     }
 }

@@ -86,14 +86,17 @@ pub fn run(w: &mut impl Write) -> Outcome {
             AxisCal {
                 sensitivity: Poly::from_array([1.05, -0.0009231, 0.0, 0.0, 0.0, 0.0], 2),
                 bias_dps: Poly::from_array([-0.1716, 0.01388, 0.0, 0.0, 0.0, 0.0], 2),
+                cross: [0.0; 3],
             },
             AxisCal {
                 sensitivity: Poly::from_array([1.099, -0.0029, 1.5e-6, 0.0, 0.0, 0.0], 3),
                 bias_dps: Poly::from_array([-0.03862, 0.0005596, -2.25e-6, 3.0e-8, 0.0, 0.0], 4),
+                cross: [0.004, 0.0, -0.0025],
             },
             AxisCal {
                 sensitivity: Poly::from_array([1.093, 0.002056, 0.0, 0.0, 0.0, 0.0], 2),
                 bias_dps: Poly::from_array([0.2535, 0.003362, 0.0, 0.0, 0.0, 0.0], 2),
+                cross: [0.0; 3],
             },
         ],
     };

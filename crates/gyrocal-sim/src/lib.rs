@@ -48,6 +48,7 @@ impl AxisPolys {
         Ok(AxisCal {
             sensitivity: Poly::new(&self.sensitivity).map_err(|e| format!("sensitivity: {e}"))?,
             bias_dps: Poly::new(&self.bias_dps).map_err(|e| format!("bias_dps: {e}"))?,
+            cross: [0.0; 3],
         })
     }
 }
@@ -113,6 +114,9 @@ pub struct SensorConfig {
     /// Offset of the temperature sensor from the true die temperature, °C (the seed's §5:
     /// a sensor damaged by soldering).
     pub temp_sensor_offset_c: f64,
+    /// Cross-axis coupling E (misalignment): the sensor sees `(I + E)·true`; row i, column j
+    /// is the fraction of the true rate about j that axis i senses. Diagonal ignored.
+    pub cross_axis: [[f64; 3]; 3],
 }
 
 impl Default for SensorConfig {
@@ -124,6 +128,7 @@ impl Default for SensorConfig {
             thermal: Thermal::default(),
             temp_noise_c: 0.05,
             temp_sensor_offset_c: 0.0,
+            cross_axis: [[0.0; 3]; 3],
         }
     }
 }
@@ -152,6 +157,14 @@ impl SensorConfig {
             if !v.is_finite() {
                 return Err(format!("{name} must be finite, got {v}"));
             }
+        }
+        if self
+            .cross_axis
+            .iter()
+            .flatten()
+            .any(|v| !v.is_finite() || v.abs() > 0.2)
+        {
+            return Err("cross_axis coefficients must be finite and within +/-0.2".into());
         }
         if self.temp_noise_c < 0.0 {
             return Err("temp_noise_c must be >= 0".into());
@@ -312,7 +325,12 @@ pub fn simulate_session(cfg: &SensorConfig, spec: &SessionSpec, rng: &mut Rng) -
         let t_s = k as f64 * tau0;
         let temp = spec.temp.at(t_s, duration_s);
         for a in 0..3 {
-            let m = thermal[a].predict_measured(truth[a], temp) + gens[a].next_dps();
+            let sensed: f64 = truth[a]
+                + (0..3)
+                    .filter(|&j| j != a)
+                    .map(|j| cfg.cross_axis[a][j] * truth[j])
+                    .sum::<f64>();
+            let m = thermal[a].predict_measured(sensed, temp) + gens[a].next_dps();
             let c = (m * counts_per_dps).round();
             if !(-32768.0..=32767.0).contains(&c) {
                 log.saturated[a] += 1;
