@@ -64,7 +64,7 @@ pub struct AllanArgs {
     /// Write the results as CSV.
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
-    /// Write a log-log plot (.svg).
+    /// Write a log-log plot (.svg, or .png through headless Chromium).
     #[arg(long, value_name = "PATH")]
     pub plot: Option<PathBuf>,
 }
@@ -380,16 +380,6 @@ fn stat_title(stat: &str) -> &'static str {
 }
 
 fn write_plot(path: &Path, out: &AllanOut) -> Result<()> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    if ext.as_deref() != Some("svg") {
-        bail!(
-            "--plot {}: only .svg output is available in this version",
-            path.display()
-        );
-    }
     let unit = out
         .series
         .first()
@@ -416,6 +406,6 @@ fn write_plot(path: &Path, out: &AllanOut) -> Result<()> {
         };
         fig.series.push(PlotSeries::measured(&s.column, pts, bars));
     }
-    std::fs::write(path, fig.to_svg(720.0, 480.0))
-        .with_context(|| format!("cannot write {}", path.display()))
+    gyrocal_report::png::save_figure(path, &fig, 720, 480)
+        .map_err(|e| anyhow::anyhow!("--plot {e}"))
 }

@@ -1,7 +1,7 @@
 //! `gyrocal noise`: IEEE-952 noise terms per axis, the averaging window, Kalibr export.
 
 use crate::write_text;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
 use gyrocal_io::{read, ReadOptions};
 use gyrocal_noise::{characterize, NoiseFit, Term, TERMS};
@@ -42,8 +42,8 @@ pub struct NoiseArgs {
     /// Write a Kalibr imu.yaml (gyroscope part; worst axis).
     #[arg(long, value_name = "PATH")]
     pub kalibr: Option<PathBuf>,
-    /// Write the Allan deviation with the fitted terms as SVG.
-    #[arg(long, value_name = "PATH.svg")]
+    /// Write the Allan deviation with the fitted terms (.svg, or .png through Chromium).
+    #[arg(long, value_name = "PATH.svg|.png")]
     pub plot: Option<PathBuf>,
 }
 
@@ -189,7 +189,7 @@ pub fn run(a: NoiseArgs) -> Result<()> {
                 .map(|(c, _, r, f)| (c.as_str(), r.as_slice(), f))
                 .collect::<Vec<_>>(),
         );
-        write_svg(p, &fig)?;
+        write_plot(p, &fig)?;
     }
     if a.json.as_deref().is_none_or(|p| p.as_os_str() != "-") {
         print!("{}", table(&out, &fits));
@@ -197,12 +197,8 @@ pub fn run(a: NoiseArgs) -> Result<()> {
     Ok(())
 }
 
-fn write_svg(p: &Path, fig: &Figure) -> Result<()> {
-    if p.extension().and_then(|e| e.to_str()) != Some("svg") {
-        bail!("--plot {}: only .svg is supported", p.display());
-    }
-    std::fs::write(p, fig.to_svg(900.0, 600.0))
-        .with_context(|| format!("cannot write {}", p.display()))
+fn write_plot(p: &Path, fig: &Figure) -> Result<()> {
+    gyrocal_report::png::save_figure(p, fig, 900, 600).map_err(|e| anyhow::anyhow!("--plot {e}"))
 }
 
 fn fmt_term(v: Option<f64>) -> String {

@@ -104,7 +104,6 @@ fn bad_noise_input() {
     assert_eq!(o.code, 1);
     assert!(o.stderr.contains("nan.csv:40:4"), "{}", o.stderr);
     let f = d.file("ok.csv", session(200).as_bytes());
-    let o = gyrocal(&["noise", p(&f), "--plot", p(&d.0.join("x.png"))]);
-    assert_eq!(o.code, 1);
-    assert!(!o.stderr.contains("panicked"));
+    let o = gyrocal(&["noise", p(&f), "--plot", p(&d.0.join("x.pdf"))]);
+    assert_bad(&o, &["x.pdf", ".svg or .png"]);
 }

@@ -253,6 +253,11 @@ fn chromium_renders_a_non_blank_report() {
     );
     let bytes = std::fs::read(d.0.join("report.png")).unwrap();
     assert_eq!(&bytes[1..4], b"PNG");
+    // --plot PATH.png renders through the same Chromium
+    let png = d.0.join("adev.png");
+    let o = gyrocal(&["allan", p(&out.join("static_long.csv")), "--plot", p(&png)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
     // a blank page compresses to almost nothing; text, tables and plots do not
     assert!(
         report > 20 * blank && report > 100_000,

@@ -101,3 +101,36 @@ pub fn convert_all(svgs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     }
     Ok(pngs)
 }
+
+/// Writes `fig` to `path`: `.svg` as SVG; `.png` rendered by headless Chromium (the SVG is
+/// written beside it first, then removed). Any other extension is an error.
+pub fn save_figure(
+    path: &Path,
+    fig: &gyrocal_plot::Figure,
+    width: u32,
+    height: u32,
+) -> Result<(), String> {
+    let svg = fig.to_svg(f64::from(width), f64::from(height));
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("svg") => {
+            std::fs::write(path, svg).map_err(|e| format!("cannot write {}: {e}", path.display()))
+        }
+        Some("png") => {
+            let chromium = find_chromium().ok_or_else(|| {
+                format!("{}: PNG needs a headless Chromium (apt-get install chromium, or set GYROCAL_CHROMIUM); use .svg", path.display())
+            })?;
+            let tmp = path.with_extension("tmp.svg");
+            std::fs::write(&tmp, svg)
+                .map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+            let r = screenshot(&chromium, &tmp, path, width, height);
+            let _ = std::fs::remove_file(&tmp);
+            r
+        }
+        _ => Err(format!("{}: the plot must be .svg or .png", path.display())),
+    }
+}
