@@ -128,6 +128,30 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
     if m == 0 || n_pts <= 2 * m {
         return (f64::NAN, 0);
     }
+    let tau = m as f64 * tau0;
+    if stride == 1 {
+        // overlapping fast path: contiguous slices and four partial sums vectorize; a NaN
+        // anywhere makes the sum NaN and falls back to the gap-tolerant loop below
+        let n = n_pts - 2 * m;
+        let (a, b, c) = (&x[2 * m..], &x[m..m + n], &x[..n]);
+        let mut acc = [0.0f64; 4];
+        let chunks = n / 4;
+        for k in 0..chunks {
+            for l in 0..4 {
+                let i = 4 * k + l;
+                let v = a[i] - 2.0 * b[i] + c[i];
+                acc[l] += v * v;
+            }
+        }
+        let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        for i in 4 * chunks..n {
+            let v = a[i] - 2.0 * b[i] + c[i];
+            s += v * v;
+        }
+        if s.is_finite() {
+            return ((s / (2.0 * n as f64)).sqrt() / tau, n);
+        }
+    }
     let mut s = 0.0;
     let mut n = 0usize;
     let mut i = 0;
@@ -142,7 +166,6 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
     if n == 0 {
         return (f64::NAN, 0);
     }
-    let tau = m as f64 * tau0;
     ((s / (2.0 * n as f64)).sqrt() / tau, n)
 }
 

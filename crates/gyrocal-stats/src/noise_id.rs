@@ -64,14 +64,14 @@ pub fn detrend(z: &[f64], deg: usize) -> Vec<f64> {
     if n <= deg {
         return vec![0.0; n];
     }
-    // centred, scaled abscissa for conditioning
+    // centred, scaled abscissa for conditioning (computed on the fly: no n-sized buffer)
     let c = (n as f64 - 1.0) / 2.0;
     let s = if n > 1 { c.max(1.0) } else { 1.0 };
-    let t: Vec<f64> = (0..n).map(|i| (i as f64 - c) / s).collect();
+    let t = (0..n).map(|i| (i as f64 - c) / s);
     let k = deg + 1;
     let mut ata = [[0.0f64; 3]; 3];
     let mut atb = [0.0f64; 3];
-    for (ti, zi) in t.iter().zip(z) {
+    for (ti, zi) in t.clone().zip(z) {
         let mut p = [1.0, 0.0, 0.0];
         for j in 1..k {
             p[j] = p[j - 1] * ti;
@@ -84,8 +84,7 @@ pub fn detrend(z: &[f64], deg: usize) -> Vec<f64> {
         }
     }
     let coef = solve_small(ata, atb, k);
-    t.iter()
-        .zip(z)
+    t.zip(z)
         .map(|(ti, zi)| {
             let mut v = 0.0;
             let mut p = 1.0;
