@@ -123,6 +123,7 @@ fn one(stat: Stat, x: &[f64], freq: &[f64], tau0: f64, m: usize) -> (f64, usize)
 /// Phase samples that are NaN (missing) drop the terms that touch them and `n` counts the
 /// terms that remain: the gap-tolerant estimator of allantools' `gradev`. Without gaps this
 /// is the plain estimator.
+#[allow(clippy::needless_range_loop)] // four independent partial sums, by lane
 pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
     let n_pts = x.len();
     if m == 0 || n_pts <= 2 * m {
@@ -135,17 +136,17 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
         let n = n_pts - 2 * m;
         let (a, b, c) = (&x[2 * m..], &x[m..m + n], &x[..n]);
         let mut acc = [0.0f64; 4];
-        let chunks = n / 4;
-        for k in 0..chunks {
+        let (ca, cb, cc) = (a.chunks_exact(4), b.chunks_exact(4), c.chunks_exact(4));
+        let (ra, rb, rc) = (ca.remainder(), cb.remainder(), cc.remainder());
+        for ((qa, qb), qc) in ca.zip(cb).zip(cc) {
             for l in 0..4 {
-                let i = 4 * k + l;
-                let v = a[i] - 2.0 * b[i] + c[i];
+                let v = qa[l] - 2.0 * qb[l] + qc[l];
                 acc[l] += v * v;
             }
         }
         let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-        for i in 4 * chunks..n {
-            let v = a[i] - 2.0 * b[i] + c[i];
+        for ((&va, &vb), &vc) in ra.iter().zip(rb).zip(rc) {
+            let v = va - 2.0 * vb + vc;
             s += v * v;
         }
         if s.is_finite() {
