@@ -27,7 +27,8 @@ fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// Allan deviation with intervals, the fitted curve and, for a single axis, each term.
+/// Allan deviation with intervals, the fitted curve, and each term's line for the first
+/// series.
 pub fn allan_figure(title: &str, fits: &[(&str, &[Row], &NoiseFit)]) -> Figure {
     let mut fig = Figure::new(
         title,
