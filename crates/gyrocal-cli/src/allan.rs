@@ -64,6 +64,10 @@ pub struct AllanArgs {
     /// Write the results as CSV.
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
+    /// Stream a 1-D int16/int32 .npy from disk instead of loading it (oadev only; automatic
+    /// above 4e7 samples): memory stays small for logs of 1e9 samples.
+    #[arg(long)]
+    pub stream: bool,
     /// Write a log-log plot (.svg, or .png through headless Chromium).
     #[arg(long, value_name = "PATH")]
     pub plot: Option<PathBuf>,
@@ -125,11 +129,16 @@ pub fn run(a: AllanArgs) -> Result<()> {
         columns: a.columns.clone(),
         allow_gaps: a.allow_gaps,
     };
-    let ds = read(&a.file, &opts)?;
-    for w in &ds.warnings {
-        eprintln!("gyrocal: warning: {w}");
-    }
-    let out = compute(&a, &ds, &spec)?;
+    let out = match try_stream(&a, &spec, rate_hz)? {
+        Some(out) => out,
+        None => {
+            let ds = read(&a.file, &opts)?;
+            for w in &ds.warnings {
+                eprintln!("gyrocal: warning: {w}");
+            }
+            compute(&a, &ds, &spec)?
+        }
+    };
     if let Some(p) = &a.json {
         let text = serde_json::to_string_pretty(&out)? + "\n";
         if p.as_os_str() == "-" {
@@ -207,24 +216,7 @@ fn compute(a: &AllanArgs, ds: &Dataset, spec: &TauSpec) -> Result<AllanOut> {
             );
         }
         let unit = dev_unit(&s.column, a.phase, a.stat);
-        series.push(SeriesOut {
-            column: s.column.clone(),
-            unit: unit.to_string(),
-            samples: n_values,
-            missing_samples: missing,
-            m: rows.iter().map(|r| r.m).collect(),
-            tau_s: rows.iter().map(|r| r.tau_s).collect(),
-            dev: rows.iter().map(|r| r.dev).collect(),
-            n: rows.iter().map(|r| r.n).collect(),
-            alpha: rows.iter().map(|r| r.noise.map(|n| n.alpha)).collect(),
-            noise_type: rows
-                .iter()
-                .map(|r| r.noise.map(|n| noise_name(n.alpha)))
-                .collect(),
-            edf: rows.iter().map(|r| r.edf).collect(),
-            ci_low: rows.iter().map(|r| r.ci_low).collect(),
-            ci_high: rows.iter().map(|r| r.ci_high).collect(),
-        });
+        series.push(series_out(&s.column, unit, n_values, missing, &rows));
     }
     Ok(AllanOut {
         stat: a.stat.name(),
@@ -234,6 +226,98 @@ fn compute(a: &AllanArgs, ds: &Dataset, spec: &TauSpec) -> Result<AllanOut> {
         data_type: if a.phase { "phase" } else { "rate" },
         series,
     })
+}
+
+fn series_out(column: &str, unit: &str, samples: usize, missing: usize, rows: &[Row]) -> SeriesOut {
+    SeriesOut {
+        column: column.to_string(),
+        unit: unit.to_string(),
+        samples,
+        missing_samples: missing,
+        m: rows.iter().map(|r| r.m).collect(),
+        tau_s: rows.iter().map(|r| r.tau_s).collect(),
+        dev: rows.iter().map(|r| r.dev).collect(),
+        n: rows.iter().map(|r| r.n).collect(),
+        alpha: rows.iter().map(|r| r.noise.map(|n| n.alpha)).collect(),
+        noise_type: rows
+            .iter()
+            .map(|r| r.noise.map(|n| noise_name(n.alpha)))
+            .collect(),
+        edf: rows.iter().map(|r| r.edf).collect(),
+        ci_low: rows.iter().map(|r| r.ci_low).collect(),
+        ci_high: rows.iter().map(|r| r.ci_high).collect(),
+    }
+}
+
+/// Above this many samples an integer `.npy` is streamed for OADEV instead of loaded (as
+/// f64 phase it would take 16 bytes a sample).
+pub const STREAM_MIN_SAMPLES: usize = 40_000_000;
+
+struct Counts(gyrocal_io::NpyCounts);
+
+impl gyrocal_stats::stream::CountSource for Counts {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn read(&self, start: usize, out: &mut [i64]) -> std::io::Result<usize> {
+        self.0.read(start, out)
+    }
+}
+
+/// OADEV of a large integer `.npy` streamed from disk (`None` when the file does not
+/// qualify and the ordinary path should run).
+fn try_stream(a: &AllanArgs, spec: &TauSpec, rate_hz: Option<f64>) -> Result<Option<AllanOut>> {
+    if gyrocal_io::Format::of(&a.file) != gyrocal_io::Format::Npy
+        || a.phase
+        || a.allow_gaps
+        || a.columns.len() > 1
+    {
+        if a.stream {
+            bail!("--stream needs a 1-D int16/int32 .npy of rate counts, --stat oadev, no --phase or --allow-gaps");
+        }
+        return Ok(None);
+    }
+    let counts = match gyrocal_io::NpyCounts::open(&a.file)? {
+        Ok(c) => c,
+        Err(why) if a.stream => bail!("{}: cannot stream {why}", a.file.display()),
+        Err(_) => return Ok(None),
+    };
+    if !(a.stream || counts.len() >= STREAM_MIN_SAMPLES) {
+        return Ok(None);
+    }
+    if a.stat != Stat::Oadev {
+        bail!(
+            "{}: {} samples are streamed from disk, which supports --stat oadev only (as f64 phase they would need {:.1} GB)",
+            a.file.display(),
+            counts.len(),
+            counts.len() as f64 * 16.0 / 1e9
+        );
+    }
+    let Some(rate) = rate_hz else {
+        bail!("{}: a .npy file needs --rate HZ", a.file.display());
+    };
+    let n = counts.len();
+    if n < 2 {
+        bail!("{}: {n} sample(s); at least 2 are needed", a.file.display());
+    }
+    let ms = averaging_factors(Stat::Oadev, spec, n + 1, rate);
+    let rows = gyrocal_stats::stream::oadev_counts(&Counts(counts), rate, &ms, a.ci_level)
+        .with_context(|| format!("{}: read failed", a.file.display()))?;
+    if rows.is_empty() {
+        bail!("{}: data too short for oadev", a.file.display());
+    }
+    eprintln!(
+        "gyrocal: {}: {n} integer samples streamed from disk (oadev)",
+        a.file.display()
+    );
+    Ok(Some(AllanOut {
+        stat: Stat::Oadev.name(),
+        rate_hz: rate,
+        ci_level: a.ci_level,
+        input: a.file.display().to_string(),
+        data_type: "rate",
+        series: vec![series_out("column 0", "input rate units", n, 0, &rows)],
+    }))
 }
 
 /// Explicitly requested τ must all be computable; an automatic list must give something.

@@ -410,3 +410,67 @@ fn every_statistic_runs_on_a_session() {
         assert_eq!(unit, if time_domain { "deg" } else { "deg/s" }, "{stat}");
     }
 }
+
+#[test]
+fn streamed_int16_npy_equals_the_in_memory_result() {
+    let d = TempDir::new("stream");
+    let mut s = 7u64;
+    let data: Vec<u8> = (0..200_000)
+        .flat_map(|_| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (((s >> 40) as i64 % 2000) as i16 - 1000).to_le_bytes()
+        })
+        .collect();
+    let f = d.file("c.npy", &npy("<i2", "(200000,)", &data));
+    let (j1, j2) = (d.0.join("a.json"), d.0.join("b.json"));
+    let a = gyrocal(&["allan", p(&f), "--rate", "1000", "--json", p(&j1)]);
+    assert_eq!(a.code, 0, "{}", a.stderr);
+    let b = gyrocal(&[
+        "allan",
+        p(&f),
+        "--rate",
+        "1000",
+        "--json",
+        p(&j2),
+        "--stream",
+    ]);
+    assert_eq!(b.code, 0, "{}", b.stderr);
+    assert!(b.stderr.contains("streamed from disk"), "{}", b.stderr);
+    let va: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&j1).unwrap()).unwrap();
+    let vb: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&j2).unwrap()).unwrap();
+    let (sa, sb) = (&va["series"][0], &vb["series"][0]);
+    assert_eq!(sa["m"], sb["m"]);
+    assert_eq!(sa["n"], sb["n"]);
+    assert_eq!(sa["alpha"], sb["alpha"]);
+    for (x, y) in sa["dev"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(sb["dev"].as_array().unwrap())
+    {
+        let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+        assert!((x / y - 1.0).abs() < 1e-11, "{x} vs {y}");
+    }
+    // what cannot be streamed says so
+    assert_bad(
+        &gyrocal(&[
+            "allan",
+            p(&f),
+            "--rate",
+            "1000",
+            "--stat",
+            "mdev",
+            "--stream",
+        ]),
+        &["oadev only"],
+    );
+    let fl = d.file("f.npy", &npy("<f8", "(2,)", &[0u8; 16]));
+    assert_bad(
+        &gyrocal(&["allan", p(&fl), "--rate", "1", "--stream"]),
+        &["cannot stream", "int16"],
+    );
+}

@@ -289,3 +289,68 @@ pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset
         warnings: Vec::new(),
     })
 }
+
+/// Integer samples of a 1-D `.npy` (int16/int32), read in chunks with positioned reads: for
+/// logs too large to hold as f64 (a 1e9-sample int16 file is 2 GB on disk, 8 GB as f64).
+/// Nothing is mapped, so memory stays at the callers' buffers.
+pub struct NpyCounts {
+    file: std::fs::File,
+    offset: u64,
+    dtype: NpyDtype,
+    big_endian: bool,
+    len: usize,
+}
+
+impl NpyCounts {
+    /// Opens a 1-D integer `.npy`; `None` (with the reason) for other arrays.
+    pub fn open(path: &Path) -> Result<Result<NpyCounts, String>, InputError> {
+        let a = NpyArray::open(path)?;
+        if !matches!(a.dtype, NpyDtype::I16 | NpyDtype::I32) {
+            return Ok(Err(format!(
+                "{:?} data (streaming needs int16 or int32 counts)",
+                a.dtype
+            )));
+        }
+        if a.shape.len() != 1 {
+            return Ok(Err("a 2-D array (streaming needs 1-D)".into()));
+        }
+        let file = std::fs::File::open(path)
+            .map_err(|e| InputError::file(path, format!("cannot open: {e}")))?;
+        Ok(Ok(NpyCounts {
+            file,
+            offset: a.offset as u64,
+            dtype: a.dtype,
+            big_endian: a.big_endian,
+            len: a.shape[0],
+        }))
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there is no sample.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Reads samples `start..` into `out`; returns how many (fewer only at the end).
+    pub fn read(&self, start: usize, out: &mut [i64]) -> std::io::Result<usize> {
+        use std::os::unix::fs::FileExt;
+        let n = out.len().min(self.len.saturating_sub(start));
+        let size = self.dtype.size();
+        let mut bytes = vec![0u8; n * size];
+        self.file
+            .read_exact_at(&mut bytes, self.offset + (start * size) as u64)?;
+        for (o, b) in out.iter_mut().zip(bytes.chunks_exact(size)) {
+            *o = match (self.dtype, self.big_endian) {
+                (NpyDtype::I16, false) => i64::from(i16::from_le_bytes([b[0], b[1]])),
+                (NpyDtype::I16, true) => i64::from(i16::from_be_bytes([b[0], b[1]])),
+                (NpyDtype::I32, false) => i64::from(i32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+                (_, _) => i64::from(i32::from_be_bytes([b[0], b[1], b[2], b[3]])),
+            };
+        }
+        Ok(n)
+    }
+}

@@ -23,6 +23,7 @@ pub mod edf;
 pub mod noise_id;
 mod par;
 mod stat;
+pub mod stream;
 mod tau;
 
 pub use dev::{
