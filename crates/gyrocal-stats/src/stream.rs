@@ -25,6 +25,10 @@ const CHUNK: usize = 1 << 16;
 pub trait CountSource: Sync {
     /// Number of samples.
     fn len(&self) -> usize;
+    /// Whether there is no sample.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
     /// Reads samples `start..` into `out`, returning how many were read.
     fn read(&self, start: usize, out: &mut [i64]) -> std::io::Result<usize>;
 }
