@@ -343,13 +343,21 @@ impl NpyCounts {
         let mut bytes = vec![0u8; n * size];
         self.file
             .read_exact_at(&mut bytes, self.offset + (start * size) as u64)?;
-        for (o, b) in out.iter_mut().zip(bytes.chunks_exact(size)) {
-            *o = match (self.dtype, self.big_endian) {
-                (NpyDtype::I16, false) => i64::from(i16::from_le_bytes([b[0], b[1]])),
-                (NpyDtype::I16, true) => i64::from(i16::from_be_bytes([b[0], b[1]])),
-                (NpyDtype::I32, false) => i64::from(i32::from_le_bytes([b[0], b[1], b[2], b[3]])),
-                (_, _) => i64::from(i32::from_be_bytes([b[0], b[1], b[2], b[3]])),
-            };
+        // one loop per layout: no per-sample branch on the type
+        let o = out.iter_mut();
+        match (self.dtype, self.big_endian) {
+            (NpyDtype::I16, false) => o
+                .zip(bytes.chunks_exact(2))
+                .for_each(|(o, b)| *o = i64::from(i16::from_le_bytes([b[0], b[1]]))),
+            (NpyDtype::I16, true) => o
+                .zip(bytes.chunks_exact(2))
+                .for_each(|(o, b)| *o = i64::from(i16::from_be_bytes([b[0], b[1]]))),
+            (_, false) => o
+                .zip(bytes.chunks_exact(4))
+                .for_each(|(o, b)| *o = i64::from(i32::from_le_bytes([b[0], b[1], b[2], b[3]]))),
+            (_, true) => o
+                .zip(bytes.chunks_exact(4))
+                .for_each(|(o, b)| *o = i64::from(i32::from_be_bytes([b[0], b[1], b[2], b[3]]))),
         }
         Ok(n)
     }

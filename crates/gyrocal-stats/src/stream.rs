@@ -52,21 +52,49 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    #[inline]
     fn next(&mut self) -> std::io::Result<i64> {
-        if self.pos == self.len {
-            self.buf.resize(CHUNK, 0);
-            self.len = self.src.read(self.next_start, &mut self.buf)?;
-            if self.len == 0 {
-                return Err(std::io::Error::new(
-                    std::io::ErrorKind::UnexpectedEof,
-                    "read past the end of the samples",
-                ));
-            }
-            self.next_start += self.len;
-            self.pos = 0;
-        }
+        self.ensure()?;
+        let v = self.buf[self.pos];
         self.pos += 1;
-        Ok(self.buf[self.pos - 1])
+        Ok(v)
+    }
+
+    /// Samples buffered and not yet taken.
+    fn avail(&self) -> usize {
+        self.len - self.pos
+    }
+
+    /// Refills when empty.
+    #[inline]
+    fn ensure(&mut self) -> std::io::Result<()> {
+        if self.pos == self.len {
+            self.refill()?;
+        }
+        Ok(())
+    }
+
+    /// The next `l ≤ avail()` samples.
+    fn take(&mut self, l: usize) -> &[i64] {
+        let s = &self.buf[self.pos..self.pos + l];
+        self.pos += l;
+        s
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refill(&mut self) -> std::io::Result<()> {
+        self.buf.resize(CHUNK, 0);
+        self.len = self.src.read(self.next_start, &mut self.buf)?;
+        if self.len == 0 {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::UnexpectedEof,
+                "read past the end of the samples",
+            ));
+        }
+        self.next_start += self.len;
+        self.pos = 0;
+        Ok(())
     }
 }
 
@@ -109,25 +137,46 @@ fn one(
         Cursor::new(src, 2 * m),
     );
     let mut prefix = 0i64; // S_i = Σ_{j<i} y_j
-    let (mut sum, mut block) = (0.0f64, 0.0f64);
-    for i in 0..terms {
-        if i % m == 0 && dec.len() < cap {
-            dec.push(tau0 * (prefix as f64 - i as f64 * mean));
+    let mut sum = 0.0f64;
+    let mut to_dec = 0usize; // countdown to the next multiple of m (no division per sample)
+    let mut i = 0usize;
+    while i < terms {
+        let advances = terms - 1 - i;
+        if advances == 0 {
+            // the last term: record it, no advance
+            if to_dec == 0 && dec.len() < cap {
+                dec.push(tau0 * (prefix as f64 - i as f64 * mean));
+            }
+            let v = (w2 - w1) as f64;
+            sum += v * v;
+            break;
         }
-        let v = (w2 - w1) as f64;
-        block += v * v;
-        if i % 4096 == 4095 {
-            sum += block;
-            block = 0.0;
+        let l = advances.min(ca.avail()).min(cb.avail()).min(cc.avail());
+        if l == 0 {
+            ca.ensure()?;
+            cb.ensure()?;
+            cc.ensure()?;
+            continue;
         }
-        if i + 1 < terms {
-            let (ya, yb, yc) = (ca.next()?, cb.next()?, cc.next()?);
-            w1 += yb - ya;
-            w2 += yc - yb;
-            prefix += ya;
+        let (sa, sb, sc) = (ca.take(l), cb.take(l), cc.take(l));
+        let mut block = 0.0f64;
+        for k in 0..l {
+            if to_dec == 0 {
+                if dec.len() < cap {
+                    dec.push(tau0 * (prefix as f64 - (i + k) as f64 * mean));
+                }
+                to_dec = m;
+            }
+            to_dec -= 1;
+            let v = (w2 - w1) as f64;
+            block += v * v;
+            w1 += sb[k] - sa[k];
+            w2 += sc[k] - sb[k];
+            prefix += sa[k];
         }
+        sum += block;
+        i += l;
     }
-    sum += block;
     // the rest of the decimated phase, up to x_N: `ca` has read y_0 … y_{terms−2}
     let mut i = 0;
     if terms > 0 {
