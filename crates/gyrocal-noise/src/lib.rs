@@ -335,6 +335,11 @@ pub fn fit(rows: &[Row], rate_hz: f64, n_samples: usize) -> Result<NoiseFit, Fit
             (r.tau_s, r.dev, edf)
         })
         .collect();
+    if pts.len() < 3 && !rows.is_empty() && rows.iter().all(|r| r.dev == 0.0) {
+        return Err(FitError(
+            "every Allan deviation is zero: the series is constant (a stuck or disconnected sensor?)".into(),
+        ));
+    }
     if pts.len() < 3 {
         return Err(FitError(format!(
             "need Allan deviations at 3 or more tau to fit noise terms, got {} (is the log long enough? {} samples)",
