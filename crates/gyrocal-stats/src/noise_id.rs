@@ -130,11 +130,17 @@ fn solve_small(mut a: [[f64; 3]; 3], mut b: [f64; 3], k: usize) -> [f64; 3] {
 /// Lag-1 ACF noise identification on phase data at averaging factor `m` (allantools
 /// `autocorr_noise_id` with `data_type="phase"`). `None` with fewer than 30 decimated points.
 pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
-    let dec: Vec<f64> = phase.iter().step_by(m.max(1)).copied().collect();
-    if dec.len() < 30 {
+    let m = m.max(1);
+    if phase.len().div_ceil(m) < 30 {
         return None;
     }
-    let mut z = detrend(&dec, 2);
+    // m = 1 detrends the phase itself: no decimated copy
+    let mut z = if m == 1 {
+        detrend(phase, 2)
+    } else {
+        let dec: Vec<f64> = phase.iter().step_by(m).copied().collect();
+        detrend(&dec, 2)
+    };
     let mut d = 0u32;
     loop {
         if z.len() < 3 {
@@ -154,7 +160,11 @@ pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
                 method: NoiseIdMethod::Acf,
             });
         }
-        z = z.windows(2).map(|w| w[1] - w[0]).collect();
+        // first difference in place
+        for i in 0..z.len() - 1 {
+            z[i] = z[i + 1] - z[i];
+        }
+        z.pop();
         d += 1;
     }
 }
