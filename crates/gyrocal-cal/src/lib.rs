@@ -106,6 +106,9 @@ pub struct SessionReport {
     pub after: ErrorStats,
     /// Check results.
     pub checks: SessionChecks,
+    /// A verification session, left out of the fit.
+    #[serde(default)]
+    pub verify: bool,
 }
 
 /// One axis in cal.json.
@@ -272,11 +275,22 @@ fn opt(v: &[f64]) -> Vec<Option<f64>> {
 /// Fits a campaign.
 pub fn calibrate(
     m: &Manifest,
-    sessions: &[Session],
+    all_sessions: &[Session],
     o: &FitOptions,
 ) -> Result<CalResult, CalError> {
+    // verification sessions (`verify = true`) stay out of the fit; all are reported
+    let fit_sessions: Vec<Session> = all_sessions
+        .iter()
+        .filter(|s| !s.entry.verify)
+        .cloned()
+        .collect();
+    let sessions = &fit_sessions[..];
     if sessions.is_empty() {
-        return err(format!("{}: no sessions", m.path.display()));
+        return err(format!(
+            "{}: no sessions to fit ({} verification sessions only)",
+            m.path.display(),
+            all_sessions.len()
+        ));
     }
     let groups = temperature_groups(sessions);
     let all: Vec<usize> = (0..sessions.len()).collect();
@@ -396,7 +410,7 @@ pub fn calibrate(
         temp_range_c: range,
         axes: [axes[0].model(), axes[1].model(), axes[2].model()],
     };
-    let reports = session_reports(sessions, &model, &o.limits);
+    let reports = session_reports(all_sessions, &model, &o.limits);
     let comparison = match (&seed_axes, o.method) {
         (Some(seed), Method::Joint) => Some(compare(sessions, seed, &axes, range)),
         _ => None,
@@ -470,6 +484,7 @@ pub fn session_reports(
             })),
             after: error_stats([0, 1, 2].map(|a| errors(s, a, &model.axes[a], model.temp_range_c))),
             checks: check(s, limits),
+            verify: s.entry.verify,
         })
         .collect()
 }

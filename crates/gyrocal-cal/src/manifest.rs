@@ -6,6 +6,7 @@
 //! file = "static_25c.csv"                # relative to the manifest; session CSV contract
 //! true_rate_dps = [0.0, 0.0, 0.0]        # platform truth per axis (x, y, z)
 //! ref_temp_c = 25.0                      # optional: an external thermometer's reading
+//! verify = false                         # optional: true keeps it out of the fit (a check)
 //! ```
 
 use gyrocal_io::{read, ReadOptions};
@@ -50,6 +51,8 @@ struct RawSession {
     ref_temp_c: Option<f64>,
     #[serde(default)]
     label: Option<String>,
+    #[serde(default)]
+    verify: bool,
 }
 
 /// One session's entry in the manifest.
@@ -65,6 +68,8 @@ pub struct SessionEntry {
     pub ref_temp_c: Option<f64>,
     /// Optional label.
     pub label: Option<String>,
+    /// `verify = true`: left out of the fit, used to check the calibration.
+    pub verify: bool,
 }
 
 /// The parsed manifest.
@@ -129,6 +134,7 @@ impl Manifest {
                 true_rate_dps: [t[0], t[1], t[2]],
                 ref_temp_c: s.ref_temp_c,
                 label: s.label.clone(),
+                verify: s.verify,
             });
         }
         let mut metadata = Vec::new();

@@ -166,6 +166,7 @@ fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
                 samples: 1200,
                 temp: TempProfile::Constant { temp_c: 0.0 },
                 motion: Motion::Static,
+                verify: false,
             },
             SessionSpec {
                 file: "h_roty_5dps_32c.csv".into(),
@@ -175,6 +176,7 @@ fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
                     axis: 1,
                     rate_dps: 5.0,
                 },
+                verify: false,
             },
             SessionSpec {
                 file: "h_rotz_m20dps_15c.csv".into(),
@@ -184,6 +186,7 @@ fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
                     axis: 2,
                     rate_dps: -20.0,
                 },
+                verify: false,
             },
             SessionSpec {
                 file: "h_rotx_30dps_m5c.csv".into(),
@@ -193,6 +196,7 @@ fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
                     axis: 0,
                     rate_dps: 30.0,
                 },
+                verify: false,
             },
         ];
         let hd = d.0.join(format!("held{seed}"));
@@ -274,6 +278,7 @@ fn unusable_campaigns_say_what_to_measure() {
             samples: 1000,
             temp: TempProfile::Constant { temp_c: 25.0 },
             motion: Motion::Static,
+            verify: false,
         },
         SessionSpec {
             file: "b.csv".into(),
@@ -283,6 +288,7 @@ fn unusable_campaigns_say_what_to_measure() {
                 axis: 0,
                 rate_dps: 13.6,
             },
+            verify: false,
         },
     ];
     let (m, s) = campaign(&d.0.join("1"), 1, Some(one_temp));
@@ -297,12 +303,14 @@ fn unusable_campaigns_say_what_to_measure() {
             samples: 1000,
             temp: TempProfile::Constant { temp_c: 25.0 },
             motion: Motion::Static,
+            verify: false,
         },
         SessionSpec {
             file: "b.csv".into(),
             samples: 1000,
             temp: TempProfile::Constant { temp_c: 40.0 },
             motion: Motion::Static,
+            verify: false,
         },
         SessionSpec {
             file: "c.csv".into(),
@@ -312,6 +320,7 @@ fn unusable_campaigns_say_what_to_measure() {
                 axis: 0,
                 rate_dps: 13.6,
             },
+            verify: false,
         },
     ];
     let (m, s) = campaign(&d.0.join("2"), 1, Some(no_rot));
@@ -330,12 +339,14 @@ fn unusable_campaigns_say_what_to_measure() {
                 samples: 1000,
                 temp: TempProfile::Constant { temp_c: 10.0 },
                 motion: Motion::Static,
+                verify: false,
             },
             SessionSpec {
                 file: "b.csv".into(),
                 samples: 1000,
                 temp: TempProfile::Constant { temp_c: 40.0 },
                 motion: Motion::Static,
+                verify: false,
             },
             SessionSpec {
                 file: "c.csv".into(),
@@ -345,6 +356,7 @@ fn unusable_campaigns_say_what_to_measure() {
                     axis: 0,
                     rate_dps: 13.6,
                 },
+                verify: false,
             },
             SessionSpec {
                 file: "d.csv".into(),
@@ -354,6 +366,7 @@ fn unusable_campaigns_say_what_to_measure() {
                     axis: 1,
                     rate_dps: 13.6,
                 },
+                verify: false,
             },
             SessionSpec {
                 file: "e.csv".into(),
@@ -363,6 +376,7 @@ fn unusable_campaigns_say_what_to_measure() {
                     axis: 2,
                     rate_dps: 13.6,
                 },
+                verify: false,
             },
         ]),
     );
@@ -508,4 +522,32 @@ fn matrix_model_recovers_cross_axis_coupling() {
     )
     .unwrap_err();
     assert!(e.0.contains("z"), "{e}");
+}
+
+#[test]
+fn verification_sessions_stay_out_of_the_fit_and_are_reported() {
+    let d = Dir::new("verify");
+    let plan = seed_campaign(1200, &mut Rng::new(6));
+    let (m1, s1) = campaign(&d.0.join("a"), 6, Some(plan.clone()));
+    let mut with = plan;
+    with.extend(gyrocal_sim::verification_sessions(1200));
+    let (m2, s2) = campaign(&d.0.join("b"), 6, Some(with));
+    assert_eq!(m2.sessions.iter().filter(|e| e.verify).count(), 4);
+    let r1 = calibrate(&m1, &s1, &FitOptions::default()).unwrap();
+    let r2 = calibrate(&m2, &s2, &FitOptions::default()).unwrap();
+    // the first ten sessions are the same data: the fit is the same to the bit
+    assert_eq!(r1.file.axes, r2.file.axes);
+    assert_eq!(r2.file.sessions.len(), 14);
+    let v: Vec<_> = r2.file.sessions.iter().filter(|s| s.verify).collect();
+    assert_eq!(v.len(), 4);
+    for s in v {
+        for a in 0..3 {
+            assert!(
+                s.after.mean_error_dps[a].abs() < 0.03,
+                "{} axis {a}: {:?}",
+                s.file,
+                s.after
+            );
+        }
+    }
 }

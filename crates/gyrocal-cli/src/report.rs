@@ -247,7 +247,8 @@ pub fn run_demo(a: DemoArgs) -> Result<()> {
         "simulating the seed's campaign (10 sessions, 1200 samples at 10 Hz each)",
     );
     let camp = out.join("campaign");
-    let specs = seed_campaign(1200, &mut Rng::new(a.seed ^ 0xC0FFEE));
+    let mut specs = seed_campaign(1200, &mut Rng::new(a.seed ^ 0xC0FFEE));
+    specs.extend(gyrocal_sim::verification_sessions(1200));
     write_campaign(&camp, &cfg, &specs, a.seed, version)
         .with_context(|| format!("{}: cannot write", camp.display()))?;
     let samples = (a.static_hours * 3600.0 * 100.0).round() as usize;
@@ -267,6 +268,7 @@ pub fn run_demo(a: DemoArgs) -> Result<()> {
         samples,
         temp: TempProfile::Constant { temp_c: 25.0 },
         motion: Motion::Static,
+        verify: false,
     };
     let log = simulate_session(
         &long_cfg,

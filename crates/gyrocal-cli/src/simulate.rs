@@ -159,6 +159,10 @@ pub struct CampaignArgs {
     /// Samples per session (the seed asks for at least 1000).
     #[arg(long, default_value_t = 1200)]
     pub samples: usize,
+    /// Also write 4 verification sessions (other rates and temperatures, `verify = true`:
+    /// left out of the fit, checked in the report).
+    #[arg(long)]
+    pub verify: bool,
 }
 
 pub fn run(a: SimulateArgs) -> Result<()> {
@@ -235,6 +239,7 @@ fn run_session(a: SessionArgs) -> Result<()> {
         samples,
         temp,
         motion,
+        verify: false,
     };
     let log = simulate_session(&cfg, &spec, &mut Rng::new(a.sensor.seed));
     let meta = vec![
@@ -287,7 +292,10 @@ fn run_campaign(a: CampaignArgs) -> Result<()> {
         bail!("--samples must be at least 2, got {}", a.samples);
     }
     let mut rng = Rng::new(a.sensor.seed ^ 0xC0FFEE);
-    let specs = seed_campaign(a.samples, &mut rng);
+    let mut specs = seed_campaign(a.samples, &mut rng);
+    if a.verify {
+        specs.extend(gyrocal_sim::verification_sessions(a.samples));
+    }
     let truth = write_campaign(
         &a.out,
         &cfg,

@@ -17,6 +17,7 @@ fn fit_sim(noise: NoiseParams, rate_hz: f64, samples: usize, seed: u64) -> Vec<N
         samples,
         temp: TempProfile::Constant { temp_c: 25.0 },
         motion: Motion::Static,
+        verify: false,
     };
     let log = simulate_session(&cfg, &spec, &mut Rng::new(seed));
     (0..3)

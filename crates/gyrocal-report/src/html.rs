@@ -380,7 +380,14 @@ pub fn build(inp: &ReportInput) -> Built {
     // 3. temperature characterization
     d.h2("3. Temperature characterization");
     d.p("For each axis, the real rate against the measured rate at each temperature (static and rotation sessions; the line is the calibration at that temperature), the slope (sensitivity) against temperature, and the static reading against temperature.");
-    let groups = gyrocal_cal::temperature_groups(inp.sessions);
+    // the sessions the fit used (verification sessions are shown in section 5)
+    let fit_sessions: Vec<Session> = inp
+        .sessions
+        .iter()
+        .filter(|s| !s.entry.verify)
+        .cloned()
+        .collect();
+    let groups = gyrocal_cal::temperature_groups(&fit_sessions);
     for (axis, name) in AXES.iter().enumerate() {
         let mut fig = Figure::new(
             &format!("Real vs measured rate, axis {name}"),
@@ -391,15 +398,15 @@ pub fn build(inp: &ReportInput) -> Built {
             let c = PALETTE[gi % PALETTE.len()];
             let tg = mean(
                 &g.iter()
-                    .map(|&i| inp.sessions[i].mean_temp_c())
+                    .map(|&i| fit_sessions[i].mean_temp_c())
                     .collect::<Vec<_>>(),
             );
             let pts: Vec<(f64, f64)> = g
                 .iter()
                 .map(|&i| {
                     (
-                        mean(&inp.sessions[i].rate_dps[axis]),
-                        inp.sessions[i].entry.true_rate_dps[axis],
+                        mean(&fit_sessions[i].rate_dps[axis]),
+                        fit_sessions[i].entry.true_rate_dps[axis],
                     )
                 })
                 .collect();
@@ -676,7 +683,7 @@ pub fn build(inp: &ReportInput) -> Built {
 
     // 5. verification
     d.h2("5. Verification");
-    d.p("Every session before (raw) and after calibration: mean error and RMS error against the platform's real rate.");
+    d.p("Every session before (raw) and after calibration: mean error and RMS error against the platform's real rate. Sessions marked \"verification\" were left out of the fit (<code>verify = true</code> in the manifest): they test the calibration on data it has not seen.");
     let mut rows = Vec::new();
     let mut worst_static = 0.0f64;
     let mut worst_rate_pct = 0.0f64;
@@ -684,6 +691,11 @@ pub fn build(inp: &ReportInput) -> Built {
         for (a, name) in AXES.iter().enumerate() {
             rows.push(vec![
                 r.file.clone(),
+                if r.verify {
+                    "verification".into()
+                } else {
+                    "fit".into()
+                },
                 name.to_uppercase(),
                 format!("{}", r.true_rate_dps[a]),
                 fmt_sig(r.before.mean_error_dps[a]),
@@ -703,6 +715,7 @@ pub fn build(inp: &ReportInput) -> Built {
         "verification",
         &[
             "session",
+            "used for",
             "axis",
             "real rate (deg/s)",
             "mean error before (deg/s)",

@@ -269,6 +269,10 @@ pub struct SessionSpec {
     pub temp: TempProfile,
     /// Platform.
     pub motion: Motion,
+    /// A verification session: in the manifest with `verify = true`, so the fit leaves it
+    /// out and the report checks the calibration on it.
+    #[serde(default)]
+    pub verify: bool,
 }
 
 /// A simulated session: what the sensor reports, and the truth behind it.
@@ -415,6 +419,7 @@ pub fn seed_campaign(samples: usize, rng: &mut Rng) -> Vec<SessionSpec> {
             samples,
             temp: temp(nominal, rng),
             motion: Motion::Static,
+            verify: false,
         });
     }
     for nominal in [25.0, 40.0] {
@@ -427,10 +432,40 @@ pub fn seed_campaign(samples: usize, rng: &mut Rng) -> Vec<SessionSpec> {
                     axis,
                     rate_dps: 13.6,
                 },
+                verify: false,
             });
         }
     }
     specs
+}
+
+/// Verification sessions beyond the seed's plan, left out of the fit (`verify = true`):
+/// rotations at other rates and temperatures (5 deg/s about x at 18 °C, −30 deg/s about y at
+/// 32 °C, 60 deg/s about z at 0 °C) and a static session at 33 °C — the seed's "different
+/// velocities" check of the calibrated, averaged output.
+pub fn verification_sessions(samples: usize) -> Vec<SessionSpec> {
+    let rot = |axis: usize, rate: f64, t: f64, name: &str| SessionSpec {
+        file: name.to_string(),
+        samples,
+        temp: TempProfile::Constant { temp_c: t },
+        motion: Motion::Rotation {
+            axis,
+            rate_dps: rate,
+        },
+        verify: true,
+    };
+    vec![
+        rot(0, 5.0, 18.0, "verify_rot_x_5dps_18c.csv"),
+        rot(1, -30.0, 32.0, "verify_rot_y_m30dps_32c.csv"),
+        rot(2, 60.0, 0.0, "verify_rot_z_60dps_0c.csv"),
+        SessionSpec {
+            file: "verify_static_33c.csv".into(),
+            samples,
+            temp: TempProfile::Constant { temp_c: 33.0 },
+            motion: Motion::Static,
+            verify: true,
+        },
+    ]
 }
 
 fn fmt_temp(t: f64) -> String {
@@ -509,8 +544,13 @@ pub fn write_campaign(
         log.save(&dir.join(&spec.file), &meta)?;
         let r = log.true_rate_dps;
         manifest.push_str(&format!(
-            "\n[[session]]\nfile = \"{}\"\ntrue_rate_dps = [{:?}, {:?}, {:?}]\nref_temp_c = {:.2}\n",
-            spec.file, r[0], r[1], r[2], mean_true
+            "\n[[session]]\nfile = \"{}\"\ntrue_rate_dps = [{:?}, {:?}, {:?}]\nref_temp_c = {:.2}\n{}",
+            spec.file,
+            r[0],
+            r[1],
+            r[2],
+            mean_true,
+            if spec.verify { "verify = true\n" } else { "" }
         ));
         truth.sessions.push(SessionTruth {
             file: spec.file.clone(),

@@ -67,6 +67,7 @@ fn check(noise: NoiseParams, rate_hz: f64, samples: usize, seed: u64) {
         samples,
         temp: TempProfile::Constant { temp_c: 25.0 },
         motion: Motion::Static,
+        verify: false,
     };
     let log = simulate_session(&cfg, &spec, &mut Rng::new(seed));
     let lsb = cfg.lsb_dps();
@@ -183,6 +184,7 @@ fn thermal_model_and_quantization() {
             axis: 0,
             rate_dps: 13.6,
         },
+        verify: false,
     };
     let log = simulate_session(&cfg, &spec, &mut Rng::new(0));
     // measured = (13.6 + B(40)) / S(40) with the seed's x equations, to within one LSB
