@@ -45,6 +45,51 @@ pub struct NoiseArgs {
     /// Write the Allan deviation with the fitted terms (.svg, or .png through Chromium).
     #[arg(long, value_name = "PATH.svg|.png")]
     pub plot: Option<PathBuf>,
+    /// Standard errors by parametric bootstrap: simulate N logs of the fitted model (same
+    /// rate and length), refit each, and take the spread. Slower, but it includes the
+    /// correlation between τ that the fit's covariance leaves out (it matters for K).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub bootstrap: usize,
+}
+
+/// Replaces the fit's standard errors by the spread of `n` refits on logs simulated from
+/// the fitted terms (seeded, so reproducible).
+fn bootstrap_stderr(
+    f: &mut NoiseFit,
+    samples: usize,
+    rate_hz: f64,
+    n: usize,
+    seed: u64,
+) -> Result<()> {
+    use gyrocal_sim::{NoiseGen, NoiseParams, Rng};
+    let v = |t: Term| f.get(t).value.unwrap_or(0.0);
+    let params = NoiseParams {
+        quantization_deg: v(Term::Quantization),
+        arw_deg_per_sqrt_h: v(Term::AngleRandomWalk),
+        bias_instability_deg_per_h: v(Term::BiasInstability),
+        rrw_deg_per_h_per_sqrt_h: v(Term::RateRandomWalk),
+        rate_ramp_deg_per_h2: v(Term::RateRamp),
+    };
+    let duration = samples as f64 / rate_hz;
+    let mut rng = Rng::new(seed);
+    let mut draws: Vec<[Option<f64>; 5]> = Vec::with_capacity(n);
+    for k in 0..n {
+        let mut g = NoiseGen::new(&params, rate_hz, duration, rng.fork(k as u64));
+        let y: Vec<f64> = (0..samples).map(|_| g.next_dps()).collect();
+        let (_, fb) = characterize(&y, rate_hz, gyrocal_stats::DEFAULT_CI_LEVEL)
+            .map_err(|e| anyhow::anyhow!("bootstrap: {e}"))?;
+        draws.push(TERMS.map(|t| fb.get(t).value));
+    }
+    for (j, e) in f.terms.iter_mut().enumerate() {
+        let vals: Vec<f64> = draws.iter().filter_map(|d| d[j]).collect();
+        if e.value.is_some() && vals.len() >= 2 {
+            let m = vals.iter().sum::<f64>() / vals.len() as f64;
+            let sd = (vals.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (vals.len() - 1) as f64)
+                .sqrt();
+            e.stderr = Some(sd);
+        }
+    }
+    Ok(())
 }
 
 /// Per-series JSON (the contract of issue 3).
@@ -89,6 +134,8 @@ pub struct NoiseOut {
     pub rate_hz: f64,
     pub ci_level: f64,
     pub model: &'static str,
+    /// "fit covariance" or "parametric bootstrap, N replicates".
+    pub stderr_method: String,
     pub series: Vec<NoiseSeriesOut>,
 }
 
@@ -161,8 +208,27 @@ pub fn run(a: NoiseArgs) -> Result<()> {
     let ci = gyrocal_stats::DEFAULT_CI_LEVEL;
     let mut fits = Vec::new();
     for s in &ds.series {
-        let (rows, f) = characterize(&s.values, ds.rate_hz, ci)
+        let (rows, mut f) = characterize(&s.values, ds.rate_hz, ci)
             .map_err(|e| anyhow::anyhow!("{}: column '{}': {e}", a.file.display(), s.column))?;
+        if a.bootstrap > 0 {
+            if a.bootstrap < 10 {
+                bail!(
+                    "--bootstrap needs at least 10 replicates for a usable spread, got {}",
+                    a.bootstrap
+                );
+            }
+            eprintln!(
+                "gyrocal: {}: bootstrap with {} simulated logs",
+                s.column, a.bootstrap
+            );
+            bootstrap_stderr(
+                &mut f,
+                s.values.len(),
+                ds.rate_hz,
+                a.bootstrap,
+                0xB007 + fits.len() as u64,
+            )?;
+        }
         fits.push((s.column.clone(), s.values.len(), rows, f));
     }
     let out = NoiseOut {
@@ -170,6 +236,7 @@ pub fn run(a: NoiseArgs) -> Result<()> {
         rate_hz: ds.rate_hz,
         ci_level: ci,
         model: "sigma^2(tau) = 3Q^2/tau^2 + N^2/tau + (2ln2/pi)B^2 + K^2 tau/3 + R^2 tau^2/2 (IEEE Std 952-1997 Annex C)",
+        stderr_method: if a.bootstrap > 0 { format!("parametric bootstrap, {} replicates", a.bootstrap) } else { "fit covariance (tau points taken as independent)".into() },
         series: fits
             .iter()
             .map(|(c, n, rows, f)| series_out(c, *n, rows, f))

@@ -107,3 +107,50 @@ fn bad_noise_input() {
     let o = gyrocal(&["noise", p(&f), "--plot", p(&d.0.join("x.pdf"))]);
     assert_bad(&o, &["x.pdf", ".svg or .png"]);
 }
+
+#[test]
+fn bootstrap_standard_errors() {
+    let d = TempDir::new("noiseboot");
+    let log = d.0.join("l.csv");
+    assert_eq!(
+        gyrocal(&[
+            "simulate",
+            "session",
+            "--out",
+            p(&log),
+            "--duration-s",
+            "1800",
+            "--rate-hz",
+            "20",
+            "--seed",
+            "2"
+        ])
+        .code,
+        0
+    );
+    let json = d.0.join("n.json");
+    let o = gyrocal(&[
+        "noise",
+        p(&log),
+        "--column",
+        "gx_dps",
+        "--bootstrap",
+        "12",
+        "--json",
+        p(&json),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["stderr_method"], "parametric bootstrap, 12 replicates");
+    let s = &v["series"][0];
+    let (n, se) = (
+        s["arw_deg_per_sqrt_h"].as_f64().unwrap(),
+        s["arw_deg_per_sqrt_h_stderr"].as_f64().unwrap(),
+    );
+    assert!(se > 0.0 && se < 0.1 * n, "N {n} ± {se}");
+    assert_bad(
+        &gyrocal(&["noise", p(&log), "--bootstrap", "3"]),
+        &["at least 10"],
+    );
+}
