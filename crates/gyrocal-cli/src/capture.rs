@@ -19,7 +19,7 @@ pub enum PatternArg {
 /// A board emulator on a pseudo-terminal (prints the PTY path first, serves until killed).
 #[derive(Args, Debug)]
 #[command(
-    after_help = "Examples:\n  gyrocal emulate --pattern counter --rate-hz 100\n  PORT=$(gyrocal emulate --corrupt-rate 0.02 & ...)   # the first stdout line is the PTY path\n\nSpeaks the board's wire protocol (COBS frames with CRC-32): Ping, Configure, StartStream,\nStop, ReadOnce, Status."
+    after_help = "Examples:\n  gyrocal emulate --pattern counter --rate-hz 100 > port.txt &\n  gyrocal capture --port $(head -1 port.txt) --out test.csv --samples 1000\n  gyrocal emulate --corrupt-rate 0.02 --seed 4      # 2 % of frames damaged on the wire\n\nThe first stdout line is the PTY path. Speaks the board's wire protocol (COBS frames with\nCRC-32): Ping, Configure, StartStream, Stop, ReadOnce, Status."
 )]
 pub struct EmulateArgs {
     /// Values the emulated sensor reports.
