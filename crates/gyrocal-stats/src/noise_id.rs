@@ -129,24 +129,82 @@ fn solve_small(mut a: [[f64; 3]; 3], mut b: [f64; 3], k: usize) -> [f64; 3] {
 
 /// Lag-1 ACF noise identification on phase data at averaging factor `m` (allantools
 /// `autocorr_noise_id` with `data_type="phase"`). `None` with fewer than 30 decimated points.
+///
+/// The decimated phase `z_i = x[i·m]` is detrended (least-squares quadratic) and its lag-1
+/// autocorrelation `r1` taken, differencing until `ρ = r1/(1+r1) < 0.25` or `d = dmax`. This
+/// is computed in two passes over the strided phase without copies: the first accumulates
+/// the quadratic fit, the second forms the residual and its first `dmax` differences on the
+/// fly and accumulates, for each difference order, `Σz`, `Σz²`, `Σ z_i z_{i+1}` and the end
+/// values, from which `r1 = Σ(z_i−μ)(z_{i+1}−μ) / Σ(z_i−μ)²` follows exactly (expanded).
 pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
     let m = m.max(1);
-    if phase.len().div_ceil(m) < 30 {
+    let n = phase.len().div_ceil(m);
+    if n < 30 {
         return None;
     }
-    // m = 1 detrends the phase itself: no decimated copy
-    let mut z = if m == 1 {
-        detrend(phase, 2)
-    } else {
-        let dec: Vec<f64> = phase.iter().step_by(m).copied().collect();
-        detrend(&dec, 2)
-    };
+    let at = |i: usize| phase[i * m];
+    // pass 1: quadratic least squares against the centred, scaled index (as `detrend`)
+    let c = (n as f64 - 1.0) / 2.0;
+    let sc = c.max(1.0);
+    let mut ata = [[0.0f64; 3]; 3];
+    let mut atb = [0.0f64; 3];
+    for i in 0..n {
+        let t = (i as f64 - c) / sc;
+        let p = [1.0, t, t * t];
+        let z = at(i);
+        for r in 0..3 {
+            atb[r] += p[r] * z;
+            for col in 0..3 {
+                ata[r][col] += p[r] * p[col];
+            }
+        }
+    }
+    let coef = solve_small(ata, atb, 3);
+    // pass 2: residual and its differences; per order k: Σz, Σz², Σz_i z_{i+1}, first, last
+    const K: usize = 4;
+    let orders = (dmax as usize + 1).min(K);
+    let mut s1 = [0.0f64; K];
+    let mut s2 = [0.0f64; K];
+    let mut s12 = [0.0f64; K];
+    let mut first = [0.0f64; K];
+    let mut last = [0.0f64; K];
+    let mut prev = [0.0f64; K]; // previous value of each order's series
+    for i in 0..n {
+        let t = (i as f64 - c) / sc;
+        let mut z = at(i) - (coef[0] + coef[1] * t + coef[2] * t * t);
+        for k in 0..orders {
+            // the order-k series starts at index k
+            if i < k {
+                break;
+            }
+            if i > k {
+                s12[k] += prev[k] * z;
+            } else {
+                first[k] = z;
+            }
+            s1[k] += z;
+            s2[k] += z * z;
+            last[k] = z;
+            let next = z - prev[k]; // order k+1 value at i (valid when i > k)
+            prev[k] = z;
+            if i == k {
+                break;
+            }
+            z = next;
+        }
+    }
     let mut d = 0u32;
     loop {
-        if z.len() < 3 {
+        let k = d as usize;
+        let len = n - k;
+        if len < 3 || k >= orders {
             return None;
         }
-        let r1 = lag1_acf(&z);
+        let nf = len as f64;
+        let mu = s1[k] / nf;
+        let num = s12[k] - mu * ((s1[k] - last[k]) + (s1[k] - first[k])) + (nf - 1.0) * mu * mu;
+        let den = s2[k] - nf * mu * mu;
+        let r1 = num / den;
         if !r1.is_finite() {
             return None;
         }
@@ -160,11 +218,6 @@ pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
                 method: NoiseIdMethod::Acf,
             });
         }
-        // first difference in place
-        for i in 0..z.len() - 1 {
-            z[i] = z[i + 1] - z[i];
-        }
-        z.pop();
         d += 1;
     }
 }
@@ -255,4 +308,72 @@ pub fn b1_noise_id(phase: &[f64], tau0: f64, m: usize) -> Option<NoiseId> {
 /// decimated points exist, else B1/R(n). `dmax` is 2 for the Allan family, 3 for Hadamard.
 pub fn identify(phase: &[f64], tau0: f64, m: usize, dmax: u32) -> Option<NoiseId> {
     acf_noise_id(phase, m, dmax).or_else(|| b1_noise_id(phase, tau0, m))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The textbook procedure: decimate, detrend, lag-1 ACF, difference, repeat.
+    fn reference(phase: &[f64], m: usize, dmax: u32) -> Option<(i32, f64)> {
+        let dec: Vec<f64> = phase.iter().step_by(m).copied().collect();
+        if dec.len() < 30 {
+            return None;
+        }
+        let mut z = detrend(&dec, 2);
+        let mut d = 0;
+        loop {
+            let r1 = lag1_acf(&z);
+            let rho = r1 / (1.0 + r1);
+            if rho < 0.25 || d >= dmax {
+                let alpha = 2 - (2.0 * rho).round_ties_even() as i32 - 2 * d as i32;
+                return Some((alpha, 2.0 - 2.0 * (rho + f64::from(d))));
+            }
+            z = z.windows(2).map(|w| w[1] - w[0]).collect();
+            d += 1;
+        }
+    }
+
+    #[test]
+    fn fused_two_pass_acf_equals_the_textbook_procedure() {
+        let mut s = 99u64;
+        let mut u = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        // white phase, random-walk phase, integrated random walk, with a trend
+        let white: Vec<f64> = (0..5000).map(|i| u() + 1e-4 * i as f64).collect();
+        let mut acc = 0.0;
+        let walk: Vec<f64> = (0..5000)
+            .map(|_| {
+                acc += u();
+                acc
+            })
+            .collect();
+        let (mut a1, mut a2) = (0.0, 0.0);
+        let iwalk: Vec<f64> = (0..5000)
+            .map(|_| {
+                a1 += u();
+                a2 += a1;
+                a2
+            })
+            .collect();
+        for series in [&white, &walk, &iwalk] {
+            for m in [1usize, 2, 3, 7, 50, 166] {
+                for dmax in [2u32, 3] {
+                    let got = acf_noise_id(series, m, dmax).map(|n| (n.alpha, n.alpha_float));
+                    let want = reference(series, m, dmax);
+                    match (got, want) {
+                        (Some(g), Some(w)) => {
+                            assert_eq!(g.0, w.0, "m {m} dmax {dmax}");
+                            assert!((g.1 - w.1).abs() < 1e-9, "m {m}: {} vs {}", g.1, w.1);
+                        }
+                        (g, w) => assert_eq!(g.is_some(), w.is_some(), "m {m}"),
+                    }
+                }
+            }
+        }
+    }
 }
