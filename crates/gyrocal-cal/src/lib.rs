@@ -210,6 +210,36 @@ impl CalFile {
         Ok(c)
     }
 
+    /// The temperatures of the seed's slope columns: the distinct slope temperatures over
+    /// all axes (within [`fit::GROUP_TOLERANCE_C`]), ascending.
+    pub fn slope_temperatures(&self) -> Vec<f64> {
+        let mut ts: Vec<f64> = self
+            .seed_slopes
+            .values()
+            .flat_map(|v| v.iter().map(|p| p[0]))
+            .collect();
+        ts.sort_by(f64::total_cmp);
+        let mut cols: Vec<f64> = Vec::new();
+        for t in ts {
+            if cols
+                .last()
+                .is_none_or(|&l| (t - l).abs() > fit::GROUP_TOLERANCE_C)
+            {
+                cols.push(t);
+            }
+        }
+        cols
+    }
+
+    /// The seed's slope of `axis` in the column at `temp_c`, if that axis has one there.
+    pub fn slope_at(&self, axis: &str, temp_c: f64) -> Option<f64> {
+        self.seed_slopes
+            .get(axis)?
+            .iter()
+            .find(|p| (p[0] - temp_c).abs() <= fit::GROUP_TOLERANCE_C)
+            .map(|p| p[1])
+    }
+
     /// The shared no_std model.
     pub fn model(&self) -> Result<Calibration, CalError> {
         let mut axes = [AxisCal::IDENTITY; 3];
@@ -707,23 +737,7 @@ pub fn fmt_sig(v: f64) -> String {
 pub fn seed_tables(c: &CalFile) -> String {
     use std::fmt::Write;
     let mut out = String::new();
-    let temps: Vec<f64> = c
-        .seed_slopes
-        .values()
-        .flat_map(|v| v.iter().map(|p| p[0]))
-        .collect();
-    // columns: the distinct slope temperatures (rounded to 0.1 °C), ascending
-    let mut cols: Vec<f64> = Vec::new();
-    let mut sorted = temps.clone();
-    sorted.sort_by(f64::total_cmp);
-    for t in sorted {
-        if cols
-            .last()
-            .is_none_or(|&l| (t - l).abs() > fit::GROUP_TOLERANCE_C)
-        {
-            cols.push(t);
-        }
-    }
+    let cols = c.slope_temperatures();
     let _ = write!(out, "{:<5}", "Axis");
     for t in &cols {
         let _ = write!(out, " {:>15}", format!("Slope ({t:.1} °C)"));
@@ -731,12 +745,8 @@ pub fn seed_tables(c: &CalFile) -> String {
     let _ = writeln!(out, "  Sensitivity equation ({})", c.method);
     for name in AXES {
         let _ = write!(out, "{:<5}", name.to_uppercase());
-        let sl = c.seed_slopes.get(name).cloned().unwrap_or_default();
-        for t in &cols {
-            let v = sl
-                .iter()
-                .find(|p| (p[0] - t).abs() <= fit::GROUP_TOLERANCE_C)
-                .map(|p| fmt_sig(p[1]));
+        for &t in &cols {
+            let v = c.slope_at(name, t).map(fmt_sig);
             let _ = write!(out, " {:>15}", v.unwrap_or_else(|| "-".into()));
         }
         let a = &c.axes[name];

@@ -553,24 +553,7 @@ pub fn build(inp: &ReportInput) -> Built {
             cals.push(("seed", &seed.file));
         }
     }
-    let slope_cols: Vec<f64> = {
-        let mut ts: Vec<f64> = cal
-            .seed_slopes
-            .values()
-            .flat_map(|v| v.iter().map(|p| p[0]))
-            .collect();
-        ts.sort_by(f64::total_cmp);
-        let mut cols: Vec<f64> = Vec::new();
-        for t in ts {
-            if cols
-                .last()
-                .is_none_or(|&l| (t - l).abs() > gyrocal_cal::fit::GROUP_TOLERANCE_C)
-            {
-                cols.push(t);
-            }
-        }
-        cols
-    };
+    let slope_cols = cal.slope_temperatures();
     let se_list = |v: &[Option<f64>]| {
         v.iter()
             .map(|x| x.map_or("-".into(), fmt_sig))
@@ -583,16 +566,8 @@ pub fn build(inp: &ReportInput) -> Built {
         for name in AXES {
             let a = &c.axes[name];
             let mut r = vec![(*label).to_string(), name.to_uppercase()];
-            for t in &slope_cols {
-                r.push(
-                    c.seed_slopes
-                        .get(name)
-                        .and_then(|sl| {
-                            sl.iter()
-                                .find(|p| (p[0] - t).abs() <= gyrocal_cal::fit::GROUP_TOLERANCE_C)
-                        })
-                        .map_or("-".into(), |p| fmt_sig(p[1])),
-                );
+            for &t in &slope_cols {
+                r.push(c.slope_at(name, t).map_or("-".into(), fmt_sig));
             }
             r.push(format!(
                 "{}_sens = {}",
