@@ -6,7 +6,7 @@ use gyrocal_proto::{
     flags, full_scale_dps, kind, nak, Command, Config, Decoder, Message, Sample, StatusReport,
     MAX_FRAME, PROTOCOL_VERSION,
 };
-use gyrocal_sim::{NoiseGen, Rng, SensorConfig};
+use gyrocal_sim::{quantize_i16, NoiseGen, Rng, SensorConfig, TEMP_LSB_PER_C};
 use std::time::{Duration, Instant};
 
 /// Firmware version the emulator reports (major << 8 | minor).
@@ -50,11 +50,9 @@ struct Board {
     seq: u32,
     sent: u32,
     filter: MovingAverage3<i16, MAX_WINDOW>,
-    sim: Option<([NoiseGen; 3], Rng)>,
-}
-
-fn quantize(v: f64) -> i16 {
-    v.round().clamp(-32768.0, 32767.0) as i16
+    /// Simulated sensor: noise per axis, the static reading (B/S at 25 °C) per axis, and the
+    /// thermometer's noise.
+    sim: Option<([NoiseGen; 3], [f64; 3], Rng)>,
 }
 
 impl Board {
@@ -63,19 +61,17 @@ impl Board {
         let fs = f64::from(full_scale_dps(self.cfg.fs_sel).unwrap_or(250.0));
         let (rates, temp) = match &mut self.sim {
             None => counter_values(self.seq),
-            Some((gens, rng)) => {
-                let truth = SensorConfig::default().thermal.to_model().ok();
+            Some((gens, static_dps, rng)) => {
                 let t = 25.0 + 0.05 * rng.normal();
                 let mut r = [0.0; 3];
-                for (a, g) in gens.iter_mut().enumerate() {
-                    let b = truth.map_or(0.0, |m| m[a].predict_measured(0.0, 25.0));
-                    r[a] = b + g.next_dps();
+                for ((out, g), b) in r.iter_mut().zip(gens.iter_mut()).zip(static_dps.iter()) {
+                    *out = b + g.next_dps();
                 }
                 (r, t)
             }
         };
-        let raw = rates.map(|v| quantize(v * 32768.0 / fs));
-        let temp_raw = quantize((temp - 25.0) * 132.48);
+        let raw = rates.map(|v| quantize_i16(v * 32768.0 / fs));
+        let temp_raw = quantize_i16((temp - 25.0) * TEMP_LSB_PER_C);
         let mean = self.filter.push(raw);
         let averaged = self.filter.window() > 1;
         let s = Sample {
@@ -176,10 +172,14 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
             Pattern::Counter => None,
             Pattern::Simulated => {
                 let mut r = Rng::new(opts.seed);
-                let p = SensorConfig::default().noise;
+                let sensor = SensorConfig::default();
                 let rate = f64::from(default_cfg.stream_rate_hz);
-                let gens = [0u64, 1, 2].map(|a| NoiseGen::new(&p, rate, 86_400.0, r.fork(a)));
-                Some((gens, r))
+                let gens =
+                    [0u64, 1, 2].map(|a| NoiseGen::new(&sensor.noise, rate, 86_400.0, r.fork(a)));
+                // at rest at 25 °C the sensor reads B(25)/S(25) on each axis: once, not per sample
+                let thermal = sensor.thermal.to_model().map_err(std::io::Error::other)?;
+                let static_dps = [0, 1, 2].map(|a| thermal[a].predict_measured(0.0, 25.0));
+                Some((gens, static_dps, r))
             }
         },
     };

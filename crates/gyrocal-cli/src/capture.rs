@@ -113,7 +113,8 @@ fn odr_for(rate_hz: u16) -> u8 {
 }
 
 pub fn run_capture(a: CaptureArgs) -> Result<()> {
-    const FS: [f64; 8] = [2000.0, 1000.0, 500.0, 250.0, 125.0, 62.5, 31.25, 15.625];
+    // GYRO_FS_SEL code = index in the IIM-42652's full-scale table
+    const FS: [f64; 8] = gyrocal_sim::FULL_SCALES_DPS;
     let Some(fs_sel) = FS.iter().position(|&f| f == a.fs_dps) else {
         bail!("--fs-dps must be one of {FS:?}, got {}", a.fs_dps);
     };

@@ -296,7 +296,8 @@ pub struct SessionLog {
     pub saturated: [usize; 3],
 }
 
-fn quantize_i16(v: f64) -> i16 {
+/// Rounds to the nearest count of a 16-bit register, saturating at its limits.
+pub fn quantize_i16(v: f64) -> i16 {
     v.round().clamp(-32768.0, 32767.0) as i16
 }
 
