@@ -50,53 +50,6 @@ pub fn noise_name(alpha: i32) -> &'static str {
     }
 }
 
-/// Lag-1 autocorrelation `r1 = Σ (z_i - z̄)(z_{i+1} - z̄) / Σ (z_i - z̄)²` (Riley 2004 eq. 2).
-pub fn lag1_acf(z: &[f64]) -> f64 {
-    let mu = z.iter().sum::<f64>() / z.len() as f64;
-    let num: f64 = z.windows(2).map(|w| (w[0] - mu) * (w[1] - mu)).sum();
-    let den: f64 = z.iter().map(|v| (v - mu) * (v - mu)).sum();
-    num / den
-}
-
-/// Least-squares polynomial detrend of degree `deg` (≤ 2) against the index.
-pub fn detrend(z: &[f64], deg: usize) -> Vec<f64> {
-    let n = z.len();
-    if n <= deg {
-        return vec![0.0; n];
-    }
-    // centred, scaled abscissa for conditioning (computed on the fly: no n-sized buffer)
-    let c = (n as f64 - 1.0) / 2.0;
-    let s = if n > 1 { c.max(1.0) } else { 1.0 };
-    let t = (0..n).map(|i| (i as f64 - c) / s);
-    let k = deg + 1;
-    let mut ata = [[0.0f64; 3]; 3];
-    let mut atb = [0.0f64; 3];
-    for (ti, zi) in t.clone().zip(z) {
-        let mut p = [1.0, 0.0, 0.0];
-        for j in 1..k {
-            p[j] = p[j - 1] * ti;
-        }
-        for r in 0..k {
-            atb[r] += p[r] * zi;
-            for col in 0..k {
-                ata[r][col] += p[r] * p[col];
-            }
-        }
-    }
-    let coef = solve_small(ata, atb, k);
-    t.zip(z)
-        .map(|(ti, zi)| {
-            let mut v = 0.0;
-            let mut p = 1.0;
-            for c in coef.iter().take(k) {
-                v += c * p;
-                p *= ti;
-            }
-            zi - v
-        })
-        .collect()
-}
-
 #[allow(clippy::needless_range_loop)] // Gaussian elimination reads best with indices
 fn solve_small(mut a: [[f64; 3]; 3], mut b: [f64; 3], k: usize) -> [f64; 3] {
     for col in 0..k {
@@ -314,7 +267,55 @@ pub fn identify(phase: &[f64], tau0: f64, m: usize, dmax: u32) -> Option<NoiseId
 mod tests {
     use super::*;
 
-    /// The textbook procedure: decimate, detrend, lag-1 ACF, difference, repeat.
+    /// Lag-1 autocorrelation `r1 = Σ (z_i - z̄)(z_{i+1} - z̄) / Σ (z_i - z̄)²` (Riley 2004 eq. 2).
+    fn lag1_acf(z: &[f64]) -> f64 {
+        let mu = z.iter().sum::<f64>() / z.len() as f64;
+        let num: f64 = z.windows(2).map(|w| (w[0] - mu) * (w[1] - mu)).sum();
+        let den: f64 = z.iter().map(|v| (v - mu) * (v - mu)).sum();
+        num / den
+    }
+
+    /// Least-squares polynomial detrend of degree `deg` (≤ 2) against the index.
+    fn detrend(z: &[f64], deg: usize) -> Vec<f64> {
+        let n = z.len();
+        if n <= deg {
+            return vec![0.0; n];
+        }
+        // centred, scaled abscissa for conditioning (computed on the fly: no n-sized buffer)
+        let c = (n as f64 - 1.0) / 2.0;
+        let s = if n > 1 { c.max(1.0) } else { 1.0 };
+        let t = (0..n).map(|i| (i as f64 - c) / s);
+        let k = deg + 1;
+        let mut ata = [[0.0f64; 3]; 3];
+        let mut atb = [0.0f64; 3];
+        for (ti, zi) in t.clone().zip(z) {
+            let mut p = [1.0, 0.0, 0.0];
+            for j in 1..k {
+                p[j] = p[j - 1] * ti;
+            }
+            for r in 0..k {
+                atb[r] += p[r] * zi;
+                for col in 0..k {
+                    ata[r][col] += p[r] * p[col];
+                }
+            }
+        }
+        let coef = solve_small(ata, atb, k);
+        t.zip(z)
+            .map(|(ti, zi)| {
+                let mut v = 0.0;
+                let mut p = 1.0;
+                for c in coef.iter().take(k) {
+                    v += c * p;
+                    p *= ti;
+                }
+                zi - v
+            })
+            .collect()
+    }
+
+    /// The textbook procedure: decimate, detrend, lag-1 ACF, difference, repeat (the
+    /// reference the two-pass `acf_noise_id` is tested against).
     fn reference(phase: &[f64], m: usize, dmax: u32) -> Option<(i32, f64)> {
         let dec: Vec<f64> = phase.iter().step_by(m).copied().collect();
         if dec.len() < 30 {
