@@ -191,37 +191,94 @@ pub fn hadamard(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
 }
 
 /// Modified Allan deviation, SP 1065 eq. 14:
-/// `Mod σ²(τ) = Σ_j (Σ_{i=j}^{j+m-1} [x[i+2m] - 2x[i+m] + x[i]])² / (2 m² τ² n)`,
-/// n = N - 3m + 1. The inner sum slides in O(1) per step with a compensated update
-/// (the `adev_lib.c` recursion used by allantools), so each τ is O(N).
+/// `Mod σ²(τ) = Σ_j v_j² / (2 m² τ² n)`, `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`,
+/// j = 0..n, n = N - 3m + 1.
+///
+/// The window sum slides in O(1) per step, `v_{j+1} = v_j + e_j` with the third difference
+/// `e_j = x[j+3m] - 3x[j+2m] + 3x[j+m] - x[j]` (the recursion of allantools' `calc_mtotdev`
+/// family and `adev_lib.c`), so each τ is O(N). The recursion runs in [`MDEV_LANES`]
+/// independent stretches of j, each started from a direct m-term sum, so that the chains
+/// overlap in the pipeline and rounding accumulates over at most n/8 steps rather than n.
 pub fn mod_allan(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
     let n_pts = x.len();
     if m == 0 || n_pts < 3 * m + 1 {
         return (f64::NAN, 0);
     }
     let n = n_pts - 3 * m + 1;
-    let mut v = 0.0;
-    for i in 0..m {
-        v += x[i + 2 * m] - 2.0 * x[i + m] + x[i];
-    }
-    let mut s = v * v;
-    let mut comp = 0.0;
-    for j in 0..n - 1 {
-        let d = x[j + 3 * m] - 3.0 * x[j + 2 * m] + 3.0 * x[j + m] - x[j];
-        // Neumaier update of v += d
-        let t = v + d;
-        if v.abs() >= d.abs() {
-            comp += (v - t) + d;
-        } else {
-            comp += (d - t) + v;
-        }
-        v = t;
-        let vv = v + comp;
-        s += vv * vv;
-    }
+    let s = crate::simd::fast(|| mod_allan_sumsq(x, m, n));
     let mf = m as f64;
     let tau = mf * tau0;
     ((s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt(), n)
+}
+
+/// Independent recursions in [`mod_allan`].
+const MDEV_LANES: usize = 8;
+/// Steps per block of buffered third differences in [`mod_allan`].
+const MDEV_BLOCK: usize = 256;
+
+/// `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`, summed directly.
+#[inline(always)]
+fn mdev_window(x: &[f64], m: usize, j: usize) -> f64 {
+    let (a, b, c) = (&x[j + 2 * m..j + 3 * m], &x[j + m..j + 2 * m], &x[j..j + m]);
+    a.iter()
+        .zip(b)
+        .zip(c)
+        .fold(0.0, |v, ((&a, &b), &c)| v + (a - 2.0 * b + c))
+}
+
+/// `Σ_{j=j0}^{j1-1} v_j²` by the recursion `v_{j+1} = v_j + e_j`, from `v = v_{j0}`.
+#[inline(always)]
+fn mdev_chain(x: &[f64], m: usize, j0: usize, j1: usize, mut v: f64) -> f64 {
+    let mut s = 0.0;
+    for j in j0..j1 {
+        s += v * v;
+        if j + 1 < j1 {
+            v += x[j + 3 * m] - 3.0 * x[j + 2 * m] + 3.0 * x[j + m] - x[j];
+        }
+    }
+    s
+}
+
+/// `Σ_{j=0}^{n-1} v_j²` for [`mod_allan`].
+#[inline(always)]
+fn mod_allan_sumsq(x: &[f64], m: usize, n: usize) -> f64 {
+    // the direct starts cost m each: split only where that is small against n
+    if n < 64 * MDEV_LANES * m.max(MDEV_BLOCK / 8) {
+        return mdev_chain(x, m, 0, n, mdev_window(x, m, 0));
+    }
+    let len = n / MDEV_LANES; // lanes 0..7 take len steps, the last also the remainder
+    let start: [usize; MDEV_LANES] = std::array::from_fn(|l| l * len);
+    let mut v: [f64; MDEV_LANES] = std::array::from_fn(|l| mdev_window(x, m, start[l]));
+    let mut s = [0.0f64; MDEV_LANES];
+    let mut e = [[0.0f64; MDEV_LANES]; MDEV_BLOCK];
+    // len - 1 transitions in every lane, a block of third differences at a time
+    let steps = len - 1;
+    let mut t0 = 0;
+    while t0 < steps {
+        let b = MDEV_BLOCK.min(steps - t0);
+        for (l, &st) in start.iter().enumerate() {
+            let j = st + t0;
+            let (p3, p2) = (&x[j + 3 * m..j + 3 * m + b], &x[j + 2 * m..j + 2 * m + b]);
+            let (p1, p0) = (&x[j + m..j + m + b], &x[j..j + b]);
+            for (k, (((&a3, &a2), &a1), &a0)) in p3.iter().zip(p2).zip(p1).zip(p0).enumerate() {
+                e[k][l] = a3 - 3.0 * a2 + 3.0 * a1 - a0;
+            }
+        }
+        for ek in &e[..b] {
+            for ((sl, vl), &el) in s.iter_mut().zip(v.iter_mut()).zip(ek) {
+                *sl += *vl * *vl;
+                *vl += el;
+            }
+        }
+        t0 += b;
+    }
+    // each lane now holds v at its last-but-one step's successor: j = start + len - 1
+    let mut total = 0.0;
+    for l in 0..MDEV_LANES - 1 {
+        total += s[l] + v[l] * v[l];
+    }
+    let l = MDEV_LANES - 1;
+    total + s[l] + mdev_chain(x, m, start[l] + len - 1, n, v[l])
 }
 
 /// Total deviation, SP 1065 eq. 25: the phase is extended by reflection at both ends,

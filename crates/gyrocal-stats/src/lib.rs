@@ -22,6 +22,7 @@ mod dev;
 pub mod edf;
 pub mod noise_id;
 mod par;
+mod simd;
 mod stat;
 pub mod stream;
 mod tau;

@@ -267,3 +267,59 @@ fn fast_estimators_equal_naive_formulas_on_random_data() {
         }
     }
 }
+
+/// OADEV straight from SP 1065 eq. 11.
+fn oadev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
+    let terms = x.len() - 2 * m;
+    let s: f64 = (0..terms)
+        .map(|i| (x[i + 2 * m] - 2.0 * x[i + m] + x[i]).powi(2))
+        .sum();
+    let tau = m as f64 * tau0;
+    (s / (2.0 * tau * tau * terms as f64)).sqrt()
+}
+
+/// The fast paths that only long series reach (MDEV's parallel recursions, the blocked
+/// many-τ OADEV sweep, TOTDEV's unreflected middle) against the naive formulas, on a
+/// random walk riding on a large offset and a quadratic drift, all τ in one call.
+#[test]
+fn long_series_fast_paths_equal_naive_formulas() {
+    let n = 60_001;
+    let walk = random_phase(7, n, true);
+    let x: Vec<f64> = walk
+        .iter()
+        .enumerate()
+        .map(|(i, w)| 1e3 + 0.05 * w + 2e-9 * (i as f64).powi(2))
+        .collect();
+    let tau0 = 0.01;
+    let ms = [1usize, 2, 3, 5, 16, 61, 100, 1000, 4096, 9999, 20_000];
+    for (stat, tol) in [
+        (Stat::Mdev, 1e-9),
+        (Stat::Oadev, 1e-11),
+        (Stat::Totdev, 1e-11),
+    ] {
+        let got = deviations(stat, &x, 1.0 / tau0, &ms);
+        let usable: Vec<usize> = ms
+            .iter()
+            .copied()
+            .filter(|&m| stat != Stat::Mdev || 3 * m < n)
+            .collect();
+        assert_eq!(got.len(), usable.len(), "{stat}");
+        for (p, &m) in got.iter().zip(&usable) {
+            assert_eq!(p.m, m);
+            let want = match stat {
+                Stat::Mdev => mdev_naive(&x, tau0, m),
+                Stat::Oadev => oadev_naive(&x, tau0, m),
+                _ => totdev_naive(&x, tau0, m),
+            };
+            assert!(
+                rel_err(p.dev, want) < tol,
+                "{stat} m {m}: {} vs {want} ({:e})",
+                p.dev,
+                rel_err(p.dev, want)
+            );
+            // one τ at a time gives the same bits as many at once
+            let single = deviations(stat, &x, 1.0 / tau0, &[m]);
+            assert_eq!(single[0].dev.to_bits(), p.dev.to_bits(), "{stat} m {m}");
+        }
+    }
+}
