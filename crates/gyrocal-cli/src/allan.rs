@@ -6,7 +6,7 @@ use clap::Args;
 use gyrocal_io::{read, Dataset, ReadOptions};
 use gyrocal_plot::{Axis, Figure, Series as PlotSeries};
 use gyrocal_stats::{
-    allan_with_gaps_rate, analyze, averaging_factors, deviations, noise_name, rate_to_phase,
+    allan_with_gaps_rate, analyze, averaging_factors, deviations, noise_name, rate_into_phase,
     with_interval, DevPoint, Row, Stat, TauSpec,
 };
 use serde::Serialize;
@@ -136,7 +136,7 @@ pub fn run(a: AllanArgs) -> Result<()> {
             for w in &ds.warnings {
                 eprintln!("gyrocal: warning: {w}");
             }
-            compute(&a, &ds, &spec)?
+            compute(&a, ds, &spec)?
         }
     };
     if let Some(p) = &a.json {
@@ -159,9 +159,10 @@ pub fn run(a: AllanArgs) -> Result<()> {
     Ok(())
 }
 
-fn compute(a: &AllanArgs, ds: &Dataset, spec: &TauSpec) -> Result<AllanOut> {
+fn compute(a: &AllanArgs, mut ds: Dataset, spec: &TauSpec) -> Result<AllanOut> {
     let mut series = Vec::new();
-    for s in &ds.series {
+    let rate_hz = ds.rate_hz;
+    for s in &mut ds.series {
         let n_values = s.values.len();
         let min_samples = if a.phase { 3 } else { 2 };
         if n_values < min_samples {
@@ -175,10 +176,12 @@ fn compute(a: &AllanArgs, ds: &Dataset, spec: &TauSpec) -> Result<AllanOut> {
         let n_phase = if a.phase { n_values } else { n_values + 1 };
         let ms = averaging_factors(a.stat, spec, n_phase, ds.rate_hz);
         let rows: Vec<Row> = if missing == 0 {
+            // the values become the phase in place: a long log is held once
+            let values = std::mem::take(&mut s.values);
             let phase = if a.phase {
-                s.values.clone()
+                values
             } else {
-                rate_to_phase(&s.values, ds.rate_hz)
+                rate_into_phase(values, ds.rate_hz)
             };
             analyze(a.stat, &phase, ds.rate_hz, &ms, a.ci_level)
         } else {
@@ -206,7 +209,7 @@ fn compute(a: &AllanArgs, ds: &Dataset, spec: &TauSpec) -> Result<AllanOut> {
                 .map(|p| with_interval(a.stat, p, None, n_phase, a.ci_level))
                 .collect()
         };
-        check_taus(a, spec, ds, n_phase, &ms, &rows)?;
+        check_taus(a, spec, rate_hz, n_phase, &ms, &rows)?;
         if missing > 0 {
             eprintln!(
                 "gyrocal: warning: {}: column '{}': {missing} of {n_values} samples missing; gap-tolerant {} without intervals",
@@ -324,7 +327,7 @@ fn try_stream(a: &AllanArgs, spec: &TauSpec, rate_hz: Option<f64>) -> Result<Opt
 fn check_taus(
     a: &AllanArgs,
     spec: &TauSpec,
-    ds: &Dataset,
+    rate_hz: f64,
     n_phase: usize,
     ms: &[usize],
     rows: &[Row],
@@ -333,12 +336,12 @@ fn check_taus(
     let samples = if a.phase { n_phase } else { n_phase - 1 };
     if let TauSpec::List(taus) = spec {
         for &tau in taus {
-            let m = (tau * ds.rate_hz).round_ties_even();
+            let m = (tau * rate_hz).round_ties_even();
             if m < 1.0 {
                 bail!(
                     "{file}: tau {tau} s is shorter than the sample interval {} s (rate {} Hz)",
-                    1.0 / ds.rate_hz,
-                    ds.rate_hz
+                    1.0 / rate_hz,
+                    rate_hz
                 );
             }
             let m = m as usize;
@@ -346,8 +349,8 @@ fn check_taus(
                 bail!(
                     "{file}: data too short for tau {tau} s with {}: {samples} samples ({:.6} s at {} Hz); {}",
                     a.stat,
-                    samples as f64 / ds.rate_hz,
-                    ds.rate_hz,
+                    samples as f64 / rate_hz,
+                    rate_hz,
                     needs(a.stat, m)
                 );
             }

@@ -167,40 +167,44 @@ impl NpyArray {
         self.shape.get(1).copied().unwrap_or(1)
     }
 
-    /// Element at flat index `k` as f64.
-    fn at(&self, k: usize) -> f64 {
+    /// Column `col` as f64 values, with room for one more (the phase of `N` rates has
+    /// `N + 1` points and can then be formed in place).
+    pub fn column(&self, col: usize) -> Vec<f64> {
+        let (r, c) = (self.rows(), self.cols());
+        let mut out = gyrocal_stats::mem::vec_with_capacity(r + 1);
+        // element k of the column is flat index `first + k * stride`
+        let (first, stride) = if self.fortran_order {
+            (col * r, 1)
+        } else {
+            (col, c)
+        };
         let s = self.dtype.size();
-        let b = &self.map[self.offset + k * s..self.offset + (k + 1) * s];
-        macro_rules! get {
+        let data = &self.map[self.offset + first * s..];
+        macro_rules! convert {
             ($t:ty) => {{
-                let arr: [u8; core::mem::size_of::<$t>()] = b.try_into().expect("element size");
-                if self.big_endian {
-                    <$t>::from_be_bytes(arr) as f64
+                const W: usize = core::mem::size_of::<$t>();
+                let conv = |b: &[u8]| -> f64 {
+                    let arr: [u8; W] = b[..W].try_into().expect("element size");
+                    if self.big_endian {
+                        <$t>::from_be_bytes(arr) as f64
+                    } else {
+                        <$t>::from_le_bytes(arr) as f64
+                    }
+                };
+                if stride == 1 {
+                    out.extend(data[..r * W].chunks_exact(W).map(conv));
                 } else {
-                    <$t>::from_le_bytes(arr) as f64
+                    out.extend((0..r).map(|k| conv(&data[k * stride * W..])));
                 }
             }};
         }
         match self.dtype {
-            NpyDtype::F64 => get!(f64),
-            NpyDtype::F32 => get!(f32),
-            NpyDtype::I16 => get!(i16),
-            NpyDtype::I32 => get!(i32),
+            NpyDtype::F64 => convert!(f64),
+            NpyDtype::F32 => convert!(f32),
+            NpyDtype::I16 => convert!(i16),
+            NpyDtype::I32 => convert!(i32),
         }
-    }
-
-    /// Column `col` as f64 values.
-    pub fn column(&self, col: usize) -> Vec<f64> {
-        let (r, c) = (self.rows(), self.cols());
-        (0..r)
-            .map(|i| {
-                self.at(if self.fortran_order {
-                    col * r + i
-                } else {
-                    i * c + col
-                })
-            })
-            .collect()
+        out
     }
 }
 
@@ -262,21 +266,24 @@ pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset
         return Err(InputError::file(path, "the array is empty"));
     }
     let values = arr.column(col);
-    if !opts.allow_gaps {
-        if let Some(k) = values.iter().position(|v| v.is_nan()) {
+    let missing = count_missing(&values);
+    if missing > 0 && !opts.allow_gaps {
+        let k = values.iter().position(|v| v.is_nan()).unwrap_or(0);
+        return Err(InputError::file(
+            path,
+            format!("NaN at index {k} (use --allow-gaps to treat NaN as a missing sample)"),
+        ));
+    }
+    // a vectorizable screen for any non-finite value, then the search for an infinity
+    let non_finite = |c: &[f64]| c.iter().fold(false, |b, v| b | !v.is_finite());
+    if values.chunks(4096).any(non_finite) {
+        if let Some(k) = values.iter().position(|v| v.is_infinite()) {
             return Err(InputError::file(
                 path,
-                format!("NaN at index {k} (use --allow-gaps to treat NaN as a missing sample)"),
+                format!("infinite value at index {k}"),
             ));
         }
     }
-    if let Some(k) = values.iter().position(|v| v.is_infinite()) {
-        return Err(InputError::file(
-            path,
-            format!("infinite value at index {k}"),
-        ));
-    }
-    let missing = count_missing(&values);
     Ok(Dataset {
         rate_hz,
         rate_source: "--rate",

@@ -125,7 +125,11 @@ fn random_bytes_never_panic_and_never_decode_to_a_sample() {
     let mut ok = 0;
     for _ in 0..2_000_000 {
         // zeros more often than 1/256 so short frames are common
-        let b = if rng.next() % 16 == 0 { 0 } else { rng.byte() };
+        let b = if rng.next().is_multiple_of(16) {
+            0
+        } else {
+            rng.byte()
+        };
         if let Some(r) = d.push(b) {
             frames += 1;
             if let Ok(p) = r {

@@ -177,7 +177,7 @@ pub fn run(w: &mut impl Write) -> Outcome {
     let mut rng = Rng(9);
     let mut accepted = 0u32;
     for _ in 0..20_000 {
-        let b = if rng.next_u64() % 16 == 0 {
+        let b = if rng.next_u64().is_multiple_of(16) {
             0
         } else {
             (rng.next_u64() >> 56) as u8

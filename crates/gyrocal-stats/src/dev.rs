@@ -4,6 +4,7 @@
 //! returns the deviation and `n`, the number of terms, which is Stable32's `#` column.
 //! Results with `n < 2` are not reported (allantools' `remove_small_ns`).
 
+use crate::simd::avx2_dispatch;
 use crate::{par, Stat};
 
 /// One point of a stability curve.
@@ -22,24 +23,33 @@ pub struct DevPoint {
 /// Rate ("frequency") data to phase: `x = [0, cumsum(y - mean(y))·τ0]` (allantools
 /// `frequency2phase`, Stable32 convention). `N` rate samples give `N + 1` phase samples.
 pub fn rate_to_phase(rate: &[f64], rate_hz: f64) -> Vec<f64> {
+    let mut v = crate::mem::vec_with_capacity(rate.len() + 1);
+    v.extend_from_slice(rate);
+    rate_into_phase(v, rate_hz)
+}
+
+/// [`rate_to_phase`] in place: the rate buffer becomes the phase (one more element, which
+/// needs no reallocation if the buffer has room for it), so a long log is held once.
+pub fn rate_into_phase(mut v: Vec<f64>, rate_hz: f64) -> Vec<f64> {
     let tau0 = 1.0 / rate_hz;
-    let mean = mean(rate);
-    let mut x = Vec::with_capacity(rate.len() + 1);
-    x.push(0.0);
+    let mean = mean(&v);
     // Neumaier-compensated running sum: the phase of a long log stays exact to ~1 ulp.
+    // x[k] = τ0·Σ_{i<k}(y_i - mean) overwrites y_k once y_k has been read.
     let (mut s, mut c) = (0.0_f64, 0.0_f64);
-    for &y in rate {
-        let v = y - mean;
-        let t = s + v;
-        if s.abs() >= v.abs() {
-            c += (s - t) + v;
+    for slot in v.iter_mut() {
+        let y = *slot;
+        *slot = (s + c) * tau0;
+        let d = y - mean;
+        let t = s + d;
+        if s.abs() >= d.abs() {
+            c += (s - t) + d;
         } else {
-            c += (v - t) + s;
+            c += (d - t) + s;
         }
         s = t;
-        x.push((s + c) * tau0);
     }
-    x
+    v.push((s + c) * tau0);
+    v
 }
 
 /// Phase to rate: `y[i] = (x[i+1] - x[i])·rate` (allantools `phase2frequency`).
@@ -72,8 +82,17 @@ pub fn deviations(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize]) -> Vec<
         Vec::new()
     };
     let tau0 = 1.0 / rate_hz;
-    par::map(ms, |&m| {
-        let (dev, n) = one(stat, phase, &freq, tau0, m);
+    let swept = if stat == Stat::Oadev {
+        oadev_many(phase, tau0, ms)
+    } else {
+        Vec::new()
+    };
+    let items: Vec<(usize, usize)> = ms.iter().copied().enumerate().collect();
+    par::map(&items, |&(k, m)| {
+        let (dev, n) = match swept.get(k) {
+            Some(&(dev, n)) if !dev.is_nan() || n == 0 => (dev, n),
+            _ => one(stat, phase, &freq, tau0, m),
+        };
         let tau_s = if stat == Stat::Theo1 {
             0.75 * m as f64 * tau0
         } else {
@@ -122,8 +141,7 @@ fn one(stat: Stat, x: &[f64], freq: &[f64], tau0: f64, m: usize) -> (f64, usize)
 ///
 /// Phase samples that are NaN (missing) drop the terms that touch them and `n` counts the
 /// terms that remain: the gap-tolerant estimator of allantools' `gradev`. Without gaps this
-/// is the plain estimator.
-#[allow(clippy::needless_range_loop)] // four independent partial sums, by lane
+/// is the plain estimator. With stride 1 the sum is [`oadev_many`]'s, bit for bit.
 pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
     let n_pts = x.len();
     if m == 0 || n_pts <= 2 * m {
@@ -131,25 +149,12 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
     }
     let tau = m as f64 * tau0;
     if stride == 1 {
-        // overlapping fast path: contiguous slices and four partial sums vectorize; a NaN
-        // anywhere makes the sum NaN and falls back to the gap-tolerant loop below
-        let n = n_pts - 2 * m;
-        let (a, b, c) = (&x[2 * m..], &x[m..m + n], &x[..n]);
-        let mut acc = [0.0f64; 4];
-        let (ca, cb, cc) = (a.chunks_exact(4), b.chunks_exact(4), c.chunks_exact(4));
-        let (ra, rb, rc) = (ca.remainder(), cb.remainder(), cc.remainder());
-        for ((qa, qb), qc) in ca.zip(cb).zip(cc) {
-            for l in 0..4 {
-                let v = qa[l] - 2.0 * qb[l] + qc[l];
-                acc[l] += v * v;
-            }
-        }
-        let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-        for ((&va, &vb), &vc) in ra.iter().zip(rb).zip(rc) {
-            let v = va - 2.0 * vb + vc;
-            s += v * v;
-        }
+        // a NaN anywhere makes the sum NaN and falls back to the gap-tolerant loop below
+        let s: f64 = (0..oadev_tasks(n_pts))
+            .map(|g| oadev_task(x, &[m], g)[0])
+            .sum();
         if s.is_finite() {
+            let n = n_pts - 2 * m;
             return ((s / (2.0 * n as f64)).sqrt() / tau, n);
         }
     }
@@ -168,6 +173,104 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
         return (f64::NAN, 0);
     }
     ((s / (2.0 * n as f64)).sqrt() / tau, n)
+}
+
+/// Overlapping Allan deviation (SP 1065 eq. 11) at every factor of `ms` in one sweep over
+/// the phase, in parallel: `(dev, n)` per factor, `(NaN, 0)` where `N <= 2m`, NaN where a
+/// term is not finite (use [`allan`] for the gap-tolerant estimator).
+///
+/// The phase is walked in blocks of [`OADEV_BLOCK`] starting points, and each block is
+/// summed for every m before moving on. Per τ this is the same O(N) work as one pass per
+/// τ, but the streams `x[i+m]`, `x[i+2m]` of different τ fall on the same addresses
+/// (octave factors share `2m` with the next `m`), so memory is read about once per
+/// distinct far offset instead of three times per τ. Block sums are combined in a fixed
+/// order that depends on N alone: every m gets the same bits alone or with others.
+pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize]) -> Vec<(f64, usize)> {
+    let n_pts = x.len();
+    let tasks: Vec<usize> = (0..oadev_tasks(n_pts)).collect();
+    let sums = par::map(&tasks, |&g| oadev_task(x, ms, g));
+    ms.iter()
+        .enumerate()
+        .map(|(k, &m)| {
+            if m == 0 || n_pts <= 2 * m {
+                return (f64::NAN, 0);
+            }
+            let s: f64 = sums.iter().map(|t| t[k]).sum();
+            let n = n_pts - 2 * m;
+            ((s / (2.0 * n as f64)).sqrt() / (m as f64 * tau0), n)
+        })
+        .collect()
+}
+
+/// Starting points summed together for every τ in [`oadev_many`] (three 16 KiB streams).
+const OADEV_BLOCK: usize = 2048;
+
+/// Starting points per parallel task of [`oadev_many`]: at most 16 tasks, each a whole
+/// number of blocks and at least 8 of them.
+fn oadev_task_len(n_pts: usize) -> usize {
+    n_pts.div_ceil(16).div_ceil(OADEV_BLOCK).max(8) * OADEV_BLOCK
+}
+
+fn oadev_tasks(n_pts: usize) -> usize {
+    n_pts.div_ceil(oadev_task_len(n_pts))
+}
+
+/// Task `g` of [`oadev_many`]: for each m, `Σ (x[i+2m] - 2x[i+m] + x[i])²` over the task's
+/// starting points with `i + 2m < N`.
+fn oadev_task(x: &[f64], ms: &[usize], g: usize) -> Vec<f64> {
+    let n_pts = x.len();
+    let len = oadev_task_len(n_pts);
+    let (lo, hi) = (g * len, ((g + 1) * len).min(n_pts));
+    oadev_blocks(x, ms, lo, hi)
+}
+
+avx2_dispatch! {
+    /// [`oadev_task`]'s sums over starting points `lo..hi`, block by block.
+    fn oadev_blocks(x: &[f64], ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
+        let n_pts = x.len();
+        let mut acc = vec![0.0f64; ms.len()];
+        let mut b = lo;
+        while b < hi {
+            let be = (b + OADEV_BLOCK).min(hi);
+            for (a, &m) in acc.iter_mut().zip(ms) {
+                let end = be.min(n_pts.saturating_sub(2 * m));
+                if m > 0 && end > b {
+                    *a += second_difference_sumsq(x, m, b, end);
+                }
+            }
+            b = be;
+        }
+        acc
+    }
+}
+
+/// `Σ_{i=i0}^{i1-1} (x[i+2m] - 2x[i+m] + x[i])²` over contiguous slices with 16 partial
+/// sums, so that it vectorizes and the additions overlap.
+#[inline(always)]
+fn second_difference_sumsq(x: &[f64], m: usize, i0: usize, i1: usize) -> f64 {
+    const L: usize = 16;
+    let n = i1 - i0;
+    let (a, b, c) = (&x[i0 + 2 * m..i1 + 2 * m], &x[i0 + m..i1 + m], &x[i0..i1]);
+    let mut acc = [0.0f64; L];
+    let (ca, cb, cc) = (
+        a.as_chunks::<L>().0,
+        b.as_chunks::<L>().0,
+        c.as_chunks::<L>().0,
+    );
+    let tail = n - n % L;
+    for ((qa, qb), qc) in ca.iter().zip(cb).zip(cc) {
+        for l in 0..L {
+            let v = qa[l] - 2.0 * qb[l] + qc[l];
+            acc[l] += v * v;
+        }
+    }
+    let mut s = 0.0;
+    for ((&va, &vb), &vc) in a[tail..].iter().zip(&b[tail..]).zip(&c[tail..]) {
+        let v = va - 2.0 * vb + vc;
+        s += v * v;
+    }
+    // (a tree combination of the partial sums here makes LLVM vectorize the loop 2-wide)
+    acc.iter().sum::<f64>() + s
 }
 
 /// Hadamard deviation with stride (m: HDEV, 1: OHDEV), SP 1065 eq. 17 and 18:
@@ -205,7 +308,7 @@ pub fn mod_allan(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
         return (f64::NAN, 0);
     }
     let n = n_pts - 3 * m + 1;
-    let s = crate::simd::fast(|| mod_allan_sumsq(x, m, n));
+    let s = mod_allan_sumsq(x, m, n);
     let mf = m as f64;
     let tau = mf * tau0;
     ((s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt(), n)
@@ -216,14 +319,29 @@ const MDEV_LANES: usize = 8;
 /// Steps per block of buffered third differences in [`mod_allan`].
 const MDEV_BLOCK: usize = 256;
 
-/// `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`, summed directly.
+/// `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`, summed directly (16 partial sums).
 #[inline(always)]
 fn mdev_window(x: &[f64], m: usize, j: usize) -> f64 {
+    const L: usize = 16;
     let (a, b, c) = (&x[j + 2 * m..j + 3 * m], &x[j + m..j + 2 * m], &x[j..j + m]);
-    a.iter()
-        .zip(b)
-        .zip(c)
-        .fold(0.0, |v, ((&a, &b), &c)| v + (a - 2.0 * b + c))
+    let (ca, cb, cc) = (
+        a.as_chunks::<L>().0,
+        b.as_chunks::<L>().0,
+        c.as_chunks::<L>().0,
+    );
+    let mut acc = [0.0f64; L];
+    for ((qa, qb), qc) in ca.iter().zip(cb).zip(cc) {
+        for l in 0..L {
+            acc[l] += qa[l] - 2.0 * qb[l] + qc[l];
+        }
+    }
+    let tail = m - m % L;
+    let s = a[tail..]
+        .iter()
+        .zip(&b[tail..])
+        .zip(&c[tail..])
+        .fold(0.0, |v, ((&a, &b), &c)| v + (a - 2.0 * b + c));
+    acc.iter().sum::<f64>() + s
 }
 
 /// `Σ_{j=j0}^{j1-1} v_j²` by the recursion `v_{j+1} = v_j + e_j`, from `v = v_{j0}`.
@@ -239,35 +357,41 @@ fn mdev_chain(x: &[f64], m: usize, j0: usize, j1: usize, mut v: f64) -> f64 {
     s
 }
 
+avx2_dispatch! {
 /// `Σ_{j=0}^{n-1} v_j²` for [`mod_allan`].
-#[inline(always)]
 fn mod_allan_sumsq(x: &[f64], m: usize, n: usize) -> f64 {
-    // the direct starts cost m each: split only where that is small against n
-    if n < 64 * MDEV_LANES * m.max(MDEV_BLOCK / 8) {
+    // the direct starts are vectorized sums of m terms, cheap against the chained steps
+    if n < 64 * MDEV_LANES {
         return mdev_chain(x, m, 0, n, mdev_window(x, m, 0));
     }
     let len = n / MDEV_LANES; // lanes 0..7 take len steps, the last also the remainder
-    let start: [usize; MDEV_LANES] = std::array::from_fn(|l| l * len);
-    let mut v: [f64; MDEV_LANES] = std::array::from_fn(|l| mdev_window(x, m, start[l]));
+    // (plain loops: `array::from_fn` would not be inlined into the AVX2 copy)
+    let mut start = [0usize; MDEV_LANES];
+    let mut v = [0.0f64; MDEV_LANES];
+    for (l, (st, vl)) in start.iter_mut().zip(v.iter_mut()).enumerate() {
+        *st = l * len;
+        *vl = mdev_window(x, m, *st);
+    }
     let mut s = [0.0f64; MDEV_LANES];
-    let mut e = [[0.0f64; MDEV_LANES]; MDEV_BLOCK];
+    let mut e = [[0.0f64; MDEV_BLOCK]; MDEV_LANES];
     // len - 1 transitions in every lane, a block of third differences at a time
     let steps = len - 1;
     let mut t0 = 0;
     while t0 < steps {
         let b = MDEV_BLOCK.min(steps - t0);
-        for (l, &st) in start.iter().enumerate() {
+        for (el, &st) in e.iter_mut().zip(&start) {
             let j = st + t0;
             let (p3, p2) = (&x[j + 3 * m..j + 3 * m + b], &x[j + 2 * m..j + 2 * m + b]);
             let (p1, p0) = (&x[j + m..j + m + b], &x[j..j + b]);
-            for (k, (((&a3, &a2), &a1), &a0)) in p3.iter().zip(p2).zip(p1).zip(p0).enumerate() {
-                e[k][l] = a3 - 3.0 * a2 + 3.0 * a1 - a0;
+            for ((((ek, &a3), &a2), &a1), &a0) in el.iter_mut().zip(p3).zip(p2).zip(p1).zip(p0) {
+                *ek = a3 - 3.0 * a2 + 3.0 * a1 - a0;
             }
         }
-        for ek in &e[..b] {
-            for ((sl, vl), &el) in s.iter_mut().zip(v.iter_mut()).zip(ek) {
-                *sl += *vl * *vl;
-                *vl += el;
+        #[allow(clippy::needless_range_loop)] // step k of every lane's buffer
+        for k in 0..b {
+            for l in 0..MDEV_LANES {
+                s[l] += v[l] * v[l];
+                v[l] += e[l][k];
             }
         }
         t0 += b;
@@ -279,6 +403,7 @@ fn mod_allan_sumsq(x: &[f64], m: usize, n: usize) -> f64 {
     }
     let l = MDEV_LANES - 1;
     total + s[l] + mdev_chain(x, m, start[l] + len - 1, n, v[l])
+}
 }
 
 /// Total deviation, SP 1065 eq. 25: the phase is extended by reflection at both ends,
@@ -415,7 +540,7 @@ pub fn hadamard_total(y: &[f64], m: usize) -> (f64, usize) {
 /// / (m/2 - δ) / (0.75 (N - m) τ²)`; n = (N - m)·m/2 terms. No bias correction.
 pub fn theo1(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
     let n_pts = x.len();
-    if m == 0 || m % 2 != 0 || n_pts <= m {
+    if m == 0 || !m.is_multiple_of(2) || n_pts <= m {
         return (f64::NAN, 0);
     }
     let h = m / 2;

@@ -20,6 +20,7 @@
 pub mod chi2;
 mod dev;
 pub mod edf;
+pub mod mem;
 pub mod noise_id;
 mod par;
 mod simd;
@@ -29,7 +30,8 @@ mod tau;
 
 pub use dev::{
     allan, allan_with_gaps_rate, deviations, hadamard, hadamard_total, mean, mod_allan, mod_total,
-    mtie, phase_to_rate, rate_to_phase, theo1, tie_rms, total, DevPoint,
+    mtie, oadev_many, phase_to_rate, rate_into_phase, rate_to_phase, theo1, tie_rms, total,
+    DevPoint,
 };
 pub use noise_id::{identify, noise_name, NoiseId, NoiseIdMethod};
 pub use stat::{Stat, UnknownStat};

@@ -85,78 +85,38 @@ fn solve_small(mut a: [[f64; 3]; 3], mut b: [f64; 3], k: usize) -> [f64; 3] {
 ///
 /// The decimated phase `z_i = x[i·m]` is detrended (least-squares quadratic) and its lag-1
 /// autocorrelation `r1` taken, differencing until `ρ = r1/(1+r1) < 0.25` or `d = dmax`. This
-/// is computed in two passes over the strided phase without copies: the first accumulates
-/// the quadratic fit, the second forms the residual and its first `dmax` differences on the
-/// fly and accumulates, for each difference order, `Σz`, `Σz²`, `Σ z_i z_{i+1}` and the end
-/// values, from which `r1 = Σ(z_i−μ)(z_{i+1}−μ) / Σ(z_i−μ)²` follows exactly (expanded).
+/// is computed in two passes over the strided phase, a block of [`ACF_BLOCK`] points at a
+/// time: the first accumulates the quadratic fit (whose normal matrix has a closed form),
+/// the second forms the residual and its first `dmax` differences per block and
+/// accumulates, for each difference order, `Σz`, `Σz²`, `Σ z_i z_{i+1}` and the end values,
+/// from which `r1 = Σ(z_i−μ)(z_{i+1}−μ) / Σ(z_i−μ)²` follows exactly (expanded).
 pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
     let m = m.max(1);
     let n = phase.len().div_ceil(m);
     if n < 30 {
         return None;
     }
-    let at = |i: usize| phase[i * m];
-    // pass 1: quadratic least squares against the centred, scaled index (as `detrend`)
-    let c = (n as f64 - 1.0) / 2.0;
-    let sc = c.max(1.0);
-    let mut ata = [[0.0f64; 3]; 3];
-    let mut atb = [0.0f64; 3];
-    for i in 0..n {
-        let t = (i as f64 - c) / sc;
-        let p = [1.0, t, t * t];
-        let z = at(i);
-        for r in 0..3 {
-            atb[r] += p[r] * z;
-            for col in 0..3 {
-                ata[r][col] += p[r] * p[col];
-            }
-        }
-    }
-    let coef = solve_small(ata, atb, 3);
-    // pass 2: residual and its differences; per order k: Σz, Σz², Σz_i z_{i+1}, first, last
-    const K: usize = 4;
-    let orders = (dmax as usize + 1).min(K);
-    let mut s1 = [0.0f64; K];
-    let mut s2 = [0.0f64; K];
-    let mut s12 = [0.0f64; K];
-    let mut first = [0.0f64; K];
-    let mut last = [0.0f64; K];
-    let mut prev = [0.0f64; K]; // previous value of each order's series
-    for i in 0..n {
-        let t = (i as f64 - c) / sc;
-        let mut z = at(i) - (coef[0] + coef[1] * t + coef[2] * t * t);
-        for k in 0..orders {
-            // the order-k series starts at index k
-            if i < k {
-                break;
-            }
-            if i > k {
-                s12[k] += prev[k] * z;
-            } else {
-                first[k] = z;
-            }
-            s1[k] += z;
-            s2[k] += z * z;
-            last[k] = z;
-            let next = z - prev[k]; // order k+1 value at i (valid when i > k)
-            prev[k] = z;
-            if i == k {
-                break;
-            }
-            z = next;
-        }
-    }
+    let orders = (dmax as usize + 1).min(ACF_ORDERS);
+    // strided reads miss the cache once per point: gather once, not once per pass
+    let sums = if m == 1 {
+        acf_sums(phase, orders)
+    } else {
+        let mut z = crate::mem::vec_with_capacity(n);
+        z.extend(phase.iter().step_by(m));
+        acf_sums(&z, orders)
+    };
     let mut d = 0u32;
     loop {
         let k = d as usize;
         let len = n - k;
-        if len < 3 || k >= orders {
+        if len < 3 || k >= sums.orders {
             return None;
         }
         let nf = len as f64;
-        let mu = s1[k] / nf;
-        let num = s12[k] - mu * ((s1[k] - last[k]) + (s1[k] - first[k])) + (nf - 1.0) * mu * mu;
-        let den = s2[k] - nf * mu * mu;
+        let (s1, s2, s12) = (sums.s1[k], sums.s2[k], sums.s12[k]);
+        let mu = s1 / nf;
+        let num = s12 - mu * ((s1 - sums.last[k]) + (s1 - sums.first[k])) + (nf - 1.0) * mu * mu;
+        let den = s2 - nf * mu * mu;
         let r1 = num / den;
         if !r1.is_finite() {
             return None;
@@ -172,6 +132,143 @@ pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
             });
         }
         d += 1;
+    }
+}
+
+/// Decimated points per block in [`acf_noise_id`].
+const ACF_BLOCK: usize = 1024;
+/// Difference orders [`acf_noise_id`] can accumulate (dmax ≤ 3).
+const ACF_ORDERS: usize = 4;
+
+/// Per difference order k (the series starting at decimated index k): `Σz`, `Σz²`,
+/// `Σ z_i z_{i+1}`, first and last value.
+struct AcfSums {
+    orders: usize,
+    s1: [f64; ACF_ORDERS],
+    s2: [f64; ACF_ORDERS],
+    s12: [f64; ACF_ORDERS],
+    first: [f64; ACF_ORDERS],
+    last: [f64; ACF_ORDERS],
+}
+
+/// `(Σv, Σv², Σ v_j v_{j+1})` over a slice, with 4 partial sums each.
+#[inline(always)]
+fn sums3(v: &[f64]) -> (f64, f64, f64) {
+    let (mut a1, mut a2, mut a12) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+    let n = v.len();
+    if n == 0 {
+        return (0.0, 0.0, 0.0);
+    }
+    // lag-1 products over pairs (j, j+1), j < n-1; sums over j < n-1, the last added after
+    let (lo, hi) = (&v[..n - 1], &v[1..]);
+    let (cl, ch) = (lo.as_chunks::<4>().0, hi.as_chunks::<4>().0);
+    for (ql, qh) in cl.iter().zip(ch) {
+        for l in 0..4 {
+            a1[l] += ql[l];
+            a2[l] += ql[l] * ql[l];
+            a12[l] += ql[l] * qh[l];
+        }
+    }
+    let (mut s1, mut s2, mut s12) = (0.0, 0.0, 0.0);
+    for j in cl.len() * 4..n - 1 {
+        s1 += v[j];
+        s2 += v[j] * v[j];
+        s12 += v[j] * v[j + 1];
+    }
+    let last = v[n - 1];
+    let sum4 = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
+    (
+        sum4(a1) + s1 + last,
+        sum4(a2) + s2 + last * last,
+        sum4(a12) + s12,
+    )
+}
+
+crate::simd::avx2_dispatch! {
+    /// The two passes of [`acf_noise_id`].
+    fn acf_sums(z_all: &[f64], orders: usize) -> AcfSums {
+        let n = z_all.len();
+        // pass 1: quadratic least squares against the centred, scaled index
+        // t_i = (i - c)/sc; Σt = Σt³ = 0, Σ(i-c)² = n(n²-1)/12, Σ(i-c)⁴ = n(n²-1)(3n²-7)/240
+        let nf = n as f64;
+        let c = (nf - 1.0) / 2.0;
+        let sc = c.max(1.0);
+        let q2 = nf * (nf * nf - 1.0) / 12.0 / (sc * sc);
+        let q4 = nf * (nf * nf - 1.0) * (3.0 * nf * nf - 7.0) / 240.0 / (sc * sc * sc * sc);
+        let ata = [[nf, 0.0, q2], [0.0, q2, 0.0], [q2, 0.0, q4]];
+        let mut offs = [0.0f64; ACF_BLOCK];
+        for (k, o) in offs.iter_mut().enumerate() {
+            *o = k as f64;
+        }
+        let (mut b0, mut b1, mut b2) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+        for i0 in (0..n).step_by(ACF_BLOCK) {
+            let z = &z_all[i0..(i0 + ACF_BLOCK).min(n)];
+            let base = i0 as f64 - c;
+            let full = z.len() / 4 * 4;
+            for (qz, qo) in z[..full].as_chunks::<4>().0.iter().zip(offs.as_chunks::<4>().0) {
+                for l in 0..4 {
+                    let t = (base + qo[l]) / sc;
+                    b0[l] += qz[l];
+                    b1[l] += t * qz[l];
+                    b2[l] += t * t * qz[l];
+                }
+            }
+            for (k, &zk) in z.iter().enumerate().skip(full) {
+                let t = (base + offs[k]) / sc;
+                b0[0] += zk;
+                b1[0] += t * zk;
+                b2[0] += t * t * zk;
+            }
+        }
+        let sum4 = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
+        let coef = solve_small(ata, [sum4(b0), sum4(b1), sum4(b2)], 3);
+        // pass 2: residuals and their differences, block by block
+        let mut out = AcfSums {
+            orders,
+            s1: [0.0; ACF_ORDERS],
+            s2: [0.0; ACF_ORDERS],
+            s12: [0.0; ACF_ORDERS],
+            first: [0.0; ACF_ORDERS],
+            last: [0.0; ACF_ORDERS],
+        };
+        let mut cur = [0.0f64; ACF_BLOCK];
+        let mut next = [0.0f64; ACF_BLOCK];
+        for i0 in (0..n).step_by(ACF_BLOCK) {
+            let b = ACF_BLOCK.min(n - i0);
+            let z = &z_all[i0..i0 + b];
+            let base = i0 as f64 - c;
+            let (mut cur, mut next) = (&mut cur, &mut next);
+            for ((r, &zk), &o) in cur.iter_mut().zip(z).zip(&offs) {
+                let t = (base + o) / sc;
+                *r = zk - (coef[0] + coef[1] * t + coef[2] * t * t);
+            }
+            for k in 0..orders {
+                // the order-k series starts at decimated index k
+                let lo = if i0 == 0 { k } else { 0 };
+                if lo >= b {
+                    break;
+                }
+                let (s1, s2, s12) = sums3(&cur[lo..b]);
+                out.s1[k] += s1;
+                out.s2[k] += s2;
+                out.s12[k] += s12;
+                if i0 == 0 {
+                    out.first[k] = cur[k];
+                } else {
+                    out.s12[k] += out.last[k] * cur[0];
+                }
+                let prev_last = out.last[k];
+                out.last[k] = cur[b - 1];
+                if k + 1 < orders {
+                    next[0] = cur[0] - prev_last; // unused in the first block
+                    for ((nj, &a), &p) in next[1..b].iter_mut().zip(&cur[1..b]).zip(&cur[..b - 1]) {
+                        *nj = a - p;
+                    }
+                    std::mem::swap(&mut cur, &mut next);
+                }
+            }
+        }
+        out
     }
 }
 
