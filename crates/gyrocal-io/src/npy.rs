@@ -61,7 +61,7 @@ impl NpyArray {
         // SAFETY: the map is read-only; gyrocal does not write the file while reading it. A
         // file truncated underneath us by another process is outside the data contract.
         #[allow(unsafe_code)]
-        let map = unsafe { memmap2::Mmap::map(&file) }
+        let map = unsafe { memmap2::MmapOptions::new().populate().map(&file) }
             .map_err(|e| InputError::file(path, format!("cannot map: {e}")))?;
         let bad = |m: &str| InputError::file(path, format!("not a valid .npy file: {m}"));
         if map.len() < 10 || &map[..6] != b"\x93NUMPY" {
@@ -183,18 +183,14 @@ impl NpyArray {
         macro_rules! convert {
             ($t:ty) => {{
                 const W: usize = core::mem::size_of::<$t>();
-                let conv = |b: &[u8]| -> f64 {
-                    let arr: [u8; W] = b[..W].try_into().expect("element size");
-                    if self.big_endian {
-                        <$t>::from_be_bytes(arr) as f64
-                    } else {
-                        <$t>::from_le_bytes(arr) as f64
-                    }
-                };
-                if stride == 1 {
-                    out.extend(data[..r * W].chunks_exact(W).map(conv));
-                } else {
-                    out.extend((0..r).map(|k| conv(&data[k * stride * W..])));
+                let get = |b: &[u8]| -> [u8; W] { b[..W].try_into().expect("element size") };
+                let be = |b: &[u8]| <$t>::from_be_bytes(get(b)) as f64;
+                let le = |b: &[u8]| <$t>::from_le_bytes(get(b)) as f64;
+                match (stride == 1, self.big_endian) {
+                    (true, false) => out.extend(data[..r * W].chunks_exact(W).map(le)),
+                    (true, true) => out.extend(data[..r * W].chunks_exact(W).map(be)),
+                    (false, false) => out.extend((0..r).map(|k| le(&data[k * stride * W..]))),
+                    (false, true) => out.extend((0..r).map(|k| be(&data[k * stride * W..]))),
                 }
             }};
         }

@@ -409,32 +409,50 @@ fn mod_allan_sumsq(x: &[f64], m: usize, n: usize) -> f64 {
 /// Total deviation, SP 1065 eq. 25: the phase is extended by reflection at both ends,
 /// `x*[-j] = 2x[0] - x[j]`, `x*[N-1+j] = 2x[N-1] - x[N-1-j]`, and
 /// `Tot σ²(τ) = Σ_{i=1}^{N-2} (x*[i-m] - 2x[i] + x*[i+m])² / (2 τ² (N-2))`.
+/// The terms with `m ≤ i ≤ N-1-m` touch no reflection and are OADEV's sum.
 pub fn total(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
     let n_pts = x.len();
     if m == 0 || n_pts < 3 || m >= n_pts {
         return (f64::NAN, 0);
     }
-    let last = n_pts - 1;
-    let ext = |k: isize| -> f64 {
-        if k < 0 {
-            2.0 * x[0] - x[(-k) as usize]
-        } else if k as usize > last {
-            2.0 * x[last] - x[2 * last - k as usize]
-        } else {
-            x[k as usize]
-        }
-    };
-    let mi = m as isize;
-    let mut s = 0.0;
-    #[allow(clippy::needless_range_loop)] // i is also an index into the reflection
-    for i in 1..last {
-        let ii = i as isize;
-        let v = ext(ii - mi) - 2.0 * x[i] + ext(ii + mi);
-        s += v * v;
-    }
+    let (mid, edges) = total_sums(x, m);
     let n = n_pts - 2;
     let tau = m as f64 * tau0;
-    ((s / (2.0 * tau * tau * n as f64)).sqrt(), n)
+    (((mid + edges) / (2.0 * tau * tau * n as f64)).sqrt(), n)
+}
+
+avx2_dispatch! {
+    /// [`total`]'s sums: the unreflected middle terms and the terms at the ends.
+    fn total_sums(x: &[f64], m: usize) -> (f64, f64) {
+        let last = x.len() - 1;
+        let ext = |k: isize| -> f64 {
+            if k < 0 {
+                2.0 * x[0] - x[(-k) as usize]
+            } else if k as usize > last {
+                2.0 * x[last] - x[2 * last - k as usize]
+            } else {
+                x[k as usize]
+            }
+        };
+        let term = |i: usize| {
+            let ii = i as isize;
+            let mi = m as isize;
+            let v = ext(ii - mi) - 2.0 * x[i] + ext(ii + mi);
+            v * v
+        };
+        // middle: i in [max(1, m), last - m], i.e. j = i - m in [j0, last - 2m]
+        let (lo, hi) = (m.max(1), last.saturating_sub(m));
+        let mut mid = 0.0;
+        let mut edges = 0.0;
+        if last >= 2 * m && hi >= lo {
+            mid = second_difference_sumsq(x, m, lo - m, hi - m + 1);
+            edges += (1..lo).map(term).sum::<f64>();
+            edges += (hi + 1..last).map(term).sum::<f64>();
+        } else {
+            edges = (1..last).map(term).sum::<f64>();
+        }
+        (mid, edges)
+    }
 }
 
 /// Sum over the 6m second differences of m-point window sums of the 9m-point sequence
