@@ -1,6 +1,11 @@
 """Benchmark: the whole `gyrocal allan` process against allantools' compute alone, same data,
 same run. Not a test; prints a table of wall times and ratios.
 
+Each side is timed REPEAT times and the best run is reported (caches warm for both). The
+first gyrocal run after a large file was written can be slower: its buffers ask the kernel
+for transparent huge pages, and with memory fragmented by the page cache the kernel may
+compact memory first.
+
     cargo build --release && .venv/bin/python benches/allan_vs_allantools.py [--quick]
 """
 import os
@@ -15,6 +20,7 @@ import allantools as at
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 GYROCAL = os.path.join(ROOT, "target", "release", "gyrocal")
 QUICK = "--quick" in sys.argv
+REPEAT = 3
 
 # (stat, taus, N, run allantools?)
 CASES = [
@@ -30,6 +36,16 @@ CASES = [
 if QUICK:
     CASES = [c for c in CASES if c[2] <= 10**6]
 
+def best(run):
+    """Best wall time of REPEAT runs, in seconds."""
+    times = []
+    for _ in range(REPEAT):
+        t0 = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
 rng = np.random.default_rng(1)
 print(f"{'stat':8} {'taus':7} {'N':>9} {'gyrocal s':>10} {'allantools s':>13} {'ratio':>8}")
 with tempfile.TemporaryDirectory() as d:
@@ -37,15 +53,12 @@ with tempfile.TemporaryDirectory() as d:
         y = rng.standard_normal(n)
         path = os.path.join(d, f"y{n}.npy")
         np.save(path, y)
-        t0 = time.perf_counter()
-        subprocess.run([GYROCAL, "allan", path, "--rate", "1", "--stat", stat, "--taus", taus,
-                        "--json", os.path.join(d, "o.json")], check=True, stdout=subprocess.DEVNULL)
-        tg = time.perf_counter() - t0
+        cmd = [GYROCAL, "allan", path, "--rate", "1", "--stat", stat, "--taus", taus,
+               "--json", os.path.join(d, "o.json")]
+        tg = best(lambda: subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL))
         if run_at:
             fn = getattr(at, stat)
-            t0 = time.perf_counter()
-            fn(y, rate=1.0, data_type="freq", taus=taus)
-            ta = time.perf_counter() - t0
+            ta = best(lambda: fn(y, rate=1.0, data_type="freq", taus=taus))
             print(f"{stat:8} {taus:7} {n:>9} {tg:>10.3f} {ta:>13.3f} {ta / tg:>7.1f}x")
         else:
             print(f"{stat:8} {taus:7} {n:>9} {tg:>10.3f} {'(skipped)':>13} {'':>8}")

@@ -84,7 +84,9 @@ pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: 
             } else {
                 p.m
             };
-            identify(phase, tau0, m_id, d)
+            // the OADEV at m is this row's value: B1's R(n) need not compute it again
+            let oadev = (stat == Stat::Oadev).then_some(p.dev);
+            noise_id::identify_given(phase, tau0, m_id, d, oadev)
         });
         with_interval(stat, p, noise, phase.len(), ci_level)
     })

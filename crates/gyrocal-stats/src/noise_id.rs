@@ -97,14 +97,7 @@ pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
         return None;
     }
     let orders = (dmax as usize + 1).min(ACF_ORDERS);
-    // strided reads miss the cache once per point: gather once, not once per pass
-    let sums = if m == 1 {
-        acf_sums(phase, orders)
-    } else {
-        let mut z = crate::mem::vec_with_capacity(n);
-        z.extend(phase.iter().step_by(m));
-        acf_sums(&z, orders)
-    };
+    let sums = acf_sums(phase, m, orders);
     let mut d = 0u32;
     loop {
         let k = d as usize;
@@ -151,45 +144,68 @@ struct AcfSums {
     last: [f64; ACF_ORDERS],
 }
 
-/// `(Σv, Σv², Σ v_j v_{j+1})` over a slice, with 4 partial sums each.
+/// The decimated points `[x[i0·m], x[(i0+1)·m], …]`, `b` of them: a slice of the phase
+/// itself when `m = 1`, else gathered into `buf`.
+#[inline(always)]
+fn decimated_block<'a>(
+    phase: &'a [f64],
+    m: usize,
+    i0: usize,
+    b: usize,
+    buf: &'a mut [f64; ACF_BLOCK],
+) -> &'a [f64] {
+    if m == 1 {
+        return &phase[i0..i0 + b];
+    }
+    for (v, &z) in buf[..b].iter_mut().zip(phase[i0 * m..].iter().step_by(m)) {
+        *v = z;
+    }
+    &buf[..b]
+}
+
+/// `(Σv, Σv², Σ v_j v_{j+1})` over a slice, with 8 partial sums each.
 #[inline(always)]
 fn sums3(v: &[f64]) -> (f64, f64, f64) {
-    let (mut a1, mut a2, mut a12) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+    const L: usize = 8;
+    let (mut a1, mut a2, mut a12) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
     let n = v.len();
     if n == 0 {
         return (0.0, 0.0, 0.0);
     }
     // lag-1 products over pairs (j, j+1), j < n-1; sums over j < n-1, the last added after
     let (lo, hi) = (&v[..n - 1], &v[1..]);
-    let (cl, ch) = (lo.as_chunks::<4>().0, hi.as_chunks::<4>().0);
+    let (cl, ch) = (lo.as_chunks::<L>().0, hi.as_chunks::<L>().0);
     for (ql, qh) in cl.iter().zip(ch) {
-        for l in 0..4 {
+        for l in 0..L {
             a1[l] += ql[l];
             a2[l] += ql[l] * ql[l];
             a12[l] += ql[l] * qh[l];
         }
     }
     let (mut s1, mut s2, mut s12) = (0.0, 0.0, 0.0);
-    for j in cl.len() * 4..n - 1 {
+    for j in cl.len() * L..n - 1 {
         s1 += v[j];
         s2 += v[j] * v[j];
         s12 += v[j] * v[j + 1];
     }
     let last = v[n - 1];
-    let sum4 = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
+    // plain sums of the lanes (a tree here makes LLVM vectorize the loop 2-wide)
     (
-        sum4(a1) + s1 + last,
-        sum4(a2) + s2 + last * last,
-        sum4(a12) + s12,
+        a1.iter().sum::<f64>() + s1 + last,
+        a2.iter().sum::<f64>() + s2 + last * last,
+        a12.iter().sum::<f64>() + s12,
     )
 }
 
 crate::simd::avx2_dispatch! {
     /// The two passes of [`acf_noise_id`].
-    fn acf_sums(z_all: &[f64], orders: usize) -> AcfSums {
-        let n = z_all.len();
+    fn acf_sums(phase: &[f64], m: usize, orders: usize) -> AcfSums {
+        let n = phase.len().div_ceil(m);
+        // strided blocks are gathered into a small buffer, once per pass: a copy of the
+        // whole decimated series would be fresh memory the kernel must zero first
+        let mut gather = [0.0f64; ACF_BLOCK];
         // pass 1: quadratic least squares against the centred, scaled index
-        // t_i = (i - c)/sc; Σt = Σt³ = 0, Σ(i-c)² = n(n²-1)/12, Σ(i-c)⁴ = n(n²-1)(3n²-7)/240
+        // t_i = (i - c)·(1/sc); Σt = Σt³ = 0, Σ(i-c)² = n(n²-1)/12, Σ(i-c)⁴ = n(n²-1)(3n²-7)/240
         let nf = n as f64;
         let c = (nf - 1.0) / 2.0;
         let sc = c.max(1.0);
@@ -200,28 +216,30 @@ crate::simd::avx2_dispatch! {
         for (k, o) in offs.iter_mut().enumerate() {
             *o = k as f64;
         }
-        let (mut b0, mut b1, mut b2) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+        const L: usize = 8;
+        let inv_sc = 1.0 / sc;
+        let (mut b0, mut b1, mut b2) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
         for i0 in (0..n).step_by(ACF_BLOCK) {
-            let z = &z_all[i0..(i0 + ACF_BLOCK).min(n)];
+            let z = decimated_block(phase, m, i0, ACF_BLOCK.min(n - i0), &mut gather);
             let base = i0 as f64 - c;
-            let full = z.len() / 4 * 4;
-            for (qz, qo) in z[..full].as_chunks::<4>().0.iter().zip(offs.as_chunks::<4>().0) {
-                for l in 0..4 {
-                    let t = (base + qo[l]) / sc;
+            let full = z.len() / L * L;
+            for (qz, qo) in z[..full].as_chunks::<L>().0.iter().zip(offs.as_chunks::<L>().0) {
+                for l in 0..L {
+                    let t = (base + qo[l]) * inv_sc;
                     b0[l] += qz[l];
                     b1[l] += t * qz[l];
                     b2[l] += t * t * qz[l];
                 }
             }
             for (k, &zk) in z.iter().enumerate().skip(full) {
-                let t = (base + offs[k]) / sc;
+                let t = (base + offs[k]) * inv_sc;
                 b0[0] += zk;
                 b1[0] += t * zk;
                 b2[0] += t * t * zk;
             }
         }
-        let sum4 = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
-        let coef = solve_small(ata, [sum4(b0), sum4(b1), sum4(b2)], 3);
+        let sum = |a: [f64; L]| a.iter().sum::<f64>();
+        let coef = solve_small(ata, [sum(b0), sum(b1), sum(b2)], 3);
         // pass 2: residuals and their differences, block by block
         let mut out = AcfSums {
             orders,
@@ -235,11 +253,11 @@ crate::simd::avx2_dispatch! {
         let mut next = [0.0f64; ACF_BLOCK];
         for i0 in (0..n).step_by(ACF_BLOCK) {
             let b = ACF_BLOCK.min(n - i0);
-            let z = &z_all[i0..i0 + b];
+            let z = decimated_block(phase, m, i0, b, &mut gather);
             let base = i0 as f64 - c;
             let (mut cur, mut next) = (&mut cur, &mut next);
             for ((r, &zk), &o) in cur.iter_mut().zip(z).zip(&offs) {
-                let t = (base + o) / sc;
+                let t = (base + o) * inv_sc;
                 *r = zk - (coef[0] + coef[1] * t + coef[2] * t * t);
             }
             for k in 0..orders {
@@ -306,6 +324,12 @@ fn rn_theory(m: f64, alpha: i32) -> f64 {
 /// B1 (and R(n)) noise identification at averaging factor `m` on phase data.
 /// `None` when fewer than 4 m-averages exist.
 pub fn b1_noise_id(phase: &[f64], tau0: f64, m: usize) -> Option<NoiseId> {
+    b1_noise_id_given(phase, tau0, m, None)
+}
+
+/// [`b1_noise_id`] with the OADEV at `m` already known (it is the statistic being
+/// analysed): R(n) then needs only the MDEV pass.
+fn b1_noise_id_given(phase: &[f64], tau0: f64, m: usize, oadev: Option<f64>) -> Option<NoiseId> {
     let m = m.max(1);
     // m-averages of the rate straight from the phase: ȳ_k = (x[(k+1)m] - x[km]) / (m τ0),
     // O(N/m) instead of a pass over every sample.
@@ -339,7 +363,7 @@ pub fn b1_noise_id(phase: &[f64], tau0: f64, m: usize) -> Option<NoiseId> {
     if alpha == 1 {
         // white or flicker phase: R(n) = MVAR/AVAR
         let (mdev, n_m) = mod_allan(phase, tau0, m);
-        let (oadev, _) = allan(phase, tau0, m, 1);
+        let oadev = oadev.unwrap_or_else(|| allan(phase, tau0, m, 1).0);
         if n_m >= 2 && oadev > 0.0 {
             let rn = (mdev / oadev).powi(2);
             let mf = m as f64;
@@ -357,7 +381,18 @@ pub fn b1_noise_id(phase: &[f64], tau0: f64, m: usize) -> Option<NoiseId> {
 /// Identifies the dominant noise at averaging factor `m`: lag-1 ACF where at least 30
 /// decimated points exist, else B1/R(n). `dmax` is 2 for the Allan family, 3 for Hadamard.
 pub fn identify(phase: &[f64], tau0: f64, m: usize, dmax: u32) -> Option<NoiseId> {
-    acf_noise_id(phase, m, dmax).or_else(|| b1_noise_id(phase, tau0, m))
+    identify_given(phase, tau0, m, dmax, None)
+}
+
+/// [`identify`] with the OADEV at `m` already known, if it is.
+pub(crate) fn identify_given(
+    phase: &[f64],
+    tau0: f64,
+    m: usize,
+    dmax: u32,
+    oadev: Option<f64>,
+) -> Option<NoiseId> {
+    acf_noise_id(phase, m, dmax).or_else(|| b1_noise_id_given(phase, tau0, m, oadev))
 }
 
 #[cfg(test)]
