@@ -262,7 +262,14 @@ pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset
         return Err(InputError::file(path, "the array is empty"));
     }
     let values = arr.column(col);
-    let missing = count_missing(&values);
+    // one vectorizable screen for any non-finite value; only a log that has one is searched
+    let non_finite = |c: &[f64]| c.iter().fold(false, |b, v| b | !v.is_finite());
+    let any_non_finite = values.chunks(4096).any(non_finite);
+    let missing = if any_non_finite {
+        count_missing(&values)
+    } else {
+        0
+    };
     if missing > 0 && !opts.allow_gaps {
         let k = values.iter().position(|v| v.is_nan()).unwrap_or(0);
         return Err(InputError::file(
@@ -270,9 +277,7 @@ pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset
             format!("NaN at index {k} (use --allow-gaps to treat NaN as a missing sample)"),
         ));
     }
-    // a vectorizable screen for any non-finite value, then the search for an infinity
-    let non_finite = |c: &[f64]| c.iter().fold(false, |b, v| b | !v.is_finite());
-    if values.chunks(4096).any(non_finite) {
+    if any_non_finite {
         if let Some(k) = values.iter().position(|v| v.is_infinite()) {
             return Err(InputError::file(
                 path,

@@ -244,10 +244,16 @@ avx2_dispatch! {
     }
 }
 
-/// `Σ_{i=i0}^{i1-1} (x[i+2m] - 2x[i+m] + x[i])²` over contiguous slices with 16 partial
-/// sums, so that it vectorizes and the additions overlap.
+/// `Σ_{i=i0}^{i1-1} (x[i+2m] - 2x[i+m] + x[i])²` (OADEV's and TOTDEV's sum).
 #[inline(always)]
 fn second_difference_sumsq(x: &[f64], m: usize, i0: usize, i1: usize) -> f64 {
+    second_difference_sum(x, m, i0, i1, |v| v * v)
+}
+
+/// `Σ_{i=i0}^{i1-1} f(x[i+2m] - 2x[i+m] + x[i])` over contiguous slices with 16 partial
+/// sums, so that it vectorizes and the additions overlap.
+#[inline(always)]
+fn second_difference_sum(x: &[f64], m: usize, i0: usize, i1: usize, f: impl Fn(f64) -> f64) -> f64 {
     const L: usize = 16;
     let n = i1 - i0;
     let (a, b, c) = (&x[i0 + 2 * m..i1 + 2 * m], &x[i0 + m..i1 + m], &x[i0..i1]);
@@ -260,14 +266,12 @@ fn second_difference_sumsq(x: &[f64], m: usize, i0: usize, i1: usize) -> f64 {
     let tail = n - n % L;
     for ((qa, qb), qc) in ca.iter().zip(cb).zip(cc) {
         for l in 0..L {
-            let v = qa[l] - 2.0 * qb[l] + qc[l];
-            acc[l] += v * v;
+            acc[l] += f(qa[l] - 2.0 * qb[l] + qc[l]);
         }
     }
     let mut s = 0.0;
     for ((&va, &vb), &vc) in a[tail..].iter().zip(&b[tail..]).zip(&c[tail..]) {
-        let v = va - 2.0 * vb + vc;
-        s += v * v;
+        s += f(va - 2.0 * vb + vc);
     }
     // (a tree combination of the partial sums here makes LLVM vectorize the loop 2-wide)
     acc.iter().sum::<f64>() + s
@@ -319,29 +323,10 @@ const MDEV_LANES: usize = 8;
 /// Steps per block of buffered third differences in [`mod_allan`].
 const MDEV_BLOCK: usize = 256;
 
-/// `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`, summed directly (16 partial sums).
+/// `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`, summed directly.
 #[inline(always)]
 fn mdev_window(x: &[f64], m: usize, j: usize) -> f64 {
-    const L: usize = 16;
-    let (a, b, c) = (&x[j + 2 * m..j + 3 * m], &x[j + m..j + 2 * m], &x[j..j + m]);
-    let (ca, cb, cc) = (
-        a.as_chunks::<L>().0,
-        b.as_chunks::<L>().0,
-        c.as_chunks::<L>().0,
-    );
-    let mut acc = [0.0f64; L];
-    for ((qa, qb), qc) in ca.iter().zip(cb).zip(cc) {
-        for l in 0..L {
-            acc[l] += qa[l] - 2.0 * qb[l] + qc[l];
-        }
-    }
-    let tail = m - m % L;
-    let s = a[tail..]
-        .iter()
-        .zip(&b[tail..])
-        .zip(&c[tail..])
-        .fold(0.0, |v, ((&a, &b), &c)| v + (a - 2.0 * b + c));
-    acc.iter().sum::<f64>() + s
+    second_difference_sum(x, m, j, j + m, |v| v)
 }
 
 /// `Σ_{j=j0}^{j1-1} v_j²` by the recursion `v_{j+1} = v_j + e_j`, from `v = v_{j0}`.

@@ -155,3 +155,15 @@ pub fn bias_factor(stat: Stat, alpha: i32, m: usize) -> Option<f64> {
         _ => None,
     }
 }
+
+/// Uniform values in [-0.5, 0.5) from a 64-bit LCG: the unit tests' deterministic data.
+#[cfg(test)]
+pub(crate) fn test_uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}

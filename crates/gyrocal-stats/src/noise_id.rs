@@ -102,7 +102,7 @@ pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
     loop {
         let k = d as usize;
         let len = n - k;
-        if len < 3 || k >= sums.orders {
+        if len < 3 || k >= orders {
             return None;
         }
         let nf = len as f64;
@@ -136,7 +136,6 @@ const ACF_ORDERS: usize = 4;
 /// Per difference order k (the series starting at decimated index k): `Σz`, `Σz²`,
 /// `Σ z_i z_{i+1}`, first and last value.
 struct AcfSums {
-    orders: usize,
     s1: [f64; ACF_ORDERS],
     s2: [f64; ACF_ORDERS],
     s12: [f64; ACF_ORDERS],
@@ -242,7 +241,6 @@ crate::simd::avx2_dispatch! {
         let coef = solve_small(ata, [sum(b0), sum(b1), sum(b2)], 3);
         // pass 2: residuals and their differences, block by block
         let mut out = AcfSums {
-            orders,
             s1: [0.0; ACF_ORDERS],
             s2: [0.0; ACF_ORDERS],
             s12: [0.0; ACF_ORDERS],
@@ -469,13 +467,7 @@ mod tests {
 
     #[test]
     fn fused_two_pass_acf_equals_the_textbook_procedure() {
-        let mut s = 99u64;
-        let mut u = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut u = crate::test_uniform(99);
         // white phase, random-walk phase, integrated random walk, with a trend
         let white: Vec<f64> = (0..5000).map(|i| u() + 1e-4 * i as f64).collect();
         let mut acc = 0.0;

@@ -60,13 +60,7 @@ mod tests {
     /// machine without AVX2 both runs take the baseline and the test is trivially true).
     #[test]
     fn avx2_and_baseline_copies_give_identical_bits() {
-        let mut s = 7u64;
-        let mut u = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut u = crate::test_uniform(7);
         let mut acc = 0.0;
         let x: Vec<f64> = (0..50_001)
             .map(|i| {
