@@ -172,7 +172,12 @@ fn compute(a: &AllanArgs, mut ds: Dataset, spec: &TauSpec) -> Result<AllanOut> {
                 s.column
             );
         }
-        let missing = s.values.iter().filter(|v| v.is_nan()).count();
+        // without --allow-gaps the reader has already refused any NaN: no need to count
+        let missing = if a.allow_gaps {
+            s.values.iter().filter(|v| v.is_nan()).count()
+        } else {
+            0
+        };
         let n_phase = if a.phase { n_values } else { n_values + 1 };
         let ms = averaging_factors(a.stat, spec, n_phase, ds.rate_hz);
         let rows: Vec<Row> = if missing == 0 {
@@ -183,7 +188,11 @@ fn compute(a: &AllanArgs, mut ds: Dataset, spec: &TauSpec) -> Result<AllanOut> {
             } else {
                 rate_into_phase(values, ds.rate_hz)
             };
-            analyze(a.stat, &phase, ds.rate_hz, &ms, a.ci_level)
+            let rows = analyze(a.stat, &phase, ds.rate_hz, &ms, a.ci_level);
+            // the process ends soon after; handing a long log's pages back to the kernel
+            // one by one costs more than exiting with them (0.5 ms per 8 MB here)
+            std::mem::forget(phase);
+            rows
         } else {
             // Gap-tolerant ADEV/OADEV: `allan` skips terms that touch a missing phase
             // sample; rate data need the rate-domain form. No noise ID, so no interval.

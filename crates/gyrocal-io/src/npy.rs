@@ -48,8 +48,14 @@ fn header_value<'a>(header: &'a str, key: &str) -> Option<&'a str> {
 }
 
 impl NpyArray {
-    /// Maps and validates `path`.
+    /// Maps and validates `path`, its pages read in up front (the data will be converted).
     pub fn open(path: &Path) -> Result<NpyArray, InputError> {
+        Self::open_with(path, true)
+    }
+
+    /// Maps and validates `path`; `populate` reads every page in with the map (one system
+    /// call instead of a fault per page), which only pays when the data will be read.
+    fn open_with(path: &Path, populate: bool) -> Result<NpyArray, InputError> {
         if path.is_dir() {
             return Err(InputError::file(
                 path,
@@ -61,8 +67,14 @@ impl NpyArray {
         // SAFETY: the map is read-only; gyrocal does not write the file while reading it. A
         // file truncated underneath us by another process is outside the data contract.
         #[allow(unsafe_code)]
-        let map = unsafe { memmap2::MmapOptions::new().populate().map(&file) }
-            .map_err(|e| InputError::file(path, format!("cannot map: {e}")))?;
+        let map = unsafe {
+            let mut o = memmap2::MmapOptions::new();
+            if populate {
+                o.populate();
+            }
+            o.map(&file)
+        }
+        .map_err(|e| InputError::file(path, format!("cannot map: {e}")))?;
         let bad = |m: &str| InputError::file(path, format!("not a valid .npy file: {m}"));
         if map.len() < 10 || &map[..6] != b"\x93NUMPY" {
             return Err(bad("missing the \\x93NUMPY magic"));
@@ -312,7 +324,8 @@ pub struct NpyCounts {
 impl NpyCounts {
     /// Opens a 1-D integer `.npy`; `None` (with the reason) for other arrays.
     pub fn open(path: &Path) -> Result<Result<NpyCounts, String>, InputError> {
-        let a = NpyArray::open(path)?;
+        // only the header is needed: no page of the data is read here
+        let a = NpyArray::open_with(path, false)?;
         if !matches!(a.dtype, NpyDtype::I16 | NpyDtype::I32) {
             return Ok(Err(format!(
                 "{:?} data (streaming needs int16 or int32 counts)",

@@ -77,16 +77,23 @@ pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: 
     let points = deviations(stat, phase, rate_hz, ms);
     let tau0 = 1.0 / rate_hz;
     let dmax = stat.difference_order();
-    par::map(&points, |p| {
-        let noise = dmax.and_then(|d| {
-            let m_id = if stat == Stat::Theo1 {
-                ((0.75 * p.m as f64).round() as usize).max(1)
-            } else {
-                p.m
-            };
+    // the factor the noise is identified at (Theo1's τ is 0.75·m·τ0)
+    let m_id = |m: usize| {
+        if stat == Stat::Theo1 {
+            ((0.75 * m as f64).round() as usize).max(1)
+        } else {
+            m
+        }
+    };
+    let ids: Vec<usize> = points.iter().map(|p| m_id(p.m)).collect();
+    // lag-1 ACF for every τ from shared sweeps of the phase; B1 where it has no answer
+    let acf = dmax.map_or_else(Vec::new, |d| noise_id::acf_many(phase, &ids, d));
+    let items: Vec<(usize, &DevPoint)> = points.iter().enumerate().collect();
+    par::map(&items, |&(k, p)| {
+        let noise = dmax.and_then(|_| {
             // the OADEV at m is this row's value: B1's R(n) need not compute it again
             let oadev = (stat == Stat::Oadev).then_some(p.dev);
-            noise_id::identify_given(phase, tau0, m_id, d, oadev)
+            acf[k].or_else(|| noise_id::b1_noise_id_given(phase, tau0, ids[k], oadev))
         });
         with_interval(stat, p, noise, phase.len(), ci_level)
     })

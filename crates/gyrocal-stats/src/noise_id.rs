@@ -92,40 +92,123 @@ fn solve_small(mut a: [[f64; 3]; 3], mut b: [f64; 3], k: usize) -> [f64; 3] {
 /// from which `r1 = Σ(z_i−μ)(z_{i+1}−μ) / Σ(z_i−μ)²` follows exactly (expanded).
 pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
     let m = m.max(1);
-    let n = phase.len().div_ceil(m);
-    if n < 30 {
-        return None;
+    let mut acc = AcfAcc::new(phase.len().div_ceil(m), dmax)?;
+    let n = acc.n;
+    let mut gather = [0.0f64; ACF_BLOCK];
+    for pass in 0..2 {
+        for i0 in (0..n).step_by(ACF_BLOCK) {
+            let z = decimated_block(phase, m, i0, ACF_BLOCK.min(n - i0), &mut gather);
+            acc.feed(pass, z, i0);
+        }
+        if pass == 0 {
+            acc.finish_fit();
+        }
     }
-    let orders = (dmax as usize + 1).min(ACF_ORDERS);
-    let sums = acf_sums(phase, m, orders);
-    let mut d = 0u32;
-    loop {
-        let k = d as usize;
-        let len = n - k;
-        if len < 3 || k >= orders {
-            return None;
-        }
-        let nf = len as f64;
-        let (s1, s2, s12) = (sums.s1[k], sums.s2[k], sums.s12[k]);
-        let mu = s1 / nf;
-        let num = s12 - mu * ((s1 - sums.last[k]) + (s1 - sums.first[k])) + (nf - 1.0) * mu * mu;
-        let den = s2 - nf * mu * mu;
-        let r1 = num / den;
-        if !r1.is_finite() {
-            return None;
-        }
-        let rho = r1 / (1.0 + r1);
-        if rho < 0.25 || d >= dmax {
-            let alpha_float = 2.0 - 2.0 * (rho + d as f64);
-            let alpha = 2 - (2.0 * rho).round_ties_even() as i32 - 2 * d as i32;
-            return Some(NoiseId {
-                alpha,
-                alpha_float,
-                method: NoiseIdMethod::Acf,
-            });
-        }
-        d += 1;
+    acc.result(dmax)
+}
+
+/// ACF noise identification ([`acf_noise_id`]) at each factor of `ms`, every factor from
+/// the same two sweeps of the phase: each sweep goes through the phase a block at a time
+/// and hands every factor its decimated points from that block, so a long log is read
+/// from memory twice in all (per thread) instead of twice per factor — at 1e7 samples the
+/// strided reads for m = 2, 4, 8, 16 each touched every cache line. Every factor sees its
+/// points in the same blocks as [`acf_noise_id`], so the results are the same bits. The
+/// factors are split across threads by their number of points.
+pub(crate) fn acf_many(phase: &[f64], ms: &[usize], dmax: u32) -> Vec<Option<NoiseId>> {
+    let ms: Vec<usize> = ms.iter().map(|&m| m.max(1)).collect();
+    let weight = |m: usize| phase.len().div_ceil(m);
+    // longest first onto the lightest thread
+    let threads = crate::par::threads().max(1);
+    let mut order: Vec<usize> = (0..ms.len()).collect();
+    order.sort_by_key(|&k| std::cmp::Reverse(weight(ms[k])));
+    let mut groups: Vec<(usize, Vec<usize>)> = vec![(0, Vec::new()); threads];
+    for k in order {
+        let g = groups
+            .iter_mut()
+            .min_by_key(|g| g.0)
+            .expect("at least one group");
+        g.0 += weight(ms[k]);
+        g.1.push(k);
     }
+    let groups: Vec<Vec<usize>> = groups
+        .into_iter()
+        .map(|g| g.1)
+        .filter(|g| !g.is_empty())
+        .collect();
+    let done = crate::par::map(&groups, |g| {
+        let picked: Vec<usize> = g.iter().map(|&k| ms[k]).collect();
+        g.iter()
+            .copied()
+            .zip(acf_sweep(phase, &picked, dmax))
+            .collect::<Vec<_>>()
+    });
+    let mut out = vec![None; ms.len()];
+    for (k, r) in done.into_iter().flatten() {
+        out[k] = r;
+    }
+    out
+}
+
+/// Phase samples per block of the sweeps of [`acf_many`] (128 KiB, in L2).
+const SWEEP_BLOCK: usize = 16 * 1024;
+
+/// One thread's share of [`acf_many`].
+fn acf_sweep(phase: &[f64], ms: &[usize], dmax: u32) -> Vec<Option<NoiseId>> {
+    struct Feed {
+        acc: AcfAcc,
+        m: usize,
+        /// Decimated points gathered and not yet fed, from decimated index `i0`.
+        buf: Vec<f64>,
+        i0: usize,
+    }
+    let mut feeds: Vec<Option<Feed>> = ms
+        .iter()
+        .map(|&m| {
+            let acc = AcfAcc::new(phase.len().div_ceil(m), dmax)?;
+            let cap = acc.n.min(ACF_BLOCK);
+            Some(Feed {
+                acc,
+                m,
+                buf: Vec::with_capacity(cap),
+                i0: 0,
+            })
+        })
+        .collect();
+    let n_pts = phase.len();
+    for pass in 0..2 {
+        for f in feeds.iter_mut().flatten() {
+            f.i0 = 0;
+            f.buf.clear();
+        }
+        for xb in (0..n_pts).step_by(SWEEP_BLOCK) {
+            let xe = (xb + SWEEP_BLOCK).min(n_pts);
+            for f in feeds.iter_mut().flatten() {
+                let m = f.m;
+                // decimated indices i with i·m in [xb, xe)
+                let mut i = f.i0 + f.buf.len();
+                let end = xe.div_ceil(m).min(f.acc.n);
+                while i < end {
+                    let take = (end - i).min(ACF_BLOCK - f.buf.len());
+                    f.buf.extend(phase[i * m..].iter().step_by(m).take(take));
+                    i += take;
+                    if f.buf.len() == ACF_BLOCK || i == f.acc.n {
+                        f.acc.feed(pass, &f.buf, f.i0);
+                        f.i0 += f.buf.len();
+                        f.buf.clear();
+                    }
+                }
+            }
+        }
+        if pass == 0 {
+            for f in feeds.iter_mut().flatten() {
+                f.acc.finish_fit();
+            }
+        }
+    }
+    feeds
+        .iter()
+        .map(|f| f.as_ref().and_then(|f| f.acc.result(dmax)))
+        .collect()
 }
 
 /// Decimated points per block in [`acf_noise_id`].
@@ -133,14 +216,116 @@ const ACF_BLOCK: usize = 1024;
 /// Difference orders [`acf_noise_id`] can accumulate (dmax ≤ 3).
 const ACF_ORDERS: usize = 4;
 
-/// Per difference order k (the series starting at decimated index k): `Σz`, `Σz²`,
-/// `Σ z_i z_{i+1}`, first and last value.
-struct AcfSums {
+/// `0, 1, 2, …` as f64: the in-block offsets of the decimated index.
+const OFFS: [f64; ACF_BLOCK] = {
+    let mut a = [0.0; ACF_BLOCK];
+    let mut k = 0;
+    while k < ACF_BLOCK {
+        a[k] = k as f64;
+        k += 1;
+    }
+    a
+};
+
+/// The state of one τ's ACF noise identification ([`acf_noise_id`]), fed the decimated
+/// phase in order, a block of at most [`ACF_BLOCK`] points at a time, in two passes.
+///
+/// Pass 1 accumulates the quadratic least-squares fit against the centred, scaled index
+/// `t_i = (i - c)/sc`, whose normal matrix has a closed form (`Σt = Σt³ = 0`,
+/// `Σ(i-c)² = n(n²-1)/12`, `Σ(i-c)⁴ = n(n²-1)(3n²-7)/240`). Pass 2 forms the residual and
+/// its differences per block and accumulates, per difference order k (the series starting
+/// at decimated index k), `Σz`, `Σz²`, `Σ z_i z_{i+1}` and its first and last value.
+struct AcfAcc {
+    /// Decimated points.
+    n: usize,
+    /// Difference orders accumulated (dmax + 1, at most [`ACF_ORDERS`]).
+    orders: usize,
+    c: f64,
+    inv_sc: f64,
+    ata: [[f64; 3]; 3],
+    /// Pass 1: `Σz`, `Σtz`, `Σt²z`.
+    moments: [f64; 3],
+    /// The fitted quadratic in t.
+    coef: [f64; 3],
     s1: [f64; ACF_ORDERS],
     s2: [f64; ACF_ORDERS],
     s12: [f64; ACF_ORDERS],
     first: [f64; ACF_ORDERS],
     last: [f64; ACF_ORDERS],
+}
+
+impl AcfAcc {
+    /// `None` with fewer than 30 decimated points.
+    fn new(n: usize, dmax: u32) -> Option<AcfAcc> {
+        if n < 30 {
+            return None;
+        }
+        let nf = n as f64;
+        let c = (nf - 1.0) / 2.0;
+        let sc = c.max(1.0);
+        let q2 = nf * (nf * nf - 1.0) / 12.0 / (sc * sc);
+        let q4 = nf * (nf * nf - 1.0) * (3.0 * nf * nf - 7.0) / 240.0 / (sc * sc * sc * sc);
+        Some(AcfAcc {
+            n,
+            orders: (dmax as usize + 1).min(ACF_ORDERS),
+            c,
+            inv_sc: 1.0 / sc,
+            ata: [[nf, 0.0, q2], [0.0, q2, 0.0], [q2, 0.0, q4]],
+            moments: [0.0; 3],
+            coef: [0.0; 3],
+            s1: [0.0; ACF_ORDERS],
+            s2: [0.0; ACF_ORDERS],
+            s12: [0.0; ACF_ORDERS],
+            first: [0.0; ACF_ORDERS],
+            last: [0.0; ACF_ORDERS],
+        })
+    }
+
+    /// Feeds the block `z` of decimated points starting at index `i0` to pass `pass`.
+    fn feed(&mut self, pass: usize, z: &[f64], i0: usize) {
+        if pass == 0 {
+            fit_block(self, z, i0);
+        } else {
+            residual_block(self, z, i0);
+        }
+    }
+
+    fn finish_fit(&mut self) {
+        self.coef = solve_small(self.ata, self.moments, 3);
+    }
+
+    /// `r1 = Σ(z_i−μ)(z_{i+1}−μ) / Σ(z_i−μ)²` (expanded) per order until `ρ < 0.25`.
+    fn result(&self, dmax: u32) -> Option<NoiseId> {
+        let mut d = 0u32;
+        loop {
+            let k = d as usize;
+            let len = self.n - k;
+            if len < 3 || k >= self.orders {
+                return None;
+            }
+            let nf = len as f64;
+            let (s1, s2, s12) = (self.s1[k], self.s2[k], self.s12[k]);
+            let mu = s1 / nf;
+            let num =
+                s12 - mu * ((s1 - self.last[k]) + (s1 - self.first[k])) + (nf - 1.0) * mu * mu;
+            let den = s2 - nf * mu * mu;
+            let r1 = num / den;
+            if !r1.is_finite() {
+                return None;
+            }
+            let rho = r1 / (1.0 + r1);
+            if rho < 0.25 || d >= dmax {
+                let alpha_float = 2.0 - 2.0 * (rho + d as f64);
+                let alpha = 2 - (2.0 * rho).round_ties_even() as i32 - 2 * d as i32;
+                return Some(NoiseId {
+                    alpha,
+                    alpha_float,
+                    method: NoiseIdMethod::Acf,
+                });
+            }
+            d += 1;
+        }
+    }
 }
 
 /// The decimated points `[x[i0·m], x[(i0+1)·m], …]`, `b` of them: a slice of the phase
@@ -156,135 +341,103 @@ fn decimated_block<'a>(
     if m == 1 {
         return &phase[i0..i0 + b];
     }
-    for (v, &z) in buf[..b].iter_mut().zip(phase[i0 * m..].iter().step_by(m)) {
-        *v = z;
+    // one bounds check for the block, then plain strided loads
+    let src = &phase[i0 * m..=(i0 + b - 1) * m];
+    let dst = &mut buf[..b];
+    for (k, v) in dst.iter_mut().enumerate() {
+        *v = src[k * m];
     }
     &buf[..b]
 }
 
-/// `(Σv, Σv², Σ v_j v_{j+1})` over a slice, with 8 partial sums each.
+/// `Σ f(a_j, b_j)` over two equal-length slices with 8 partial sums: one reduction per
+/// loop, so that LLVM vectorizes it 4-wide (several reductions over the same loads in one
+/// loop get packed into 2-wide halves).
 #[inline(always)]
-fn sums3(v: &[f64]) -> (f64, f64, f64) {
+fn lane_sum(a: &[f64], b: &[f64], f: impl Fn(f64, f64) -> f64) -> f64 {
     const L: usize = 8;
-    let (mut a1, mut a2, mut a12) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
-    let n = v.len();
-    if n == 0 {
-        return (0.0, 0.0, 0.0);
-    }
-    // lag-1 products over pairs (j, j+1), j < n-1; sums over j < n-1, the last added after
-    let (lo, hi) = (&v[..n - 1], &v[1..]);
-    let (cl, ch) = (lo.as_chunks::<L>().0, hi.as_chunks::<L>().0);
-    for (ql, qh) in cl.iter().zip(ch) {
+    let mut acc = [0.0f64; L];
+    let (ca, cb) = (a.as_chunks::<L>().0, b.as_chunks::<L>().0);
+    for (qa, qb) in ca.iter().zip(cb) {
         for l in 0..L {
-            a1[l] += ql[l];
-            a2[l] += ql[l] * ql[l];
-            a12[l] += ql[l] * qh[l];
+            acc[l] += f(qa[l], qb[l]);
         }
     }
-    let (mut s1, mut s2, mut s12) = (0.0, 0.0, 0.0);
-    for j in cl.len() * L..n - 1 {
-        s1 += v[j];
-        s2 += v[j] * v[j];
-        s12 += v[j] * v[j + 1];
+    let mut s = 0.0;
+    for (&va, &vb) in a.iter().zip(b).skip(ca.len() * L) {
+        s += f(va, vb);
     }
-    let last = v[n - 1];
-    // plain sums of the lanes (a tree here makes LLVM vectorize the loop 2-wide)
+    acc.iter().sum::<f64>() + s
+}
+
+/// `(Σv, Σv², Σ v_j v_{j+1})` over a slice.
+#[inline(always)]
+fn sums3(v: &[f64]) -> (f64, f64, f64) {
+    if v.is_empty() {
+        return (0.0, 0.0, 0.0);
+    }
+    let (lo, hi) = (&v[..v.len() - 1], &v[1..]);
     (
-        a1.iter().sum::<f64>() + s1 + last,
-        a2.iter().sum::<f64>() + s2 + last * last,
-        a12.iter().sum::<f64>() + s12,
+        lane_sum(v, v, |a, _| a),
+        lane_sum(v, v, |a, _| a * a),
+        lane_sum(lo, hi, |a, b| a * b),
     )
 }
 
 crate::simd::avx2_dispatch! {
-    /// The two passes of [`acf_noise_id`].
-    fn acf_sums(phase: &[f64], m: usize, orders: usize) -> AcfSums {
-        let n = phase.len().div_ceil(m);
-        // strided blocks are gathered into a small buffer, once per pass: a copy of the
-        // whole decimated series would be fresh memory the kernel must zero first
-        let mut gather = [0.0f64; ACF_BLOCK];
-        // pass 1: quadratic least squares against the centred, scaled index
-        // t_i = (i - c)·(1/sc); Σt = Σt³ = 0, Σ(i-c)² = n(n²-1)/12, Σ(i-c)⁴ = n(n²-1)(3n²-7)/240
-        let nf = n as f64;
-        let c = (nf - 1.0) / 2.0;
-        let sc = c.max(1.0);
-        let q2 = nf * (nf * nf - 1.0) / 12.0 / (sc * sc);
-        let q4 = nf * (nf * nf - 1.0) * (3.0 * nf * nf - 7.0) / 240.0 / (sc * sc * sc * sc);
-        let ata = [[nf, 0.0, q2], [0.0, q2, 0.0], [q2, 0.0, q4]];
-        let mut offs = [0.0f64; ACF_BLOCK];
-        for (k, o) in offs.iter_mut().enumerate() {
-            *o = k as f64;
-        }
-        const L: usize = 8;
-        let inv_sc = 1.0 / sc;
-        let (mut b0, mut b1, mut b2) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
-        for i0 in (0..n).step_by(ACF_BLOCK) {
-            let z = decimated_block(phase, m, i0, ACF_BLOCK.min(n - i0), &mut gather);
-            let base = i0 as f64 - c;
-            let full = z.len() / L * L;
-            for (qz, qo) in z[..full].as_chunks::<L>().0.iter().zip(offs.as_chunks::<L>().0) {
-                for l in 0..L {
-                    let t = (base + qo[l]) * inv_sc;
-                    b0[l] += qz[l];
-                    b1[l] += t * qz[l];
-                    b2[l] += t * t * qz[l];
-                }
-            }
-            for (k, &zk) in z.iter().enumerate().skip(full) {
-                let t = (base + offs[k]) * inv_sc;
-                b0[0] += zk;
-                b1[0] += t * zk;
-                b2[0] += t * t * zk;
-            }
-        }
-        let sum = |a: [f64; L]| a.iter().sum::<f64>();
-        let coef = solve_small(ata, [sum(b0), sum(b1), sum(b2)], 3);
-        // pass 2: residuals and their differences, block by block
-        let mut out = AcfSums {
-            s1: [0.0; ACF_ORDERS],
-            s2: [0.0; ACF_ORDERS],
-            s12: [0.0; ACF_ORDERS],
-            first: [0.0; ACF_ORDERS],
-            last: [0.0; ACF_ORDERS],
-        };
+    /// Pass 1 of [`AcfAcc`] over one block.
+    fn fit_block(acc: &mut AcfAcc, z: &[f64], i0: usize) -> () {
+        let base = i0 as f64 - acc.c;
+        let inv_sc = acc.inv_sc;
+        let o = &OFFS[..z.len()];
+        // one reduction per loop (see lane_sum); the block is in L1 for the later two
+        acc.moments[0] += lane_sum(z, o, |zk, _| zk);
+        acc.moments[1] += lane_sum(z, o, |zk, ok| (base + ok) * inv_sc * zk);
+        acc.moments[2] += lane_sum(z, o, |zk, ok| {
+            let t = (base + ok) * inv_sc;
+            t * t * zk
+        });
+    }
+}
+
+crate::simd::avx2_dispatch! {
+    /// Pass 2 of [`AcfAcc`] over one block: residuals and their differences.
+    fn residual_block(acc: &mut AcfAcc, z: &[f64], i0: usize) -> () {
+        let b = z.len();
+        let base = i0 as f64 - acc.c;
+        let (inv_sc, coef) = (acc.inv_sc, acc.coef);
         let mut cur = [0.0f64; ACF_BLOCK];
         let mut next = [0.0f64; ACF_BLOCK];
-        for i0 in (0..n).step_by(ACF_BLOCK) {
-            let b = ACF_BLOCK.min(n - i0);
-            let z = decimated_block(phase, m, i0, b, &mut gather);
-            let base = i0 as f64 - c;
-            let (mut cur, mut next) = (&mut cur, &mut next);
-            for ((r, &zk), &o) in cur.iter_mut().zip(z).zip(&offs) {
-                let t = (base + o) * inv_sc;
-                *r = zk - (coef[0] + coef[1] * t + coef[2] * t * t);
+        let (mut cur, mut next) = (&mut cur, &mut next);
+        for ((r, &zk), &o) in cur.iter_mut().zip(z).zip(&OFFS) {
+            let t = (base + o) * inv_sc;
+            *r = zk - (coef[0] + coef[1] * t + coef[2] * t * t);
+        }
+        for k in 0..acc.orders {
+            // the order-k series starts at decimated index k
+            let lo = if i0 == 0 { k } else { 0 };
+            if lo >= b {
+                break;
             }
-            for k in 0..orders {
-                // the order-k series starts at decimated index k
-                let lo = if i0 == 0 { k } else { 0 };
-                if lo >= b {
-                    break;
+            let (s1, s2, s12) = sums3(&cur[lo..b]);
+            acc.s1[k] += s1;
+            acc.s2[k] += s2;
+            acc.s12[k] += s12;
+            if i0 == 0 {
+                acc.first[k] = cur[k];
+            } else {
+                acc.s12[k] += acc.last[k] * cur[0];
+            }
+            let prev_last = acc.last[k];
+            acc.last[k] = cur[b - 1];
+            if k + 1 < acc.orders {
+                next[0] = cur[0] - prev_last; // unused in the first block
+                for ((nj, &a), &p) in next[1..b].iter_mut().zip(&cur[1..b]).zip(&cur[..b - 1]) {
+                    *nj = a - p;
                 }
-                let (s1, s2, s12) = sums3(&cur[lo..b]);
-                out.s1[k] += s1;
-                out.s2[k] += s2;
-                out.s12[k] += s12;
-                if i0 == 0 {
-                    out.first[k] = cur[k];
-                } else {
-                    out.s12[k] += out.last[k] * cur[0];
-                }
-                let prev_last = out.last[k];
-                out.last[k] = cur[b - 1];
-                if k + 1 < orders {
-                    next[0] = cur[0] - prev_last; // unused in the first block
-                    for ((nj, &a), &p) in next[1..b].iter_mut().zip(&cur[1..b]).zip(&cur[..b - 1]) {
-                        *nj = a - p;
-                    }
-                    std::mem::swap(&mut cur, &mut next);
-                }
+                std::mem::swap(&mut cur, &mut next);
             }
         }
-        out
     }
 }
 
@@ -327,7 +480,12 @@ pub fn b1_noise_id(phase: &[f64], tau0: f64, m: usize) -> Option<NoiseId> {
 
 /// [`b1_noise_id`] with the OADEV at `m` already known (it is the statistic being
 /// analysed): R(n) then needs only the MDEV pass.
-fn b1_noise_id_given(phase: &[f64], tau0: f64, m: usize, oadev: Option<f64>) -> Option<NoiseId> {
+pub(crate) fn b1_noise_id_given(
+    phase: &[f64],
+    tau0: f64,
+    m: usize,
+    oadev: Option<f64>,
+) -> Option<NoiseId> {
     let m = m.max(1);
     // m-averages of the rate straight from the phase: ȳ_k = (x[(k+1)m] - x[km]) / (m τ0),
     // O(N/m) instead of a pass over every sample.
@@ -462,6 +620,28 @@ mod tests {
             }
             z = z.windows(2).map(|w| w[1] - w[0]).collect();
             d += 1;
+        }
+    }
+
+    #[test]
+    fn shared_sweeps_give_the_bits_of_one_factor_at_a_time() {
+        let mut u = crate::test_uniform(41);
+        let (mut a1, mut a2) = (0.0, 0.0);
+        // longer than a sweep block, with factors below, at and above its length
+        let x: Vec<f64> = (0..70_001)
+            .map(|i| {
+                a1 += u();
+                a2 += a1 + 0.3 * u();
+                a2 + 1e-6 * (i as f64).powi(2)
+            })
+            .collect();
+        let ms = [1usize, 2, 3, 5, 8, 64, 999, 1024, 2000, 2333, 2334, 5000];
+        for dmax in [2u32, 3] {
+            let many = acf_many(&x, &ms, dmax);
+            let one: Vec<_> = ms.iter().map(|&m| acf_noise_id(&x, m, dmax)).collect();
+            assert_eq!(many, one, "dmax {dmax}");
+            // factors with too few points have no ACF answer
+            assert!(many[ms.len() - 1].is_none() && many[0].is_some());
         }
     }
 
