@@ -4,7 +4,7 @@
 //! returns the deviation and `n`, the number of terms, which is Stable32's `#` column.
 //! Results with `n < 2` are not reported (allantools' `remove_small_ns`).
 
-use crate::simd::avx2_dispatch;
+use crate::simd::{avx2_dispatch, simd_dispatch};
 use crate::{par, Stat};
 
 /// One point of a stability curve.
@@ -169,6 +169,17 @@ avx2_dispatch! {
 /// Computes `stat` at each averaging factor, in parallel across factors. Factors whose
 /// estimator has fewer than two terms are dropped.
 pub fn deviations(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize]) -> Vec<DevPoint> {
+    deviations_with(stat, phase, rate_hz, ms, &Mdev::new(phase))
+}
+
+/// [`deviations`] with MDEV's shared set-up for `phase` given.
+pub(crate) fn deviations_with(
+    stat: Stat,
+    phase: &[f64],
+    rate_hz: f64,
+    ms: &[usize],
+    mdev: &Mdev,
+) -> Vec<DevPoint> {
     let freq = if stat == Stat::Htotdev {
         phase_to_rate(phase, rate_hz)
     } else {
@@ -184,7 +195,7 @@ pub fn deviations(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize]) -> Vec<
     par::map(&items, |&(k, m)| {
         let (dev, n) = match swept.get(k) {
             Some(&(dev, n)) if !dev.is_nan() || n == 0 => (dev, n),
-            _ => one(stat, phase, &freq, tau0, m),
+            _ => one(stat, phase, &freq, mdev, tau0, m),
         };
         let tau_s = if stat == Stat::Theo1 {
             0.75 * m as f64 * tau0
@@ -198,14 +209,14 @@ pub fn deviations(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize]) -> Vec<
     .collect()
 }
 
-fn one(stat: Stat, x: &[f64], freq: &[f64], tau0: f64, m: usize) -> (f64, usize) {
+fn one(stat: Stat, x: &[f64], freq: &[f64], mdev: &Mdev, tau0: f64, m: usize) -> (f64, usize) {
     let tau = m as f64 * tau0;
     match stat {
         Stat::Adev => allan(x, tau0, m, m),
         Stat::Oadev => allan(x, tau0, m, 1),
-        Stat::Mdev => mod_allan(x, tau0, m),
+        Stat::Mdev => mdev.at(tau0, m),
         Stat::Tdev => {
-            let (d, n) = mod_allan(x, tau0, m);
+            let (d, n) = mdev.at(tau0, m);
             (tau * d / 3f64.sqrt(), n)
         }
         Stat::Hdev => hadamard(x, tau0, m, m),
@@ -392,34 +403,87 @@ pub fn hadamard(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
 
 /// Modified Allan deviation, SP 1065 eq. 14:
 /// `Mod σ²(τ) = Σ_j v_j² / (2 m² τ² n)`, `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`,
-/// j = 0..n, n = N - 3m + 1.
-///
-/// The window sum slides in O(1) per step, `v_{j+1} = v_j + e_j` with the third difference
-/// `e_j = x[j+3m] - 3x[j+2m] + 3x[j+m] - x[j]` (the recursion of allantools' `calc_mtotdev`
-/// family and `adev_lib.c`), so each τ is O(N). The recursion runs in [`MDEV_LANES`]
-/// independent stretches of j, each started from a direct m-term sum, so that the chains
-/// overlap in the pipeline and rounding accumulates over at most n/8 steps rather than n.
+/// j = 0..n, n = N - 3m + 1. One τ; for several, [`Mdev`] shares its set-up.
 pub fn mod_allan(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
-    let n_pts = x.len();
-    if m == 0 || n_pts < 3 * m + 1 {
-        return (f64::NAN, 0);
-    }
-    let n = n_pts - 3 * m + 1;
-    let s = mod_allan_sumsq(x, m, n);
-    let mf = m as f64;
-    let tau = mf * tau0;
-    ((s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt(), n)
+    Mdev::new(x).at(tau0, m)
 }
 
-/// Independent recursions in [`mod_allan`].
-const MDEV_LANES: usize = 8;
-/// Steps per block of buffered third differences in [`mod_allan`].
-const MDEV_BLOCK: usize = 256;
+/// MDEV of one phase log at any number of τ, O(N) each.
+///
+/// The window sum slides, `v_{j+4} = v_j + E_j`, where
+/// `E_j = Σ_{q<4} e_{j+q} = W[j+3m] − 3W[j+2m] + 3W[j+m] − W[j]` is the sum of four third
+/// differences `e_j = x[j+3m] − 3x[j+2m] + 3x[j+m] − x[j]` (the recursion of allantools'
+/// `calc_mtotdev` family and `adev_lib.c`, four steps at a time) and
+/// `W[i] = x[i] + x[i+1] + x[i+2] + x[i+3]` is shared by every τ. Four consecutive `v` ride
+/// in the lanes of one vector, two stretches of j at a time. Each stretch of at least
+/// [`MDEV_STRETCH`] windows (and 64·m) starts from a direct m-term sum, so rounding builds
+/// up over a bounded number of steps.
+pub struct Mdev<'a> {
+    x: &'a [f64],
+    w4: std::sync::OnceLock<Vec<f64>>,
+}
+
+/// Shortest stretch of windows in [`Mdev`].
+const MDEV_STRETCH: usize = 4096;
+
+impl<'a> Mdev<'a> {
+    /// MDEV of the phase `x` (the shared window sums are made on first use).
+    pub fn new(x: &'a [f64]) -> Mdev<'a> {
+        Mdev {
+            x,
+            w4: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The deviation and the number of terms at factor `m`.
+    pub fn at(&self, tau0: f64, m: usize) -> (f64, usize) {
+        let x = self.x;
+        let n_pts = x.len();
+        if m == 0 || n_pts < 3 * m + 1 {
+            return (f64::NAN, 0);
+        }
+        let n = n_pts - 3 * m + 1;
+        let s = if n < 64 {
+            mdev_chain(x, m, 0, n, mdev_window(x, m, 0))
+        } else {
+            let w4 = self.w4.get_or_init(|| window4(x));
+            mod_allan_sumsq(x, w4, m, n)
+        };
+        let mf = m as f64;
+        let tau = mf * tau0;
+        ((s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt(), n)
+    }
+}
+
+simd_dispatch! {
+    /// `W[i] = ((x[i] + x[i+1]) + x[i+2]) + x[i+3]` for i in 0..N-3.
+    fn window4<V>(x: &[f64]) -> Vec<f64> {
+        let n = x.len().saturating_sub(3);
+        let mut w = crate::mem::vec_with_capacity(n);
+        w.resize(n, 0.0);
+        let full = n / 4 * 4;
+        for (i, o) in (0..full).step_by(4).zip(w.chunks_exact_mut(4)) {
+            let b = &x[i..i + 7];
+            let s = ((V::load(b) + V::load(&b[1..])) + V::load(&b[2..])) + V::load(&b[3..]);
+            s.store(o);
+        }
+        for i in full..n {
+            w[i] = ((x[i] + x[i + 1]) + x[i + 2]) + x[i + 3];
+        }
+        w
+    }
+}
 
 /// `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`, summed directly.
 #[inline(always)]
 fn mdev_window(x: &[f64], m: usize, j: usize) -> f64 {
     second_difference_sum(x, m, j, j + m, |v| v)
+}
+
+/// The third difference `e_j`, so that `v_{j+1} = v_j + e_j`.
+#[inline(always)]
+fn mdev_step(x: &[f64], m: usize, j: usize) -> f64 {
+    x[j + 3 * m] - 3.0 * x[j + 2 * m] + 3.0 * x[j + m] - x[j]
 }
 
 /// `Σ_{j=j0}^{j1-1} v_j²` by the recursion `v_{j+1} = v_j + e_j`, from `v = v_{j0}`.
@@ -429,59 +493,111 @@ fn mdev_chain(x: &[f64], m: usize, j0: usize, j1: usize, mut v: f64) -> f64 {
     for j in j0..j1 {
         s += v * v;
         if j + 1 < j1 {
-            v += x[j + 3 * m] - 3.0 * x[j + 2 * m] + 3.0 * x[j + m] - x[j];
+            v += mdev_step(x, m, j);
         }
     }
     s
 }
 
-avx2_dispatch! {
-/// `Σ_{j=0}^{n-1} v_j²` for [`mod_allan`].
-fn mod_allan_sumsq(x: &[f64], m: usize, n: usize) -> f64 {
-    // the direct starts are vectorized sums of m terms, cheap against the chained steps
-    if n < 64 * MDEV_LANES {
-        return mdev_chain(x, m, 0, n, mdev_window(x, m, 0));
-    }
-    let len = n / MDEV_LANES; // lanes 0..7 take len steps, the last also the remainder
-    // (plain loops: `array::from_fn` would not be inlined into the AVX2 copy)
-    let mut start = [0usize; MDEV_LANES];
-    let mut v = [0.0f64; MDEV_LANES];
-    for (l, (st, vl)) in start.iter_mut().zip(v.iter_mut()).enumerate() {
-        *st = l * len;
-        *vl = mdev_window(x, m, *st);
-    }
-    let mut s = [0.0f64; MDEV_LANES];
-    let mut e = [[0.0f64; MDEV_BLOCK]; MDEV_LANES];
-    // len - 1 transitions in every lane, a block of third differences at a time
-    let steps = len - 1;
-    let mut t0 = 0;
-    while t0 < steps {
-        let b = MDEV_BLOCK.min(steps - t0);
-        for (el, &st) in e.iter_mut().zip(&start) {
-            let j = st + t0;
-            let (p3, p2) = (&x[j + 3 * m..j + 3 * m + b], &x[j + 2 * m..j + 2 * m + b]);
-            let (p1, p0) = (&x[j + m..j + m + b], &x[j..j + b]);
-            for ((((ek, &a3), &a2), &a1), &a0) in el.iter_mut().zip(p3).zip(p2).zip(p1).zip(p0) {
-                *ek = a3 - 3.0 * a2 + 3.0 * a1 - a0;
-            }
-        }
-        #[allow(clippy::needless_range_loop)] // step k of every lane's buffer
-        for k in 0..b {
-            for l in 0..MDEV_LANES {
-                s[l] += v[l] * v[l];
-                v[l] += e[l][k];
-            }
-        }
-        t0 += b;
-    }
-    // each lane now holds v at its last-but-one step's successor: j = start + len - 1
-    let mut total = 0.0;
-    for l in 0..MDEV_LANES - 1 {
-        total += s[l] + v[l] * v[l];
-    }
-    let l = MDEV_LANES - 1;
-    total + s[l] + mdev_chain(x, m, start[l] + len - 1, n, v[l])
+/// One stretch of [`mod_allan_sumsq`]: its vector `(v_j, …, v_{j+3})`, its partial sums
+/// of `v²`, and the four regions of `W` its advances read (`W[j+c·m ..]`, c = 0..3, four
+/// values per advance).
+struct Stretch<'w, V> {
+    v: V,
+    s: V,
+    w: [&'w [f64]; 4],
 }
+
+/// Stretch `k` of [`mod_allan_sumsq`] (`per` steps, the last takes the leftover of `quads`),
+/// its first four windows summed directly.
+#[inline(always)]
+fn stretch_start<'w, V: crate::simd::F4>(
+    x: &[f64],
+    w4: &'w [f64],
+    m: usize,
+    k: usize,
+    (per, quads, count): (usize, usize, usize),
+) -> Stretch<'w, V> {
+    let j0 = k * per * 4;
+    let steps = if k + 1 == count { quads - k * per } else { per };
+    let mut v = [0.0f64; 4];
+    v[0] = mdev_window(x, m, j0);
+    for l in 1..4 {
+        v[l] = v[l - 1] + mdev_step(x, m, j0 + l - 1);
+    }
+    let len = 4 * (steps - 1); // advances between the steps
+    let region = |c: usize| &w4[j0 + c * m..j0 + c * m + len];
+    Stretch {
+        v: V::load(&v),
+        s: V::splat(0.0),
+        w: [region(0), region(1), region(2), region(3)],
+    }
+}
+
+/// `s += v²; v += E` for the advance whose W values are `c[0..4]` (offsets 0, m, 2m, 3m).
+#[inline(always)]
+fn stretch_advance<V: crate::simd::F4>(st: &mut Stretch<V>, c: [&[f64]; 4], three: V) {
+    st.s = st.s + st.v * st.v;
+    let e = (V::load(c[3]) - V::load(c[0])) - three * (V::load(c[2]) - V::load(c[1]));
+    st.v = st.v + e;
+}
+
+/// Runs stretch `st` from advance `from` to its end and returns `Σv²` over it.
+#[inline(always)]
+fn stretch_finish<V: crate::simd::F4>(mut st: Stretch<V>, from: usize, three: V) -> f64 {
+    let w = st.w;
+    let chunks = w[0][4 * from..]
+        .chunks_exact(4)
+        .zip(w[1][4 * from..].chunks_exact(4))
+        .zip(w[2][4 * from..].chunks_exact(4))
+        .zip(w[3][4 * from..].chunks_exact(4));
+    for (((c0, c1), c2), c3) in chunks {
+        stretch_advance(&mut st, [c0, c1, c2, c3], three);
+    }
+    (st.s + st.v * st.v).sum()
+}
+
+simd_dispatch! {
+    /// `Σ_{j=0}^{n-1} v_j²` for [`Mdev`], `w4` its shared window sums (n ≥ 64).
+    fn mod_allan_sumsq<V>(x: &[f64], w4: &[f64], m: usize, n: usize) -> f64 {
+        let quads = n / 4; // windows 0 .. 4·quads in vectors, the rest one by one
+        let per = (MDEV_STRETCH.max(64 * m) / 4).min(quads); // steps per stretch
+        let count = quads / per; // the last stretch takes the leftover steps
+        let layout = (per, quads, count);
+        let three = V::splat(3.0);
+        let mut total = 0.0;
+        let mut k = 0;
+        while k < count {
+            let mut a = stretch_start::<V>(x, w4, m, k, layout);
+            if k + 1 < count {
+                // two stretches side by side: two independent chains
+                let mut b = stretch_start::<V>(x, w4, m, k + 1, layout);
+                let (wa, wb) = (a.w, b.w);
+                let both = wa[0].len().min(wb[0].len()) / 4;
+                for q in 0..both {
+                    let r = 4 * q..4 * q + 4;
+                    let ca = [&wa[0][r.clone()], &wa[1][r.clone()], &wa[2][r.clone()], &wa[3][r.clone()]];
+                    let cb = [&wb[0][r.clone()], &wb[1][r.clone()], &wb[2][r.clone()], &wb[3][r]];
+                    stretch_advance(&mut a, ca, three);
+                    stretch_advance(&mut b, cb, three);
+                }
+                total += stretch_finish(a, both, three);
+                total += stretch_finish(b, both, three);
+                k += 2;
+            } else {
+                total += stretch_finish(a, 0, three);
+                k += 1;
+            }
+        }
+        // the windows past the last whole vector, from the last stretch's last lane
+        let done = quads * 4;
+        if done < n {
+            let last = done - 1;
+            let v = mdev_window(x, m, last);
+            total += mdev_chain(x, m, last, n, v) - v * v;
+        }
+        total
+    }
 }
 
 /// Total deviation, SP 1065 eq. 25: the phase is extended by reflection at both ends,

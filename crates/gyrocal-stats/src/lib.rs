@@ -31,7 +31,7 @@ mod tau;
 pub use dev::{
     allan, allan_with_gaps_rate, deviations, hadamard, hadamard_total, mean, mod_allan, mod_total,
     mtie, oadev_many, phase_to_rate, rate_into_phase, rate_to_phase, theo1, tie_rms, total,
-    DevPoint,
+    DevPoint, Mdev,
 };
 pub use noise_id::{identify, noise_name, NoiseId, NoiseIdMethod};
 pub use stat::{Stat, UnknownStat};
@@ -74,7 +74,8 @@ pub fn confidence_interval(dev: f64, edf: f64, level: f64) -> (f64, f64) {
 /// Computes `stat` on `phase` at factors `ms`, identifies the noise type at each τ, and
 /// attaches EDF and a chi-square interval at `ci_level`. MTIE and TIE rms have no interval.
 pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: f64) -> Vec<Row> {
-    let points = deviations(stat, phase, rate_hz, ms);
+    let mdev = dev::Mdev::new(phase);
+    let points = dev::deviations_with(stat, phase, rate_hz, ms, &mdev);
     let tau0 = 1.0 / rate_hz;
     let dmax = stat.difference_order();
     // the factor the noise is identified at (Theo1's τ is 0.75·m·τ0)
@@ -91,9 +92,12 @@ pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: 
     let items: Vec<(usize, &DevPoint)> = points.iter().enumerate().collect();
     par::map(&items, |&(k, p)| {
         let noise = dmax.and_then(|_| {
-            // the OADEV at m is this row's value: B1's R(n) need not compute it again
-            let oadev = (stat == Stat::Oadev).then_some(p.dev);
-            acf[k].or_else(|| noise_id::b1_noise_id_given(phase, tau0, ids[k], oadev))
+            // the row's own value: B1's R(n) need not compute it again
+            let known = noise_id::Known {
+                oadev: (stat == Stat::Oadev).then_some(p.dev),
+                mdev: (stat == Stat::Mdev).then_some(p.dev),
+            };
+            acf[k].or_else(|| noise_id::b1_noise_id_given(phase, tau0, ids[k], known, &mdev))
         });
         with_interval(stat, p, noise, phase.len(), ci_level)
     })

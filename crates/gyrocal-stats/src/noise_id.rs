@@ -14,7 +14,7 @@
 //!    theoretical value for each noise type (boundaries at the geometric means), and the
 //!    **R(n) ratio** MVAR/AVAR to tell white from flicker phase noise.
 
-use crate::dev::{allan, mod_allan};
+use crate::dev::{allan, Mdev};
 
 /// How the noise type was found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -114,7 +114,7 @@ pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
 /// strided reads for m = 2, 4, 8, 16 each touched every cache line. Every factor sees its
 /// points in the same blocks as [`acf_noise_id`], so the results are the same bits. The
 /// factors are split across threads by their number of points.
-pub(crate) fn acf_many(phase: &[f64], ms: &[usize], dmax: u32) -> Vec<Option<NoiseId>> {
+pub fn acf_many(phase: &[f64], ms: &[usize], dmax: u32) -> Vec<Option<NoiseId>> {
     let ms: Vec<usize> = ms.iter().map(|&m| m.max(1)).collect();
     let weight = |m: usize| phase.len().div_ceil(m);
     // longest first onto the lightest thread
@@ -189,7 +189,19 @@ fn acf_sweep(phase: &[f64], ms: &[usize], dmax: u32) -> Vec<Option<NoiseId>> {
                 let end = xe.div_ceil(m).min(f.acc.n);
                 while i < end {
                     let take = (end - i).min(ACF_BLOCK - f.buf.len());
-                    f.buf.extend(phase[i * m..].iter().step_by(m).take(take));
+                    if m == 1 && f.buf.is_empty() && (take == ACF_BLOCK || i + take == f.acc.n) {
+                        // a whole block in place: no copy
+                        f.acc.feed(pass, &phase[i..i + take], i);
+                        i += take;
+                        f.i0 = i;
+                        continue;
+                    }
+                    let held = f.buf.len();
+                    f.buf.resize(held + take, 0.0);
+                    let src = &phase[i * m..=(i + take - 1) * m];
+                    for (k, v) in f.buf[held..].iter_mut().enumerate() {
+                        *v = src[k * m];
+                    }
                     i += take;
                     if f.buf.len() == ACF_BLOCK || i == f.acc.n {
                         f.acc.feed(pass, &f.buf, f.i0);
@@ -216,25 +228,16 @@ const ACF_BLOCK: usize = 1024;
 /// Difference orders [`acf_noise_id`] can accumulate (dmax ≤ 3).
 const ACF_ORDERS: usize = 4;
 
-/// `0, 1, 2, …` as f64: the in-block offsets of the decimated index.
-const OFFS: [f64; ACF_BLOCK] = {
-    let mut a = [0.0; ACF_BLOCK];
-    let mut k = 0;
-    while k < ACF_BLOCK {
-        a[k] = k as f64;
-        k += 1;
-    }
-    a
-};
-
 /// The state of one τ's ACF noise identification ([`acf_noise_id`]), fed the decimated
 /// phase in order, a block of at most [`ACF_BLOCK`] points at a time, in two passes.
 ///
 /// Pass 1 accumulates the quadratic least-squares fit against the centred, scaled index
 /// `t_i = (i - c)/sc`, whose normal matrix has a closed form (`Σt = Σt³ = 0`,
-/// `Σ(i-c)² = n(n²-1)/12`, `Σ(i-c)⁴ = n(n²-1)(3n²-7)/240`). Pass 2 forms the residual and
-/// its differences per block and accumulates, per difference order k (the series starting
-/// at decimated index k), `Σz`, `Σz²`, `Σ z_i z_{i+1}` and its first and last value.
+/// `Σ(i-c)² = n(n²-1)/12`, `Σ(i-c)⁴ = n(n²-1)(3n²-7)/240`). Pass 2 forms the residual `r`
+/// and, per difference order k (the series `w = Δᵏr`, starting at decimated index k),
+/// accumulates `Σw²` and `Σ w_i w_{i+1}`, window by window: the window at `i` is
+/// `r_i … r_{i+orders}`, which holds `w_i` and `w_{i+1}` of every order. `Σw` of order 0
+/// is summed; of order k ≥ 1 it telescopes to the end values of order k−1.
 struct AcfAcc {
     /// Decimated points.
     n: usize,
@@ -247,11 +250,17 @@ struct AcfAcc {
     moments: [f64; 3],
     /// The fitted quadratic in t.
     coef: [f64; 3],
-    s1: [f64; ACF_ORDERS],
+    /// Pass 2: `Σr`, and per order `Σw²`, `Σ w_i w_{i+1}`.
+    sum_r: f64,
     s2: [f64; ACF_ORDERS],
     s12: [f64; ACF_ORDERS],
-    first: [f64; ACF_ORDERS],
-    last: [f64; ACF_ORDERS],
+    /// The first `orders` residuals.
+    head: [f64; ACF_ORDERS],
+    /// The last `orders` residuals seen (the windows that start there are still open),
+    /// then room for a block.
+    win: Box<[f64; ACF_ORDERS + ACF_BLOCK]>,
+    /// Residuals held at the front of `win`.
+    carried: usize,
 }
 
 impl AcfAcc {
@@ -273,20 +282,25 @@ impl AcfAcc {
             ata: [[nf, 0.0, q2], [0.0, q2, 0.0], [q2, 0.0, q4]],
             moments: [0.0; 3],
             coef: [0.0; 3],
-            s1: [0.0; ACF_ORDERS],
+            sum_r: 0.0,
             s2: [0.0; ACF_ORDERS],
             s12: [0.0; ACF_ORDERS],
-            first: [0.0; ACF_ORDERS],
-            last: [0.0; ACF_ORDERS],
+            head: [0.0; ACF_ORDERS],
+            win: Box::new([0.0; ACF_ORDERS + ACF_BLOCK]),
+            carried: 0,
         })
     }
 
     /// Feeds the block `z` of decimated points starting at index `i0` to pass `pass`.
     fn feed(&mut self, pass: usize, z: &[f64], i0: usize) {
         if pass == 0 {
-            fit_block(self, z, i0);
+            let base = i0 as f64 - self.c;
+            let m = fit_moments(z, base, self.inv_sc);
+            for (a, v) in self.moments.iter_mut().zip(m) {
+                *a += v;
+            }
         } else {
-            residual_block(self, z, i0);
+            self.residual_block(z, i0);
         }
     }
 
@@ -294,8 +308,99 @@ impl AcfAcc {
         self.coef = solve_small(self.ata, self.moments, 3);
     }
 
+    /// Pass 2 over one block: its residuals join the carried ones in `win`, and every
+    /// window that now lies whole in `win` is summed.
+    fn residual_block(&mut self, z: &[f64], i0: usize) {
+        let o = self.orders;
+        let held = self.carried;
+        let base = i0 as f64 - self.c;
+        residuals(
+            z,
+            base,
+            self.inv_sc,
+            self.coef,
+            &mut self.win[held..held + z.len()],
+        );
+        if i0 == 0 {
+            let k = o.min(z.len());
+            self.head[..k].copy_from_slice(&self.win[..k]);
+        }
+        let len = held + z.len();
+        // windows starting at 0 .. len - o are whole
+        let starts = len.saturating_sub(o);
+        let sums = window_sums(&self.win[..len], starts, o);
+        self.sum_r += sums[0];
+        for k in 0..o {
+            self.s2[k] += sums[1 + 2 * k];
+            self.s12[k] += sums[2 + 2 * k];
+        }
+        // carry the last `o` residuals (or all, if fewer)
+        let keep = len.min(o);
+        self.win.copy_within(len - keep..len, 0);
+        self.carried = keep;
+    }
+
+    /// The per-order sums `(Σw, Σw², Σ w_i w_{i+1}, first, last)`, closing the windows
+    /// that run past the end (the last `orders` starts).
+    fn totals(&self) -> [[f64; 5]; ACF_ORDERS] {
+        let o = self.orders;
+        let tail = &self.win[..self.carried];
+        // the open windows start at tail[j], global index n - tail.len() + j
+        let mut out = [[0.0; 5]; ACF_ORDERS];
+        let (mut sum_r, mut s2, mut s12) = (self.sum_r, self.s2, self.s12);
+        for j in 0..tail.len() {
+            let w = &tail[j..];
+            let mut d = [0.0f64; ACF_ORDERS + 1];
+            d[..w.len()].copy_from_slice(w);
+            sum_r += d[0];
+            // w.len() values give orders 0 .. w.len()-1 at this start; products need one more
+            for k in 0..o {
+                if k < w.len() {
+                    s2[k] += d[0] * d[0];
+                }
+                if k + 1 < w.len() {
+                    s12[k] += d[0] * d[1];
+                }
+                for q in 0..w.len().saturating_sub(k + 1) {
+                    d[q] = d[q + 1] - d[q];
+                }
+            }
+        }
+        // ends of each order, by differencing the first and the last residuals
+        let ends = |vals: &[f64]| {
+            let mut d = [0.0f64; ACF_ORDERS];
+            d[..vals.len()].copy_from_slice(vals);
+            let mut e = [0.0f64; ACF_ORDERS];
+            for (k, ek) in e.iter_mut().enumerate().take(vals.len()) {
+                *ek = d[0];
+                for q in 0..vals.len() - k - 1 {
+                    d[q] = d[q + 1] - d[q];
+                }
+            }
+            e
+        };
+        let first = ends(&self.head[..o]);
+        // last[k] = Δᵏr at n-1-k: difference the last k+1 residuals, newest last
+        let mut last = [0.0f64; ACF_ORDERS];
+        for (k, l) in last.iter_mut().enumerate().take(o) {
+            let v = &tail[tail.len() - (k + 1)..];
+            *l = ends(v)[k];
+        }
+        for k in 0..o {
+            // Σ of Δᵏr telescopes to the ends of order k−1
+            let s1 = if k == 0 {
+                sum_r
+            } else {
+                out[k - 1][4] - out[k - 1][3]
+            };
+            out[k] = [s1, s2[k], s12[k], first[k], last[k]];
+        }
+        out
+    }
+
     /// `r1 = Σ(z_i−μ)(z_{i+1}−μ) / Σ(z_i−μ)²` (expanded) per order until `ρ < 0.25`.
     fn result(&self, dmax: u32) -> Option<NoiseId> {
+        let t = self.totals();
         let mut d = 0u32;
         loop {
             let k = d as usize;
@@ -304,10 +409,9 @@ impl AcfAcc {
                 return None;
             }
             let nf = len as f64;
-            let (s1, s2, s12) = (self.s1[k], self.s2[k], self.s12[k]);
+            let [s1, s2, s12, first, last] = t[k];
             let mu = s1 / nf;
-            let num =
-                s12 - mu * ((s1 - self.last[k]) + (s1 - self.first[k])) + (nf - 1.0) * mu * mu;
+            let num = s12 - mu * ((s1 - last) + (s1 - first)) + (nf - 1.0) * mu * mu;
             let den = s2 - nf * mu * mu;
             let r1 = num / den;
             if !r1.is_finite() {
@@ -350,93 +454,107 @@ fn decimated_block<'a>(
     &buf[..b]
 }
 
-/// `Σ f(a_j, b_j)` over two equal-length slices with 8 partial sums: one reduction per
-/// loop, so that LLVM vectorizes it 4-wide (several reductions over the same loads in one
-/// loop get packed into 2-wide halves).
-#[inline(always)]
-fn lane_sum(a: &[f64], b: &[f64], f: impl Fn(f64, f64) -> f64) -> f64 {
-    const L: usize = 8;
-    let mut acc = [0.0f64; L];
-    let (ca, cb) = (a.as_chunks::<L>().0, b.as_chunks::<L>().0);
-    for (qa, qb) in ca.iter().zip(cb) {
-        for l in 0..L {
-            acc[l] += f(qa[l], qb[l]);
+crate::simd::simd_dispatch! {
+    /// `(Σz, Σtz, Σt²z)` over a block, `t_k = (base + k)/sc` (pass 1 of [`AcfAcc`]).
+    fn fit_moments<V>(z: &[f64], base: f64, inv_sc: f64) -> [f64; 3] {
+        let (vb, vs, four) = (V::splat(base), V::splat(inv_sc), V::splat(4.0));
+        let zero = V::splat(0.0);
+        let (mut a0, mut a1, mut a2) = (zero, zero, zero);
+        let mut o = V::load(&[0.0, 1.0, 2.0, 3.0]);
+        let full = z.len() / 4 * 4;
+        for q in z[..full].chunks_exact(4) {
+            let zv = V::load(q);
+            let t = (vb + o) * vs;
+            a0 = a0 + zv;
+            a1 = a1 + t * zv;
+            a2 = a2 + t * t * zv;
+            o = o + four;
+        }
+        let mut m = [a0.sum(), a1.sum(), a2.sum()];
+        for (k, &zk) in z.iter().enumerate().skip(full) {
+            let t = (base + k as f64) * inv_sc;
+            m[0] += zk;
+            m[1] += t * zk;
+            m[2] += t * t * zk;
+        }
+        m
+    }
+}
+
+crate::simd::simd_dispatch! {
+    /// `out_k = z_k − (c0 + c1·t + c2·t²)`, `t_k = (base + k)/sc` (pass 2 of [`AcfAcc`]).
+    fn residuals<V>(z: &[f64], base: f64, inv_sc: f64, coef: [f64; 3], out: &mut [f64]) -> () {
+        let (vb, vs, four) = (V::splat(base), V::splat(inv_sc), V::splat(4.0));
+        let (c0, c1, c2) = (V::splat(coef[0]), V::splat(coef[1]), V::splat(coef[2]));
+        let mut o = V::load(&[0.0, 1.0, 2.0, 3.0]);
+        let full = z.len() / 4 * 4;
+        for (q, r) in z[..full].chunks_exact(4).zip(out.chunks_exact_mut(4)) {
+            let t = (vb + o) * vs;
+            (V::load(q) - (c0 + c1 * t + c2 * t * t)).store(r);
+            o = o + four;
+        }
+        for k in full..z.len() {
+            let t = (base + k as f64) * inv_sc;
+            out[k] = z[k] - (coef[0] + coef[1] * t + coef[2] * t * t);
         }
     }
-    let mut s = 0.0;
-    for (&va, &vb) in a.iter().zip(b).skip(ca.len() * L) {
-        s += f(va, vb);
-    }
-    acc.iter().sum::<f64>() + s
 }
 
-/// `(Σv, Σv², Σ v_j v_{j+1})` over a slice.
+/// [`window_sums`] for `O` orders: `[Σr, Σw0², Σw0w0', Σw1², …]` over windows
+/// `r[i..=i+O]`, `i < starts`.
 #[inline(always)]
-fn sums3(v: &[f64]) -> (f64, f64, f64) {
-    if v.is_empty() {
-        return (0.0, 0.0, 0.0);
-    }
-    let (lo, hi) = (&v[..v.len() - 1], &v[1..]);
-    (
-        lane_sum(v, v, |a, _| a),
-        lane_sum(v, v, |a, _| a * a),
-        lane_sum(lo, hi, |a, b| a * b),
-    )
-}
-
-crate::simd::avx2_dispatch! {
-    /// Pass 1 of [`AcfAcc`] over one block.
-    fn fit_block(acc: &mut AcfAcc, z: &[f64], i0: usize) -> () {
-        let base = i0 as f64 - acc.c;
-        let inv_sc = acc.inv_sc;
-        let o = &OFFS[..z.len()];
-        // one reduction per loop (see lane_sum); the block is in L1 for the later two
-        acc.moments[0] += lane_sum(z, o, |zk, _| zk);
-        acc.moments[1] += lane_sum(z, o, |zk, ok| (base + ok) * inv_sc * zk);
-        acc.moments[2] += lane_sum(z, o, |zk, ok| {
-            let t = (base + ok) * inv_sc;
-            t * t * zk
-        });
-    }
-}
-
-crate::simd::avx2_dispatch! {
-    /// Pass 2 of [`AcfAcc`] over one block: residuals and their differences.
-    fn residual_block(acc: &mut AcfAcc, z: &[f64], i0: usize) -> () {
-        let b = z.len();
-        let base = i0 as f64 - acc.c;
-        let (inv_sc, coef) = (acc.inv_sc, acc.coef);
-        let mut cur = [0.0f64; ACF_BLOCK];
-        let mut next = [0.0f64; ACF_BLOCK];
-        let (mut cur, mut next) = (&mut cur, &mut next);
-        for ((r, &zk), &o) in cur.iter_mut().zip(z).zip(&OFFS) {
-            let t = (base + o) * inv_sc;
-            *r = zk - (coef[0] + coef[1] * t + coef[2] * t * t);
+fn window_sums_o<V: crate::simd::F4, const O: usize>(r: &[f64], starts: usize) -> [f64; 9] {
+    let zero = V::splat(0.0);
+    let mut sr = zero;
+    let mut acc = [[zero; 2]; O];
+    let full = starts / 4 * 4;
+    let mut i = 0;
+    while i < full {
+        // d[q] = the current order at window offset q
+        let mut d = [zero; 5];
+        let blk = &r[i..i + O + 4];
+        for (q, dq) in d.iter_mut().enumerate().take(O + 1) {
+            *dq = V::load(&blk[q..]);
         }
-        for k in 0..acc.orders {
-            // the order-k series starts at decimated index k
-            let lo = if i0 == 0 { k } else { 0 };
-            if lo >= b {
-                break;
+        sr = sr + d[0];
+        for (k, a) in acc.iter_mut().enumerate() {
+            a[0] = a[0] + d[0] * d[0];
+            a[1] = a[1] + d[0] * d[1];
+            for q in 0..O - k {
+                d[q] = d[q + 1] - d[q];
             }
-            let (s1, s2, s12) = sums3(&cur[lo..b]);
-            acc.s1[k] += s1;
-            acc.s2[k] += s2;
-            acc.s12[k] += s12;
-            if i0 == 0 {
-                acc.first[k] = cur[k];
-            } else {
-                acc.s12[k] += acc.last[k] * cur[0];
+        }
+        i += 4;
+    }
+    let mut out = [0.0; 9];
+    out[0] = sr.sum();
+    for (k, a) in acc.iter().enumerate() {
+        out[1 + 2 * k] = a[0].sum();
+        out[2 + 2 * k] = a[1].sum();
+    }
+    for i in full..starts {
+        let mut d = [0.0f64; 5];
+        d[..O + 1].copy_from_slice(&r[i..i + O + 1]);
+        out[0] += d[0];
+        for k in 0..O {
+            out[1 + 2 * k] += d[0] * d[0];
+            out[2 + 2 * k] += d[0] * d[1];
+            for q in 0..O - k {
+                d[q] = d[q + 1] - d[q];
             }
-            let prev_last = acc.last[k];
-            acc.last[k] = cur[b - 1];
-            if k + 1 < acc.orders {
-                next[0] = cur[0] - prev_last; // unused in the first block
-                for ((nj, &a), &p) in next[1..b].iter_mut().zip(&cur[1..b]).zip(&cur[..b - 1]) {
-                    *nj = a - p;
-                }
-                std::mem::swap(&mut cur, &mut next);
-            }
+        }
+    }
+    out
+}
+
+crate::simd::simd_dispatch! {
+    /// The window sums of pass 2 of [`AcfAcc`] for `orders` ∈ 1..=4.
+    fn window_sums<V>(r: &[f64], starts: usize, orders: usize) -> [f64; 9] {
+        match orders {
+            1 => window_sums_o::<V, 1>(r, starts),
+            2 => window_sums_o::<V, 2>(r, starts),
+            3 => window_sums_o::<V, 3>(r, starts),
+            _ => window_sums_o::<V, 4>(r, starts),
         }
     }
 }
@@ -475,16 +593,26 @@ fn rn_theory(m: f64, alpha: i32) -> f64 {
 /// B1 (and R(n)) noise identification at averaging factor `m` on phase data.
 /// `None` when fewer than 4 m-averages exist.
 pub fn b1_noise_id(phase: &[f64], tau0: f64, m: usize) -> Option<NoiseId> {
-    b1_noise_id_given(phase, tau0, m, None)
+    b1_noise_id_given(phase, tau0, m, Known::default(), &Mdev::new(phase))
 }
 
-/// [`b1_noise_id`] with the OADEV at `m` already known (it is the statistic being
-/// analysed): R(n) then needs only the MDEV pass.
+/// Deviations at the factor being identified that the caller already has.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Known {
+    /// OADEV at m.
+    pub oadev: Option<f64>,
+    /// MDEV at m.
+    pub mdev: Option<f64>,
+}
+
+/// [`b1_noise_id`] with what is [`Known`] at `m` (the statistic being analysed) and
+/// MDEV's shared set-up for `phase`: R(n) then computes only what is missing.
 pub(crate) fn b1_noise_id_given(
     phase: &[f64],
     tau0: f64,
     m: usize,
-    oadev: Option<f64>,
+    known: Known,
+    mdev: &Mdev,
 ) -> Option<NoiseId> {
     let m = m.max(1);
     // m-averages of the rate straight from the phase: ȳ_k = (x[(k+1)m] - x[km]) / (m τ0),
@@ -518,8 +646,11 @@ pub(crate) fn b1_noise_id_given(
     }
     if alpha == 1 {
         // white or flicker phase: R(n) = MVAR/AVAR
-        let (mdev, n_m) = mod_allan(phase, tau0, m);
-        let oadev = oadev.unwrap_or_else(|| allan(phase, tau0, m, 1).0);
+        let (mdev, n_m) = match known.mdev {
+            Some(d) => (d, phase.len().saturating_sub(3 * m - 1)),
+            None => mdev.at(tau0, m),
+        };
+        let oadev = known.oadev.unwrap_or_else(|| allan(phase, tau0, m, 1).0);
         if n_m >= 2 && oadev > 0.0 {
             let rn = (mdev / oadev).powi(2);
             let mf = m as f64;
@@ -548,7 +679,9 @@ pub(crate) fn identify_given(
     dmax: u32,
     oadev: Option<f64>,
 ) -> Option<NoiseId> {
-    acf_noise_id(phase, m, dmax).or_else(|| b1_noise_id_given(phase, tau0, m, oadev))
+    let known = Known { oadev, mdev: None };
+    acf_noise_id(phase, m, dmax)
+        .or_else(|| b1_noise_id_given(phase, tau0, m, known, &Mdev::new(phase)))
 }
 
 #[cfg(test)]

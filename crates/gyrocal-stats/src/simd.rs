@@ -52,6 +52,155 @@ macro_rules! avx2_dispatch {
 }
 pub(crate) use avx2_dispatch;
 
+/// Defines a function whose body is generic over a 4-lane vector type `V:`[`F4`]: it runs
+/// with `V = `[`Avx`] (one `ymm` register per value) in an AVX2 copy where the CPU has
+/// AVX2, else with `V = `[`Sc`] (four scalars). For kernels whose loops LLVM would not
+/// vectorize well on its own (several reductions over shared loads, shifted windows).
+macro_rules! simd_dispatch {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident<$v:ident>($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
+        $(#[$meta])*
+        $vis fn $name($($arg: $ty),*) -> $ret {
+            #[inline(always)]
+            fn imp<$v: $crate::simd::F4>($($arg: $ty),*) -> $ret $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                fn avx2($($arg: $ty),*) -> $ret {
+                    imp::<$crate::simd::Avx>($($arg),*)
+                }
+                if $crate::simd::use_avx2() {
+                    // SAFETY: the CPU has just been checked for AVX2.
+                    #[allow(unsafe_code)]
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            imp::<$crate::simd::Sc>($($arg),*)
+        }
+    };
+}
+pub(crate) use simd_dispatch;
+
+/// Four `f64` lanes with lane-wise IEEE `+ − ×`. The two implementations perform the same
+/// operation on every lane, so a kernel gives the same bits with either; only speed
+/// differs.
+pub(crate) trait F4:
+    Copy + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self> + std::ops::Mul<Output = Self>
+{
+    /// All four lanes `v`.
+    fn splat(v: f64) -> Self;
+    /// `s[0..4]` (panics if `s` is shorter).
+    fn load(s: &[f64]) -> Self;
+    /// Writes the lanes to `s[0..4]` (panics if `s` is shorter).
+    fn store(self, s: &mut [f64]);
+    /// The lanes.
+    fn lanes(self) -> [f64; 4];
+    /// `(l0 + l1) + (l2 + l3)`.
+    #[inline(always)]
+    fn sum(self) -> f64 {
+        let a = self.lanes();
+        (a[0] + a[1]) + (a[2] + a[3])
+    }
+}
+
+/// [`F4`] as four scalars: any CPU.
+#[derive(Clone, Copy)]
+pub(crate) struct Sc([f64; 4]);
+
+macro_rules! sc_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl std::ops::$tr for Sc {
+            type Output = Sc;
+            #[inline(always)]
+            fn $f(self, o: Sc) -> Sc {
+                let (a, b) = (self.0, o.0);
+                Sc([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
+            }
+        }
+    };
+}
+sc_op!(Add, add, +);
+sc_op!(Sub, sub, -);
+sc_op!(Mul, mul, *);
+
+impl F4 for Sc {
+    #[inline(always)]
+    fn splat(v: f64) -> Sc {
+        Sc([v; 4])
+    }
+    #[inline(always)]
+    fn load(s: &[f64]) -> Sc {
+        Sc([s[0], s[1], s[2], s[3]])
+    }
+    #[inline(always)]
+    fn store(self, s: &mut [f64]) {
+        s[..4].copy_from_slice(&self.0);
+    }
+    #[inline(always)]
+    fn lanes(self) -> [f64; 4] {
+        self.0
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx::Avx;
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod avx {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd,
+        _mm256_sub_pd,
+    };
+
+    /// [`F4`](super::F4) in one AVX register. Only the AVX2 copies made by
+    /// [`simd_dispatch!`] use it, after the CPU was checked: every method is an AVX
+    /// instruction.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Avx(__m256d);
+
+    macro_rules! avx_op {
+        ($tr:ident, $f:ident, $intr:ident) => {
+            impl std::ops::$tr for Avx {
+                type Output = Avx;
+                #[inline(always)]
+                fn $f(self, o: Avx) -> Avx {
+                    // SAFETY: reached only from AVX2 copies (see the type's docs).
+                    unsafe { Avx($intr(self.0, o.0)) }
+                }
+            }
+        };
+    }
+    avx_op!(Add, add, _mm256_add_pd);
+    avx_op!(Sub, sub, _mm256_sub_pd);
+    avx_op!(Mul, mul, _mm256_mul_pd);
+
+    impl super::F4 for Avx {
+        #[inline(always)]
+        fn splat(v: f64) -> Avx {
+            // SAFETY: as above.
+            unsafe { Avx(_mm256_set1_pd(v)) }
+        }
+        #[inline(always)]
+        fn load(s: &[f64]) -> Avx {
+            let s = &s[..4];
+            // SAFETY: as above; `s` has four elements.
+            unsafe { Avx(_mm256_loadu_pd(s.as_ptr())) }
+        }
+        #[inline(always)]
+        fn store(self, s: &mut [f64]) {
+            let s = &mut s[..4];
+            // SAFETY: as above; `s` has room for four elements.
+            unsafe { _mm256_storeu_pd(s.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
+        fn lanes(self) -> [f64; 4] {
+            let mut a = [0.0; 4];
+            self.store(&mut a);
+            a
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use crate::{mod_allan, noise_id::acf_noise_id, oadev_many, total};
