@@ -421,7 +421,11 @@ pub fn mod_allan(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
 pub struct Mdev<'a> {
     x: &'a [f64],
     w4: std::sync::OnceLock<Vec<f64>>,
+    calls: std::sync::atomic::AtomicUsize,
 }
+
+/// τ computed by [`Mdev`] before it makes the shared sums.
+const MDEV_LOCAL_CALLS: usize = 4;
 
 /// Shortest stretch of windows in [`Mdev`].
 const MDEV_STRETCH: usize = 4096;
@@ -432,6 +436,7 @@ impl<'a> Mdev<'a> {
         Mdev {
             x,
             w4: std::sync::OnceLock::new(),
+            calls: std::sync::atomic::AtomicUsize::new(0),
         }
     }
 
@@ -446,8 +451,18 @@ impl<'a> Mdev<'a> {
         let s = if n < 64 {
             mdev_chain(x, m, 0, n, mdev_window(x, m, 0))
         } else {
-            let w4 = self.w4.get_or_init(|| window4(x));
-            mod_allan_sumsq(x, w4, m, n)
+            // the shared sums pay for themselves after a few τ; until then each τ makes
+            // the W values it reads block by block (the same values, so the same bits)
+            let shared = if self
+                .calls
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+                >= MDEV_LOCAL_CALLS
+            {
+                Some(self.w4.get_or_init(|| window4(x)).as_slice())
+            } else {
+                self.w4.get().map(Vec::as_slice)
+            };
+            mod_allan_sumsq(x, shared, m, n)
         };
         let mf = m as f64;
         let tau = mf * tau0;
@@ -455,22 +470,46 @@ impl<'a> Mdev<'a> {
     }
 }
 
+/// `W[i] = ((x[i] + x[i+1]) + x[i+2]) + x[i+3]` for i in 0..N-3, filled in parallel
+/// pieces (the page faults of fresh memory are most of its cost).
+fn window4(x: &[f64]) -> Vec<f64> {
+    let n = x.len().saturating_sub(3);
+    let mut w = crate::mem::zeroed(n);
+    let piece = n.div_ceil(PHASE_CHUNKS).max(1);
+    let parts: Vec<std::sync::Mutex<(usize, &mut [f64])>> = w
+        .chunks_mut(piece)
+        .enumerate()
+        .map(|(k, c)| std::sync::Mutex::new((k * piece, c)))
+        .collect();
+    par::map(&parts, |p| {
+        let mut p = p.lock().unwrap_or_else(|e| e.into_inner());
+        let (i0, out) = &mut *p;
+        window4_into(x, *i0, out);
+    });
+    drop(parts);
+    w
+}
+
 simd_dispatch! {
-    /// `W[i] = ((x[i] + x[i+1]) + x[i+2]) + x[i+3]` for i in 0..N-3.
-    fn window4<V>(x: &[f64]) -> Vec<f64> {
-        let n = x.len().saturating_sub(3);
-        let mut w = crate::mem::vec_with_capacity(n);
-        w.resize(n, 0.0);
-        let full = n / 4 * 4;
-        for (i, o) in (0..full).step_by(4).zip(w.chunks_exact_mut(4)) {
-            let b = &x[i..i + 7];
-            let s = ((V::load(b) + V::load(&b[1..])) + V::load(&b[2..])) + V::load(&b[3..]);
-            s.store(o);
-        }
-        for i in full..n {
-            w[i] = ((x[i] + x[i + 1]) + x[i + 2]) + x[i + 3];
-        }
-        w
+    /// `out[k] = W[i0 + k]` (see [`window4`]).
+    fn window4_into<V>(x: &[f64], i0: usize, out: &mut [f64]) -> () {
+        w4_fill::<V>(x, i0, out)
+    }
+}
+
+/// `out[k] = W[i0 + k] = ((x[i] + x[i+1]) + x[i+2]) + x[i+3]`, i = i0 + k.
+#[inline(always)]
+fn w4_fill<V: crate::simd::F4>(x: &[f64], i0: usize, out: &mut [f64]) {
+    let full = out.len() / 4 * 4;
+    for (q, o) in out[..full].chunks_exact_mut(4).enumerate() {
+        let i = i0 + 4 * q;
+        let b = &x[i..i + 7];
+        let s = ((V::load(b) + V::load(&b[1..])) + V::load(&b[2..])) + V::load(&b[3..]);
+        s.store(o);
+    }
+    for (k, o) in out.iter_mut().enumerate().skip(full) {
+        let i = i0 + k;
+        *o = ((x[i] + x[i + 1]) + x[i + 2]) + x[i + 3];
     }
 }
 
@@ -499,25 +538,27 @@ fn mdev_chain(x: &[f64], m: usize, j0: usize, j1: usize, mut v: f64) -> f64 {
     s
 }
 
-/// One stretch of [`mod_allan_sumsq`]: its vector `(v_j, …, v_{j+3})`, its partial sums
-/// of `v²`, and the four regions of `W` its advances read (`W[j+c·m ..]`, c = 0..3, four
-/// values per advance).
-struct Stretch<'w, V> {
+/// One stretch of [`mod_allan_sumsq`]: its vector `(v_j, …, v_{j+3})` at window `j`, its
+/// partial sums of `v²`, and the advances it has left.
+struct Stretch<V> {
     v: V,
     s: V,
-    w: [&'w [f64]; 4],
+    j: usize,
+    left: usize,
 }
+
+/// Advances per block of [`mod_allan_sumsq`] (the W values a block reads).
+const MDEV_ADV: usize = 256;
 
 /// Stretch `k` of [`mod_allan_sumsq`] (`per` steps, the last takes the leftover of `quads`),
 /// its first four windows summed directly.
 #[inline(always)]
-fn stretch_start<'w, V: crate::simd::F4>(
+fn stretch_start<V: crate::simd::F4>(
     x: &[f64],
-    w4: &'w [f64],
     m: usize,
     k: usize,
     (per, quads, count): (usize, usize, usize),
-) -> Stretch<'w, V> {
+) -> Stretch<V> {
     let j0 = k * per * 4;
     let steps = if k + 1 == count { quads - k * per } else { per };
     let mut v = [0.0f64; 4];
@@ -525,16 +566,44 @@ fn stretch_start<'w, V: crate::simd::F4>(
     for l in 1..4 {
         v[l] = v[l - 1] + mdev_step(x, m, j0 + l - 1);
     }
-    let len = 4 * (steps - 1); // advances between the steps
-    let region = |c: usize| &w4[j0 + c * m..j0 + c * m + len];
     Stretch {
         v: V::load(&v),
         s: V::splat(0.0),
-        w: [region(0), region(1), region(2), region(3)],
+        j: j0,
+        left: steps - 1,
     }
 }
 
-/// `s += v²; v += E` for the advance whose W values are `c[0..4]` (offsets 0, m, 2m, 3m).
+/// The W values of `len` advances from window `j`: `W[j + c·m ..][..4·len]`, c = 0..3,
+/// from the shared sums or made into `bufs` (the same operations, so the same bits).
+#[inline(always)]
+fn regions<'a, V: crate::simd::F4>(
+    x: &[f64],
+    w4: Option<&'a [f64]>,
+    m: usize,
+    j: usize,
+    len: usize,
+    bufs: &'a mut [[f64; 4 * MDEV_ADV]; 4],
+) -> [&'a [f64]; 4] {
+    let l = 4 * len;
+    match w4 {
+        Some(w) => [
+            &w[j..j + l],
+            &w[j + m..j + m + l],
+            &w[j + 2 * m..j + 2 * m + l],
+            &w[j + 3 * m..j + 3 * m + l],
+        ],
+        None => {
+            for (c, b) in bufs.iter_mut().enumerate() {
+                w4_fill::<V>(x, j + c * m, &mut b[..l]);
+            }
+            let [b0, b1, b2, b3] = &*bufs;
+            [&b0[..l], &b1[..l], &b2[..l], &b3[..l]]
+        }
+    }
+}
+
+/// `s += v²; v += E` for one advance, `c` its W values at offsets 0, m, 2m, 3m.
 #[inline(always)]
 fn stretch_advance<V: crate::simd::F4>(st: &mut Stretch<V>, c: [&[f64]; 4], three: V) {
     st.s = st.s + st.v * st.v;
@@ -542,59 +611,96 @@ fn stretch_advance<V: crate::simd::F4>(st: &mut Stretch<V>, c: [&[f64]; 4], thre
     st.v = st.v + e;
 }
 
-/// Runs stretch `st` from advance `from` to its end and returns `Σv²` over it.
+/// The four regions' values four at a time, side by side.
+type Quad<'a> = (((&'a [f64], &'a [f64]), &'a [f64]), &'a [f64]);
 #[inline(always)]
-fn stretch_finish<V: crate::simd::F4>(mut st: Stretch<V>, from: usize, three: V) -> f64 {
-    let w = st.w;
-    let chunks = w[0][4 * from..]
-        .chunks_exact(4)
-        .zip(w[1][4 * from..].chunks_exact(4))
-        .zip(w[2][4 * from..].chunks_exact(4))
-        .zip(w[3][4 * from..].chunks_exact(4));
-    for (((c0, c1), c2), c3) in chunks {
-        stretch_advance(&mut st, [c0, c1, c2, c3], three);
+fn quad_chunks(w: [&[f64]; 4]) -> impl Iterator<Item = Quad<'_>> {
+    w[0].chunks_exact(4)
+        .zip(w[1].chunks_exact(4))
+        .zip(w[2].chunks_exact(4))
+        .zip(w[3].chunks_exact(4))
+}
+
+/// `len` advances of `st` over the W values `w`.
+#[inline(always)]
+fn stretch_block<V: crate::simd::F4>(st: &mut Stretch<V>, w: [&[f64]; 4], three: V) {
+    for (((c0, c1), c2), c3) in quad_chunks(w) {
+        stretch_advance(st, [c0, c1, c2, c3], three);
     }
-    (st.s + st.v * st.v).sum()
+    let len = w[0].len() / 4;
+    st.j += 4 * len;
+    st.left -= len;
+}
+
+/// Runs `st` to its end: `Σv²` over it and its last `v`.
+#[inline(always)]
+fn stretch_finish<V: crate::simd::F4>(
+    mut st: Stretch<V>,
+    x: &[f64],
+    w4: Option<&[f64]>,
+    m: usize,
+    three: V,
+    bufs: &mut [[f64; 4 * MDEV_ADV]; 4],
+) -> (f64, f64) {
+    while st.left > 0 {
+        let len = st.left.min(MDEV_ADV);
+        let w = regions::<V>(x, w4, m, st.j, len, bufs);
+        stretch_block(&mut st, w, three);
+    }
+    ((st.s + st.v * st.v).sum(), st.v.lanes()[3])
 }
 
 simd_dispatch! {
-    /// `Σ_{j=0}^{n-1} v_j²` for [`Mdev`], `w4` its shared window sums (n ≥ 64).
-    fn mod_allan_sumsq<V>(x: &[f64], w4: &[f64], m: usize, n: usize) -> f64 {
+    /// `Σ_{j=0}^{n-1} v_j²` for [`Mdev`] (n ≥ 64), `w4` its shared window sums if made.
+    fn mod_allan_sumsq<V>(x: &[f64], w4: Option<&[f64]>, m: usize, n: usize) -> f64 {
         let quads = n / 4; // windows 0 .. 4·quads in vectors, the rest one by one
-        let per = (MDEV_STRETCH.max(64 * m) / 4).min(quads); // steps per stretch
+        let mut per = (MDEV_STRETCH.max(64 * m) / 4).min(quads); // steps per stretch
+        if per == quads && quads >= 2 * (m / 4).max(16) {
+            // at least two stretches, for two chains, when a start (m terms) is cheap
+            per = quads / 2;
+        }
         let count = quads / per; // the last stretch takes the leftover steps
         let layout = (per, quads, count);
         let three = V::splat(3.0);
+        let mut bufs_a = [[0.0f64; 4 * MDEV_ADV]; 4];
+        let mut bufs_b = [[0.0f64; 4 * MDEV_ADV]; 4];
         let mut total = 0.0;
+        let mut last_v = 0.0;
         let mut k = 0;
         while k < count {
-            let mut a = stretch_start::<V>(x, w4, m, k, layout);
+            let mut a = stretch_start::<V>(x, m, k, layout);
             if k + 1 < count {
                 // two stretches side by side: two independent chains
-                let mut b = stretch_start::<V>(x, w4, m, k + 1, layout);
-                let (wa, wb) = (a.w, b.w);
-                let both = wa[0].len().min(wb[0].len()) / 4;
-                for q in 0..both {
-                    let r = 4 * q..4 * q + 4;
-                    let ca = [&wa[0][r.clone()], &wa[1][r.clone()], &wa[2][r.clone()], &wa[3][r.clone()]];
-                    let cb = [&wb[0][r.clone()], &wb[1][r.clone()], &wb[2][r.clone()], &wb[3][r]];
-                    stretch_advance(&mut a, ca, three);
-                    stretch_advance(&mut b, cb, three);
+                let mut b = stretch_start::<V>(x, m, k + 1, layout);
+                while a.left > 0 && b.left > 0 {
+                    let len = a.left.min(b.left).min(MDEV_ADV);
+                    let wa = regions::<V>(x, w4, m, a.j, len, &mut bufs_a);
+                    let wb = regions::<V>(x, w4, m, b.j, len, &mut bufs_b);
+                    for ((((a0, a1), a2), a3), (((b0, b1), b2), b3)) in quad_chunks(wa).zip(quad_chunks(wb)) {
+                        stretch_advance(&mut a, [a0, a1, a2, a3], three);
+                        stretch_advance(&mut b, [b0, b1, b2, b3], three);
+                    }
+                    a.j += 4 * len;
+                    a.left -= len;
+                    b.j += 4 * len;
+                    b.left -= len;
                 }
-                total += stretch_finish(a, both, three);
-                total += stretch_finish(b, both, three);
+                total += stretch_finish(a, x, w4, m, three, &mut bufs_a).0;
+                let (sb, vb) = stretch_finish(b, x, w4, m, three, &mut bufs_b);
+                total += sb;
+                last_v = vb;
                 k += 2;
             } else {
-                total += stretch_finish(a, 0, three);
+                let (sa, va) = stretch_finish(a, x, w4, m, three, &mut bufs_a);
+                total += sa;
+                last_v = va;
                 k += 1;
             }
         }
-        // the windows past the last whole vector, from the last stretch's last lane
+        // the windows past the last whole vector, on from the last stretch's last lane
         let done = quads * 4;
         if done < n {
-            let last = done - 1;
-            let v = mdev_window(x, m, last);
-            total += mdev_chain(x, m, last, n, v) - v * v;
+            total += mdev_chain(x, m, done - 1, n, last_v) - last_v * last_v;
         }
         total
     }
@@ -904,6 +1010,27 @@ mod tests {
         for b in (1..PHASE_CHUNKS).map(|p| p * len) {
             let d2 = |x: &[f64]| x[b + 1] - 2.0 * x[b] + x[b - 1];
             assert!((d2(&got) - d2(&want)).abs() < 1e-12, "boundary {b}");
+        }
+    }
+
+    #[test]
+    fn mdev_gives_the_same_bits_before_and_after_its_shared_sums_exist() {
+        let mut u = crate::test_uniform(8);
+        let mut acc = 0.0;
+        let x: Vec<f64> = (0..40_003)
+            .map(|_| {
+                acc += u();
+                5e2 + acc
+            })
+            .collect();
+        for m in [1usize, 3, 17, 300, 4000, 13_000] {
+            let mdev = Mdev::new(&x);
+            // the first MDEV_LOCAL_CALLS make their W values block by block
+            let bits: Vec<u64> = (0..MDEV_LOCAL_CALLS + 2)
+                .map(|_| mdev.at(0.1, m).0.to_bits())
+                .collect();
+            assert!(mdev.w4.get().is_some(), "m {m}: the shared sums were made");
+            assert!(bits.iter().all(|&b| b == bits[0]), "m {m}: {bits:?}");
         }
     }
 

@@ -11,6 +11,19 @@ const MIN_BYTES: usize = 4 << 20;
 /// An empty `Vec<f64>` with room for `cap` values, its pages advised as huge pages.
 pub fn vec_with_capacity(cap: usize) -> Vec<f64> {
     let v: Vec<f64> = Vec::with_capacity(cap);
+    advise(&v, cap);
+    v
+}
+
+/// `len` zeros whose pages are advised as huge pages and not yet touched (a large zeroed
+/// allocation is fresh mapped memory), so the threads that fill it take its page faults.
+pub fn zeroed(len: usize) -> Vec<f64> {
+    let v = vec![0.0f64; len];
+    advise(&v, len);
+    v
+}
+
+fn advise(v: &[f64], cap: usize) {
     #[cfg(target_os = "linux")]
     if cap * std::mem::size_of::<f64>() >= MIN_BYTES {
         const HUGE: usize = 2 << 20;
@@ -26,5 +39,6 @@ pub fn vec_with_capacity(cap: usize) -> Vec<f64> {
             }
         }
     }
-    v
+    #[cfg(not(target_os = "linux"))]
+    let _ = (v, cap);
 }
