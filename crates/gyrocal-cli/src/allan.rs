@@ -131,13 +131,16 @@ pub fn run(a: AllanArgs) -> Result<()> {
     };
     let out = match try_stream(&a, &spec, rate_hz)? {
         Some(out) => out,
-        None => {
-            let ds = read(&a.file, &opts)?;
-            for w in &ds.warnings {
-                eprintln!("gyrocal: warning: {w}");
+        None => match mapped_rate_phase(&a, &opts) {
+            Some((ds, phase)) => compute(&a, ds, &spec, Some(phase))?,
+            None => {
+                let ds = read(&a.file, &opts)?;
+                for w in &ds.warnings {
+                    eprintln!("gyrocal: warning: {w}");
+                }
+                compute(&a, ds, &spec, None)?
             }
-            compute(&a, ds, &spec)?
-        }
+        },
     };
     if let Some(p) = &a.json {
         let text = serde_json::to_string_pretty(&out)? + "\n";
@@ -159,11 +162,42 @@ pub fn run(a: AllanArgs) -> Result<()> {
     Ok(())
 }
 
-fn compute(a: &AllanArgs, mut ds: Dataset, spec: &TauSpec) -> Result<AllanOut> {
+/// The phase of a plain float64 `.npy` of rates, formed straight from the mapped file (no
+/// f64 copy of the rates first), with a one-series [`Dataset`] that stands for it. `None`
+/// for every other input, and for a file with a NaN or infinity, so that the ordinary
+/// reader reports it.
+fn mapped_rate_phase(a: &AllanArgs, opts: &ReadOptions) -> Option<(Dataset, Vec<f64>)> {
+    if a.phase {
+        return None;
+    }
+    let (arr, rate_hz) = gyrocal_io::npy_rate_view(&a.file, opts)?;
+    let phase = gyrocal_stats::rate_to_phase_finite(arr.f64_view()?, rate_hz)?;
+    let ds = Dataset {
+        rate_hz,
+        rate_source: "--rate",
+        series: vec![gyrocal_io::Series {
+            column: "column 0".into(),
+            values: Vec::new(),
+        }],
+        temp_c: None,
+        missing: 0,
+        warnings: Vec::new(),
+    };
+    Some((ds, phase))
+}
+
+/// The statistic for every series of `ds`; `ready` is the phase of its one series when
+/// [`mapped_rate_phase`] formed it already.
+fn compute(
+    a: &AllanArgs,
+    mut ds: Dataset,
+    spec: &TauSpec,
+    mut ready: Option<Vec<f64>>,
+) -> Result<AllanOut> {
     let mut series = Vec::new();
     let rate_hz = ds.rate_hz;
     for s in &mut ds.series {
-        let n_values = s.values.len();
+        let n_values = ready.as_ref().map_or(s.values.len(), |p| p.len() - 1);
         let min_samples = if a.phase { 3 } else { 2 };
         if n_values < min_samples {
             bail!(
@@ -182,11 +216,10 @@ fn compute(a: &AllanArgs, mut ds: Dataset, spec: &TauSpec) -> Result<AllanOut> {
         let ms = averaging_factors(a.stat, spec, n_phase, ds.rate_hz);
         let rows: Vec<Row> = if missing == 0 {
             // the values become the phase in place: a long log is held once
-            let values = std::mem::take(&mut s.values);
-            let phase = if a.phase {
-                values
-            } else {
-                rate_into_phase(values, ds.rate_hz)
+            let phase = match ready.take() {
+                Some(p) => p,
+                None if a.phase => std::mem::take(&mut s.values),
+                None => rate_into_phase(std::mem::take(&mut s.values), ds.rate_hz),
             };
             let rows = analyze(a.stat, &phase, ds.rate_hz, &ms, a.ci_level);
             // the process ends soon after; handing a long log's pages back to the kernel

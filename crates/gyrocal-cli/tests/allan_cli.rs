@@ -312,6 +312,38 @@ fn npy_int16_float32_and_2d() {
     );
 }
 
+/// A 1-D little-endian float64 `.npy` is read in place (the phase formed from the mapped
+/// file); it must give what the copying reader gives for the same values, and still report
+/// a NaN where it is.
+#[test]
+fn mapped_float64_npy_equals_the_copying_reader() {
+    let d = TempDir::new("npymap");
+    let vals: Vec<f64> = (0..3000)
+        .map(|i| ((i * 7919) % 201) as f64 * 0.01 + 3.0)
+        .collect();
+    let le: Vec<u8> = vals.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let be: Vec<u8> = vals.iter().flat_map(|v| v.to_be_bytes()).collect();
+    let f = d.file("le.npy", &npy("<f8", "(3000,)", &le));
+    let g = d.file("be.npy", &npy(">f8", "(3000,)", &be)); // not native: copied
+    let args = |q: &str| ["allan", q, "--rate", "10", "--json", "-"].map(str::to_string);
+    let run = |q: &str| {
+        let a = args(q);
+        gyrocal(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let (a, b) = (run(p(&f)), run(p(&g)));
+    assert_eq!(a.code, 0, "{}", a.stderr);
+    assert_eq!(a.stdout.replace(p(&f), "X"), b.stdout.replace(p(&g), "X"));
+    let mut bad = vals.clone();
+    bad[1234] = f64::NAN;
+    let nan: Vec<u8> = bad.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let h = d.file("nan.npy", &npy("<f8", "(3000,)", &nan));
+    assert_bad(&run(p(&h)), &["nan.npy", "NaN at index 1234"]);
+    bad[1234] = f64::INFINITY;
+    let inf: Vec<u8> = bad.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let k = d.file("inf.npy", &npy("<f8", "(3000,)", &inf));
+    assert_bad(&run(p(&k)), &["inf.npy", "infinite value at index 1234"]);
+}
+
 #[test]
 fn npy_truncated_or_wrong_dtype() {
     let d = TempDir::new("npybad");

@@ -23,7 +23,7 @@ mod table;
 mod text;
 
 pub use error::{InputError, Location};
-pub use npy::{NpyArray, NpyCounts, NpyDtype};
+pub use npy::{npy_rate_view, NpyArray, NpyCounts, NpyDtype};
 pub use table::{read_raw, RawLine, RawTable};
 
 use std::path::Path;

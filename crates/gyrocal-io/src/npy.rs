@@ -179,6 +179,22 @@ impl NpyArray {
         self.shape.get(1).copied().unwrap_or(1)
     }
 
+    /// The data as native `f64` values in place, when they are stored so: a 1-D
+    /// little-endian float64 array on a little-endian machine (the usual `np.save`).
+    pub fn f64_view(&self) -> Option<&[f64]> {
+        if self.dtype != NpyDtype::F64
+            || self.big_endian != cfg!(target_endian = "big")
+            || self.shape.len() != 1
+        {
+            return None;
+        }
+        let bytes = &self.map[self.offset..self.offset + self.shape[0] * 8];
+        // SAFETY: every bit pattern is a valid f64; align_to only views the aligned middle.
+        #[allow(unsafe_code)]
+        let (head, vals, _) = unsafe { bytes.align_to::<f64>() };
+        (head.is_empty() && vals.len() == self.shape[0]).then_some(vals)
+    }
+
     /// Column `col` as f64 values, with room for one more (the phase of `N` rates has
     /// `N + 1` points and can then be formed in place).
     pub fn column(&self, col: usize) -> Vec<f64> {
@@ -214,6 +230,24 @@ impl NpyArray {
         }
         out
     }
+}
+
+/// A 1-D native float64 `.npy` of rate samples mapped for reading in place (see
+/// [`NpyArray::f64_view`]), when `opts` ask for nothing else: no `--column` but `0`, no
+/// `--allow-gaps`, a valid `--rate`. `None` means: take the ordinary [`crate::read`] path,
+/// which also reports every error (the caller must screen the values for NaN and Inf and
+/// go that way if it finds one).
+pub fn npy_rate_view(path: &Path, opts: &ReadOptions) -> Option<(NpyArray, f64)> {
+    let rate = opts.rate_hz?;
+    if crate::Format::of(path) != crate::Format::Npy
+        || opts.allow_gaps
+        || !(opts.columns.is_empty() || opts.columns == ["0"])
+        || check_rate(path, rate).is_err()
+    {
+        return None;
+    }
+    let arr = NpyArray::open(path).ok()?;
+    (arr.rows() > 0 && arr.f64_view().is_some()).then_some((arr, rate))
 }
 
 pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset, InputError> {

@@ -23,9 +23,60 @@ pub struct DevPoint {
 /// Rate ("frequency") data to phase: `x = [0, cumsum(y - mean(y))·τ0]` (allantools
 /// `frequency2phase`, Stable32 convention). `N` rate samples give `N + 1` phase samples.
 pub fn rate_to_phase(rate: &[f64], rate_hz: f64) -> Vec<f64> {
-    let mut v = crate::mem::vec_with_capacity(rate.len() + 1);
-    v.extend_from_slice(rate);
-    rate_into_phase(v, rate_hz)
+    phase_from(rate, rate_hz, mean(rate))
+}
+
+/// [`rate_to_phase`] of rate samples read in place (e.g. a mapped file), or `None` if they
+/// hold a NaN or an infinity (their mean is then not finite), for the caller to report.
+pub fn rate_to_phase_finite(rate: &[f64], rate_hz: f64) -> Option<Vec<f64>> {
+    let mean = mean(rate);
+    mean.is_finite().then(|| phase_from(rate, rate_hz, mean))
+}
+
+/// The cut of a log of `n` rates into pieces and the compensated running sum each piece
+/// starts from (see [`rate_into_phase`]).
+fn phase_starts(rate: &[f64], mean: f64) -> (usize, Vec<(f64, f64)>) {
+    let n = rate.len();
+    let pieces = if n >= PHASE_PARALLEL_MIN {
+        PHASE_CHUNKS
+    } else {
+        1
+    };
+    let len = n.div_ceil(pieces).max(1);
+    // compensated totals of d over each piece but the last, then their running sums
+    let chunks: Vec<&[f64]> = rate.chunks(len).collect();
+    let totals = par::map(&chunks[..chunks.len().saturating_sub(1)], |c| {
+        deviation_sum(c, mean)
+    });
+    let mut starts = vec![(0.0, 0.0)];
+    for &(hi, lo) in &totals {
+        let (s, c) = *starts.last().expect("starts is never empty");
+        starts.push(two_sum_dd(s, c, hi, lo));
+    }
+    (len, starts)
+}
+
+/// [`rate_to_phase`] into fresh memory, the pieces written in parallel.
+fn phase_from(rate: &[f64], rate_hz: f64, mean: f64) -> Vec<f64> {
+    let tau0 = 1.0 / rate_hz;
+    let (len, starts) = phase_starts(rate, mean);
+    let mut out = crate::mem::zeroed(rate.len() + 1);
+    let pieces: Vec<std::sync::Mutex<(&[f64], Piece)>> = rate
+        .chunks(len)
+        .zip(out.chunks_mut(len))
+        .zip(starts)
+        .map(|((r, o), st)| std::sync::Mutex::new((r, (o, st))))
+        .collect();
+    let ends = par::map(&pieces, |p| {
+        let mut p = p.lock().unwrap_or_else(|e| e.into_inner());
+        let (r, (o, (s, c))) = &mut *p;
+        running_sum_into(r, o, mean, tau0, *s, *c)
+    });
+    drop(pieces);
+    let (s, c) = ends.last().copied().unwrap_or((0.0, 0.0));
+    let n = rate.len();
+    out[n] = (s + c) * tau0;
+    out
 }
 
 /// [`rate_to_phase`] in place: the rate buffer becomes the phase (one more element, which
@@ -39,23 +90,7 @@ pub fn rate_to_phase(rate: &[f64], rate_hz: f64) -> Vec<f64> {
 pub fn rate_into_phase(mut v: Vec<f64>, rate_hz: f64) -> Vec<f64> {
     let tau0 = 1.0 / rate_hz;
     let mean = mean(&v);
-    let n = v.len();
-    let pieces = if n >= PHASE_PARALLEL_MIN {
-        PHASE_CHUNKS
-    } else {
-        1
-    };
-    let len = n.div_ceil(pieces).max(1);
-    // compensated totals of d over each piece but the last, then their running sums
-    let chunks: Vec<&[f64]> = v.chunks(len).collect();
-    let totals = par::map(&chunks[..chunks.len().saturating_sub(1)], |c| {
-        deviation_sum(c, mean)
-    });
-    let mut starts = vec![(0.0, 0.0)];
-    for &(hi, lo) in &totals {
-        let (s, c) = *starts.last().expect("starts is never empty");
-        starts.push(two_sum_dd(s, c, hi, lo));
-    }
+    let (len, starts) = phase_starts(&v, mean);
     let pieces: Vec<std::sync::Mutex<Piece>> = v
         .chunks_mut(len)
         .zip(starts)
@@ -101,6 +136,22 @@ fn neumaier(s: f64, c: f64, d: f64) -> (f64, f64) {
         (d - t) + s
     };
     (t, c + e)
+}
+
+/// [`running_sum`] from `rate` into `out` (`out[k]` is the sum before `rate[k]`).
+fn running_sum_into(
+    rate: &[f64],
+    out: &mut [f64],
+    mean: f64,
+    tau0: f64,
+    mut s: f64,
+    mut c: f64,
+) -> (f64, f64) {
+    for (&y, slot) in rate.iter().zip(out.iter_mut()) {
+        *slot = (s + c) * tau0;
+        (s, c) = neumaier(s, c, y - mean);
+    }
+    (s, c)
 }
 
 /// `a + b` as an unevaluated pair `(sum, error)` (Knuth's TwoSum: exact, no branch).
@@ -169,7 +220,13 @@ avx2_dispatch! {
 /// Computes `stat` at each averaging factor, in parallel across factors. Factors whose
 /// estimator has fewer than two terms are dropped.
 pub fn deviations(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize]) -> Vec<DevPoint> {
-    deviations_with(stat, phase, rate_hz, ms, &Mdev::new(phase))
+    deviations_with(
+        stat,
+        phase,
+        rate_hz,
+        ms,
+        &Mdev::for_stat(phase, stat, ms.len()),
+    )
 }
 
 /// [`deviations`] with MDEV's shared set-up for `phase` given.
@@ -438,6 +495,24 @@ impl<'a> Mdev<'a> {
             w4: std::sync::OnceLock::new(),
             calls: std::sync::atomic::AtomicUsize::new(0),
         }
+    }
+
+    /// The MDEV set-up an analysis of `stat` at `taus` factors wants: shared sums from the
+    /// start when MDEV itself is the statistic at several τ, else made only if needed.
+    pub(crate) fn for_stat(x: &'a [f64], stat: Stat, taus: usize) -> Mdev<'a> {
+        if matches!(stat, Stat::Mdev | Stat::Tdev) && taus > MDEV_LOCAL_CALLS {
+            Mdev::for_many(x)
+        } else {
+            Mdev::new(x)
+        }
+    }
+
+    /// [`Mdev::new`] for many τ: the shared sums are made on the first τ.
+    pub fn for_many(x: &'a [f64]) -> Mdev<'a> {
+        let m = Mdev::new(x);
+        m.calls
+            .store(MDEV_LOCAL_CALLS, std::sync::atomic::Ordering::Relaxed);
+        m
     }
 
     /// The deviation and the number of terms at factor `m`.
@@ -997,6 +1072,15 @@ mod tests {
         let want = reference_phase(&y, 0.1);
         let got = rate_into_phase(y.clone(), 10.0);
         assert_eq!(got.len(), n + 1);
+        // out of place, the same bits; a NaN anywhere is refused
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&rate_to_phase(&y, 10.0)), bits(&got));
+        assert_eq!(bits(&rate_to_phase_finite(&y, 10.0).unwrap()), bits(&got));
+        let mut bad = y.clone();
+        bad[n / 3] = f64::NAN;
+        assert!(rate_to_phase_finite(&bad, 10.0).is_none());
+        bad[n / 3] = f64::INFINITY;
+        assert!(rate_to_phase_finite(&bad, 10.0).is_none());
         let scale = want.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for (k, (g, w)) in got.iter().zip(&want).enumerate() {
             // within a few ulp of the largest phase (the mean itself is rounded once)

@@ -30,8 +30,8 @@ mod tau;
 
 pub use dev::{
     allan, allan_with_gaps_rate, deviations, hadamard, hadamard_total, mean, mod_allan, mod_total,
-    mtie, oadev_many, phase_to_rate, rate_into_phase, rate_to_phase, theo1, tie_rms, total,
-    DevPoint, Mdev,
+    mtie, oadev_many, phase_to_rate, rate_into_phase, rate_to_phase, rate_to_phase_finite, theo1,
+    tie_rms, total, DevPoint, Mdev,
 };
 pub use noise_id::{identify, noise_name, NoiseId, NoiseIdMethod};
 pub use stat::{Stat, UnknownStat};
@@ -74,7 +74,7 @@ pub fn confidence_interval(dev: f64, edf: f64, level: f64) -> (f64, f64) {
 /// Computes `stat` on `phase` at factors `ms`, identifies the noise type at each τ, and
 /// attaches EDF and a chi-square interval at `ci_level`. MTIE and TIE rms have no interval.
 pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: f64) -> Vec<Row> {
-    let mdev = dev::Mdev::new(phase);
+    let mdev = dev::Mdev::for_stat(phase, stat, ms.len());
     let points = dev::deviations_with(stat, phase, rate_hz, ms, &mdev);
     let tau0 = 1.0 / rate_hz;
     let dmax = stat.difference_order();
