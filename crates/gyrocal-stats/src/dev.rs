@@ -225,7 +225,7 @@ pub fn deviations(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize]) -> Vec<
         phase,
         rate_hz,
         ms,
-        &Mdev::for_stat(phase, stat, ms.len()),
+        &Mdev::for_stat(phase, stat, ms.len(), 0),
     )
 }
 
@@ -311,8 +311,10 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
     let tau = m as f64 * tau0;
     if stride == 1 {
         // a NaN anywhere makes the sum NaN and falls back to the gap-tolerant loop below
-        let s: f64 = (0..oadev_tasks(n_pts))
-            .map(|g| oadev_task(x, &[m], g)[0])
+        // the tasks of oadev_many, one after another (no threads inside an analysis's)
+        let len = sweep_task_len(n_pts);
+        let s: f64 = (0..n_pts.div_ceil(len))
+            .map(|g| oadev_blocks(x, &[m], g * len, ((g + 1) * len).min(n_pts))[0])
             .sum();
         if s.is_finite() {
             let n = n_pts - 2 * m;
@@ -348,8 +350,7 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
 /// order that depends on N alone: every m gets the same bits alone or with others.
 pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize]) -> Vec<(f64, usize)> {
     let n_pts = x.len();
-    let tasks: Vec<usize> = (0..oadev_tasks(n_pts)).collect();
-    let sums = par::map(&tasks, |&g| oadev_task(x, ms, g));
+    let sums = sweep_tasks(n_pts, |lo, hi| oadev_blocks(x, ms, lo, hi));
     ms.iter()
         .enumerate()
         .map(|(k, &m)| {
@@ -363,30 +364,27 @@ pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize]) -> Vec<(f64, usize)> {
         .collect()
 }
 
-/// Starting points summed together for every τ in [`oadev_many`] (three 16 KiB streams).
-const OADEV_BLOCK: usize = 2048;
+/// Starting points summed together for every τ in [`oadev_many`] (three 4 KiB streams, so
+/// that a τ's streams and the next one's, one sample on, stay in L1).
+const OADEV_BLOCK: usize = 512;
 
-/// Starting points per parallel task of [`oadev_many`]: at most 16 tasks, each a whole
-/// number of blocks and at least 8 of them.
-fn oadev_task_len(n_pts: usize) -> usize {
+/// Starting points per parallel task of a blocked sweep ([`oadev_many`]): at most 16
+/// tasks, each a whole number of blocks and at least 8 of them.
+fn sweep_task_len(n_pts: usize) -> usize {
     n_pts.div_ceil(16).div_ceil(OADEV_BLOCK).max(8) * OADEV_BLOCK
 }
 
-fn oadev_tasks(n_pts: usize) -> usize {
-    n_pts.div_ceil(oadev_task_len(n_pts))
-}
-
-/// Task `g` of [`oadev_many`]: for each m, `Σ (x[i+2m] - 2x[i+m] + x[i])²` over the task's
-/// starting points with `i + 2m < N`.
-fn oadev_task(x: &[f64], ms: &[usize], g: usize) -> Vec<f64> {
-    let n_pts = x.len();
-    let len = oadev_task_len(n_pts);
-    let (lo, hi) = (g * len, ((g + 1) * len).min(n_pts));
-    oadev_blocks(x, ms, lo, hi)
+/// Runs `blocks(lo, hi)` (per-τ sums over starting points `lo..hi`) on tasks that cover
+/// `0..n_pts`, in parallel, and returns each task's sums in task order. The cut depends
+/// on `n_pts` alone.
+fn sweep_tasks<F: Fn(usize, usize) -> Vec<f64> + Sync>(n_pts: usize, blocks: F) -> Vec<Vec<f64>> {
+    let len = sweep_task_len(n_pts);
+    let tasks: Vec<usize> = (0..n_pts.div_ceil(len)).collect();
+    par::map(&tasks, |&g| blocks(g * len, ((g + 1) * len).min(n_pts)))
 }
 
 avx2_dispatch! {
-    /// [`oadev_task`]'s sums over starting points `lo..hi`, block by block.
+    /// [`oadev_many`]'s sums over starting points `lo..hi`, block by block.
     fn oadev_blocks(x: &[f64], ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
         let n_pts = x.len();
         let mut acc = vec![0.0f64; ms.len()];
@@ -479,6 +477,69 @@ pub struct Mdev<'a> {
     x: &'a [f64],
     w4: std::sync::OnceLock<Vec<f64>>,
     calls: std::sync::atomic::AtomicUsize,
+    /// Noise identification asks for MDEV at many τ: see [`Mdev::for_noise_id_many`].
+    many_ids: bool,
+}
+
+/// B1 τ from which [`Mdev::for_noise_id_many`] takes its fast form.
+const MDEV_MANY_IDS: usize = 16;
+
+/// `P[k] = Σ_{i<k} (x_i − x̄)`, k = 0..=N, Neumaier-compensated.
+fn centred_prefix(x: &[f64]) -> Vec<f64> {
+    let c = mean(x);
+    let mut p = crate::mem::vec_with_capacity(x.len() + 1);
+    let (mut s, mut e) = (0.0, 0.0);
+    p.push(0.0);
+    for &v in x {
+        (s, e) = neumaier(s, e, v - c);
+        p.push(s + e);
+    }
+    p
+}
+
+/// `Σ_{j=i0}^{i1-1} (P[j+3m] − 3P[j+2m] + 3P[j+m] − P[j])²` with 16 partial sums.
+#[inline(always)]
+fn prefix_third_sumsq(p: &[f64], m: usize, i0: usize, i1: usize) -> f64 {
+    const L: usize = 16;
+    let n = i1 - i0;
+    let r = |c: usize| &p[i0 + c * m..i1 + c * m];
+    let (p0, p1, p2, p3) = (r(0), r(1), r(2), r(3));
+    let mut acc = [0.0f64; L];
+    let (q0, q1) = (p0.as_chunks::<L>().0, p1.as_chunks::<L>().0);
+    let (q2, q3) = (p2.as_chunks::<L>().0, p3.as_chunks::<L>().0);
+    for (((a, b), c), d) in q0.iter().zip(q1).zip(q2).zip(q3) {
+        for l in 0..L {
+            let e = (d[l] - a[l]) - 3.0 * (c[l] - b[l]);
+            acc[l] += e * e;
+        }
+    }
+    let mut s = 0.0;
+    for j in n / L * L..n {
+        let e = (p3[j] - p0[j]) - 3.0 * (p2[j] - p1[j]);
+        s += e * e;
+    }
+    acc.iter().sum::<f64>() + s
+}
+
+avx2_dispatch! {
+    /// [`Mdev::for_noise_id_many`]'s sums over windows `lo..hi`, block by block.
+    fn prefix_blocks(p: &[f64], ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
+        let n_pts = p.len() - 1;
+        let mut acc = vec![0.0f64; ms.len()];
+        let mut b = lo;
+        while b < hi {
+            let be = (b + OADEV_BLOCK).min(hi);
+            for (a, &m) in acc.iter_mut().zip(ms) {
+                // windows j < n = N - 3m + 1
+                let end = be.min((n_pts + 1).saturating_sub(3 * m));
+                if m > 0 && end > b {
+                    *a += prefix_third_sumsq(p, m, b, end);
+                }
+            }
+            b = be;
+        }
+        acc
+    }
 }
 
 /// τ computed by [`Mdev`] before it makes the shared sums.
@@ -494,17 +555,60 @@ impl<'a> Mdev<'a> {
             x,
             w4: std::sync::OnceLock::new(),
             calls: std::sync::atomic::AtomicUsize::new(0),
+            many_ids: false,
         }
     }
 
     /// The MDEV set-up an analysis of `stat` at `taus` factors wants: shared sums from the
     /// start when MDEV itself is the statistic at several τ, else made only if needed.
-    pub(crate) fn for_stat(x: &'a [f64], stat: Stat, taus: usize) -> Mdev<'a> {
-        if matches!(stat, Stat::Mdev | Stat::Tdev) && taus > MDEV_LOCAL_CALLS {
+    ///
+    /// `b1_taus` is how many τ will be identified by B1, each of which may need MDEV for
+    /// R(n): from [`MDEV_MANY_IDS`] of them on, those take [`Mdev::for_noise_id_many`]'s fast
+    /// form (decided up front, so the result does not depend on which thread came first).
+    pub(crate) fn for_stat(x: &'a [f64], stat: Stat, taus: usize, b1_taus: usize) -> Mdev<'a> {
+        let mut m = if matches!(stat, Stat::Mdev | Stat::Tdev) && taus > MDEV_LOCAL_CALLS {
             Mdev::for_many(x)
         } else {
             Mdev::new(x)
+        };
+        m.many_ids = b1_taus >= MDEV_MANY_IDS;
+        m
+    }
+
+    /// MDEV at each of `ms` for noise identification (B1's R(n) = MVAR/AVAR, compared
+    /// with a boundary between two noise types). With many such τ they are one blocked
+    /// sweep (as [`oadev_many`]) over the third differences of the compensated prefix sum
+    /// `P[k] = Σ_{i<k} (x_i − x̄)`, `v_j = P[j+3m] − 3P[j+2m] + 3P[j+m] − P[j]`: no
+    /// recursion, vectorized, streams shared between neighbouring τ. This form cancels:
+    /// the relative error is about `ε·|P|/|v|` (≲ 1e-9 for the factors past N/30 that B1
+    /// serves, even on drifting phase), far inside the decision margin; it is never the
+    /// reported statistic, which [`Mdev::at`] computes exactly.
+    pub(crate) fn for_noise_id_many(&self, tau0: f64, ms: &[usize]) -> Vec<(f64, usize)> {
+        let x = self.x;
+        let n_pts = x.len();
+        if !self.many_ids {
+            return ms.iter().map(|&m| self.at(tau0, m)).collect();
         }
+        let p = centred_prefix(x);
+        let windows = ms
+            .iter()
+            .map(|&m| (n_pts + 1).saturating_sub(3 * m))
+            .max()
+            .unwrap_or(0);
+        let sums = sweep_tasks(windows, |lo, hi| prefix_blocks(&p, ms, lo, hi));
+        ms.iter()
+            .enumerate()
+            .map(|(k, &m)| {
+                if m == 0 || n_pts < 3 * m + 1 {
+                    return (f64::NAN, 0);
+                }
+                let n = n_pts - 3 * m + 1;
+                let s: f64 = sums.iter().map(|t| t[k]).sum();
+                let mf = m as f64;
+                let tau = mf * tau0;
+                ((s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt(), n)
+            })
+            .collect()
     }
 
     /// [`Mdev::new`] for many τ: the shared sums are made on the first τ.
@@ -1115,6 +1219,30 @@ mod tests {
                 .collect();
             assert!(mdev.w4.get().is_some(), "m {m}: the shared sums were made");
             assert!(bits.iter().all(|&b| b == bits[0]), "m {m}: {bits:?}");
+        }
+    }
+
+    #[test]
+    fn noise_id_mdev_from_the_prefix_sum_is_close_to_the_exact_one() {
+        let mut u = crate::test_uniform(9);
+        let (mut a1, mut a2) = (0.0, 0.0);
+        // phase with an offset, a frequency drift and both walks: the hard case for P
+        let n = 30_001;
+        let x: Vec<f64> = (0..n)
+            .map(|i| {
+                a1 += u();
+                a2 += a1;
+                1e4 + 3.0 * a1 + 0.01 * a2 + 1e-5 * (i as f64).powi(2)
+            })
+            .collect();
+        let ms: Vec<usize> = (n / 30..n / 3).step_by(97).collect();
+        let mut fast = Mdev::new(&x);
+        fast.many_ids = true;
+        let got = fast.for_noise_id_many(0.1, &ms);
+        for (&m, &(d, k)) in ms.iter().zip(&got) {
+            let (want, kw) = Mdev::new(&x).at(0.1, m);
+            assert_eq!(k, kw);
+            assert!(((d - want) / want).abs() < 1e-9, "m {m}: {d} vs {want}");
         }
     }
 

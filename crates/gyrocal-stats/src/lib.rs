@@ -74,7 +74,19 @@ pub fn confidence_interval(dev: f64, edf: f64, level: f64) -> (f64, f64) {
 /// Computes `stat` on `phase` at factors `ms`, identifies the noise type at each τ, and
 /// attaches EDF and a chi-square interval at `ci_level`. MTIE and TIE rms have no interval.
 pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: f64) -> Vec<Row> {
-    let mdev = dev::Mdev::for_stat(phase, stat, ms.len());
+    // τ that B1 will identify (fewer than 30 decimated points; Theo1 at 0.75·m)
+    let b1_taus = ms
+        .iter()
+        .filter(|&&m| {
+            let m_id = if stat == Stat::Theo1 {
+                ((0.75 * m as f64).round() as usize).max(1)
+            } else {
+                m.max(1)
+            };
+            phase.len().div_ceil(m_id) < 30
+        })
+        .count();
+    let mdev = dev::Mdev::for_stat(phase, stat, ms.len(), b1_taus);
     let points = dev::deviations_with(stat, phase, rate_hz, ms, &mdev);
     let tau0 = 1.0 / rate_hz;
     let dmax = stat.difference_order();
@@ -89,16 +101,27 @@ pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: 
     let ids: Vec<usize> = points.iter().map(|p| m_id(p.m)).collect();
     // lag-1 ACF for every τ from shared sweeps of the phase; B1 where it has no answer
     let acf = dmax.map_or_else(Vec::new, |d| noise_id::acf_many(phase, &ids, d));
-    let items: Vec<(usize, &DevPoint)> = points.iter().enumerate().collect();
-    par::map(&items, |&(k, p)| {
-        let noise = dmax.and_then(|_| {
-            // the row's own value: B1's R(n) need not compute it again
-            let known = noise_id::Known {
-                oadev: (stat == Stat::Oadev).then_some(p.dev),
-                mdev: (stat == Stat::Mdev).then_some(p.dev),
-            };
-            acf[k].or_else(|| noise_id::b1_noise_id_given(phase, tau0, ids[k], known, &mdev))
-        });
+    // B1 (and R(n)) for the τ the ACF could not identify, the row's own value known
+    let rest: Vec<usize> = match dmax {
+        Some(_) => (0..points.len()).filter(|&k| acf[k].is_none()).collect(),
+        None => Vec::new(),
+    };
+    let known: Vec<noise_id::Known> = rest
+        .iter()
+        .map(|&k| noise_id::Known {
+            oadev: (stat == Stat::Oadev).then_some(points[k].dev),
+            mdev: (stat == Stat::Mdev).then_some(points[k].dev),
+        })
+        .collect();
+    let rest_ids: Vec<usize> = rest.iter().map(|&k| ids[k]).collect();
+    let b1 = noise_id::b1_many(phase, tau0, &rest_ids, &known, &mdev);
+    let mut noise: Vec<Option<NoiseId>> = acf;
+    noise.resize(points.len(), None);
+    for (&k, id) in rest.iter().zip(b1) {
+        noise[k] = id;
+    }
+    let items: Vec<(&DevPoint, Option<NoiseId>)> = points.iter().zip(noise).collect();
+    par::map(&items, |&(p, noise)| {
         with_interval(stat, p, noise, phase.len(), ci_level)
     })
 }

@@ -614,18 +614,88 @@ pub(crate) fn b1_noise_id_given(
     known: Known,
     mdev: &Mdev,
 ) -> Option<NoiseId> {
-    let m = m.max(1);
+    b1_many(phase, tau0, &[m], &[known], mdev)[0]
+}
+
+/// B1 (and R(n)) noise identification at each factor of `ms` (see [`b1_noise_id`]). The
+/// bias ratios come first, in parallel; the MDEV and OADEV that R(n) needs where they say
+/// "phase noise" (and `known` does not have them) are then computed together, each kind
+/// in one blocked sweep when there are many.
+pub(crate) fn b1_many(
+    phase: &[f64],
+    tau0: f64,
+    ms: &[usize],
+    known: &[Known],
+    mdev: &Mdev,
+) -> Vec<Option<NoiseId>> {
+    let ms: Vec<usize> = ms.iter().map(|&m| m.max(1)).collect();
+    let alphas = crate::par::map(&ms, |&m| b1_ratio_alpha(phase, tau0, m));
+    // white or flicker phase: R(n) = MVAR/AVAR decides
+    let rn: Vec<usize> = (0..ms.len()).filter(|&k| alphas[k] == Some(1)).collect();
+    let need = |f: fn(&Known) -> Option<f64>| -> Vec<usize> {
+        rn.iter()
+            .copied()
+            .filter(|&k| f(&known[k]).is_none())
+            .map(|k| ms[k])
+            .collect()
+    };
+    let (need_mdev, need_oadev) = (need(|k| k.mdev), need(|k| k.oadev));
+    let mdevs = mdev.for_noise_id_many(tau0, &need_mdev);
+    let oadevs = crate::dev::oadev_many(phase, tau0, &need_oadev);
+    let (mut im, mut io) = (0, 0);
+    let mut out: Vec<Option<NoiseId>> = alphas
+        .iter()
+        .map(|a| {
+            a.map(|alpha| NoiseId {
+                alpha,
+                alpha_float: alpha as f64,
+                method: NoiseIdMethod::B1,
+            })
+        })
+        .collect();
+    for &k in &rn {
+        let m = ms[k];
+        let (md, n_m) = match known[k].mdev {
+            Some(d) => (d, phase.len().saturating_sub(3 * m - 1)),
+            None => {
+                im += 1;
+                mdevs[im - 1]
+            }
+        };
+        let od = match known[k].oadev {
+            Some(d) => d,
+            None => {
+                io += 1;
+                oadevs[io - 1].0
+            }
+        };
+        if n_m >= 2 && od > 0.0 {
+            let r = (md / od).powi(2);
+            let mf = m as f64;
+            let boundary = (rn_theory(mf, 2) * rn_theory(mf, 1)).sqrt();
+            let alpha = if r > boundary { 1 } else { 2 };
+            out[k] = Some(NoiseId {
+                alpha,
+                alpha_float: alpha as f64,
+                method: NoiseIdMethod::B1,
+            });
+        }
+    }
+    out
+}
+
+/// B1's bias ratio at `m`: the noise type, 1 standing for "white or flicker phase" (R(n)
+/// then decides). `None` when fewer than 4 m-averages exist.
+fn b1_ratio_alpha(phase: &[f64], tau0: f64, m: usize) -> Option<i32> {
     // m-averages of the rate straight from the phase: ȳ_k = (x[(k+1)m] - x[km]) / (m τ0),
     // O(N/m) instead of a pass over every sample.
     let nb = phase.len().saturating_sub(1) / m;
     if nb < 4 {
         return None;
     }
-    let avgs: Vec<f64> = (0..nb)
-        .map(|k| (phase[(k + 1) * m] - phase[k * m]) / (m as f64 * tau0))
-        .collect();
-    let mu_avg = avgs.iter().sum::<f64>() / nb as f64;
-    let var = avgs.iter().map(|v| (v - mu_avg).powi(2)).sum::<f64>() / (nb as f64 - 1.0);
+    let avg = |k: usize| (phase[(k + 1) * m] - phase[k * m]) / (m as f64 * tau0);
+    let mu_avg = (0..nb).map(avg).sum::<f64>() / nb as f64;
+    let var = (0..nb).map(|k| (avg(k) - mu_avg).powi(2)).sum::<f64>() / (nb as f64 - 1.0);
     let (adev, n_a) = allan(phase, tau0, m, m);
     if n_a == 0 || adev.is_nan() || adev <= 0.0 {
         return None;
@@ -634,35 +704,15 @@ pub(crate) fn b1_noise_id_given(
     let nbf = nb as f64;
     // noise types from most to least divergent: (alpha, mu)
     let types = [(-2, 1), (-1, 0), (0, -1), (1, -2)];
-    let mut alpha = 1;
     for w in types.windows(2) {
         let hi = b1_theory(nbf, w[0].1);
         let lo = b1_theory(nbf, w[1].1);
         let boundary = (hi * lo).sqrt();
         if b1 > boundary {
-            alpha = w[0].0;
-            break;
+            return Some(w[0].0);
         }
     }
-    if alpha == 1 {
-        // white or flicker phase: R(n) = MVAR/AVAR
-        let (mdev, n_m) = match known.mdev {
-            Some(d) => (d, phase.len().saturating_sub(3 * m - 1)),
-            None => mdev.at(tau0, m),
-        };
-        let oadev = known.oadev.unwrap_or_else(|| allan(phase, tau0, m, 1).0);
-        if n_m >= 2 && oadev > 0.0 {
-            let rn = (mdev / oadev).powi(2);
-            let mf = m as f64;
-            let boundary = (rn_theory(mf, 2) * rn_theory(mf, 1)).sqrt();
-            alpha = if rn > boundary { 1 } else { 2 };
-        }
-    }
-    Some(NoiseId {
-        alpha,
-        alpha_float: alpha as f64,
-        method: NoiseIdMethod::B1,
-    })
+    Some(1)
 }
 
 /// Identifies the dominant noise at averaging factor `m`: lag-1 ACF where at least 30
