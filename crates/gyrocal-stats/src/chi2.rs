@@ -103,7 +103,13 @@ pub fn chi2_ppf(p: f64, dof: f64) -> f64 {
     // Bracket the root geometrically, then Newton steps safeguarded by bisection
     // (geometric while the bracket spans orders of magnitude).
     let f = |x: f64| chi2_cdf(x, dof) - p;
-    let (mut lo, mut hi) = (dof.max(1.0), dof.max(1.0));
+    // Wilson–Hilferty estimate: the bracket starts around it (within a few percent for
+    // the degrees of freedom of long logs, where each CDF evaluation is the costly part)
+    let z = normal_ppf(p);
+    let h = 2.0 / (9.0 * dof);
+    let wh = dof * (1.0 - h + z * h.sqrt()).powi(3);
+    let guess = if wh > 0.0 { wh } else { dof.max(1.0) };
+    let (mut lo, mut hi) = (0.95 * guess, 1.05 * guess);
     while f(lo) > 0.0 {
         lo *= 0.5;
         if lo < 1e-300 {
@@ -118,10 +124,6 @@ pub fn chi2_ppf(p: f64, dof: f64) -> f64 {
     }
     let k = 0.5 * dof;
     let ln_norm = k * 2f64.ln() + ln_gamma(k);
-    // Wilson–Hilferty starting point, clamped into the bracket.
-    let z = normal_ppf(p);
-    let h = 2.0 / (9.0 * dof);
-    let wh = dof * (1.0 - h + z * h.sqrt()).powi(3);
     let mut x = if wh > lo && wh < hi {
         wh
     } else {

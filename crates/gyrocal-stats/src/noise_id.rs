@@ -198,10 +198,7 @@ fn acf_sweep(phase: &[f64], ms: &[usize], dmax: u32) -> Vec<Option<NoiseId>> {
                     }
                     let held = f.buf.len();
                     f.buf.resize(held + take, 0.0);
-                    let src = &phase[i * m..=(i + take - 1) * m];
-                    for (k, v) in f.buf[held..].iter_mut().enumerate() {
-                        *v = src[k * m];
-                    }
+                    gather(phase, m, i, &mut f.buf[held..]);
                     i += take;
                     if f.buf.len() == ACF_BLOCK || i == f.acc.n {
                         f.acc.feed(pass, &f.buf, f.i0);
@@ -445,13 +442,25 @@ fn decimated_block<'a>(
     if m == 1 {
         return &phase[i0..i0 + b];
     }
-    // one bounds check for the block, then plain strided loads
-    let src = &phase[i0 * m..=(i0 + b - 1) * m];
-    let dst = &mut buf[..b];
-    for (k, v) in dst.iter_mut().enumerate() {
+    gather(phase, m, i0, &mut buf[..b]);
+    &buf[..b]
+}
+
+/// `out[k] = phase[(i0 + k)·m]`: whole m-sample chunks, no bounds check per point.
+#[inline(always)]
+fn gather(phase: &[f64], m: usize, i0: usize, out: &mut [f64]) {
+    let b = out.len();
+    if b == 0 {
+        return;
+    }
+    let src = &phase[i0 * m..];
+    let whole = (b - 1).min(src.len() / m);
+    for (v, c) in out.iter_mut().zip(src.chunks_exact(m)).take(whole) {
+        *v = c[0];
+    }
+    for (k, v) in out.iter_mut().enumerate().skip(whole) {
         *v = src[k * m];
     }
-    &buf[..b]
 }
 
 crate::simd::simd_dispatch! {
