@@ -248,10 +248,17 @@ pub(crate) fn deviations_with(
     } else {
         Vec::new()
     };
+    // TOTDEV's unreflected middle is OADEV's sum: all τ from one sweep
+    let mids = if stat == Stat::Totdev {
+        second_difference_sums(phase, ms)
+    } else {
+        Vec::new()
+    };
     let items: Vec<(usize, usize)> = ms.iter().copied().enumerate().collect();
     par::map(&items, |&(k, m)| {
-        let (dev, n) = match swept.get(k) {
-            Some(&(dev, n)) if !dev.is_nan() || n == 0 => (dev, n),
+        let (dev, n) = match (swept.get(k), mids.get(k)) {
+            (Some(&(dev, n)), _) if !dev.is_nan() || n == 0 => (dev, n),
+            (_, Some(&mid)) if mid.is_finite() => total_with_middle(phase, tau0, m, mid),
             _ => one(stat, phase, &freq, mdev, tau0, m),
         };
         let tau_s = if stat == Stat::Theo1 {
@@ -311,11 +318,7 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
     let tau = m as f64 * tau0;
     if stride == 1 {
         // a NaN anywhere makes the sum NaN and falls back to the gap-tolerant loop below
-        // the tasks of oadev_many, one after another (no threads inside an analysis's)
-        let len = sweep_task_len(n_pts);
-        let s: f64 = (0..n_pts.div_ceil(len))
-            .map(|g| oadev_blocks(x, &[m], g * len, ((g + 1) * len).min(n_pts))[0])
-            .sum();
+        let s = second_difference_sum_one(x, m);
         if s.is_finite() {
             let n = n_pts - 2 * m;
             return ((s / (2.0 * n as f64)).sqrt() / tau, n);
@@ -350,18 +353,36 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
 /// order that depends on N alone: every m gets the same bits alone or with others.
 pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize]) -> Vec<(f64, usize)> {
     let n_pts = x.len();
-    let sums = sweep_tasks(n_pts, |lo, hi| oadev_blocks(x, ms, lo, hi));
+    let sums = second_difference_sums(x, ms);
     ms.iter()
-        .enumerate()
-        .map(|(k, &m)| {
+        .zip(sums)
+        .map(|(&m, s)| {
             if m == 0 || n_pts <= 2 * m {
                 return (f64::NAN, 0);
             }
-            let s: f64 = sums.iter().map(|t| t[k]).sum();
             let n = n_pts - 2 * m;
             ((s / (2.0 * n as f64)).sqrt() / (m as f64 * tau0), n)
         })
         .collect()
+}
+
+/// `Σ_{i=0}^{N-2m-1} (x[i+2m] - 2x[i+m] + x[i])²` for each m of `ms` (0 where there is
+/// no term): [`oadev_many`]'s blocked sweep, which TOTDEV's unreflected middle shares.
+fn second_difference_sums(x: &[f64], ms: &[usize]) -> Vec<f64> {
+    let sums = sweep_tasks(x.len(), |lo, hi| oadev_blocks(x, ms, lo, hi));
+    (0..ms.len())
+        .map(|k| sums.iter().map(|t| t[k]).sum())
+        .collect()
+}
+
+/// [`second_difference_sums`] at one m, its tasks one after another (no threads inside
+/// an analysis's own): the same bits.
+fn second_difference_sum_one(x: &[f64], m: usize) -> f64 {
+    let n_pts = x.len();
+    let len = sweep_task_len(n_pts);
+    (0..n_pts.div_ceil(len))
+        .map(|g| oadev_blocks(x, &[m], g * len, ((g + 1) * len).min(n_pts))[0])
+        .sum()
 }
 
 /// Starting points summed together for every τ in [`oadev_many`] (three 4 KiB streams, so
@@ -894,15 +915,30 @@ pub fn total(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
     if m == 0 || n_pts < 3 || m >= n_pts {
         return (f64::NAN, 0);
     }
-    let (mid, edges) = total_sums(x, m);
+    let mid = if x.len() > 2 * m {
+        second_difference_sum_one(x, m)
+    } else {
+        0.0
+    };
+    total_with_middle(x, tau0, m, mid)
+}
+
+/// [`total`] with the unreflected middle sum (OADEV's, [`second_difference_sums`]) given.
+fn total_with_middle(x: &[f64], tau0: f64, m: usize, mid: f64) -> (f64, usize) {
+    let n_pts = x.len();
+    if m == 0 || n_pts < 3 || m >= n_pts {
+        return (f64::NAN, 0);
+    }
+    let edges = total_edges(x, m);
     let n = n_pts - 2;
     let tau = m as f64 * tau0;
     (((mid + edges) / (2.0 * tau * tau * n as f64)).sqrt(), n)
 }
 
 avx2_dispatch! {
-    /// [`total`]'s sums: the unreflected middle terms and the terms at the ends.
-    fn total_sums(x: &[f64], m: usize) -> (f64, f64) {
+    /// [`total`]'s terms at the ends, where the phase is reflected (the middle, i from m
+    /// to N-1-m, is OADEV's sum).
+    fn total_edges(x: &[f64], m: usize) -> f64 {
         let last = x.len() - 1;
         let ext = |k: isize| -> f64 {
             if k < 0 {
@@ -919,19 +955,53 @@ avx2_dispatch! {
             let v = ext(ii - mi) - 2.0 * x[i] + ext(ii + mi);
             v * v
         };
-        // middle: i in [max(1, m), last - m], i.e. j = i - m in [j0, last - 2m]
+        // middle: i in [max(1, m), last - m], i.e. j = i - m in [0, last - 2m]
         let (lo, hi) = (m.max(1), last.saturating_sub(m));
-        let mut mid = 0.0;
-        let mut edges = 0.0;
         if last >= 2 * m && hi >= lo {
-            mid = second_difference_sumsq(x, m, lo - m, hi - m + 1);
-            edges += (1..lo).map(term).sum::<f64>();
-            edges += (hi + 1..last).map(term).sum::<f64>();
+            // each end reflects one side only: i in 1..m has x*(i-m) = 2x[0] - x[m-i], and
+            // i in last-m+1..last has x*(i+m) = 2x[last] - x[2·last-i-m]
+            let k = m.saturating_sub(1);
+            let c = &x[1..m.max(1)];
+            let left = reflected_sumsq(c, &x[m + 1..m + 1 + k], c, x[0]);
+            let c = &x[last + 1 - m..last];
+            let right = reflected_sumsq(c, &x[last + 1 - 2 * m..last - m], c, x[last]);
+            left + right
+        } else if m < last {
+            // m > last/2: i in 1..=last-m reflects on the left only, m..last on the right
+            // only, and the i between on both sides
+            let na = last - m;
+            let a = reflected_sumsq(&x[1..=na], &x[1 + m..=last], &x[m - na..m], x[0]);
+            let c = reflected_sumsq(&x[m..last], &x[..na], &x[na + 1..=2 * na], x[last]);
+            a + c + (na + 1..m).map(term).sum::<f64>()
         } else {
-            edges = (1..last).map(term).sum::<f64>();
+            (1..last).map(term).sum::<f64>()
         }
-        (mid, edges)
     }
+}
+
+/// `Σ_j ((2·e − r_j) − 2·c_j + o_j)²` with `r_j = mirror[len-1-j]`: terms of TOTDEV where
+/// one side is reflected about the end point `e`, `c` the centre samples, `o` the samples
+/// m away on the other side, `mirror` the samples whose reflections stand in (8 partial
+/// sums; the mirror read by chunks from the back, no copy).
+#[inline(always)]
+fn reflected_sumsq(c: &[f64], o: &[f64], mirror: &[f64], e: f64) -> f64 {
+    const L: usize = 8;
+    let n = c.len();
+    let e2 = 2.0 * e;
+    let mut acc = [0.0f64; L];
+    let (qc, qo) = (c.as_chunks::<L>().0, o.as_chunks::<L>().0);
+    for ((a, b), r) in qc.iter().zip(qo).zip(mirror.rchunks_exact(L)) {
+        for l in 0..L {
+            let v = (e2 - r[L - 1 - l]) - 2.0 * a[l] + b[l];
+            acc[l] += v * v;
+        }
+    }
+    let mut s = 0.0;
+    for j in n / L * L..n {
+        let v = (e2 - mirror[n - 1 - j]) - 2.0 * c[j] + o[j];
+        s += v * v;
+    }
+    acc.iter().sum::<f64>() + s
 }
 
 /// Sum over the 6m second differences of m-point window sums of the 9m-point sequence

@@ -322,4 +322,16 @@ fn long_series_fast_paths_equal_naive_formulas() {
             assert_eq!(single[0].dev.to_bits(), p.dev.to_bits(), "{stat} m {m}");
         }
     }
+    // TOTDEV beyond N/2, where the middle terms are reflected on both sides
+    let big = [30_000usize, 30_001, 45_000, 59_999];
+    let got = deviations(Stat::Totdev, &x, 1.0 / tau0, &big);
+    assert_eq!(got.len(), big.len());
+    for (p, &m) in got.iter().zip(&big) {
+        let want = totdev_naive(&x, tau0, m);
+        assert!(
+            rel_err(p.dev, want) < 1e-11,
+            "totdev m {m}: {} vs {want}",
+            p.dev
+        );
+    }
 }
