@@ -116,7 +116,9 @@ pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
 /// factors are split across threads by their number of points.
 pub fn acf_many(phase: &[f64], ms: &[usize], dmax: u32) -> Vec<Option<NoiseId>> {
     let ms: Vec<usize> = ms.iter().map(|&m| m.max(1)).collect();
-    let weight = |m: usize| phase.len().div_ceil(m);
+    // work ∝ points; a strided factor's points also cost a gather (about as much again
+    // as the sums at m = 2 here; the m = 1 points are read in place)
+    let weight = |m: usize| phase.len().div_ceil(m) * if m == 1 { 5 } else { 9 };
     // longest first onto the lightest thread
     let threads = crate::par::threads().max(1);
     let mut order: Vec<usize> = (0..ms.len()).collect();
