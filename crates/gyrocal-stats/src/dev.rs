@@ -499,7 +499,7 @@ pub struct Mdev<'a> {
     w4: std::sync::OnceLock<Vec<f64>>,
     calls: std::sync::atomic::AtomicUsize,
     /// Noise identification asks for MDEV at many τ: see [`Mdev::for_noise_id_many`].
-    many_ids: bool,
+    pub(crate) many_ids: bool,
 }
 
 /// B1 τ from which [`Mdev::for_noise_id_many`] takes its fast form.

@@ -8,6 +8,12 @@
 //! IEEE operations in the same order and give bit-identical results; only the instruction
 //! width differs. Helpers called from the body must be `#[inline(always)]` to be compiled
 //! inside the AVX2 copy.
+//!
+//! [`simd_dispatch!`] does the same for kernels written with explicit 4-lane values
+//! ([`F4`]): `Avx` (AVX intrinsics) in the AVX2 copy, `Sc` (four scalars) in the baseline,
+//! each lane the same IEEE operation. Closures must not call `F4` operations (a closure is
+//! compiled on its own, without AVX, and the intrinsics would become calls); use
+//! `#[inline(always)]` functions.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -203,7 +209,7 @@ mod avx {
 
 #[cfg(test)]
 mod tests {
-    use crate::{mod_allan, noise_id::acf_noise_id, oadev_many, total};
+    use crate::{mod_allan, noise_id::acf_noise_id, oadev_many, rate_to_phase, total, Mdev};
 
     /// The AVX2 and baseline copies of every dispatched kernel give the same bits (on a
     /// machine without AVX2 both runs take the baseline and the test is trivially true).
@@ -223,8 +229,18 @@ mod tests {
             for (d, _) in oadev_many(&x, 0.1, &ms) {
                 bits.push(d.to_bits());
             }
+            let shared = Mdev::for_many(&x);
+            let mut fast_id = Mdev::new(&x);
+            fast_id.many_ids = true;
+            for (d, _) in fast_id.for_noise_id_many(0.1, &ms) {
+                bits.push(d.to_bits());
+            }
+            for v in rate_to_phase(&x, 10.0) {
+                bits.push(v.to_bits());
+            }
             for &m in &ms {
                 bits.push(mod_allan(&x, 0.1, m).0.to_bits());
+                bits.push(shared.at(0.1, m).0.to_bits());
                 bits.push(total(&x, 0.1, m).0.to_bits());
                 if let Some(n) = acf_noise_id(&x, m, 3) {
                     bits.push(n.alpha_float.to_bits());
