@@ -142,24 +142,36 @@ pub fn run(a: AllanArgs) -> Result<()> {
             }
         },
     };
-    if let Some(p) = &a.json {
-        let text = serde_json::to_string_pretty(&out)? + "\n";
-        if p.as_os_str() == "-" {
+    let json_to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
+    // the outputs are independent: the JSON file is written while the rest is
+    std::thread::scope(|s| -> Result<()> {
+        let json_file = a.json.as_ref().filter(|_| !json_to_stdout).map(|p| {
+            let out = &out;
+            s.spawn(move || -> Result<()> {
+                let text = serde_json::to_string_pretty(out)? + "\n";
+                std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))
+            })
+        });
+        if json_to_stdout {
+            let text = serde_json::to_string_pretty(&out)? + "\n";
             std::io::stdout().write_all(text.as_bytes())?;
-        } else {
-            std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))?;
         }
-    }
-    if let Some(p) = &a.csv {
-        std::fs::write(p, to_csv(&out)).with_context(|| format!("cannot write {}", p.display()))?;
-    }
-    if let Some(p) = &a.plot {
-        write_plot(p, &out)?;
-    }
-    if a.json.as_deref().is_none_or(|p| p.as_os_str() != "-") {
-        print_table(&out)?;
-    }
-    Ok(())
+        if let Some(p) = &a.csv {
+            std::fs::write(p, to_csv(&out))
+                .with_context(|| format!("cannot write {}", p.display()))?;
+        }
+        if let Some(p) = &a.plot {
+            write_plot(p, &out)?;
+        }
+        if !json_to_stdout {
+            print_table(&out)?;
+        }
+        match json_file.map(|h| h.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => bail!("writing the JSON output failed"),
+            None => Ok(()),
+        }
+    })
 }
 
 /// The phase of a plain float64 `.npy` of rates, formed straight from the mapped file (no
@@ -447,23 +459,44 @@ fn print_table(out: &AllanOut) -> Result<()> {
             "{:>12} {:>12} {:>12} {:>12} {:>10} {:>6} {:>6}",
             "tau_s", "dev", "ci_low", "ci_high", "n", "alpha", "noise"
         )?;
-        for i in 0..s.tau_s.len() {
-            writeln!(
-                w,
-                "{:>12.6} {:>12.4e} {:>12} {:>12} {:>10} {:>6} {:>6}",
-                s.tau_s[i],
-                s.dev[i],
-                fmt_opt(s.ci_low[i]),
-                fmt_opt(s.ci_high[i]),
-                s.n[i],
-                s.alpha[i].map_or("-".into(), |a| a.to_string()),
-                s.noise_type[i].unwrap_or("-").replace(' ', "")
-            )?;
+        // a long table (--taus all) is formatted in two halves at once
+        let rows = s.tau_s.len();
+        let (head, tail) = std::thread::scope(|sc| {
+            let tail = (rows > 2000).then(|| sc.spawn(|| table_rows(s, rows / 2..rows)));
+            let head = table_rows(s, 0..if tail.is_some() { rows / 2 } else { rows });
+            (head, tail.map(|h| h.join()))
+        });
+        w.write_all(head.as_bytes())?;
+        match tail {
+            Some(Ok(t)) => w.write_all(t.as_bytes())?,
+            Some(Err(_)) => bail!("formatting the table failed"),
+            None => {}
         }
         writeln!(w)?;
     }
     w.flush()?;
     Ok(())
+}
+
+/// Rows `range` of a series' table, one line each.
+fn table_rows(s: &SeriesOut, range: std::ops::Range<usize>) -> String {
+    use std::fmt::Write as _;
+    let mut t = String::with_capacity(range.len() * 80);
+    for i in range {
+        // (writing to a String cannot fail)
+        let _ = writeln!(
+            t,
+            "{:>12.6} {:>12.4e} {:>12} {:>12} {:>10} {:>6} {:>6}",
+            s.tau_s[i],
+            s.dev[i],
+            fmt_opt(s.ci_low[i]),
+            fmt_opt(s.ci_high[i]),
+            s.n[i],
+            s.alpha[i].map_or("-".into(), |a| a.to_string()),
+            s.noise_type[i].unwrap_or("-").replace(' ', "")
+        );
+    }
+    t
 }
 
 fn to_csv(out: &AllanOut) -> String {

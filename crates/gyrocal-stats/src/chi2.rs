@@ -108,6 +108,24 @@ pub fn chi2_ppf(p: f64, dof: f64) -> f64 {
     let z = normal_ppf(p);
     let h = 2.0 / (9.0 * dof);
     let wh = dof * (1.0 - h + z * h.sqrt()).powi(3);
+    let k = 0.5 * dof;
+    let ln_norm = k * 2f64.ln() + ln_gamma(k);
+    let pdf = |x: f64| ((k - 1.0) * x.ln() - 0.5 * x - ln_norm).exp();
+    if dof >= 10.0 && wh > 0.0 {
+        // Wilson–Hilferty is within about 1e-3 here: plain Newton converges in three or
+        // four steps (each one CDF evaluation); anything odd falls back to the bracket
+        let mut x = wh;
+        for _ in 0..8 {
+            let next = x - f(x) / pdf(x);
+            if !(next.is_finite() && next > 0.0) {
+                break;
+            }
+            if (next - x).abs() <= 1e-15 * x {
+                return next;
+            }
+            x = next;
+        }
+    }
     let guess = if wh > 0.0 { wh } else { dof.max(1.0) };
     let (mut lo, mut hi) = (0.95 * guess, 1.05 * guess);
     while f(lo) > 0.0 {
@@ -122,8 +140,6 @@ pub fn chi2_ppf(p: f64, dof: f64) -> f64 {
             return f64::INFINITY;
         }
     }
-    let k = 0.5 * dof;
-    let ln_norm = k * 2f64.ln() + ln_gamma(k);
     let mut x = if wh > lo && wh < hi {
         wh
     } else {
@@ -139,8 +155,7 @@ pub fn chi2_ppf(p: f64, dof: f64) -> f64 {
         } else {
             hi = x;
         }
-        let pdf = ((k - 1.0) * x.ln() - 0.5 * x - ln_norm).exp();
-        let mut next = x - fx / pdf;
+        let mut next = x - fx / pdf(x);
         if !(next > lo && next < hi) {
             next = if hi / lo > 4.0 {
                 (lo * hi).sqrt()
