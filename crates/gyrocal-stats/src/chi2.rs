@@ -112,15 +112,16 @@ pub fn chi2_ppf(p: f64, dof: f64) -> f64 {
     let ln_norm = k * 2f64.ln() + ln_gamma(k);
     let pdf = |x: f64| ((k - 1.0) * x.ln() - 0.5 * x - ln_norm).exp();
     if dof >= 10.0 && wh > 0.0 {
-        // Wilson–Hilferty is within about 1e-3 here: plain Newton converges in three or
-        // four steps (each one CDF evaluation); anything odd falls back to the bracket
+        // Wilson–Hilferty is within about 1e-3 here and Newton converges quadratically: a
+        // step below 1e-8·x leaves an error near 1e-16·x, so that step is the last (each
+        // step is one CDF evaluation); anything odd falls back to the bracket
         let mut x = wh;
         for _ in 0..8 {
             let next = x - f(x) / pdf(x);
             if !(next.is_finite() && next > 0.0) {
                 break;
             }
-            if (next - x).abs() <= 1e-15 * x {
+            if (next - x).abs() <= 1e-8 * x {
                 return next;
             }
             x = next;
