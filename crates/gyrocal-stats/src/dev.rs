@@ -385,9 +385,9 @@ fn second_difference_sum_one(x: &[f64], m: usize) -> f64 {
         .sum()
 }
 
-/// Starting points summed together for every τ in [`oadev_many`] (three 4 KiB streams, so
+/// Starting points summed together for every τ in [`oadev_many`] (three 8 KiB streams, so
 /// that a τ's streams and the next one's, one sample on, stay in L1).
-const OADEV_BLOCK: usize = 512;
+const OADEV_BLOCK: usize = 1024;
 
 /// Starting points per parallel task of a blocked sweep ([`oadev_many`]): at most 16
 /// tasks, each a whole number of blocks and at least 8 of them.
@@ -404,9 +404,9 @@ fn sweep_tasks<F: Fn(usize, usize) -> Vec<f64> + Sync>(n_pts: usize, blocks: F) 
     par::map(&tasks, |&g| blocks(g * len, ((g + 1) * len).min(n_pts)))
 }
 
-avx2_dispatch! {
+simd_dispatch! {
     /// [`oadev_many`]'s sums over starting points `lo..hi`, block by block.
-    fn oadev_blocks(x: &[f64], ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
+    fn oadev_blocks<V>(x: &[f64], ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
         let n_pts = x.len();
         let mut acc = vec![0.0f64; ms.len()];
         let mut b = lo;
@@ -415,7 +415,7 @@ avx2_dispatch! {
             for (a, &m) in acc.iter_mut().zip(ms) {
                 let end = be.min(n_pts.saturating_sub(2 * m));
                 if m > 0 && end > b {
-                    *a += second_difference_sumsq(x, m, b, end);
+                    *a += second_difference_sum::<V, true>(x, m, b, end);
                 }
             }
             b = be;
@@ -424,37 +424,40 @@ avx2_dispatch! {
     }
 }
 
-/// `Σ_{i=i0}^{i1-1} (x[i+2m] - 2x[i+m] + x[i])²` (OADEV's and TOTDEV's sum).
+/// `Σ_{i=i0}^{i1-1} f(x[i+2m] - 2x[i+m] + x[i])`, `f` the square (`SQ`, OADEV's and
+/// TOTDEV's sum) or the identity (MDEV's window), in four vectors of partial sums: the
+/// loop runs at two loads a cycle, and the sums combine in a short tree (this runs once
+/// per block and τ, so its end matters too).
 #[inline(always)]
-fn second_difference_sumsq(x: &[f64], m: usize, i0: usize, i1: usize) -> f64 {
-    second_difference_sum(x, m, i0, i1, |v| v * v)
-}
-
-/// `Σ_{i=i0}^{i1-1} f(x[i+2m] - 2x[i+m] + x[i])` over contiguous slices with 16 partial
-/// sums, so that it vectorizes and the additions overlap.
-#[inline(always)]
-fn second_difference_sum(x: &[f64], m: usize, i0: usize, i1: usize, f: impl Fn(f64) -> f64) -> f64 {
+fn second_difference_sum<V: crate::simd::F4, const SQ: bool>(
+    x: &[f64],
+    m: usize,
+    i0: usize,
+    i1: usize,
+) -> f64 {
     const L: usize = 16;
     let n = i1 - i0;
     let (a, b, c) = (&x[i0 + 2 * m..i1 + 2 * m], &x[i0 + m..i1 + m], &x[i0..i1]);
-    let mut acc = [0.0f64; L];
-    let (ca, cb, cc) = (
-        a.as_chunks::<L>().0,
-        b.as_chunks::<L>().0,
-        c.as_chunks::<L>().0,
-    );
-    let tail = n - n % L;
-    for ((qa, qb), qc) in ca.iter().zip(cb).zip(cc) {
-        for l in 0..L {
-            acc[l] += f(qa[l] - 2.0 * qb[l] + qc[l]);
+    let two = V::splat(2.0);
+    let mut acc = [V::splat(0.0); 4];
+    let chunks = a
+        .chunks_exact(L)
+        .zip(b.chunks_exact(L))
+        .zip(c.chunks_exact(L));
+    for ((qa, qb), qc) in chunks {
+        for (k, ak) in acc.iter_mut().enumerate() {
+            let r = 4 * k..4 * k + 4;
+            let v = V::load(&qa[r.clone()]) - two * V::load(&qb[r.clone()]) + V::load(&qc[r]);
+            *ak = *ak + if SQ { v * v } else { v };
         }
     }
+    let tail = n - n % L;
     let mut s = 0.0;
     for ((&va, &vb), &vc) in a[tail..].iter().zip(&b[tail..]).zip(&c[tail..]) {
-        s += f(va - 2.0 * vb + vc);
+        let v = va - 2.0 * vb + vc;
+        s += if SQ { v * v } else { v };
     }
-    // (a tree combination of the partial sums here makes LLVM vectorize the loop 2-wide)
-    acc.iter().sum::<f64>() + s
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])).sum() + s
 }
 
 /// Hadamard deviation with stride (m: HDEV, 1: OHDEV), SP 1065 eq. 17 and 18:
@@ -518,33 +521,46 @@ fn centred_prefix(x: &[f64]) -> Vec<f64> {
     p
 }
 
-/// `Σ_{j=i0}^{i1-1} (P[j+3m] − 3P[j+2m] + 3P[j+m] − P[j])²` with 16 partial sums.
+/// `Σ_{j=i0}^{i1-1} (P[j+3m] − 3P[j+2m] + 3P[j+m] − P[j])²`, four vectors of partial sums.
 #[inline(always)]
-fn prefix_third_sumsq(p: &[f64], m: usize, i0: usize, i1: usize) -> f64 {
+fn prefix_third_sumsq<V: crate::simd::F4>(p: &[f64], m: usize, i0: usize, i1: usize) -> f64 {
     const L: usize = 16;
     let n = i1 - i0;
     let r = |c: usize| &p[i0 + c * m..i1 + c * m];
-    let (p0, p1, p2, p3) = (r(0), r(1), r(2), r(3));
-    let mut acc = [0.0f64; L];
-    let (q0, q1) = (p0.as_chunks::<L>().0, p1.as_chunks::<L>().0);
-    let (q2, q3) = (p2.as_chunks::<L>().0, p3.as_chunks::<L>().0);
-    for (((a, b), c), d) in q0.iter().zip(q1).zip(q2).zip(q3) {
-        for l in 0..L {
-            let e = (d[l] - a[l]) - 3.0 * (c[l] - b[l]);
-            acc[l] += e * e;
+    let w = [r(0), r(1), r(2), r(3)];
+    let three = V::splat(3.0);
+    let mut acc = [V::splat(0.0); 4];
+    let chunks = w[0]
+        .chunks_exact(L)
+        .zip(w[1].chunks_exact(L))
+        .zip(w[2].chunks_exact(L))
+        .zip(w[3].chunks_exact(L));
+    for (((q0, q1), q2), q3) in chunks {
+        for (k, ak) in acc.iter_mut().enumerate() {
+            let s = 4 * k..4 * k + 4;
+            let (a, b) = (V::load(&q0[s.clone()]), V::load(&q1[s.clone()]));
+            let (c, d) = (V::load(&q2[s.clone()]), V::load(&q3[s]));
+            let e = (d - a) - three * (c - b);
+            *ak = *ak + e * e;
         }
     }
-    let mut s = 0.0;
-    for j in n / L * L..n {
-        let e = (p3[j] - p0[j]) - 3.0 * (p2[j] - p1[j]);
-        s += e * e;
+    let tail = n / L * L;
+    let mut t = 0.0;
+    let rest = w[0][tail..]
+        .iter()
+        .zip(&w[1][tail..])
+        .zip(&w[2][tail..])
+        .zip(&w[3][tail..]);
+    for (((&a, &b), &c), &d) in rest {
+        let e = (d - a) - 3.0 * (c - b);
+        t += e * e;
     }
-    acc.iter().sum::<f64>() + s
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])).sum() + t
 }
 
-avx2_dispatch! {
+simd_dispatch! {
     /// [`Mdev::for_noise_id_many`]'s sums over windows `lo..hi`, block by block.
-    fn prefix_blocks(p: &[f64], ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
+    fn prefix_blocks<V>(p: &[f64], ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
         let n_pts = p.len() - 1;
         let mut acc = vec![0.0f64; ms.len()];
         let mut b = lo;
@@ -554,7 +570,7 @@ avx2_dispatch! {
                 // windows j < n = N - 3m + 1
                 let end = be.min((n_pts + 1).saturating_sub(3 * m));
                 if m > 0 && end > b {
-                    *a += prefix_third_sumsq(p, m, b, end);
+                    *a += prefix_third_sumsq::<V>(p, m, b, end);
                 }
             }
             b = be;
@@ -649,7 +665,7 @@ impl<'a> Mdev<'a> {
         }
         let n = n_pts - 3 * m + 1;
         let s = if n < 64 {
-            mdev_chain(x, m, 0, n, mdev_window(x, m, 0))
+            mdev_chain(x, m, 0, n, mdev_window::<crate::simd::Sc>(x, m, 0))
         } else {
             // the shared sums pay for themselves after a few τ; until then each τ makes
             // the W values it reads block by block (the same values, so the same bits)
@@ -715,8 +731,8 @@ fn w4_fill<V: crate::simd::F4>(x: &[f64], i0: usize, out: &mut [f64]) {
 
 /// `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`, summed directly.
 #[inline(always)]
-fn mdev_window(x: &[f64], m: usize, j: usize) -> f64 {
-    second_difference_sum(x, m, j, j + m, |v| v)
+fn mdev_window<V: crate::simd::F4>(x: &[f64], m: usize, j: usize) -> f64 {
+    second_difference_sum::<V, false>(x, m, j, j + m)
 }
 
 /// The third difference `e_j`, so that `v_{j+1} = v_j + e_j`.
@@ -762,7 +778,7 @@ fn stretch_start<V: crate::simd::F4>(
     let j0 = k * per * 4;
     let steps = if k + 1 == count { quads - k * per } else { per };
     let mut v = [0.0f64; 4];
-    v[0] = mdev_window(x, m, j0);
+    v[0] = mdev_window::<V>(x, m, j0);
     for l in 1..4 {
         v[l] = v[l - 1] + mdev_step(x, m, j0 + l - 1);
     }
