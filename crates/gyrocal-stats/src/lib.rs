@@ -20,20 +20,23 @@
 pub mod chi2;
 mod dev;
 pub mod edf;
+mod mdev;
 pub mod mem;
 pub mod noise_id;
 mod par;
+mod phase;
 mod simd;
 mod stat;
 pub mod stream;
 mod tau;
 
 pub use dev::{
-    allan, allan_with_gaps_rate, deviations, hadamard, hadamard_total, mean, mod_allan, mod_total,
-    mtie, oadev_many, phase_to_rate, rate_into_phase, rate_to_phase, rate_to_phase_finite, theo1,
-    tie_rms, total, DevPoint, Mdev,
+    allan, allan_with_gaps_rate, deviations, hadamard, hadamard_total, mod_total, mtie, oadev_many,
+    theo1, tie_rms, total, DevPoint,
 };
+pub use mdev::{mod_allan, Mdev};
 pub use noise_id::{identify, noise_name, NoiseId, NoiseIdMethod};
+pub use phase::{mean, phase_to_rate, rate_into_phase, rate_to_phase, rate_to_phase_finite};
 pub use stat::{Stat, UnknownStat};
 pub use tau::{averaging_factors, series_len, TauSpec, TauSpecError};
 
@@ -86,7 +89,7 @@ pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: 
             phase.len().div_ceil(m_id) < 30
         })
         .count();
-    let mdev = dev::Mdev::for_stat(phase, stat, ms.len(), b1_taus);
+    let mdev = mdev::Mdev::for_stat(phase, stat, ms.len(), b1_taus);
     let points = dev::deviations_with(stat, phase, rate_hz, ms, &mdev);
     let tau0 = 1.0 / rate_hz;
     let dmax = stat.difference_order();

@@ -14,7 +14,8 @@
 //!    theoretical value for each noise type (boundaries at the geometric means), and the
 //!    **R(n) ratio** MVAR/AVAR to tell white from flicker phase noise.
 
-use crate::dev::{allan, Mdev};
+use crate::dev::allan;
+use crate::mdev::Mdev;
 
 /// How the noise type was found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -85,7 +86,7 @@ fn solve_small(mut a: [[f64; 3]; 3], mut b: [f64; 3], k: usize) -> [f64; 3] {
 ///
 /// The decimated phase `z_i = x[i·m]` is detrended (least-squares quadratic) and its lag-1
 /// autocorrelation `r1` taken, differencing until `ρ = r1/(1+r1) < 0.25` or `d = dmax`. This
-/// is computed in two passes over the strided phase, a block of [`ACF_BLOCK`] points at a
+/// is computed in two passes over the strided phase, a block of `ACF_BLOCK` (1024) points at a
 /// time: the first accumulates the quadratic fit (whose normal matrix has a closed form),
 /// the second forms the residual and its first `dmax` differences per block and
 /// accumulates, for each difference order, `Σz`, `Σz²`, `Σ z_i z_{i+1}` and the end values,
@@ -228,7 +229,7 @@ const ACF_BLOCK: usize = 1024;
 const ACF_ORDERS: usize = 4;
 
 /// The state of one τ's ACF noise identification ([`acf_noise_id`]), fed the decimated
-/// phase in order, a block of at most [`ACF_BLOCK`] points at a time, in two passes.
+/// phase in order, a block of at most `ACF_BLOCK` (1024) points at a time, in two passes.
 ///
 /// Pass 1 accumulates the quadratic least-squares fit against the centred, scaled index
 /// `t_i = (i - c)/sc`, whose normal matrix has a closed form (`Σt = Σt³ = 0`,

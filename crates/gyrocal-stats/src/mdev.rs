@@ -1,0 +1,500 @@
+//! Modified Allan deviation (MDEV) at one τ or many, and its fast form for noise
+//! identification.
+
+use crate::dev::{second_difference_sum, sweep_tasks, OADEV_BLOCK};
+use crate::par;
+use crate::phase::{mean, neumaier, PHASE_CHUNKS};
+use crate::simd::simd_dispatch;
+use crate::Stat;
+
+/// Modified Allan deviation, SP 1065 eq. 14:
+/// `Mod σ²(τ) = Σ_j v_j² / (2 m² τ² n)`, `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`,
+/// j = 0..n, n = N - 3m + 1. One τ; for several, [`Mdev`] shares its set-up.
+pub fn mod_allan(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
+    Mdev::new(x).at(tau0, m)
+}
+
+/// MDEV of one phase log at any number of τ, O(N) each.
+///
+/// The window sum slides, `v_{j+4} = v_j + E_j`, where
+/// `E_j = Σ_{q<4} e_{j+q} = W[j+3m] − 3W[j+2m] + 3W[j+m] − W[j]` is the sum of four third
+/// differences `e_j = x[j+3m] − 3x[j+2m] + 3x[j+m] − x[j]` (the recursion of allantools'
+/// `calc_mtotdev` family and `adev_lib.c`, four steps at a time) and
+/// `W[i] = x[i] + x[i+1] + x[i+2] + x[i+3]` is shared by every τ. Four consecutive `v` ride
+/// in the lanes of one vector, two stretches of j at a time. Each stretch of at least
+/// `MDEV_STRETCH` (4096) windows (and 64·m) starts from a direct m-term sum, so rounding builds
+/// up over a bounded number of steps.
+pub struct Mdev<'a> {
+    x: &'a [f64],
+    w4: std::sync::OnceLock<Vec<f64>>,
+    calls: std::sync::atomic::AtomicUsize,
+    /// Noise identification asks for MDEV at many τ: see [`Mdev::for_noise_id_many`].
+    pub(crate) many_ids: bool,
+}
+
+/// B1 τ from which [`Mdev::for_noise_id_many`] takes its fast form.
+const MDEV_MANY_IDS: usize = 16;
+
+/// `P[k] = Σ_{i<k} (x_i − x̄)`, k = 0..=N, Neumaier-compensated.
+fn centred_prefix(x: &[f64]) -> Vec<f64> {
+    let c = mean(x);
+    let mut p = crate::mem::vec_with_capacity(x.len() + 1);
+    let (mut s, mut e) = (0.0, 0.0);
+    p.push(0.0);
+    for &v in x {
+        (s, e) = neumaier(s, e, v - c);
+        p.push(s + e);
+    }
+    p
+}
+
+/// `Σ_{j=i0}^{i1-1} (P[j+3m] − 3P[j+2m] + 3P[j+m] − P[j])²`, four vectors of partial sums.
+#[inline(always)]
+fn prefix_third_sumsq<V: crate::simd::F4>(p: &[f64], m: usize, i0: usize, i1: usize) -> f64 {
+    const L: usize = 16;
+    let n = i1 - i0;
+    let r = |c: usize| &p[i0 + c * m..i1 + c * m];
+    let w = [r(0), r(1), r(2), r(3)];
+    let three = V::splat(3.0);
+    let mut acc = [V::splat(0.0); 4];
+    let chunks = w[0]
+        .chunks_exact(L)
+        .zip(w[1].chunks_exact(L))
+        .zip(w[2].chunks_exact(L))
+        .zip(w[3].chunks_exact(L));
+    for (((q0, q1), q2), q3) in chunks {
+        for (k, ak) in acc.iter_mut().enumerate() {
+            let s = 4 * k..4 * k + 4;
+            let (a, b) = (V::load(&q0[s.clone()]), V::load(&q1[s.clone()]));
+            let (c, d) = (V::load(&q2[s.clone()]), V::load(&q3[s]));
+            let e = (d - a) - three * (c - b);
+            *ak = *ak + e * e;
+        }
+    }
+    let tail = n / L * L;
+    let mut t = 0.0;
+    let rest = w[0][tail..]
+        .iter()
+        .zip(&w[1][tail..])
+        .zip(&w[2][tail..])
+        .zip(&w[3][tail..]);
+    for (((&a, &b), &c), &d) in rest {
+        let e = (d - a) - 3.0 * (c - b);
+        t += e * e;
+    }
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])).sum() + t
+}
+
+simd_dispatch! {
+    /// [`Mdev::for_noise_id_many`]'s sums over windows `lo..hi`, block by block.
+    fn prefix_blocks<V>(p: &[f64], ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
+        let n_pts = p.len() - 1;
+        let mut acc = vec![0.0f64; ms.len()];
+        let mut b = lo;
+        while b < hi {
+            let be = (b + OADEV_BLOCK).min(hi);
+            for (a, &m) in acc.iter_mut().zip(ms) {
+                // windows j < n = N - 3m + 1
+                let end = be.min((n_pts + 1).saturating_sub(3 * m));
+                if m > 0 && end > b {
+                    *a += prefix_third_sumsq::<V>(p, m, b, end);
+                }
+            }
+            b = be;
+        }
+        acc
+    }
+}
+
+/// τ computed by [`Mdev`] before it makes the shared sums.
+const MDEV_LOCAL_CALLS: usize = 4;
+
+/// Shortest stretch of windows in [`Mdev`].
+const MDEV_STRETCH: usize = 4096;
+
+impl<'a> Mdev<'a> {
+    /// MDEV of the phase `x` (the shared window sums are made on first use).
+    pub fn new(x: &'a [f64]) -> Mdev<'a> {
+        Mdev {
+            x,
+            w4: std::sync::OnceLock::new(),
+            calls: std::sync::atomic::AtomicUsize::new(0),
+            many_ids: false,
+        }
+    }
+
+    /// The MDEV set-up an analysis of `stat` at `taus` factors wants: shared sums from the
+    /// start when MDEV itself is the statistic at several τ, else made only if needed.
+    ///
+    /// `b1_taus` is how many τ will be identified by B1, each of which may need MDEV for
+    /// R(n): from [`MDEV_MANY_IDS`] of them on, those take [`Mdev::for_noise_id_many`]'s fast
+    /// form (decided up front, so the result does not depend on which thread came first).
+    pub(crate) fn for_stat(x: &'a [f64], stat: Stat, taus: usize, b1_taus: usize) -> Mdev<'a> {
+        let mut m = if matches!(stat, Stat::Mdev | Stat::Tdev) && taus > MDEV_LOCAL_CALLS {
+            Mdev::for_many(x)
+        } else {
+            Mdev::new(x)
+        };
+        m.many_ids = b1_taus >= MDEV_MANY_IDS;
+        m
+    }
+
+    /// MDEV at each of `ms` for noise identification (B1's R(n) = MVAR/AVAR, compared
+    /// with a boundary between two noise types). With many such τ they are one blocked
+    /// sweep (as [`oadev_many`]) over the third differences of the compensated prefix sum
+    /// `P[k] = Σ_{i<k} (x_i − x̄)`, `v_j = P[j+3m] − 3P[j+2m] + 3P[j+m] − P[j]`: no
+    /// recursion, vectorized, streams shared between neighbouring τ. This form cancels:
+    /// the relative error is about `ε·|P|/|v|` (≲ 1e-9 for the factors past N/30 that B1
+    /// serves, even on drifting phase), far inside the decision margin; it is never the
+    /// reported statistic, which [`Mdev::at`] computes exactly.
+    pub(crate) fn for_noise_id_many(&self, tau0: f64, ms: &[usize]) -> Vec<(f64, usize)> {
+        let x = self.x;
+        let n_pts = x.len();
+        if !self.many_ids {
+            return ms.iter().map(|&m| self.at(tau0, m)).collect();
+        }
+        let p = centred_prefix(x);
+        let windows = ms
+            .iter()
+            .map(|&m| (n_pts + 1).saturating_sub(3 * m))
+            .max()
+            .unwrap_or(0);
+        let sums = sweep_tasks(windows, |lo, hi| prefix_blocks(&p, ms, lo, hi));
+        ms.iter()
+            .enumerate()
+            .map(|(k, &m)| {
+                if m == 0 || n_pts < 3 * m + 1 {
+                    return (f64::NAN, 0);
+                }
+                let n = n_pts - 3 * m + 1;
+                let s: f64 = sums.iter().map(|t| t[k]).sum();
+                let mf = m as f64;
+                let tau = mf * tau0;
+                ((s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt(), n)
+            })
+            .collect()
+    }
+
+    /// [`Mdev::new`] for many τ: the shared sums are made on the first τ.
+    pub fn for_many(x: &'a [f64]) -> Mdev<'a> {
+        let m = Mdev::new(x);
+        m.calls
+            .store(MDEV_LOCAL_CALLS, std::sync::atomic::Ordering::Relaxed);
+        m
+    }
+
+    /// The deviation and the number of terms at factor `m`.
+    pub fn at(&self, tau0: f64, m: usize) -> (f64, usize) {
+        let x = self.x;
+        let n_pts = x.len();
+        if m == 0 || n_pts < 3 * m + 1 {
+            return (f64::NAN, 0);
+        }
+        let n = n_pts - 3 * m + 1;
+        let s = if n < 64 {
+            mdev_chain(x, m, 0, n, mdev_window::<crate::simd::Sc>(x, m, 0))
+        } else {
+            // the shared sums pay for themselves after a few τ; until then each τ makes
+            // the W values it reads block by block (the same values, so the same bits)
+            let shared = if self
+                .calls
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+                >= MDEV_LOCAL_CALLS
+            {
+                Some(self.w4.get_or_init(|| window4(x)).as_slice())
+            } else {
+                self.w4.get().map(Vec::as_slice)
+            };
+            mod_allan_sumsq(x, shared, m, n)
+        };
+        let mf = m as f64;
+        let tau = mf * tau0;
+        ((s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt(), n)
+    }
+}
+
+/// `W[i] = ((x[i] + x[i+1]) + x[i+2]) + x[i+3]` for i in 0..N-3, filled in parallel
+/// pieces (the page faults of fresh memory are most of its cost).
+fn window4(x: &[f64]) -> Vec<f64> {
+    let n = x.len().saturating_sub(3);
+    let mut w = crate::mem::zeroed(n);
+    let piece = n.div_ceil(PHASE_CHUNKS).max(1);
+    let parts: Vec<std::sync::Mutex<(usize, &mut [f64])>> = w
+        .chunks_mut(piece)
+        .enumerate()
+        .map(|(k, c)| std::sync::Mutex::new((k * piece, c)))
+        .collect();
+    par::map(&parts, |p| {
+        let mut p = p.lock().unwrap_or_else(|e| e.into_inner());
+        let (i0, out) = &mut *p;
+        window4_into(x, *i0, out);
+    });
+    drop(parts);
+    w
+}
+
+simd_dispatch! {
+    /// `out[k] = W[i0 + k]` (see [`window4`]).
+    fn window4_into<V>(x: &[f64], i0: usize, out: &mut [f64]) -> () {
+        w4_fill::<V>(x, i0, out)
+    }
+}
+
+/// `out[k] = W[i0 + k] = ((x[i] + x[i+1]) + x[i+2]) + x[i+3]`, i = i0 + k.
+#[inline(always)]
+fn w4_fill<V: crate::simd::F4>(x: &[f64], i0: usize, out: &mut [f64]) {
+    let full = out.len() / 4 * 4;
+    for (q, o) in out[..full].chunks_exact_mut(4).enumerate() {
+        let i = i0 + 4 * q;
+        let b = &x[i..i + 7];
+        let s = ((V::load(b) + V::load(&b[1..])) + V::load(&b[2..])) + V::load(&b[3..]);
+        s.store(o);
+    }
+    for (k, o) in out.iter_mut().enumerate().skip(full) {
+        let i = i0 + k;
+        *o = ((x[i] + x[i + 1]) + x[i + 2]) + x[i + 3];
+    }
+}
+
+/// `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`, summed directly.
+#[inline(always)]
+fn mdev_window<V: crate::simd::F4>(x: &[f64], m: usize, j: usize) -> f64 {
+    second_difference_sum::<V, false>(x, m, j, j + m)
+}
+
+/// The third difference `e_j`, so that `v_{j+1} = v_j + e_j`.
+#[inline(always)]
+fn mdev_step(x: &[f64], m: usize, j: usize) -> f64 {
+    x[j + 3 * m] - 3.0 * x[j + 2 * m] + 3.0 * x[j + m] - x[j]
+}
+
+/// `Σ_{j=j0}^{j1-1} v_j²` by the recursion `v_{j+1} = v_j + e_j`, from `v = v_{j0}`.
+#[inline(always)]
+fn mdev_chain(x: &[f64], m: usize, j0: usize, j1: usize, mut v: f64) -> f64 {
+    let mut s = 0.0;
+    for j in j0..j1 {
+        s += v * v;
+        if j + 1 < j1 {
+            v += mdev_step(x, m, j);
+        }
+    }
+    s
+}
+
+/// One stretch of [`mod_allan_sumsq`]: its vector `(v_j, …, v_{j+3})` at window `j`, its
+/// partial sums of `v²`, and the advances it has left.
+struct Stretch<V> {
+    v: V,
+    s: V,
+    j: usize,
+    left: usize,
+}
+
+/// Advances per block of [`mod_allan_sumsq`] (the W values a block reads).
+const MDEV_ADV: usize = 256;
+
+/// Stretch `k` of [`mod_allan_sumsq`] (`per` steps, the last takes the leftover of `quads`),
+/// its first four windows summed directly.
+#[inline(always)]
+fn stretch_start<V: crate::simd::F4>(
+    x: &[f64],
+    m: usize,
+    k: usize,
+    (per, quads, count): (usize, usize, usize),
+) -> Stretch<V> {
+    let j0 = k * per * 4;
+    let steps = if k + 1 == count { quads - k * per } else { per };
+    let mut v = [0.0f64; 4];
+    v[0] = mdev_window::<V>(x, m, j0);
+    for l in 1..4 {
+        v[l] = v[l - 1] + mdev_step(x, m, j0 + l - 1);
+    }
+    Stretch {
+        v: V::load(&v),
+        s: V::splat(0.0),
+        j: j0,
+        left: steps - 1,
+    }
+}
+
+/// The W values of `len` advances from window `j`: `W[j + c·m ..][..4·len]`, c = 0..3,
+/// from the shared sums or made into `bufs` (the same operations, so the same bits).
+#[inline(always)]
+fn regions<'a, V: crate::simd::F4>(
+    x: &[f64],
+    w4: Option<&'a [f64]>,
+    m: usize,
+    j: usize,
+    len: usize,
+    bufs: &'a mut [[f64; 4 * MDEV_ADV]; 4],
+) -> [&'a [f64]; 4] {
+    let l = 4 * len;
+    match w4 {
+        Some(w) => [
+            &w[j..j + l],
+            &w[j + m..j + m + l],
+            &w[j + 2 * m..j + 2 * m + l],
+            &w[j + 3 * m..j + 3 * m + l],
+        ],
+        None => {
+            for (c, b) in bufs.iter_mut().enumerate() {
+                w4_fill::<V>(x, j + c * m, &mut b[..l]);
+            }
+            let [b0, b1, b2, b3] = &*bufs;
+            [&b0[..l], &b1[..l], &b2[..l], &b3[..l]]
+        }
+    }
+}
+
+/// `s += v²; v += E` for one advance, `c` its W values at offsets 0, m, 2m, 3m.
+#[inline(always)]
+fn stretch_advance<V: crate::simd::F4>(st: &mut Stretch<V>, c: [&[f64]; 4], three: V) {
+    st.s = st.s + st.v * st.v;
+    let e = (V::load(c[3]) - V::load(c[0])) - three * (V::load(c[2]) - V::load(c[1]));
+    st.v = st.v + e;
+}
+
+/// The four regions' values four at a time, side by side.
+type Quad<'a> = (((&'a [f64], &'a [f64]), &'a [f64]), &'a [f64]);
+#[inline(always)]
+fn quad_chunks(w: [&[f64]; 4]) -> impl Iterator<Item = Quad<'_>> {
+    w[0].chunks_exact(4)
+        .zip(w[1].chunks_exact(4))
+        .zip(w[2].chunks_exact(4))
+        .zip(w[3].chunks_exact(4))
+}
+
+/// `len` advances of `st` over the W values `w`.
+#[inline(always)]
+fn stretch_block<V: crate::simd::F4>(st: &mut Stretch<V>, w: [&[f64]; 4], three: V) {
+    for (((c0, c1), c2), c3) in quad_chunks(w) {
+        stretch_advance(st, [c0, c1, c2, c3], three);
+    }
+    let len = w[0].len() / 4;
+    st.j += 4 * len;
+    st.left -= len;
+}
+
+/// Runs `st` to its end: `Σv²` over it and its last `v`.
+#[inline(always)]
+fn stretch_finish<V: crate::simd::F4>(
+    mut st: Stretch<V>,
+    x: &[f64],
+    w4: Option<&[f64]>,
+    m: usize,
+    three: V,
+    bufs: &mut [[f64; 4 * MDEV_ADV]; 4],
+) -> (f64, f64) {
+    while st.left > 0 {
+        let len = st.left.min(MDEV_ADV);
+        let w = regions::<V>(x, w4, m, st.j, len, bufs);
+        stretch_block(&mut st, w, three);
+    }
+    ((st.s + st.v * st.v).sum(), st.v.lanes()[3])
+}
+
+simd_dispatch! {
+    /// `Σ_{j=0}^{n-1} v_j²` for [`Mdev`] (n ≥ 64), `w4` its shared window sums if made.
+    fn mod_allan_sumsq<V>(x: &[f64], w4: Option<&[f64]>, m: usize, n: usize) -> f64 {
+        let quads = n / 4; // windows 0 .. 4·quads in vectors, the rest one by one
+        let mut per = (MDEV_STRETCH.max(64 * m) / 4).min(quads); // steps per stretch
+        if per == quads && quads >= 2 * (m / 4).max(16) {
+            // at least two stretches, for two chains, when a start (m terms) is cheap
+            per = quads / 2;
+        }
+        let count = quads / per; // the last stretch takes the leftover steps
+        let layout = (per, quads, count);
+        let three = V::splat(3.0);
+        let mut bufs_a = [[0.0f64; 4 * MDEV_ADV]; 4];
+        let mut bufs_b = [[0.0f64; 4 * MDEV_ADV]; 4];
+        let mut total = 0.0;
+        let mut last_v = 0.0;
+        let mut k = 0;
+        while k < count {
+            let mut a = stretch_start::<V>(x, m, k, layout);
+            if k + 1 < count {
+                // two stretches side by side: two independent chains
+                let mut b = stretch_start::<V>(x, m, k + 1, layout);
+                while a.left > 0 && b.left > 0 {
+                    let len = a.left.min(b.left).min(MDEV_ADV);
+                    let wa = regions::<V>(x, w4, m, a.j, len, &mut bufs_a);
+                    let wb = regions::<V>(x, w4, m, b.j, len, &mut bufs_b);
+                    for ((((a0, a1), a2), a3), (((b0, b1), b2), b3)) in quad_chunks(wa).zip(quad_chunks(wb)) {
+                        stretch_advance(&mut a, [a0, a1, a2, a3], three);
+                        stretch_advance(&mut b, [b0, b1, b2, b3], three);
+                    }
+                    a.j += 4 * len;
+                    a.left -= len;
+                    b.j += 4 * len;
+                    b.left -= len;
+                }
+                total += stretch_finish(a, x, w4, m, three, &mut bufs_a).0;
+                let (sb, vb) = stretch_finish(b, x, w4, m, three, &mut bufs_b);
+                total += sb;
+                last_v = vb;
+                k += 2;
+            } else {
+                let (sa, va) = stretch_finish(a, x, w4, m, three, &mut bufs_a);
+                total += sa;
+                last_v = va;
+                k += 1;
+            }
+        }
+        // the windows past the last whole vector, on from the last stretch's last lane
+        let done = quads * 4;
+        if done < n {
+            total += mdev_chain(x, m, done - 1, n, last_v) - last_v * last_v;
+        }
+        total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mdev_gives_the_same_bits_before_and_after_its_shared_sums_exist() {
+        let mut u = crate::test_uniform(8);
+        let mut acc = 0.0;
+        let x: Vec<f64> = (0..40_003)
+            .map(|_| {
+                acc += u();
+                5e2 + acc
+            })
+            .collect();
+        for m in [1usize, 3, 17, 300, 4000, 13_000] {
+            let mdev = Mdev::new(&x);
+            // the first MDEV_LOCAL_CALLS make their W values block by block
+            let bits: Vec<u64> = (0..MDEV_LOCAL_CALLS + 2)
+                .map(|_| mdev.at(0.1, m).0.to_bits())
+                .collect();
+            assert!(mdev.w4.get().is_some(), "m {m}: the shared sums were made");
+            assert!(bits.iter().all(|&b| b == bits[0]), "m {m}: {bits:?}");
+        }
+    }
+
+    #[test]
+    fn noise_id_mdev_from_the_prefix_sum_is_close_to_the_exact_one() {
+        let mut u = crate::test_uniform(9);
+        let (mut a1, mut a2) = (0.0, 0.0);
+        // phase with an offset, a frequency drift and both walks: the hard case for P
+        let n = 30_001;
+        let x: Vec<f64> = (0..n)
+            .map(|i| {
+                a1 += u();
+                a2 += a1;
+                1e4 + 3.0 * a1 + 0.01 * a2 + 1e-5 * (i as f64).powi(2)
+            })
+            .collect();
+        let ms: Vec<usize> = (n / 30..n / 3).step_by(97).collect();
+        let mut fast = Mdev::new(&x);
+        fast.many_ids = true;
+        let got = fast.for_noise_id_many(0.1, &ms);
+        for (&m, &(d, k)) in ms.iter().zip(&got) {
+            let (want, kw) = Mdev::new(&x).at(0.1, m);
+            assert_eq!(k, kw);
+            assert!(((d - want) / want).abs() < 1e-9, "m {m}: {d} vs {want}");
+        }
+    }
+}
