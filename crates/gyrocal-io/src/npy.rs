@@ -50,12 +50,20 @@ fn header_value<'a>(header: &'a str, key: &str) -> Option<&'a str> {
 impl NpyArray {
     /// Maps and validates `path`, its pages read in up front (the data will be converted).
     pub fn open(path: &Path) -> Result<NpyArray, InputError> {
-        Self::open_with(path, true)
+        let a = Self::open_unread(path)?;
+        a.read_in();
+        Ok(a)
     }
 
-    /// Maps and validates `path`; `populate` reads every page in with the map (one system
-    /// call instead of a fault per page), which only pays when the data will be read.
-    fn open_with(path: &Path, populate: bool) -> Result<NpyArray, InputError> {
+    /// Reads every page of the map in, in one system call instead of a fault per page
+    /// (`MADV_POPULATE_READ`; elsewhere, or on an older kernel, the pages fault in as read).
+    fn read_in(&self) {
+        #[cfg(target_os = "linux")]
+        let _ = self.map.advise(memmap2::Advice::PopulateRead);
+    }
+
+    /// Maps and validates `path`, reading no page of the data: enough to look at the header.
+    fn open_unread(path: &Path) -> Result<NpyArray, InputError> {
         if path.is_dir() {
             return Err(InputError::file(
                 path,
@@ -67,14 +75,8 @@ impl NpyArray {
         // SAFETY: the map is read-only; gyrocal does not write the file while reading it. A
         // file truncated underneath us by another process is outside the data contract.
         #[allow(unsafe_code)]
-        let map = unsafe {
-            let mut o = memmap2::MmapOptions::new();
-            if populate {
-                o.populate();
-            }
-            o.map(&file)
-        }
-        .map_err(|e| InputError::file(path, format!("cannot map: {e}")))?;
+        let map = unsafe { memmap2::Mmap::map(&file) }
+            .map_err(|e| InputError::file(path, format!("cannot map: {e}")))?;
         let bad = |m: &str| InputError::file(path, format!("not a valid .npy file: {m}"));
         if map.len() < 10 || &map[..6] != b"\x93NUMPY" {
             return Err(bad("missing the \\x93NUMPY magic"));
@@ -246,8 +248,13 @@ pub fn npy_rate_view(path: &Path, opts: &ReadOptions) -> Option<(NpyArray, f64)>
     {
         return None;
     }
-    let arr = NpyArray::open(path).ok()?;
-    (arr.rows() > 0 && arr.f64_view().is_some()).then_some((arr, rate))
+    // the header first: an array this path does not take is not read in twice
+    let arr = NpyArray::open_unread(path).ok()?;
+    if arr.rows() == 0 || arr.f64_view().is_none() {
+        return None;
+    }
+    arr.read_in();
+    Some((arr, rate))
 }
 
 pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset, InputError> {
@@ -359,7 +366,7 @@ impl NpyCounts {
     /// Opens a 1-D integer `.npy`; `None` (with the reason) for other arrays.
     pub fn open(path: &Path) -> Result<Result<NpyCounts, String>, InputError> {
         // only the header is needed: no page of the data is read here
-        let a = NpyArray::open_with(path, false)?;
+        let a = NpyArray::open_unread(path)?;
         if !matches!(a.dtype, NpyDtype::I16 | NpyDtype::I32) {
             return Ok(Err(format!(
                 "{:?} data (streaming needs int16 or int32 counts)",
