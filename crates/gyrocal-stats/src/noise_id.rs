@@ -92,29 +92,17 @@ fn solve_small(mut a: [[f64; 3]; 3], mut b: [f64; 3], k: usize) -> [f64; 3] {
 /// accumulates, for each difference order, `Σz`, `Σz²`, `Σ z_i z_{i+1}` and the end values,
 /// from which `r1 = Σ(z_i−μ)(z_{i+1}−μ) / Σ(z_i−μ)²` follows exactly (expanded).
 pub fn acf_noise_id(phase: &[f64], m: usize, dmax: u32) -> Option<NoiseId> {
-    let m = m.max(1);
-    let mut acc = AcfAcc::new(phase.len().div_ceil(m), dmax)?;
-    let n = acc.n;
-    let mut gather = [0.0f64; ACF_BLOCK];
-    for pass in 0..2 {
-        for i0 in (0..n).step_by(ACF_BLOCK) {
-            let z = decimated_block(phase, m, i0, ACF_BLOCK.min(n - i0), &mut gather);
-            acc.feed(pass, z, i0);
-        }
-        if pass == 0 {
-            acc.finish_fit();
-        }
-    }
-    acc.result(dmax)
+    // the one-factor case of acf_many's sweep, on this thread
+    acf_sweep(phase, &[m.max(1)], dmax)[0]
 }
 
 /// ACF noise identification ([`acf_noise_id`]) at each factor of `ms`, every factor from
 /// the same two sweeps of the phase: each sweep goes through the phase a block at a time
 /// and hands every factor its decimated points from that block, so a long log is read
 /// from memory twice in all (per thread) instead of twice per factor — at 1e7 samples the
-/// strided reads for m = 2, 4, 8, 16 each touched every cache line. Every factor sees its
-/// points in the same blocks as [`acf_noise_id`], so the results are the same bits. The
-/// factors are split across threads by their number of points.
+/// strided reads for m = 2, 4, 8, 16 each touched every cache line. A factor's points reach
+/// it in the same blocks however many factors share the sweep, so the results are the
+/// same bits as [`acf_noise_id`]'s. The factors are split across threads by cost.
 pub fn acf_many(phase: &[f64], ms: &[usize], dmax: u32) -> Vec<Option<NoiseId>> {
     let ms: Vec<usize> = ms.iter().map(|&m| m.max(1)).collect();
     // work ∝ points; a strided factor's points also cost a gather (about as much again
@@ -430,23 +418,6 @@ impl AcfAcc {
             d += 1;
         }
     }
-}
-
-/// The decimated points `[x[i0·m], x[(i0+1)·m], …]`, `b` of them: a slice of the phase
-/// itself when `m = 1`, else gathered into `buf`.
-#[inline(always)]
-fn decimated_block<'a>(
-    phase: &'a [f64],
-    m: usize,
-    i0: usize,
-    b: usize,
-    buf: &'a mut [f64; ACF_BLOCK],
-) -> &'a [f64] {
-    if m == 1 {
-        return &phase[i0..i0 + b];
-    }
-    gather(phase, m, i0, &mut buf[..b]);
-    &buf[..b]
 }
 
 /// `out[k] = phase[(i0 + k)·m]`: whole m-sample chunks, no bounds check per point.
