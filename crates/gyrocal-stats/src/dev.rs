@@ -126,7 +126,7 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
         let s = second_difference_sum_one(x, m);
         if s.is_finite() {
             let n = n_pts - 2 * m;
-            return ((s / (2.0 * n as f64)).sqrt() / tau, n);
+            return (allan_from_sum(s, n, tau), n);
         }
     }
     let mut s = 0.0;
@@ -143,7 +143,13 @@ pub fn allan(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
     if n == 0 {
         return (f64::NAN, 0);
     }
-    ((s / (2.0 * n as f64)).sqrt() / tau, n)
+    (allan_from_sum(s, n, tau), n)
+}
+
+/// `σ(τ) = sqrt(Σ d² / (2n)) / τ` from the sum of `n` squared second differences of the
+/// phase (SP 1065 eq. 11).
+fn allan_from_sum(s: f64, n: usize, tau: f64) -> f64 {
+    (s / (2.0 * n as f64)).sqrt() / tau
 }
 
 /// Overlapping Allan deviation (SP 1065 eq. 11) at every factor of `ms` in one sweep over
@@ -166,7 +172,7 @@ pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize]) -> Vec<(f64, usize)> {
                 return (f64::NAN, 0);
             }
             let n = n_pts - 2 * m;
-            ((s / (2.0 * n as f64)).sqrt() / (m as f64 * tau0), n)
+            (allan_from_sum(s, n, m as f64 * tau0), n)
         })
         .collect()
 }
@@ -183,10 +189,8 @@ fn second_difference_sums(x: &[f64], ms: &[usize]) -> Vec<f64> {
 /// [`second_difference_sums`] at one m, its tasks one after another (no threads inside
 /// an analysis's own): the same bits.
 fn second_difference_sum_one(x: &[f64], m: usize) -> f64 {
-    let n_pts = x.len();
-    let len = sweep_task_len(n_pts);
-    (0..n_pts.div_ceil(len))
-        .map(|g| oadev_blocks(x, &[m], g * len, ((g + 1) * len).min(n_pts))[0])
+    sweep_bounds(x.len())
+        .map(|(lo, hi)| oadev_blocks(x, &[m], lo, hi)[0])
         .sum()
 }
 
@@ -194,22 +198,22 @@ fn second_difference_sum_one(x: &[f64], m: usize) -> f64 {
 /// that a τ's streams and the next one's, one sample on, stay in L1).
 pub(crate) const OADEV_BLOCK: usize = 1024;
 
-/// Starting points per parallel task of a blocked sweep ([`oadev_many`]): at most 16
-/// tasks, each a whole number of blocks and at least 8 of them.
-fn sweep_task_len(n_pts: usize) -> usize {
-    n_pts.div_ceil(16).div_ceil(OADEV_BLOCK).max(8) * OADEV_BLOCK
+/// The tasks of a blocked sweep ([`oadev_many`]) over starting points `0..n_pts`, as
+/// `(lo, hi)`: at most 16, each a whole number of blocks and at least 8 of them. The cut
+/// depends on `n_pts` alone.
+fn sweep_bounds(n_pts: usize) -> impl Iterator<Item = (usize, usize)> {
+    let len = n_pts.div_ceil(16).div_ceil(OADEV_BLOCK).max(8) * OADEV_BLOCK;
+    (0..n_pts.div_ceil(len)).map(move |g| (g * len, ((g + 1) * len).min(n_pts)))
 }
 
-/// Runs `blocks(lo, hi)` (per-τ sums over starting points `lo..hi`) on tasks that cover
-/// `0..n_pts`, in parallel, and returns each task's sums in task order. The cut depends
-/// on `n_pts` alone.
+/// Runs `blocks(lo, hi)` (per-τ sums over starting points `lo..hi`) on the tasks of
+/// [`sweep_bounds`], in parallel, and returns each task's sums in task order.
 pub(crate) fn sweep_tasks<F: Fn(usize, usize) -> Vec<f64> + Sync>(
     n_pts: usize,
     blocks: F,
 ) -> Vec<Vec<f64>> {
-    let len = sweep_task_len(n_pts);
-    let tasks: Vec<usize> = (0..n_pts.div_ceil(len)).collect();
-    par::map(&tasks, |&g| blocks(g * len, ((g + 1) * len).min(n_pts)))
+    let tasks: Vec<(usize, usize)> = sweep_bounds(n_pts).collect();
+    par::map(&tasks, |&(lo, hi)| blocks(lo, hi))
 }
 
 simd_dispatch! {
@@ -293,11 +297,8 @@ pub fn hadamard(x: &[f64], tau0: f64, m: usize, stride: usize) -> (f64, usize) {
 /// `Tot σ²(τ) = Σ_{i=1}^{N-2} (x*[i-m] - 2x[i] + x*[i+m])² / (2 τ² (N-2))`.
 /// The terms with `m ≤ i ≤ N-1-m` touch no reflection and are OADEV's sum.
 pub fn total(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
-    let n_pts = x.len();
-    if m == 0 || n_pts < 3 || m >= n_pts {
-        return (f64::NAN, 0);
-    }
-    let mid = if x.len() > 2 * m {
+    // (m = 0 and short logs: total_with_middle says NaN)
+    let mid = if m > 0 && x.len() > 2 * m {
         second_difference_sum_one(x, m)
     } else {
         0.0

@@ -168,9 +168,7 @@ impl<'a> Mdev<'a> {
                 }
                 let n = n_pts - 3 * m + 1;
                 let s: f64 = sums.iter().map(|t| t[k]).sum();
-                let mf = m as f64;
-                let tau = mf * tau0;
-                ((s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt(), n)
+                (mdev_from_sum(s, m, tau0, n), n)
             })
             .collect()
     }
@@ -207,10 +205,15 @@ impl<'a> Mdev<'a> {
             };
             mod_allan_sumsq(x, shared, m, n)
         };
-        let mf = m as f64;
-        let tau = mf * tau0;
-        ((s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt(), n)
+        (mdev_from_sum(s, m, tau0, n), n)
     }
+}
+
+/// `Mod σ(τ) = sqrt(Σ v² / (2 m² τ² n))` from the sum of the `n` squared window sums.
+fn mdev_from_sum(s: f64, m: usize, tau0: f64, n: usize) -> f64 {
+    let mf = m as f64;
+    let tau = mf * tau0;
+    (s / (2.0 * mf * mf * tau * tau * n as f64)).sqrt()
 }
 
 /// `W[i] = ((x[i] + x[i+1]) + x[i+2]) + x[i+3]` for i in 0..N-3, filled in parallel
