@@ -77,22 +77,6 @@ pub fn confidence_interval(dev: f64, edf: f64, level: f64) -> (f64, f64) {
 /// Computes `stat` on `phase` at factors `ms`, identifies the noise type at each τ, and
 /// attaches EDF and a chi-square interval at `ci_level`. MTIE and TIE rms have no interval.
 pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: f64) -> Vec<Row> {
-    // τ that B1 will identify (fewer than 30 decimated points; Theo1 at 0.75·m)
-    let b1_taus = ms
-        .iter()
-        .filter(|&&m| {
-            let m_id = if stat == Stat::Theo1 {
-                ((0.75 * m as f64).round() as usize).max(1)
-            } else {
-                m.max(1)
-            };
-            phase.len().div_ceil(m_id) < 30
-        })
-        .count();
-    let mdev = mdev::Mdev::for_stat(phase, stat, ms.len(), b1_taus);
-    let points = dev::deviations_with(stat, phase, rate_hz, ms, &mdev);
-    let tau0 = 1.0 / rate_hz;
-    let dmax = stat.difference_order();
     // the factor the noise is identified at (Theo1's τ is 0.75·m·τ0)
     let m_id = |m: usize| {
         if stat == Stat::Theo1 {
@@ -101,6 +85,15 @@ pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: 
             m
         }
     };
+    // τ that B1 will identify (fewer than 30 decimated points)
+    let b1_taus = ms
+        .iter()
+        .filter(|&&m| phase.len().div_ceil(m_id(m).max(1)) < 30)
+        .count();
+    let mdev = mdev::Mdev::for_stat(phase, stat, ms.len(), b1_taus);
+    let points = dev::deviations_with(stat, phase, rate_hz, ms, &mdev);
+    let tau0 = 1.0 / rate_hz;
+    let dmax = stat.difference_order();
     let ids: Vec<usize> = points.iter().map(|p| m_id(p.m)).collect();
     // lag-1 ACF for every τ from shared sweeps of the phase; B1 where it has no answer
     let acf = dmax.map_or_else(Vec::new, |d| noise_id::acf_many(phase, &ids, d));
