@@ -53,6 +53,17 @@ fn main() {
             to / (n - 2 * m) as f64 * 1e9
         );
     }
+    // every τ (`--taus all`): the blocked OADEV sweep, in ns per term on each core
+    let all: Vec<usize> = (1..n / 2).collect();
+    let terms: usize = all.iter().map(|&m| n - 2 * m).sum();
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let t = best(|| gyrocal_stats::oadev_many(&x, 1.0, &all)[0].0);
+    println!(
+        "OADEV at all {} tau: {:.1} ms, {:.3} ns/term/core",
+        all.len(),
+        t * 1e3,
+        t / terms as f64 * 1e9 * cores as f64
+    );
     let octave: Vec<usize> = (0..40)
         .map(|k| 1usize << k)
         .take_while(|&m| n / m >= 30)

@@ -5,6 +5,7 @@
 //! Results with `n < 2` are not reported (allantools' `remove_small_ns`).
 
 use crate::mdev::Mdev;
+use crate::mem::{Runs, Shifted};
 use crate::phase::{mean, phase_to_rate};
 use crate::simd::{avx2_dispatch, simd_dispatch};
 use crate::{par, Stat};
@@ -180,19 +181,60 @@ pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize]) -> Vec<(f64, usize)> {
 /// `Σ_{i=0}^{N-2m-1} (x[i+2m] - 2x[i+m] + x[i])²` for each m of `ms` (0 where there is
 /// no term): [`oadev_many`]'s blocked sweep, which TOTDEV's unreflected middle shares.
 fn second_difference_sums(x: &[f64], ms: &[usize]) -> Vec<f64> {
-    let sums = sweep_tasks(x.len(), |lo, hi| oadev_blocks(x, ms, lo, hi));
-    (0..ms.len())
-        .map(|k| sums.iter().map(|t| t[k]).sum())
-        .collect()
+    let terms = ms.iter().map(|&m| x.len().saturating_sub(2 * m)).sum();
+    blocked_sweep(x, ms, x.len(), terms, oadev_blocks)
+}
+
+/// A blocked sweep: `blocks(runs, ms, lo, hi)`, the per-factor sums over starting points
+/// `lo..hi` of the series `x`, run on [`sweep_tasks`] over `0..starts`, each factor's task
+/// sums added in task order. When the sweep's `terms` number [`SHIFTED_MIN_WORK`]·N or more
+/// it reads [`Shifted`] copies of `x` (the same values: the same bits) and takes the
+/// factors by m mod 4, so that consecutive τ read the same copies and their streams stay
+/// in L1 (a factor's sum does not depend on the order the factors are taken in).
+pub(crate) fn blocked_sweep<F>(
+    x: &[f64],
+    ms: &[usize],
+    starts: usize,
+    terms: usize,
+    blocks: F,
+) -> Vec<f64>
+where
+    F: Fn(Runs, &[usize], usize, usize) -> Vec<f64> + Sync,
+{
+    if terms < SHIFTED_MIN_WORK * x.len() {
+        let sums = sweep_tasks(starts, |lo, hi| blocks(Runs::Plain(x), ms, lo, hi));
+        return (0..ms.len()).map(|k| total_of(&sums, k)).collect();
+    }
+    let shifted = Shifted::new(x);
+    let mut order: Vec<usize> = (0..ms.len()).collect();
+    order.sort_by_key(|&k| ms[k] % 4);
+    let taken: Vec<usize> = order.iter().map(|&k| ms[k]).collect();
+    let sums = sweep_tasks(starts, |lo, hi| {
+        blocks(Runs::Shifted(&shifted), &taken, lo, hi)
+    });
+    let mut out = vec![0.0; ms.len()];
+    for (j, &k) in order.iter().enumerate() {
+        out[k] = total_of(&sums, j);
+    }
+    out
+}
+
+/// Factor `k`'s sum over the tasks of a sweep, in task order.
+fn total_of(sums: &[Vec<f64>], k: usize) -> f64 {
+    sums.iter().map(|t| t[k]).sum()
 }
 
 /// [`second_difference_sums`] at one m, its tasks one after another (no threads inside
 /// an analysis's own): the same bits.
 fn second_difference_sum_one(x: &[f64], m: usize) -> f64 {
     sweep_bounds(x.len())
-        .map(|(lo, hi)| oadev_blocks(x, &[m], lo, hi)[0])
+        .map(|(lo, hi)| oadev_blocks(Runs::Plain(x), &[m], lo, hi)[0])
         .sum()
 }
+
+/// A blocked sweep reads the series from [`Shifted`] copies (aligned loads) when its terms
+/// number at least this many times N: making the copies costs about 4N stores.
+pub(crate) const SHIFTED_MIN_WORK: usize = 64;
 
 /// Starting points summed together for every τ in [`oadev_many`] (three 8 KiB streams, so
 /// that a τ's streams and the next one's, one sample on, stay in L1).
@@ -218,7 +260,7 @@ pub(crate) fn sweep_tasks<F: Fn(usize, usize) -> Vec<f64> + Sync>(
 
 simd_dispatch! {
     /// [`oadev_many`]'s sums over starting points `lo..hi`, block by block.
-    fn oadev_blocks<V>(x: &[f64], ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
+    fn oadev_blocks<V>(x: Runs, ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
         let n_pts = x.len();
         let mut acc = vec![0.0f64; ms.len()];
         let mut b = lo;
@@ -237,20 +279,21 @@ simd_dispatch! {
 }
 
 /// `Σ_{i=i0}^{i1-1} f(x[i+2m] - 2x[i+m] + x[i])`, `f` the square (`SQ`, OADEV's and
-/// TOTDEV's sum) or the identity (MDEV's window), in four vectors of partial sums: the
-/// loop runs at two loads a cycle, and the sums combine in a short tree (this runs once
-/// per block and τ, so its end matters too).
+/// TOTDEV's sum, accumulated with fused multiply-adds) or the identity (MDEV's window), in
+/// four vectors of partial sums: the loop runs at two loads a cycle, and the sums combine in
+/// a short tree (this runs once per block and τ, so its end matters too). `x[i+2m] - 2x[i+m]`
+/// is one fused step with the same value (`2x` is exact).
 #[inline(always)]
 pub(crate) fn second_difference_sum<V: crate::simd::F4, const SQ: bool>(
-    x: &[f64],
+    x: Runs,
     m: usize,
     i0: usize,
     i1: usize,
 ) -> f64 {
     const L: usize = 16;
     let n = i1 - i0;
-    let (a, b, c) = (&x[i0 + 2 * m..i1 + 2 * m], &x[i0 + m..i1 + m], &x[i0..i1]);
-    let two = V::splat(2.0);
+    let (a, b, c) = (x.run(i0 + 2 * m, n), x.run(i0 + m, n), x.run(i0, n));
+    let minus_two = V::splat(-2.0);
     let mut acc = [V::splat(0.0); 4];
     let chunks = a
         .chunks_exact(L)
@@ -259,15 +302,16 @@ pub(crate) fn second_difference_sum<V: crate::simd::F4, const SQ: bool>(
     for ((qa, qb), qc) in chunks {
         for (k, ak) in acc.iter_mut().enumerate() {
             let r = 4 * k..4 * k + 4;
-            let v = V::load(&qa[r.clone()]) - two * V::load(&qb[r.clone()]) + V::load(&qc[r]);
-            *ak = *ak + if SQ { v * v } else { v };
+            let v = minus_two.mul_add(V::load(&qb[r.clone()]), V::load(&qa[r.clone()]))
+                + V::load(&qc[r]);
+            *ak = if SQ { v.mul_add(v, *ak) } else { *ak + v };
         }
     }
     let tail = n - n % L;
     let mut s = 0.0;
     for ((&va, &vb), &vc) in a[tail..].iter().zip(&b[tail..]).zip(&c[tail..]) {
         let v = va - 2.0 * vb + vc;
-        s += if SQ { v * v } else { v };
+        s = if SQ { v.mul_add(v, s) } else { s + v };
     }
     ((acc[0] + acc[1]) + (acc[2] + acc[3])).sum() + s
 }
@@ -597,4 +641,29 @@ pub fn allan_with_gaps_rate(y: &[f64], m: usize, stride: usize) -> (f64, usize) 
         return (f64::NAN, 0);
     }
     ((s / (2.0 * n as f64)).sqrt(), n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reading the [`Shifted`] copies, factors taken by m mod 4, gives each factor the
+    /// bits of reading the series itself in the given order.
+    #[test]
+    fn a_sweep_over_shifted_copies_gives_the_same_bits() {
+        let x = crate::test_walk(11, 5_003, 7e2);
+        let ms: Vec<usize> = (0..x.len() / 2).rev().step_by(3).chain([1, 2, 4]).collect();
+        let plain = blocked_sweep(&x, &ms, x.len(), 0, oadev_blocks);
+        let shifted = blocked_sweep(&x, &ms, x.len(), usize::MAX, oadev_blocks);
+        let bits = |v: &[f64]| v.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&plain), bits(&shifted));
+        // and the many-τ call takes the copies and agrees with one τ at a time
+        for ((d, _), &m) in oadev_many(&x, 1.0, &ms).iter().zip(&ms) {
+            assert_eq!(
+                d.to_bits(),
+                oadev_many(&x, 1.0, &[m])[0].0.to_bits(),
+                "m {m}"
+            );
+        }
+    }
 }

@@ -197,3 +197,17 @@ pub(crate) fn test_uniform(seed: u64) -> impl FnMut() -> f64 {
         (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     }
 }
+
+/// `offset` plus a random walk of `n` steps of [`test_uniform`]`(seed)`: phase with white
+/// rate noise, the unit tests' usual series.
+#[cfg(test)]
+pub(crate) fn test_walk(seed: u64, n: usize, offset: f64) -> Vec<f64> {
+    let mut u = test_uniform(seed);
+    let mut acc = offset;
+    (0..n)
+        .map(|_| {
+            acc += u();
+            acc
+        })
+        .collect()
+}

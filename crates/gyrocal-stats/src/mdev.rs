@@ -1,7 +1,8 @@
 //! Modified Allan deviation (MDEV) at one τ or many, and its fast form for noise
 //! identification.
 
-use crate::dev::{second_difference_sum, sweep_tasks, OADEV_BLOCK};
+use crate::dev::{blocked_sweep, second_difference_sum, OADEV_BLOCK};
+use crate::mem::Runs;
 use crate::par;
 use crate::phase::{mean, neumaier, PHASE_CHUNKS};
 use crate::simd::simd_dispatch;
@@ -48,14 +49,19 @@ fn centred_prefix(x: &[f64]) -> Vec<f64> {
     p
 }
 
-/// `Σ_{j=i0}^{i1-1} (P[j+3m] − 3P[j+2m] + 3P[j+m] − P[j])²`, four vectors of partial sums.
+/// `Σ_{j=i0}^{i1-1} (P[j+3m] − 3P[j+2m] + 3P[j+m] − P[j])²`, four vectors of partial sums
+/// accumulated with fused multiply-adds.
 #[inline(always)]
-fn prefix_third_sumsq<V: crate::simd::F4>(p: &[f64], m: usize, i0: usize, i1: usize) -> f64 {
+fn prefix_third_sumsq<V: crate::simd::F4>(p: Runs, m: usize, i0: usize, i1: usize) -> f64 {
     const L: usize = 16;
     let n = i1 - i0;
-    let r = |c: usize| &p[i0 + c * m..i1 + c * m];
-    let w = [r(0), r(1), r(2), r(3)];
-    let three = V::splat(3.0);
+    let w = [
+        p.run(i0, n),
+        p.run(i0 + m, n),
+        p.run(i0 + 2 * m, n),
+        p.run(i0 + 3 * m, n),
+    ];
+    let minus_three = V::splat(-3.0);
     let mut acc = [V::splat(0.0); 4];
     let chunks = w[0]
         .chunks_exact(L)
@@ -67,8 +73,8 @@ fn prefix_third_sumsq<V: crate::simd::F4>(p: &[f64], m: usize, i0: usize, i1: us
             let s = 4 * k..4 * k + 4;
             let (a, b) = (V::load(&q0[s.clone()]), V::load(&q1[s.clone()]));
             let (c, d) = (V::load(&q2[s.clone()]), V::load(&q3[s]));
-            let e = (d - a) - three * (c - b);
-            *ak = *ak + e * e;
+            let e = minus_three.mul_add(c - b, d - a);
+            *ak = e.mul_add(e, *ak);
         }
     }
     let tail = n / L * L;
@@ -79,15 +85,15 @@ fn prefix_third_sumsq<V: crate::simd::F4>(p: &[f64], m: usize, i0: usize, i1: us
         .zip(&w[2][tail..])
         .zip(&w[3][tail..]);
     for (((&a, &b), &c), &d) in rest {
-        let e = (d - a) - 3.0 * (c - b);
-        t += e * e;
+        let e = (-3.0f64).mul_add(c - b, d - a);
+        t = e.mul_add(e, t);
     }
     ((acc[0] + acc[1]) + (acc[2] + acc[3])).sum() + t
 }
 
 simd_dispatch! {
     /// [`Mdev::for_noise_id_many`]'s sums over windows `lo..hi`, block by block.
-    fn prefix_blocks<V>(p: &[f64], ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
+    fn prefix_blocks<V>(p: Runs, ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
         let n_pts = p.len() - 1;
         let mut acc = vec![0.0f64; ms.len()];
         let mut b = lo;
@@ -159,7 +165,8 @@ impl<'a> Mdev<'a> {
             .map(|&m| (n_pts + 1).saturating_sub(3 * m))
             .max()
             .unwrap_or(0);
-        let sums = sweep_tasks(windows, |lo, hi| prefix_blocks(&p, ms, lo, hi));
+        let terms = ms.iter().map(|&m| (n_pts + 1).saturating_sub(3 * m)).sum();
+        let sums = blocked_sweep(&p, ms, windows, terms, prefix_blocks);
         ms.iter()
             .enumerate()
             .map(|(k, &m)| {
@@ -167,8 +174,7 @@ impl<'a> Mdev<'a> {
                     return (f64::NAN, 0);
                 }
                 let n = n_pts - 3 * m + 1;
-                let s: f64 = sums.iter().map(|t| t[k]).sum();
-                (mdev_from_sum(s, m, tau0, n), n)
+                (mdev_from_sum(sums[k], m, tau0, n), n)
             })
             .collect()
     }
@@ -262,7 +268,7 @@ fn w4_fill<V: crate::simd::F4>(x: &[f64], i0: usize, out: &mut [f64]) {
 /// `v_j = Σ_{i=j}^{j+m-1} (x[i+2m] - 2x[i+m] + x[i])`, summed directly.
 #[inline(always)]
 fn mdev_window<V: crate::simd::F4>(x: &[f64], m: usize, j: usize) -> f64 {
-    second_difference_sum::<V, false>(x, m, j, j + m)
+    second_difference_sum::<V, false>(Runs::Plain(x), m, j, j + m)
 }
 
 /// The third difference `e_j`, so that `v_{j+1} = v_j + e_j`.
@@ -475,6 +481,20 @@ mod tests {
             assert!(mdev.w4.get().is_some(), "m {m}: the shared sums were made");
             assert!(bits.iter().all(|&b| b == bits[0]), "m {m}: {bits:?}");
         }
+    }
+
+    /// The prefix-sum sweep over [`Shifted`](crate::mem::Shifted) copies gives the bits of
+    /// the sweep over the prefix sum itself.
+    #[test]
+    fn the_prefix_sweep_over_shifted_copies_gives_the_same_bits() {
+        let p = centred_prefix(&crate::test_walk(12, 4_001, -3e3));
+        let ms: Vec<usize> = (1..p.len() / 3).rev().step_by(2).collect();
+        let plain = blocked_sweep(&p, &ms, p.len(), 0, prefix_blocks);
+        let shifted = blocked_sweep(&p, &ms, p.len(), usize::MAX, prefix_blocks);
+        assert!(plain
+            .iter()
+            .zip(&shifted)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 
     #[test]

@@ -42,3 +42,74 @@ fn advise(v: &[f64], cap: usize) {
     #[cfg(not(target_os = "linux"))]
     let _ = (v, cap);
 }
+
+/// A series kept in four copies, copy `r` holding `x[r..]` from a 64-byte boundary, so
+/// that a run `x[p..]` read four values at a time from a `p` that is any whole number of
+/// four values past a 4-aligned start is read with aligned loads. A 4-lane load at an
+/// arbitrary 8-byte offset crosses a 64-byte cache line three times in eight and then
+/// costs two loads; the blocked sweeps at many τ are bound by loads (on this project's
+/// AMD EPYC the OADEV sum at every τ ran 0.151 ns a term from the series, 0.113 from the
+/// copies). Four times the memory: for sweeps whose work is many times N.
+pub(crate) struct Shifted {
+    /// Copy `r` and the index in it of `x[r]`.
+    copies: [(Vec<f64>, usize); 4],
+    /// N, the series' length.
+    len: usize,
+}
+
+impl Shifted {
+    /// The four copies of `x`, made in parallel.
+    pub(crate) fn new(x: &[f64]) -> Shifted {
+        let copies = crate::par::map(&[0usize, 1, 2, 3], |&r| {
+            let len = x.len().saturating_sub(r);
+            let mut v = Vec::with_capacity(len + 8);
+            // pad to the first 64-byte boundary (an f64 allocation is 8-byte aligned)
+            let pad = (v.as_ptr() as usize).next_multiple_of(64) - v.as_ptr() as usize;
+            let off = pad / std::mem::size_of::<f64>();
+            v.resize(off, 0.0);
+            v.extend_from_slice(&x[x.len() - len..]);
+            (v, off)
+        });
+        let mut it = copies.into_iter();
+        let mut next = || it.next().unwrap_or_default();
+        Shifted {
+            copies: [next(), next(), next(), next()],
+            len: x.len(),
+        }
+    }
+}
+
+/// Where a kernel reads the runs `x[p..p + len]` of a series: the series itself, or its
+/// [`Shifted`] copies (the same values, so the same bits, read with aligned loads).
+#[derive(Clone, Copy)]
+pub(crate) enum Runs<'a> {
+    /// The series as it is.
+    Plain(&'a [f64]),
+    /// Four aligned copies of the series.
+    Shifted(&'a Shifted),
+}
+
+impl<'a> Runs<'a> {
+    /// The series' length.
+    #[inline(always)]
+    pub(crate) fn len(self) -> usize {
+        match self {
+            Runs::Plain(x) => x.len(),
+            Runs::Shifted(s) => s.len,
+        }
+    }
+
+    /// `x[p..p + len]` (panics past the end, as slicing does).
+    #[inline(always)]
+    pub(crate) fn run(self, p: usize, len: usize) -> &'a [f64] {
+        match self {
+            Runs::Plain(x) => &x[p..p + len],
+            Runs::Shifted(s) => {
+                let r = p % 4;
+                let (v, off) = &s.copies[r];
+                let at = off + p - r;
+                &v[at..at + len]
+            }
+        }
+    }
+}

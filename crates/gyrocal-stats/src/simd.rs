@@ -1,12 +1,14 @@
-//! Runtime selection of AVX2 code generation for the hot loops (std only, no dependency).
+//! Runtime selection of AVX2 (with FMA) code generation for the hot loops (std only, no dependency).
 //!
 //! The kernels are plain Rust written so that they vectorize (fixed-width lane
 //! accumulators over contiguous slices). [`avx2_dispatch!`] defines a function whose body
-//! is compiled twice, with AVX2 enabled and for the baseline x86-64 (SSE2), and runs the
-//! AVX2 copy when the CPU has it. Rust never contracts `a * b + c` into a fused
-//! multiply-add nor reorders floating-point operations, so both copies perform the same
-//! IEEE operations in the same order and give bit-identical results; only the instruction
-//! width differs. Helpers called from the body must be `#[inline(always)]` to be compiled
+//! is compiled twice, with AVX2 and FMA enabled and for the baseline x86-64 (SSE2), and
+//! runs the AVX2 copy when the CPU has both (every AVX2 CPU has FMA). Rust never contracts
+//! `a * b + c` into a fused multiply-add nor reorders floating-point operations, so both
+//! copies perform the same IEEE operations in the same order and give bit-identical
+//! results; only the instruction width differs. A fused multiply-add is written out
+//! (`f64::mul_add`, [`F4::mul_add`]): one instruction in the AVX2 copy, the same correctly
+//! rounded value from the C library in the baseline. Helpers called from the body must be `#[inline(always)]` to be compiled
 //! inside the AVX2 copy.
 //!
 //! [`simd_dispatch!`] does the same for kernels written with explicit 4-lane values
@@ -24,7 +26,9 @@ static BASELINE_ONLY: AtomicBool = AtomicBool::new(false);
 #[cfg(target_arch = "x86_64")]
 #[inline]
 pub(crate) fn use_avx2() -> bool {
-    std::is_x86_feature_detected!("avx2") && !BASELINE_ONLY.load(Ordering::Relaxed)
+    std::is_x86_feature_detected!("avx2")
+        && std::is_x86_feature_detected!("fma")
+        && !BASELINE_ONLY.load(Ordering::Relaxed)
 }
 
 /// Forces (or stops forcing) the baseline copies; for tests.
@@ -42,7 +46,7 @@ macro_rules! avx2_dispatch {
             fn imp($($arg: $ty),*) -> $ret $body
             #[cfg(target_arch = "x86_64")]
             {
-                #[target_feature(enable = "avx2")]
+                #[target_feature(enable = "avx2,fma")]
                 fn avx2($($arg: $ty),*) -> $ret {
                     imp($($arg),*)
                 }
@@ -70,7 +74,7 @@ macro_rules! simd_dispatch {
             fn imp<$v: $crate::simd::F4>($($arg: $ty),*) -> $ret $body
             #[cfg(target_arch = "x86_64")]
             {
-                #[target_feature(enable = "avx2")]
+                #[target_feature(enable = "avx2,fma")]
                 fn avx2($($arg: $ty),*) -> $ret {
                     imp::<$crate::simd::Avx>($($arg),*)
                 }
@@ -100,6 +104,9 @@ pub(crate) trait F4:
     fn store(self, s: &mut [f64]);
     /// The lanes.
     fn lanes(self) -> [f64; 4];
+    /// `self·b + c` lane-wise with one rounding (IEEE fused multiply-add): one instruction
+    /// where the CPU has FMA, `f64::mul_add` (the same value) elsewhere.
+    fn mul_add(self, b: Self, c: Self) -> Self;
     /// `(l0 + l1) + (l2 + l3)`.
     #[inline(always)]
     fn sum(self) -> f64 {
@@ -145,6 +152,16 @@ impl F4 for Sc {
     fn lanes(self) -> [f64; 4] {
         self.0
     }
+    #[inline(always)]
+    fn mul_add(self, b: Sc, c: Sc) -> Sc {
+        let (a, b, c) = (self.0, b.0, c.0);
+        Sc([
+            a[0].mul_add(b[0], c[0]),
+            a[1].mul_add(b[1], c[1]),
+            a[2].mul_add(b[2], c[2]),
+            a[3].mul_add(b[3], c[3]),
+        ])
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -154,8 +171,8 @@ pub(crate) use avx::Avx;
 #[allow(unsafe_code)]
 mod avx {
     use std::arch::x86_64::{
-        __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd,
-        _mm256_sub_pd,
+        __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd,
+        _mm256_storeu_pd, _mm256_sub_pd,
     };
 
     /// [`F4`](super::F4) in one AVX register. Only the AVX2 copies made by
@@ -204,6 +221,11 @@ mod avx {
             self.store(&mut a);
             a
         }
+        #[inline(always)]
+        fn mul_add(self, b: Avx, c: Avx) -> Avx {
+            // SAFETY: as above (the AVX2 copies also enable FMA, checked with AVX2).
+            unsafe { Avx(_mm256_fmadd_pd(self.0, b.0, c.0)) }
+        }
     }
 }
 
@@ -233,6 +255,17 @@ mod tests {
             let mut fast_id = Mdev::new(&x);
             fast_id.many_ids = true;
             for (d, _) in fast_id.for_noise_id_many(0.1, &ms) {
+                bits.push(d.to_bits());
+            }
+            // every τ of a short series: the sweeps over aligned copies
+            let short = &x[..3001];
+            let all: Vec<usize> = (1..1500).collect();
+            for (d, _) in oadev_many(short, 0.1, &all) {
+                bits.push(d.to_bits());
+            }
+            let mut short_id = Mdev::new(short);
+            short_id.many_ids = true;
+            for (d, _) in short_id.for_noise_id_many(0.1, &all[..999]) {
                 bits.push(d.to_bits());
             }
             for v in rate_to_phase(&x, 10.0) {
