@@ -113,6 +113,7 @@ fn parse_rate(s: &str) -> Result<f64> {
 }
 
 pub fn run(a: AllanArgs) -> Result<()> {
+    gyrocal_stats::start_threads();
     let spec: TauSpec = a.taus.parse().map_err(|e| anyhow::anyhow!("{e}"))?;
     if !(a.ci_level > 0.0 && a.ci_level < 1.0) {
         bail!(
@@ -143,15 +144,21 @@ pub fn run(a: AllanArgs) -> Result<()> {
         },
     };
     let json_to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
-    // the outputs are independent: the JSON file is written while the rest is
+    let json_path = a.json.as_ref().filter(|_| !json_to_stdout);
+    let write_json = |p: &PathBuf| -> Result<()> {
+        let text = serde_json::to_string_pretty(&out)? + "\n";
+        std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))
+    };
+    // the outputs are independent: a long JSON file is written while the rest is (a
+    // short one takes less time than starting the thread)
+    let long = out.series.iter().map(|s| s.tau_s.len()).sum::<usize>() > LONG_TABLE_ROWS;
     std::thread::scope(|s| -> Result<()> {
-        let json_file = a.json.as_ref().filter(|_| !json_to_stdout).map(|p| {
-            let out = &out;
-            s.spawn(move || -> Result<()> {
-                let text = serde_json::to_string_pretty(out)? + "\n";
-                std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))
-            })
-        });
+        let json_file = json_path
+            .filter(|_| long)
+            .map(|p| s.spawn(move || write_json(p)));
+        if let Some(p) = json_path.filter(|_| !long) {
+            write_json(p)?;
+        }
         if json_to_stdout {
             let text = serde_json::to_string_pretty(&out)? + "\n";
             std::io::stdout().write_all(text.as_bytes())?;
@@ -440,6 +447,9 @@ fn fmt_opt(v: Option<f64>) -> String {
     v.map_or_else(|| "-".to_string(), |x| format!("{x:.4e}"))
 }
 
+/// Rows from which the outputs are formatted on a second thread.
+const LONG_TABLE_ROWS: usize = 2000;
+
 fn print_table(out: &AllanOut) -> Result<()> {
     let stdout = std::io::stdout();
     let mut w = std::io::BufWriter::new(stdout.lock());
@@ -462,7 +472,7 @@ fn print_table(out: &AllanOut) -> Result<()> {
         // a long table (--taus all) is formatted in two halves at once
         let rows = s.tau_s.len();
         let (head, tail) = std::thread::scope(|sc| {
-            let tail = (rows > 2000).then(|| sc.spawn(|| table_rows(s, rows / 2..rows)));
+            let tail = (rows > LONG_TABLE_ROWS).then(|| sc.spawn(|| table_rows(s, rows / 2..rows)));
             let head = table_rows(s, 0..if tail.is_some() { rows / 2 } else { rows });
             (head, tail.map(|h| h.join()))
         });

@@ -30,6 +30,12 @@ mod stat;
 pub mod stream;
 mod tau;
 
+/// Starts the worker threads of the parallel computations now (else they start on first
+/// use), so that a short run overlaps their start with its reading of the input.
+pub fn start_threads() {
+    par::start();
+}
+
 pub use dev::{
     allan, allan_with_gaps_rate, deviations, hadamard, hadamard_total, mod_total, mtie, oadev_many,
     theo1, tie_rms, total, DevPoint,

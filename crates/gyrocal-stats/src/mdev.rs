@@ -402,59 +402,80 @@ fn stretch_finish<V: crate::simd::F4>(
     ((st.s + st.v * st.v).sum(), st.v.lanes()[3])
 }
 
-simd_dispatch! {
-    /// `Σ_{j=0}^{n-1} v_j²` for [`Mdev`] (n ≥ 64), `w4` its shared window sums if made.
-    fn mod_allan_sumsq<V>(x: &[f64], w4: Option<&[f64]>, m: usize, n: usize) -> f64 {
-        let quads = n / 4; // windows 0 .. 4·quads in vectors, the rest one by one
-        let mut per = (MDEV_STRETCH.max(64 * m) / 4).min(quads); // steps per stretch
-        if per == quads && quads >= 2 * (m / 4).max(16) {
-            // at least two stretches, for two chains, when a start (m terms) is cheap
-            per = quads / 2;
+/// Windows from which one τ's stretches are cut four ways (two pairs, on two threads when
+/// the τ is not already one of several computed in parallel).
+const MDEV_PARALLEL_MIN: usize = 1 << 18;
+
+/// `Σ_{j=0}^{n-1} v_j²` for [`Mdev`] (n ≥ 64), `w4` its shared window sums if made. The
+/// stretches go in pairs (two chains side by side), the pairs through [`par::map`]; the
+/// stretch sums are added in stretch order, so the bits depend on (m, n) alone.
+fn mod_allan_sumsq(x: &[f64], w4: Option<&[f64]>, m: usize, n: usize) -> f64 {
+    let quads = n / 4; // windows 0 .. 4·quads in vectors, the rest one by one
+    let min_per = (m / 4).max(16); // a stretch's start is an m-term sum
+    let mut per = (MDEV_STRETCH.max(64 * m) / 4).min(quads); // steps per stretch
+    if n >= MDEV_PARALLEL_MIN && quads / per < 4 && quads >= 4 * min_per {
+        per = quads / 4;
+    } else if per == quads && quads >= 2 * min_per {
+        // at least two stretches, for two chains, when a start is cheap
+        per = quads / 2;
+    }
+    let count = quads / per; // the last stretch takes the leftover steps
+    let layout = (per, quads, count);
+    let pairs: Vec<usize> = (0..count).step_by(2).collect();
+    let sums = par::map(&pairs, |&k| stretch_pair(x, w4, m, k, layout));
+    let mut total = 0.0;
+    let mut last_v = 0.0;
+    for ((sa, va), b) in sums {
+        total += sa;
+        last_v = va;
+        if let Some((sb, vb)) = b {
+            total += sb;
+            last_v = vb;
         }
-        let count = quads / per; // the last stretch takes the leftover steps
-        let layout = (per, quads, count);
+    }
+    // the windows past the last whole vector, on from the last stretch's last lane
+    let done = quads * 4;
+    if done < n {
+        total += mdev_chain(x, m, done - 1, n, last_v) - last_v * last_v;
+    }
+    total
+}
+
+simd_dispatch! {
+    /// Stretches `k` and `k + 1` (if there is one) of [`mod_allan_sumsq`], side by side:
+    /// each one's `Σv²` and last `v`.
+    fn stretch_pair<V>(
+        x: &[f64],
+        w4: Option<&[f64]>,
+        m: usize,
+        k: usize,
+        layout: (usize, usize, usize),
+    ) -> ((f64, f64), Option<(f64, f64)>) {
         let three = V::splat(3.0);
         let mut bufs_a = [[0.0f64; 4 * MDEV_ADV]; 4];
+        let mut a = stretch_start::<V>(x, m, k, layout);
+        if k + 1 == layout.2 {
+            return (stretch_finish(a, x, w4, m, three, &mut bufs_a), None);
+        }
         let mut bufs_b = [[0.0f64; 4 * MDEV_ADV]; 4];
-        let mut total = 0.0;
-        let mut last_v = 0.0;
-        let mut k = 0;
-        while k < count {
-            let mut a = stretch_start::<V>(x, m, k, layout);
-            if k + 1 < count {
-                // two stretches side by side: two independent chains
-                let mut b = stretch_start::<V>(x, m, k + 1, layout);
-                while a.left > 0 && b.left > 0 {
-                    let len = a.left.min(b.left).min(MDEV_ADV);
-                    let wa = regions::<V>(x, w4, m, a.j, len, &mut bufs_a);
-                    let wb = regions::<V>(x, w4, m, b.j, len, &mut bufs_b);
-                    for ((((a0, a1), a2), a3), (((b0, b1), b2), b3)) in quad_chunks(wa).zip(quad_chunks(wb)) {
-                        stretch_advance(&mut a, [a0, a1, a2, a3], three);
-                        stretch_advance(&mut b, [b0, b1, b2, b3], three);
-                    }
-                    a.j += 4 * len;
-                    a.left -= len;
-                    b.j += 4 * len;
-                    b.left -= len;
-                }
-                total += stretch_finish(a, x, w4, m, three, &mut bufs_a).0;
-                let (sb, vb) = stretch_finish(b, x, w4, m, three, &mut bufs_b);
-                total += sb;
-                last_v = vb;
-                k += 2;
-            } else {
-                let (sa, va) = stretch_finish(a, x, w4, m, three, &mut bufs_a);
-                total += sa;
-                last_v = va;
-                k += 1;
+        let mut b = stretch_start::<V>(x, m, k + 1, layout);
+        while a.left > 0 && b.left > 0 {
+            let len = a.left.min(b.left).min(MDEV_ADV);
+            let wa = regions::<V>(x, w4, m, a.j, len, &mut bufs_a);
+            let wb = regions::<V>(x, w4, m, b.j, len, &mut bufs_b);
+            for ((((a0, a1), a2), a3), (((b0, b1), b2), b3)) in quad_chunks(wa).zip(quad_chunks(wb)) {
+                stretch_advance(&mut a, [a0, a1, a2, a3], three);
+                stretch_advance(&mut b, [b0, b1, b2, b3], three);
             }
+            a.j += 4 * len;
+            a.left -= len;
+            b.j += 4 * len;
+            b.left -= len;
         }
-        // the windows past the last whole vector, on from the last stretch's last lane
-        let done = quads * 4;
-        if done < n {
-            total += mdev_chain(x, m, done - 1, n, last_v) - last_v * last_v;
-        }
-        total
+        (
+            stretch_finish(a, x, w4, m, three, &mut bufs_a),
+            Some(stretch_finish(b, x, w4, m, three, &mut bufs_b)),
+        )
     }
 }
 

@@ -74,6 +74,13 @@ fn pool() -> &'static Pool {
     })
 }
 
+/// Starts the workers now, if they have not started yet.
+pub(crate) fn start() {
+    if threads() > 1 {
+        pool();
+    }
+}
+
 /// A worker: waits for each new job, runs it, says it has left.
 fn worker(pool: &'static Pool) {
     let mut seen = 0u64;
