@@ -5,6 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use gyrocal_io::{read, Dataset, ReadOptions};
 use gyrocal_plot::{Axis, Figure, Series as PlotSeries};
+use gyrocal_stats::mem::F64Buf;
 use gyrocal_stats::{
     allan_with_gaps_rate, analyze, averaging_factors, deviations, noise_name, rate_into_phase,
     with_interval, DevPoint, Row, Stat, TauSpec,
@@ -185,7 +186,7 @@ pub fn run(a: AllanArgs) -> Result<()> {
 /// f64 copy of the rates first), with a one-series [`Dataset`] that stands for it. `None`
 /// for every other input, and for a file with a NaN or infinity, so that the ordinary
 /// reader reports it.
-fn mapped_rate_phase(a: &AllanArgs, opts: &ReadOptions) -> Option<(Dataset, Vec<f64>)> {
+fn mapped_rate_phase(a: &AllanArgs, opts: &ReadOptions) -> Option<(Dataset, F64Buf)> {
     if a.phase {
         return None;
     }
@@ -211,7 +212,7 @@ fn compute(
     a: &AllanArgs,
     mut ds: Dataset,
     spec: &TauSpec,
-    mut ready: Option<Vec<f64>>,
+    mut ready: Option<F64Buf>,
 ) -> Result<AllanOut> {
     let mut series = Vec::new();
     let rate_hz = ds.rate_hz;
@@ -235,10 +236,10 @@ fn compute(
         let ms = averaging_factors(a.stat, spec, n_phase, ds.rate_hz);
         let rows: Vec<Row> = if missing == 0 {
             // the values become the phase in place: a long log is held once
-            let phase = match ready.take() {
+            let phase: F64Buf = match ready.take() {
                 Some(p) => p,
-                None if a.phase => std::mem::take(&mut s.values),
-                None => rate_into_phase(std::mem::take(&mut s.values), ds.rate_hz),
+                None if a.phase => std::mem::take(&mut s.values).into(),
+                None => rate_into_phase(std::mem::take(&mut s.values), ds.rate_hz).into(),
             };
             let rows = analyze(a.stat, &phase, ds.rate_hz, &ms, a.ci_level);
             // the process ends soon after; handing a long log's pages back to the kernel

@@ -2,7 +2,7 @@
 //! identification.
 
 use crate::dev::{blocked_sweep, second_difference_sum, OADEV_BLOCK};
-use crate::mem::Runs;
+use crate::mem::{F64Buf, Runs};
 use crate::par;
 use crate::phase::{mean, neumaier, PHASE_CHUNKS};
 use crate::simd::simd_dispatch;
@@ -27,7 +27,7 @@ pub fn mod_allan(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
 /// up over a bounded number of steps.
 pub struct Mdev<'a> {
     x: &'a [f64],
-    w4: std::sync::OnceLock<Vec<f64>>,
+    w4: std::sync::OnceLock<F64Buf>,
     calls: std::sync::atomic::AtomicUsize,
     /// Noise identification asks for MDEV at many τ: see [`Mdev::for_noise_id_many`].
     pub(crate) many_ids: bool,
@@ -205,9 +205,9 @@ impl<'a> Mdev<'a> {
                 .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
                 >= MDEV_LOCAL_CALLS
             {
-                Some(self.w4.get_or_init(|| window4(x)).as_slice())
+                Some(&**self.w4.get_or_init(|| window4(x)))
             } else {
-                self.w4.get().map(Vec::as_slice)
+                self.w4.get().map(|w| &**w)
             };
             mod_allan_sumsq(x, shared, m, n)
         };
@@ -223,10 +223,12 @@ fn mdev_from_sum(s: f64, m: usize, tau0: f64, n: usize) -> f64 {
 }
 
 /// `W[i] = ((x[i] + x[i+1]) + x[i+2]) + x[i+3]` for i in 0..N-3, filled in parallel
-/// pieces (the page faults of fresh memory are most of its cost).
-fn window4(x: &[f64]) -> Vec<f64> {
+/// pieces (the page faults of fresh memory are most of its cost). `W[0]` is on a 64-byte
+/// boundary, so the stretches (which start at multiples of four) read `W[j + c·m]` with
+/// aligned loads when m is a multiple of four (octave τ from m = 4).
+fn window4(x: &[f64]) -> F64Buf {
     let n = x.len().saturating_sub(3);
-    let mut w = crate::mem::zeroed(n);
+    let mut w = F64Buf::aligned_zeros(n);
     let piece = n.div_ceil(PHASE_CHUNKS).max(1);
     let parts: Vec<std::sync::Mutex<(usize, &mut [f64])>> = w
         .chunks_mut(piece)

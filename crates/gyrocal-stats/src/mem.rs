@@ -31,6 +31,53 @@ pub fn zeroed(len: usize) -> Vec<f64> {
     v
 }
 
+/// A run of `f64` held in a `Vec` from an offset: [`F64Buf::aligned_zeros`] starts it on a
+/// 64-byte boundary, so that a kernel reading four values at a time from multiples of four
+/// never crosses a cache line (an allocation is only 16-byte aligned, and then half of such
+/// loads cross one and cost two). Dereferences to the values.
+pub struct F64Buf {
+    buf: Vec<f64>,
+    off: usize,
+    len: usize,
+}
+
+impl F64Buf {
+    /// `len` zeros (as [`zeroed`]: fresh, untouched, huge pages) from a 64-byte boundary.
+    pub fn aligned_zeros(len: usize) -> F64Buf {
+        let buf = zeroed(len + 8);
+        let pad = (buf.as_ptr() as usize).next_multiple_of(64) - buf.as_ptr() as usize;
+        F64Buf {
+            off: pad / std::mem::size_of::<f64>(),
+            buf,
+            len,
+        }
+    }
+}
+
+impl From<Vec<f64>> for F64Buf {
+    /// The values of `v` where they are (not realigned).
+    fn from(v: Vec<f64>) -> F64Buf {
+        F64Buf {
+            len: v.len(),
+            off: 0,
+            buf: v,
+        }
+    }
+}
+
+impl std::ops::Deref for F64Buf {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.buf[self.off..self.off + self.len]
+    }
+}
+
+impl std::ops::DerefMut for F64Buf {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        &mut self.buf[self.off..self.off + self.len]
+    }
+}
+
 /// The capacity to ask for `cap` values: large buffers are rounded up to a whole number
 /// of huge pages less 32 bytes. glibc then maps exactly that many huge pages (its 16-byte
 /// header and page rounding make up the rest), and Linux places a mapping whose length is
@@ -147,5 +194,29 @@ impl<'a> Runs<'a> {
                 &v[at..at + len]
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn buffers_are_aligned_sized_and_zero() {
+        for len in [0usize, 1, 5, 1000, 600_000, 1_000_001] {
+            let mut b = F64Buf::aligned_zeros(len);
+            assert_eq!(b.len(), len);
+            assert_eq!(b.as_ptr() as usize % 64, 0, "len {len}");
+            assert!(b.iter().all(|&v| v == 0.0));
+            if len > 0 {
+                b[len - 1] = 2.0;
+                assert_eq!(b.last(), Some(&2.0));
+            }
+            let z = zeroed(len);
+            assert_eq!(z.len(), len);
+            assert!(z.capacity() >= len && vec_with_capacity(len).capacity() >= len);
+        }
+        let v = F64Buf::from(vec![1.0, 2.0, 3.0]);
+        assert_eq!(&*v, &[1.0, 2.0, 3.0]);
     }
 }

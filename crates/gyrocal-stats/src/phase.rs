@@ -1,19 +1,27 @@
 //! Rate ("frequency") samples to phase and back, and the compensated sums behind them.
 
+use crate::mem::F64Buf;
 use crate::par;
 use crate::simd::avx2_dispatch;
 
 /// Rate ("frequency") data to phase: `x = [0, cumsum(y - mean(y))·τ0]` (allantools
 /// `frequency2phase`, Stable32 convention). `N` rate samples give `N + 1` phase samples.
 pub fn rate_to_phase(rate: &[f64], rate_hz: f64) -> Vec<f64> {
-    phase_from(rate, rate_hz, mean(rate))
+    let mut out = crate::mem::zeroed(rate.len() + 1);
+    phase_from(rate, rate_hz, mean(rate), &mut out);
+    out
 }
 
 /// [`rate_to_phase`] of rate samples read in place (e.g. a mapped file), or `None` if they
 /// hold a NaN or an infinity (their mean is then not finite), for the caller to report.
-pub fn rate_to_phase_finite(rate: &[f64], rate_hz: f64) -> Option<Vec<f64>> {
+/// The phase starts on a 64-byte boundary (aligned loads in the sweeps).
+pub fn rate_to_phase_finite(rate: &[f64], rate_hz: f64) -> Option<F64Buf> {
     let mean = mean(rate);
-    mean.is_finite().then(|| phase_from(rate, rate_hz, mean))
+    mean.is_finite().then(|| {
+        let mut out = F64Buf::aligned_zeros(rate.len() + 1);
+        phase_from(rate, rate_hz, mean, &mut out);
+        out
+    })
 }
 
 /// The cut of a log of `n` rates into pieces and the compensated running sum each piece
@@ -39,11 +47,11 @@ fn phase_starts(rate: &[f64], mean: f64) -> (usize, Vec<(f64, f64)>) {
     (len, starts)
 }
 
-/// [`rate_to_phase`] into fresh memory, the pieces written in parallel.
-fn phase_from(rate: &[f64], rate_hz: f64, mean: f64) -> Vec<f64> {
+/// [`rate_to_phase`] into `out` (N + 1 values, fresh memory), the pieces written in
+/// parallel.
+fn phase_from(rate: &[f64], rate_hz: f64, mean: f64, out: &mut [f64]) {
     let tau0 = 1.0 / rate_hz;
     let (len, starts) = phase_starts(rate, mean);
-    let mut out = crate::mem::zeroed(rate.len() + 1);
     let pieces: Vec<std::sync::Mutex<(&[f64], Piece)>> = rate
         .chunks(len)
         .zip(out.chunks_mut(len))
@@ -59,7 +67,6 @@ fn phase_from(rate: &[f64], rate_hz: f64, mean: f64) -> Vec<f64> {
     let (s, c) = ends.last().copied().unwrap_or((0.0, 0.0));
     let n = rate.len();
     out[n] = (s + c) * tau0;
-    out
 }
 
 /// [`rate_to_phase`] in place: the rate buffer becomes the phase (one more element, which
