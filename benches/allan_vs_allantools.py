@@ -1,7 +1,9 @@
 """Benchmark: the whole `gyrocal allan` process against allantools' compute alone, same data,
 same run. Not a test; prints a table of wall times and ratios.
 
-Each side is timed REPEAT times and the best run is reported (caches warm for both). The
+Each side is timed at least MIN_RUNS times and on until BUDGET_S seconds have been spent on
+it (at most MAX_RUNS), and the best run is reported (caches warm for both): on a shared VM a
+10 ms process varies by 30 % between runs, and three runs did not find its floor. The
 first gyrocal run after a large file was written can be slower: its buffers ask the kernel
 for transparent huge pages, and with memory fragmented by the page cache the kernel may
 compact memory first.
@@ -20,7 +22,7 @@ import allantools as at
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 GYROCAL = os.path.join(ROOT, "target", "release", "gyrocal")
 QUICK = "--quick" in sys.argv
-REPEAT = 3
+MIN_RUNS, MAX_RUNS, BUDGET_S = 3, 30, 1.0
 
 # (stat, taus, N, run allantools?)
 CASES = [
@@ -37,9 +39,9 @@ if QUICK:
     CASES = [c for c in CASES if c[2] <= 10**6]
 
 def best(run):
-    """Best wall time of REPEAT runs, in seconds."""
+    """Best wall time, in seconds, of MIN_RUNS..MAX_RUNS runs (on until BUDGET_S is spent)."""
     times = []
-    for _ in range(REPEAT):
+    while len(times) < MIN_RUNS or (sum(times) < BUDGET_S and len(times) < MAX_RUNS):
         t0 = time.perf_counter()
         run()
         times.append(time.perf_counter() - t0)
