@@ -7,7 +7,7 @@
 use crate::mdev::Mdev;
 use crate::mem::{Runs, Shifted};
 use crate::phase::{mean, phase_to_rate};
-use crate::simd::{avx2_dispatch, simd_dispatch};
+use crate::simd::{avx2_dispatch, simd_dispatch, F4};
 use crate::{par, Stat};
 
 /// One point of a stability curve.
@@ -258,23 +258,110 @@ pub(crate) fn sweep_tasks<F: Fn(usize, usize) -> Vec<f64> + Sync>(
     par::map(&tasks, |&(lo, hi)| blocks(lo, hi))
 }
 
+/// A sum of squared differences that a blocked sweep ([`sweep_blocks`]) computes at many
+/// factors: its kernels at one factor and at two sharing their first stream, which must
+/// give each factor the same bits.
+pub(crate) trait Sweep {
+    /// A term at starting point i reads `x[i..=i + SPAN·m]`.
+    const SPAN: usize;
+    /// The starting points `0..starts` of factor `m`'s terms in a series of `len` values.
+    #[inline(always)]
+    fn starts(len: usize, m: usize) -> usize {
+        len.saturating_sub(Self::SPAN * m)
+    }
+    /// The sum over starting points `i0..i1` at factor `m`.
+    fn one<V: F4>(x: Runs, m: usize, i0: usize, i1: usize) -> f64;
+    /// [`Sweep::one`] at `m1` and at `m2`, over the same starting points.
+    fn pair<V: F4>(x: Runs, m1: usize, m2: usize, i0: usize, i1: usize) -> (f64, f64);
+}
+
+/// The sums of `S` at every factor of `ms` over starting points `lo..hi`, a block of
+/// `OADEV_BLOCK` at a time, each block summed for every factor before the next (the streams
+/// of neighbouring factors stay in L1); two factors that both have the whole block go
+/// together through [`Sweep::pair`].
+#[inline(always)]
+pub(crate) fn sweep_blocks<V: F4, S: Sweep>(
+    x: Runs,
+    ms: &[usize],
+    lo: usize,
+    hi: usize,
+) -> Vec<f64> {
+    let len = x.len();
+    let mut acc = vec![0.0f64; ms.len()];
+    let mut b = lo;
+    while b < hi {
+        let be = (b + OADEV_BLOCK).min(hi);
+        let end = |m: usize| be.min(S::starts(len, m));
+        let mut k = 0;
+        while k < ms.len() {
+            let m = ms[k];
+            if let Some(&m2) = ms.get(k + 1) {
+                if m > 0 && m2 > 0 && end(m) == be && end(m2) == be {
+                    let (s1, s2) = S::pair::<V>(x, m, m2, b, be);
+                    acc[k] += s1;
+                    acc[k + 1] += s2;
+                    k += 2;
+                    continue;
+                }
+            }
+            if m > 0 && end(m) > b {
+                acc[k] += S::one::<V>(x, m, b, end(m));
+            }
+            k += 1;
+        }
+        b = be;
+    }
+    acc
+}
+
 simd_dispatch! {
     /// [`oadev_many`]'s sums over starting points `lo..hi`, block by block.
     fn oadev_blocks<V>(x: Runs, ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
-        let n_pts = x.len();
-        let mut acc = vec![0.0f64; ms.len()];
-        let mut b = lo;
-        while b < hi {
-            let be = (b + OADEV_BLOCK).min(hi);
-            for (a, &m) in acc.iter_mut().zip(ms) {
-                let end = be.min(n_pts.saturating_sub(2 * m));
-                if m > 0 && end > b {
-                    *a += second_difference_sum::<V, true>(x, m, b, end);
-                }
+        sweep_blocks::<V, SecondDiff>(x, ms, lo, hi)
+    }
+}
+
+/// OADEV's and TOTDEV's squared second differences `Σ (x[i+2m] - 2x[i+m] + x[i])²`.
+struct SecondDiff;
+
+impl Sweep for SecondDiff {
+    const SPAN: usize = 2;
+
+    #[inline(always)]
+    fn one<V: F4>(x: Runs, m: usize, i0: usize, i1: usize) -> f64 {
+        second_difference_sum::<V, true>(x, m, i0, i1)
+    }
+
+    /// Five loads for two terms instead of six (`x[i]` is shared); each factor's
+    /// operations, and so its bits, are those of [`second_difference_sum`].
+    #[inline(always)]
+    fn pair<V: F4>(x: Runs, m1: usize, m2: usize, i0: usize, i1: usize) -> (f64, f64) {
+        const L: usize = 16;
+        let full = (i1 - i0) / L * L;
+        let c = x.run(i0, full);
+        let (a1, b1) = (x.run(i0 + 2 * m1, full), x.run(i0 + m1, full));
+        let (a2, b2) = (x.run(i0 + 2 * m2, full), x.run(i0 + m2, full));
+        let minus_two = V::splat(-2.0);
+        let mut acc1 = [V::splat(0.0); 4];
+        let mut acc2 = [V::splat(0.0); 4];
+        let chunks = c
+            .chunks_exact(L)
+            .zip(a1.chunks_exact(L).zip(b1.chunks_exact(L)))
+            .zip(a2.chunks_exact(L).zip(b2.chunks_exact(L)));
+        for ((qc, (qa1, qb1)), (qa2, qb2)) in chunks {
+            for k in 0..4 {
+                let r = 4 * k..4 * k + 4;
+                let vc = V::load(&qc[r.clone()]);
+                let v1 = minus_two.mul_add(V::load(&qb1[r.clone()]), V::load(&qa1[r.clone()])) + vc;
+                acc1[k] = v1.mul_add(v1, acc1[k]);
+                let v2 = minus_two.mul_add(V::load(&qb2[r.clone()]), V::load(&qa2[r])) + vc;
+                acc2[k] = v2.mul_add(v2, acc2[k]);
             }
-            b = be;
         }
-        acc
+        (
+            second_difference_finish::<V, true>(x, m1, i0 + full, i1, acc1),
+            second_difference_finish::<V, true>(x, m2, i0 + full, i1, acc2),
+        )
     }
 }
 
@@ -284,15 +371,19 @@ simd_dispatch! {
 /// a short tree (this runs once per block and τ, so its end matters too). `x[i+2m] - 2x[i+m]`
 /// is one fused step with the same value (`2x` is exact).
 #[inline(always)]
-pub(crate) fn second_difference_sum<V: crate::simd::F4, const SQ: bool>(
+pub(crate) fn second_difference_sum<V: F4, const SQ: bool>(
     x: Runs,
     m: usize,
     i0: usize,
     i1: usize,
 ) -> f64 {
     const L: usize = 16;
-    let n = i1 - i0;
-    let (a, b, c) = (x.run(i0 + 2 * m, n), x.run(i0 + m, n), x.run(i0, n));
+    let full = (i1 - i0) / L * L;
+    let (a, b, c) = (
+        x.run(i0 + 2 * m, full),
+        x.run(i0 + m, full),
+        x.run(i0, full),
+    );
     let minus_two = V::splat(-2.0);
     let mut acc = [V::splat(0.0); 4];
     let chunks = a
@@ -307,9 +398,23 @@ pub(crate) fn second_difference_sum<V: crate::simd::F4, const SQ: bool>(
             *ak = if SQ { v.mul_add(v, *ak) } else { *ak + v };
         }
     }
-    let tail = n - n % L;
+    second_difference_finish::<V, SQ>(x, m, i0 + full, i1, acc)
+}
+
+/// The end of [`second_difference_sum`]: the four partial-sum vectors in a short tree,
+/// plus the terms at starting points `i0..i1` one by one.
+#[inline(always)]
+fn second_difference_finish<V: F4, const SQ: bool>(
+    x: Runs,
+    m: usize,
+    i0: usize,
+    i1: usize,
+    acc: [V; 4],
+) -> f64 {
+    let n = i1 - i0;
+    let (a, b, c) = (x.run(i0 + 2 * m, n), x.run(i0 + m, n), x.run(i0, n));
     let mut s = 0.0;
-    for ((&va, &vb), &vc) in a[tail..].iter().zip(&b[tail..]).zip(&c[tail..]) {
+    for ((&va, &vb), &vc) in a.iter().zip(b).zip(c) {
         let v = va - 2.0 * vb + vc;
         s = if SQ { v.mul_add(v, s) } else { s + v };
     }

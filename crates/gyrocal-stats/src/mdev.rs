@@ -1,11 +1,11 @@
 //! Modified Allan deviation (MDEV) at one τ or many, and its fast form for noise
 //! identification.
 
-use crate::dev::{blocked_sweep, second_difference_sum, OADEV_BLOCK};
+use crate::dev::{blocked_sweep, second_difference_sum, sweep_blocks, Sweep};
 use crate::mem::{F64Buf, Runs};
 use crate::par;
 use crate::phase::{mean, neumaier, PHASE_CHUNKS};
-use crate::simd::simd_dispatch;
+use crate::simd::{simd_dispatch, F4};
 use crate::Stat;
 
 /// Modified Allan deviation, SP 1065 eq. 14:
@@ -49,41 +49,113 @@ fn centred_prefix(x: &[f64]) -> Vec<f64> {
     p
 }
 
-/// `Σ_{j=i0}^{i1-1} (P[j+3m] − 3P[j+2m] + 3P[j+m] − P[j])²`, four vectors of partial sums
-/// accumulated with fused multiply-adds.
-#[inline(always)]
-fn prefix_third_sumsq<V: crate::simd::F4>(p: Runs, m: usize, i0: usize, i1: usize) -> f64 {
-    const L: usize = 16;
-    let n = i1 - i0;
-    let w = [
-        p.run(i0, n),
-        p.run(i0 + m, n),
-        p.run(i0 + 2 * m, n),
-        p.run(i0 + 3 * m, n),
-    ];
-    let minus_three = V::splat(-3.0);
-    let mut acc = [V::splat(0.0); 4];
-    let chunks = w[0]
-        .chunks_exact(L)
-        .zip(w[1].chunks_exact(L))
-        .zip(w[2].chunks_exact(L))
-        .zip(w[3].chunks_exact(L));
-    for (((q0, q1), q2), q3) in chunks {
-        for (k, ak) in acc.iter_mut().enumerate() {
-            let s = 4 * k..4 * k + 4;
-            let (a, b) = (V::load(&q0[s.clone()]), V::load(&q1[s.clone()]));
-            let (c, d) = (V::load(&q2[s.clone()]), V::load(&q3[s]));
-            let e = minus_three.mul_add(c - b, d - a);
-            *ak = e.mul_add(e, *ak);
+/// The third differences of the prefix sum, `Σ_{j=i0}^{i1-1} (P[j+3m] − 3P[j+2m] +
+/// 3P[j+m] − P[j])²` ([`Mdev::for_noise_id_many`]'s sweep).
+pub(crate) struct PrefixThird;
+
+impl Sweep for PrefixThird {
+    // windows j < n = N - 3m + 1 (the prefix sum has N + 1 values)
+    const SPAN: usize = 3;
+
+    /// Four vectors of partial sums, accumulated with fused multiply-adds.
+    #[inline(always)]
+    fn one<V: F4>(p: Runs, m: usize, i0: usize, i1: usize) -> f64 {
+        const L: usize = 16;
+        let full = (i1 - i0) / L * L;
+        let w = [
+            p.run(i0, full),
+            p.run(i0 + m, full),
+            p.run(i0 + 2 * m, full),
+            p.run(i0 + 3 * m, full),
+        ];
+        let minus_three = V::splat(-3.0);
+        let mut acc = [V::splat(0.0); 4];
+        let chunks = w[0]
+            .chunks_exact(L)
+            .zip(w[1].chunks_exact(L))
+            .zip(w[2].chunks_exact(L))
+            .zip(w[3].chunks_exact(L));
+        for (((q0, q1), q2), q3) in chunks {
+            for (k, ak) in acc.iter_mut().enumerate() {
+                let s = 4 * k..4 * k + 4;
+                let (a, b) = (V::load(&q0[s.clone()]), V::load(&q1[s.clone()]));
+                let (c, d) = (V::load(&q2[s.clone()]), V::load(&q3[s]));
+                let e = minus_three.mul_add(c - b, d - a);
+                *ak = e.mul_add(e, *ak);
+            }
         }
+        prefix_third_finish(p, m, i0 + full, i1, acc)
     }
-    let tail = n / L * L;
-    let mut t = 0.0;
-    let rest = w[0][tail..]
+
+    /// [`PrefixThird::one`] at two factors: `P[j]` is loaded once for both (seven loads
+    /// for two terms instead of eight); each factor's bits are [`PrefixThird::one`]'s.
+    #[inline(always)]
+    fn pair<V: F4>(p: Runs, m1: usize, m2: usize, i0: usize, i1: usize) -> (f64, f64) {
+        const L: usize = 16;
+        let full = (i1 - i0) / L * L;
+        let w0 = p.run(i0, full);
+        let w = |m: usize| {
+            [
+                p.run(i0 + m, full),
+                p.run(i0 + 2 * m, full),
+                p.run(i0 + 3 * m, full),
+            ]
+        };
+        let ([x1, y1, z1], [x2, y2, z2]) = (w(m1), w(m2));
+        let minus_three = V::splat(-3.0);
+        let mut acc1 = [V::splat(0.0); 4];
+        let mut acc2 = [V::splat(0.0); 4];
+        let chunks = w0
+            .chunks_exact(L)
+            .zip(
+                x1.chunks_exact(L)
+                    .zip(y1.chunks_exact(L))
+                    .zip(z1.chunks_exact(L)),
+            )
+            .zip(
+                x2.chunks_exact(L)
+                    .zip(y2.chunks_exact(L))
+                    .zip(z2.chunks_exact(L)),
+            );
+        for ((q0, ((q1, q2), q3)), ((r1, r2), r3)) in chunks {
+            for k in 0..4 {
+                let s = 4 * k..4 * k + 4;
+                let a = V::load(&q0[s.clone()]);
+                let (b, c, d) = (
+                    V::load(&q1[s.clone()]),
+                    V::load(&q2[s.clone()]),
+                    V::load(&q3[s.clone()]),
+                );
+                let e = minus_three.mul_add(c - b, d - a);
+                acc1[k] = e.mul_add(e, acc1[k]);
+                let (b, c, d) = (
+                    V::load(&r1[s.clone()]),
+                    V::load(&r2[s.clone()]),
+                    V::load(&r3[s]),
+                );
+                let e = minus_three.mul_add(c - b, d - a);
+                acc2[k] = e.mul_add(e, acc2[k]);
+            }
+        }
+        (
+            prefix_third_finish(p, m1, i0 + full, i1, acc1),
+            prefix_third_finish(p, m2, i0 + full, i1, acc2),
+        )
+    }
+}
+
+/// The end of [`PrefixThird`]'s sums: the partial-sum vectors in a short tree, plus the
+/// windows `i0..i1` one by one.
+#[inline(always)]
+fn prefix_third_finish<V: F4>(p: Runs, m: usize, i0: usize, i1: usize, acc: [V; 4]) -> f64 {
+    let n = i1 - i0;
+    let rest = p
+        .run(i0, n)
         .iter()
-        .zip(&w[1][tail..])
-        .zip(&w[2][tail..])
-        .zip(&w[3][tail..]);
+        .zip(p.run(i0 + m, n))
+        .zip(p.run(i0 + 2 * m, n))
+        .zip(p.run(i0 + 3 * m, n));
+    let mut t = 0.0;
     for (((&a, &b), &c), &d) in rest {
         let e = (-3.0f64).mul_add(c - b, d - a);
         t = e.mul_add(e, t);
@@ -94,21 +166,7 @@ fn prefix_third_sumsq<V: crate::simd::F4>(p: Runs, m: usize, i0: usize, i1: usiz
 simd_dispatch! {
     /// [`Mdev::for_noise_id_many`]'s sums over windows `lo..hi`, block by block.
     fn prefix_blocks<V>(p: Runs, ms: &[usize], lo: usize, hi: usize) -> Vec<f64> {
-        let n_pts = p.len() - 1;
-        let mut acc = vec![0.0f64; ms.len()];
-        let mut b = lo;
-        while b < hi {
-            let be = (b + OADEV_BLOCK).min(hi);
-            for (a, &m) in acc.iter_mut().zip(ms) {
-                // windows j < n = N - 3m + 1
-                let end = be.min((n_pts + 1).saturating_sub(3 * m));
-                if m > 0 && end > b {
-                    *a += prefix_third_sumsq::<V>(p, m, b, end);
-                }
-            }
-            b = be;
-        }
-        acc
+        sweep_blocks::<V, PrefixThird>(p, ms, lo, hi)
     }
 }
 
@@ -507,7 +565,7 @@ mod tests {
     }
 
     /// The prefix-sum sweep over [`Shifted`](crate::mem::Shifted) copies gives the bits of
-    /// the sweep over the prefix sum itself.
+    /// the sweep over the prefix sum itself, and of one factor at a time.
     #[test]
     fn the_prefix_sweep_over_shifted_copies_gives_the_same_bits() {
         let p = centred_prefix(&crate::test_walk(12, 4_001, -3e3));
@@ -518,6 +576,11 @@ mod tests {
             .iter()
             .zip(&shifted)
             .all(|(a, b)| a.to_bits() == b.to_bits()));
+        // factors swept in pairs give the bits of each alone
+        for (k, &m) in ms.iter().enumerate().step_by(37) {
+            let alone = blocked_sweep(&p, &[m], p.len(), 0, prefix_blocks)[0];
+            assert_eq!(alone.to_bits(), plain[k].to_bits(), "m {m}");
+        }
     }
 
     #[test]
