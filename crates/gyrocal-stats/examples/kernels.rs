@@ -53,11 +53,13 @@ fn main() {
             to / (n - 2 * m) as f64 * 1e9
         );
     }
-    // every τ (`--taus all`): the blocked OADEV sweep, in ns per term on each core
-    let all: Vec<usize> = (1..n / 2).collect();
-    let terms: usize = all.iter().map(|&m| n - 2 * m).sum();
+    // every τ (`--taus all`, at most 2e5 points: N²/4 terms): the blocked OADEV sweep, in
+    // ns per term on each core
+    let all: Vec<usize> = (1..n.min(200_000) / 2).collect();
+    let short = &x[..n.min(200_000)];
+    let terms: usize = all.iter().map(|&m| short.len() - 2 * m).sum();
     let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-    let t = best(|| gyrocal_stats::oadev_many(&x, 1.0, &all)[0].0);
+    let t = best(|| gyrocal_stats::oadev_many(short, 1.0, &all)[0].0);
     println!(
         "OADEV at all {} tau: {:.1} ms, {:.3} ns/term/core",
         all.len(),

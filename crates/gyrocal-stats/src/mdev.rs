@@ -386,30 +386,46 @@ fn stretch_start<V: crate::simd::F4>(
     }
 }
 
+/// Where a stretch reads its W values: the shared sums, or its own buffers, made block by
+/// block (allocated only then: 32 KiB of zeros per stretch was 4 % of an MDEV run).
+enum WSource<'a> {
+    Shared(&'a [f64]),
+    Local(Box<[[f64; 4 * MDEV_ADV]; 4]>),
+}
+
+impl<'a> WSource<'a> {
+    fn new(w4: Option<&'a [f64]>) -> WSource<'a> {
+        match w4 {
+            Some(w) => WSource::Shared(w),
+            None => WSource::Local(Box::new([[0.0; 4 * MDEV_ADV]; 4])),
+        }
+    }
+}
+
 /// The W values of `len` advances from window `j`: `W[j + c·m ..][..4·len]`, c = 0..3,
-/// from the shared sums or made into `bufs` (the same operations, so the same bits).
+/// from the shared sums or made into the local buffers (the same operations, so the same
+/// bits).
 #[inline(always)]
 fn regions<'a, V: crate::simd::F4>(
     x: &[f64],
-    w4: Option<&'a [f64]>,
+    src: &'a mut WSource,
     m: usize,
     j: usize,
     len: usize,
-    bufs: &'a mut [[f64; 4 * MDEV_ADV]; 4],
 ) -> [&'a [f64]; 4] {
     let l = 4 * len;
-    match w4 {
-        Some(w) => [
+    match src {
+        WSource::Shared(w) => [
             &w[j..j + l],
             &w[j + m..j + m + l],
             &w[j + 2 * m..j + 2 * m + l],
             &w[j + 3 * m..j + 3 * m + l],
         ],
-        None => {
+        WSource::Local(bufs) => {
             for (c, b) in bufs.iter_mut().enumerate() {
                 w4_fill::<V>(x, j + c * m, &mut b[..l]);
             }
-            let [b0, b1, b2, b3] = &*bufs;
+            let [b0, b1, b2, b3] = &**bufs;
             [&b0[..l], &b1[..l], &b2[..l], &b3[..l]]
         }
     }
@@ -449,14 +465,13 @@ fn stretch_block<V: crate::simd::F4>(st: &mut Stretch<V>, w: [&[f64]; 4], three:
 fn stretch_finish<V: crate::simd::F4>(
     mut st: Stretch<V>,
     x: &[f64],
-    w4: Option<&[f64]>,
+    src: &mut WSource,
     m: usize,
     three: V,
-    bufs: &mut [[f64; 4 * MDEV_ADV]; 4],
 ) -> (f64, f64) {
     while st.left > 0 {
         let len = st.left.min(MDEV_ADV);
-        let w = regions::<V>(x, w4, m, st.j, len, bufs);
+        let w = regions::<V>(x, src, m, st.j, len);
         stretch_block(&mut st, w, three);
     }
     ((st.s + st.v * st.v).sum(), st.v.lanes()[3])
@@ -512,17 +527,17 @@ simd_dispatch! {
         layout: (usize, usize, usize),
     ) -> ((f64, f64), Option<(f64, f64)>) {
         let three = V::splat(3.0);
-        let mut bufs_a = [[0.0f64; 4 * MDEV_ADV]; 4];
+        let mut src_a = WSource::new(w4);
         let mut a = stretch_start::<V>(x, m, k, layout);
         if k + 1 == layout.2 {
-            return (stretch_finish(a, x, w4, m, three, &mut bufs_a), None);
+            return (stretch_finish(a, x, &mut src_a, m, three), None);
         }
-        let mut bufs_b = [[0.0f64; 4 * MDEV_ADV]; 4];
+        let mut src_b = WSource::new(w4);
         let mut b = stretch_start::<V>(x, m, k + 1, layout);
         while a.left > 0 && b.left > 0 {
             let len = a.left.min(b.left).min(MDEV_ADV);
-            let wa = regions::<V>(x, w4, m, a.j, len, &mut bufs_a);
-            let wb = regions::<V>(x, w4, m, b.j, len, &mut bufs_b);
+            let wa = regions::<V>(x, &mut src_a, m, a.j, len);
+            let wb = regions::<V>(x, &mut src_b, m, b.j, len);
             for ((((a0, a1), a2), a3), (((b0, b1), b2), b3)) in quad_chunks(wa).zip(quad_chunks(wb)) {
                 stretch_advance(&mut a, [a0, a1, a2, a3], three);
                 stretch_advance(&mut b, [b0, b1, b2, b3], three);
@@ -533,8 +548,8 @@ simd_dispatch! {
             b.left -= len;
         }
         (
-            stretch_finish(a, x, w4, m, three, &mut bufs_a),
-            Some(stretch_finish(b, x, w4, m, three, &mut bufs_b)),
+            stretch_finish(a, x, &mut src_a, m, three),
+            Some(stretch_finish(b, x, &mut src_b, m, three)),
         )
     }
 }

@@ -52,19 +52,34 @@ fn phase_starts(rate: &[f64], mean: f64) -> (usize, Vec<(f64, f64)>) {
 fn phase_from(rate: &[f64], rate_hz: f64, mean: f64, out: &mut [f64]) {
     let tau0 = 1.0 / rate_hz;
     let (len, starts) = phase_starts(rate, mean);
-    let pieces: Vec<std::sync::Mutex<(&[f64], Piece)>> = rate
+    // two pieces a task, their chains side by side (each piece's bits as on its own)
+    let mut pieces: Vec<RatePiece> = rate
         .chunks(len)
         .zip(out.chunks_mut(len))
         .zip(starts)
-        .map(|((r, o), st)| std::sync::Mutex::new((r, (o, st))))
+        .map(|((r, o), st)| (r, (o, st)))
         .collect();
-    let ends = par::map(&pieces, |p| {
-        let mut p = p.lock().unwrap_or_else(|e| e.into_inner());
-        let (r, (o, (s, c))) = &mut *p;
-        running_sum_into(r, o, mean, tau0, *s, *c)
+    let tasks: Vec<std::sync::Mutex<&mut [RatePiece]>> =
+        pieces.chunks_mut(2).map(std::sync::Mutex::new).collect();
+    let ends = par::map(&tasks, |t| {
+        let mut t = t.lock().unwrap_or_else(|e| e.into_inner());
+        match &mut **t {
+            [(r1, (o1, st1)), (r2, (o2, st2))] => {
+                let (e1, e2) = running_sums_into(r1, o1, *st1, r2, o2, *st2, mean, tau0);
+                vec![e1, e2]
+            }
+            pieces => pieces
+                .iter_mut()
+                .map(|(r, (o, (s, c)))| running_sum_into(r, o, mean, tau0, *s, *c))
+                .collect(),
+        }
     });
-    drop(pieces);
-    let (s, c) = ends.last().copied().unwrap_or((0.0, 0.0));
+    drop(tasks);
+    let (s, c) = ends
+        .last()
+        .and_then(|e| e.last())
+        .copied()
+        .unwrap_or((0.0, 0.0));
     let n = rate.len();
     out[n] = (s + c) * tau0;
 }
@@ -99,6 +114,8 @@ pub fn rate_into_phase(mut v: Vec<f64>, rate_hz: f64) -> Vec<f64> {
 
 /// A piece of the log and the compensated sum `(s, c)` it starts from.
 type Piece<'a> = (&'a mut [f64], (f64, f64));
+/// A piece of the rates and [`Piece`], its phase.
+type RatePiece<'a> = (&'a [f64], Piece<'a>);
 
 /// Pieces of [`rate_into_phase`] for a long log.
 pub(crate) const PHASE_CHUNKS: usize = 4;
@@ -142,6 +159,35 @@ fn running_sum_into(
         (s, c) = neumaier(s, c, y - mean);
     }
     (s, c)
+}
+
+/// [`running_sum_into`] over two pieces at once, their chains interleaved in one loop (the
+/// chain `s + d` is a latency-bound add; two hide each other's latency). Each piece's
+/// operations are those it has alone.
+#[allow(clippy::too_many_arguments)]
+fn running_sums_into(
+    r1: &[f64],
+    o1: &mut [f64],
+    (mut s1, mut c1): (f64, f64),
+    r2: &[f64],
+    o2: &mut [f64],
+    (mut s2, mut c2): (f64, f64),
+    mean: f64,
+    tau0: f64,
+) -> ((f64, f64), (f64, f64)) {
+    let both = r1.len().min(r2.len());
+    let (h1, t1) = o1.split_at_mut(both);
+    let (h2, t2) = o2.split_at_mut(both);
+    for (((&y1, p1), &y2), p2) in r1.iter().zip(h1.iter_mut()).zip(r2).zip(h2.iter_mut()) {
+        *p1 = (s1 + c1) * tau0;
+        *p2 = (s2 + c2) * tau0;
+        (s1, c1) = neumaier(s1, c1, y1 - mean);
+        (s2, c2) = neumaier(s2, c2, y2 - mean);
+    }
+    (
+        running_sum_into(&r1[both..], t1, mean, tau0, s1, c1),
+        running_sum_into(&r2[both..], t2, mean, tau0, s2, c2),
+    )
 }
 
 /// `a + b` as an unevaluated pair `(sum, error)` (Knuth's TwoSum: exact, no branch).
