@@ -442,18 +442,24 @@ crate::simd::simd_dispatch! {
     fn fit_moments<V>(z: &[f64], base: f64, inv_sc: f64) -> [f64; 3] {
         let (vb, vs, four) = (V::splat(base), V::splat(inv_sc), V::splat(4.0));
         let zero = V::splat(0.0);
-        let (mut a0, mut a1, mut a2) = (zero, zero, zero);
+        // two sets of sums (even and odd vectors): six chains instead of three
+        let mut a = [[zero; 3]; 2];
         let mut o = V::load(&[0.0, 1.0, 2.0, 3.0]);
-        let full = z.len() / 4 * 4;
-        for q in z[..full].chunks_exact(4) {
-            let zv = V::load(q);
-            let t = (vb + o) * vs;
-            a0 = a0 + zv;
-            a1 = a1 + t * zv;
-            a2 = a2 + t * t * zv;
-            o = o + four;
+        let full = z.len() / 8 * 8;
+        for q in z[..full].chunks_exact(8) {
+            for (h, a) in a.iter_mut().enumerate() {
+                let zv = V::load(&q[4 * h..]);
+                let t = (vb + o) * vs;
+                a[0] = a[0] + zv;
+                a[1] = t.mul_add(zv, a[1]);
+                a[2] = (t * t).mul_add(zv, a[2]);
+                o = o + four;
+            }
         }
-        let mut m = [a0.sum(), a1.sum(), a2.sum()];
+        let mut m = [0.0; 3];
+        for (k, mk) in m.iter_mut().enumerate() {
+            *mk = (a[0][k] + a[1][k]).sum();
+        }
         for (k, &zk) in z.iter().enumerate().skip(full) {
             let t = (base + k as f64) * inv_sc;
             m[0] += zk;
@@ -488,32 +494,35 @@ crate::simd::simd_dispatch! {
 #[inline(always)]
 fn window_sums_o<V: crate::simd::F4, const O: usize>(r: &[f64], starts: usize) -> [f64; 9] {
     let zero = V::splat(0.0);
-    let mut sr = zero;
-    let mut acc = [[zero; 2]; O];
-    let full = starts / 4 * 4;
+    // two sets of sums (even and odd vectors of windows), fused multiply-adds
+    let mut sr = [zero; 2];
+    let mut acc = [[[zero; 2]; O]; 2];
+    let full = starts / 8 * 8;
     let mut i = 0;
     while i < full {
-        // d[q] = the current order at window offset q
-        let mut d = [zero; 5];
-        let blk = &r[i..i + O + 4];
-        for (q, dq) in d.iter_mut().enumerate().take(O + 1) {
-            *dq = V::load(&blk[q..]);
-        }
-        sr = sr + d[0];
-        for (k, a) in acc.iter_mut().enumerate() {
-            a[0] = a[0] + d[0] * d[0];
-            a[1] = a[1] + d[0] * d[1];
-            for q in 0..O - k {
-                d[q] = d[q + 1] - d[q];
+        for h in 0..2 {
+            // d[q] = the current order at window offset q
+            let mut d = [zero; 5];
+            let blk = &r[i + 4 * h..i + 4 * h + O + 4];
+            for (q, dq) in d.iter_mut().enumerate().take(O + 1) {
+                *dq = V::load(&blk[q..]);
+            }
+            sr[h] = sr[h] + d[0];
+            for (k, a) in acc[h].iter_mut().enumerate() {
+                a[0] = d[0].mul_add(d[0], a[0]);
+                a[1] = d[0].mul_add(d[1], a[1]);
+                for q in 0..O - k {
+                    d[q] = d[q + 1] - d[q];
+                }
             }
         }
-        i += 4;
+        i += 8;
     }
     let mut out = [0.0; 9];
-    out[0] = sr.sum();
-    for (k, a) in acc.iter().enumerate() {
-        out[1 + 2 * k] = a[0].sum();
-        out[2 + 2 * k] = a[1].sum();
+    out[0] = (sr[0] + sr[1]).sum();
+    for k in 0..O {
+        out[1 + 2 * k] = (acc[0][k][0] + acc[1][k][0]).sum();
+        out[2 + 2 * k] = (acc[0][k][1] + acc[1][k][1]).sum();
     }
     for i in full..starts {
         let mut d = [0.0f64; 5];
