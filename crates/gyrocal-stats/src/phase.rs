@@ -219,12 +219,20 @@ pub fn phase_to_rate(phase: &[f64], rate_hz: f64) -> Vec<f64> {
     phase.windows(2).map(|w| (w[1] - w[0]) * rate_hz).collect()
 }
 
-/// Arithmetic mean by pairwise summation.
+/// Arithmetic mean by pairwise summation. A long slice's two halves are summed on two
+/// threads: the same split, so the same bits.
 pub fn mean(v: &[f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
-    pairwise_sum(v) / v.len() as f64
+    let sum = if v.len() >= PHASE_PARALLEL_MIN {
+        let (a, b) = v.split_at(v.len() / 2);
+        let halves = par::map(&[a, b], |h| pairwise_sum(h));
+        halves[0] + halves[1]
+    } else {
+        pairwise_sum(v)
+    };
+    sum / v.len() as f64
 }
 
 /// Pairwise summation (error O(log N)·ε) with 8-lane leaves of up to 256 values.
@@ -311,12 +319,17 @@ mod tests {
     #[test]
     fn mean_is_pairwise_accurate() {
         let mut u = crate::test_uniform(6);
-        let y: Vec<f64> = (0..100_003).map(|_| 1e3 + u()).collect();
-        let (mut hi, mut lo) = (0.0, 0.0);
-        for &v in &y {
-            (hi, lo) = two_sum_dd(hi, lo, v, 0.0);
+        // one thread, and the two halves on two (the bits of one pairwise sum)
+        for n in [100_003, PHASE_PARALLEL_MIN + 77] {
+            let y: Vec<f64> = (0..n).map(|_| 1e3 + u()).collect();
+            let (mut hi, mut lo) = (0.0, 0.0);
+            for &v in &y {
+                (hi, lo) = two_sum_dd(hi, lo, v, 0.0);
+            }
+            let exact = (hi + lo) / y.len() as f64;
+            assert!((mean(&y) - exact).abs() <= 4.0 * f64::EPSILON * exact);
+            let serial = pairwise_sum(&y) / n as f64;
+            assert_eq!(mean(&y).to_bits(), serial.to_bits());
         }
-        let exact = (hi + lo) / y.len() as f64;
-        assert!((mean(&y) - exact).abs() <= 4.0 * f64::EPSILON * exact);
     }
 }
