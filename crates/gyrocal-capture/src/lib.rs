@@ -1,6 +1,6 @@
 //! # gyrocal-capture — from the board's serial port to a session CSV
 //!
-//! [`capture`] records sessions crash-safely over a serial port or PTY; [`emulator`] is a
+//! [`capture()`] records sessions crash-safely over a serial port or PTY; [`emulator`] is a
 //! board on a pseudo-terminal that speaks the same protocol ([`gyrocal_proto`]), so the
 //! whole chain is testable without hardware.
 #![deny(missing_docs)]

@@ -205,7 +205,7 @@ impl<'a> Mdev<'a> {
 
     /// MDEV at each of `ms` for noise identification (B1's R(n) = MVAR/AVAR, compared
     /// with a boundary between two noise types). With many such τ they are one blocked
-    /// sweep (as [`oadev_many`]) over the third differences of the compensated prefix sum
+    /// sweep (as [`oadev_many`](crate::oadev_many)) over the third differences of the compensated prefix sum
     /// `P[k] = Σ_{i<k} (x_i − x̄)`, `v_j = P[j+3m] − 3P[j+2m] + 3P[j+m] − P[j]`: no
     /// recursion, vectorized, streams shared between neighbouring τ. This form cancels:
     /// the relative error is about `ε·|P|/|v|` (≲ 1e-9 for the factors past N/30 that B1
