@@ -146,9 +146,9 @@ pub fn run(a: AllanArgs) -> Result<()> {
     };
     let json_to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
     let json_path = a.json.as_ref().filter(|_| !json_to_stdout);
+    let json_text = || -> Result<String> { Ok(serde_json::to_string_pretty(&out)? + "\n") };
     let write_json = |p: &PathBuf| -> Result<()> {
-        let text = serde_json::to_string_pretty(&out)? + "\n";
-        std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))
+        std::fs::write(p, json_text()?).with_context(|| format!("cannot write {}", p.display()))
     };
     // the outputs are independent: a long JSON file is written while the rest is (a
     // short one takes less time than starting the thread)
@@ -161,8 +161,7 @@ pub fn run(a: AllanArgs) -> Result<()> {
             write_json(p)?;
         }
         if json_to_stdout {
-            let text = serde_json::to_string_pretty(&out)? + "\n";
-            std::io::stdout().write_all(text.as_bytes())?;
+            std::io::stdout().write_all(json_text()?.as_bytes())?;
         }
         if let Some(p) = &a.csv {
             std::fs::write(p, to_csv(&out))

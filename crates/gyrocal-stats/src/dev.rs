@@ -181,27 +181,27 @@ pub fn oadev_many(x: &[f64], tau0: f64, ms: &[usize]) -> Vec<(f64, usize)> {
 /// `Σ_{i=0}^{N-2m-1} (x[i+2m] - 2x[i+m] + x[i])²` for each m of `ms` (0 where there is
 /// no term): [`oadev_many`]'s blocked sweep, which TOTDEV's unreflected middle shares.
 fn second_difference_sums(x: &[f64], ms: &[usize]) -> Vec<f64> {
-    let terms = ms.iter().map(|&m| x.len().saturating_sub(2 * m)).sum();
-    blocked_sweep(x, ms, x.len(), terms, oadev_blocks)
+    let shifted = SecondDiff::wants_shifted(x.len(), ms);
+    blocked_sweep(x, ms, x.len(), shifted, oadev_blocks)
 }
 
 /// A blocked sweep: `blocks(runs, ms, lo, hi)`, the per-factor sums over starting points
 /// `lo..hi` of the series `x`, run on [`sweep_tasks`] over `0..starts`, each factor's task
-/// sums added in task order. When the sweep's `terms` number [`SHIFTED_MIN_WORK`]·N or more
-/// it reads [`Shifted`] copies of `x` (the same values: the same bits) and takes the
-/// factors by m mod 4, so that consecutive τ read the same copies and their streams stay
-/// in L1 (a factor's sum does not depend on the order the factors are taken in).
+/// sums added in task order. With `shifted` ([`Sweep::wants_shifted`]) it reads
+/// [`Shifted`] copies of `x` (the same values: the same bits) and takes the factors by
+/// m mod 4, so that consecutive τ read the same copies and their streams stay in L1 (a
+/// factor's sum does not depend on the order the factors are taken in).
 pub(crate) fn blocked_sweep<F>(
     x: &[f64],
     ms: &[usize],
     starts: usize,
-    terms: usize,
+    shifted: bool,
     blocks: F,
 ) -> Vec<f64>
 where
     F: Fn(Runs, &[usize], usize, usize) -> Vec<f64> + Sync,
 {
-    if terms < SHIFTED_MIN_WORK * x.len() {
+    if !shifted {
         let sums = sweep_tasks(starts, |lo, hi| blocks(Runs::Plain(x), ms, lo, hi));
         return (0..ms.len()).map(|k| total_of(&sums, k)).collect();
     }
@@ -234,11 +234,11 @@ fn second_difference_sum_one(x: &[f64], m: usize) -> f64 {
 
 /// A blocked sweep reads the series from [`Shifted`] copies (aligned loads) when its terms
 /// number at least this many times N: making the copies costs about 4N stores.
-pub(crate) const SHIFTED_MIN_WORK: usize = 64;
+const SHIFTED_MIN_WORK: usize = 64;
 
 /// Starting points summed together for every τ in [`oadev_many`] (three 8 KiB streams, so
 /// that a τ's streams and the next one's, one sample on, stay in L1).
-pub(crate) const OADEV_BLOCK: usize = 1024;
+const OADEV_BLOCK: usize = 1024;
 
 /// The tasks of a blocked sweep ([`oadev_many`]) over starting points `0..n_pts`, as
 /// `(lo, hi)`: at most 16, each a whole number of blocks and at least 8 of them. The cut
@@ -250,10 +250,7 @@ fn sweep_bounds(n_pts: usize) -> impl Iterator<Item = (usize, usize)> {
 
 /// Runs `blocks(lo, hi)` (per-τ sums over starting points `lo..hi`) on the tasks of
 /// [`sweep_bounds`], in parallel, and returns each task's sums in task order.
-pub(crate) fn sweep_tasks<F: Fn(usize, usize) -> Vec<f64> + Sync>(
-    n_pts: usize,
-    blocks: F,
-) -> Vec<Vec<f64>> {
+fn sweep_tasks<F: Fn(usize, usize) -> Vec<f64> + Sync>(n_pts: usize, blocks: F) -> Vec<Vec<f64>> {
     let tasks: Vec<(usize, usize)> = sweep_bounds(n_pts).collect();
     par::map(&tasks, |&(lo, hi)| blocks(lo, hi))
 }
@@ -268,6 +265,12 @@ pub(crate) trait Sweep {
     #[inline(always)]
     fn starts(len: usize, m: usize) -> usize {
         len.saturating_sub(Self::SPAN * m)
+    }
+    /// Whether a sweep at `ms` over `len` values should read [`Shifted`] copies: when its
+    /// terms number [`SHIFTED_MIN_WORK`]·len or more.
+    fn wants_shifted(len: usize, ms: &[usize]) -> bool {
+        let terms: usize = ms.iter().map(|&m| Self::starts(len, m)).sum();
+        terms >= SHIFTED_MIN_WORK * len
     }
     /// The sum over starting points `i0..i1` at factor `m`.
     fn one<V: F4>(x: Runs, m: usize, i0: usize, i1: usize) -> f64;
@@ -758,8 +761,8 @@ mod tests {
     fn a_sweep_over_shifted_copies_gives_the_same_bits() {
         let x = crate::test_walk(11, 5_003, 7e2);
         let ms: Vec<usize> = (0..x.len() / 2).rev().step_by(3).chain([1, 2, 4]).collect();
-        let plain = blocked_sweep(&x, &ms, x.len(), 0, oadev_blocks);
-        let shifted = blocked_sweep(&x, &ms, x.len(), usize::MAX, oadev_blocks);
+        let plain = blocked_sweep(&x, &ms, x.len(), false, oadev_blocks);
+        let shifted = blocked_sweep(&x, &ms, x.len(), true, oadev_blocks);
         let bits = |v: &[f64]| v.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&plain), bits(&shifted));
         // and the many-τ call takes the copies and agrees with one τ at a time

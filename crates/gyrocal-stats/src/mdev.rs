@@ -220,11 +220,11 @@ impl<'a> Mdev<'a> {
         let p = centred_prefix(x);
         let windows = ms
             .iter()
-            .map(|&m| (n_pts + 1).saturating_sub(3 * m))
+            .map(|&m| PrefixThird::starts(p.len(), m))
             .max()
             .unwrap_or(0);
-        let terms = ms.iter().map(|&m| (n_pts + 1).saturating_sub(3 * m)).sum();
-        let sums = blocked_sweep(&p, ms, windows, terms, prefix_blocks);
+        let shifted = PrefixThird::wants_shifted(p.len(), ms);
+        let sums = blocked_sweep(&p, ms, windows, shifted, prefix_blocks);
         ms.iter()
             .enumerate()
             .map(|(k, &m)| {
@@ -560,14 +560,7 @@ mod tests {
 
     #[test]
     fn mdev_gives_the_same_bits_before_and_after_its_shared_sums_exist() {
-        let mut u = crate::test_uniform(8);
-        let mut acc = 0.0;
-        let x: Vec<f64> = (0..40_003)
-            .map(|_| {
-                acc += u();
-                5e2 + acc
-            })
-            .collect();
+        let x = crate::test_walk(8, 40_003, 5e2);
         for m in [1usize, 3, 17, 300, 4000, 13_000] {
             let mdev = Mdev::new(&x);
             // the first MDEV_LOCAL_CALLS make their W values block by block
@@ -585,15 +578,15 @@ mod tests {
     fn the_prefix_sweep_over_shifted_copies_gives_the_same_bits() {
         let p = centred_prefix(&crate::test_walk(12, 4_001, -3e3));
         let ms: Vec<usize> = (1..p.len() / 3).rev().step_by(2).collect();
-        let plain = blocked_sweep(&p, &ms, p.len(), 0, prefix_blocks);
-        let shifted = blocked_sweep(&p, &ms, p.len(), usize::MAX, prefix_blocks);
+        let plain = blocked_sweep(&p, &ms, p.len(), false, prefix_blocks);
+        let shifted = blocked_sweep(&p, &ms, p.len(), true, prefix_blocks);
         assert!(plain
             .iter()
             .zip(&shifted)
             .all(|(a, b)| a.to_bits() == b.to_bits()));
         // factors swept in pairs give the bits of each alone
         for (k, &m) in ms.iter().enumerate().step_by(37) {
-            let alone = blocked_sweep(&p, &[m], p.len(), 0, prefix_blocks)[0];
+            let alone = blocked_sweep(&p, &[m], p.len(), false, prefix_blocks)[0];
             assert_eq!(alone.to_bits(), plain[k].to_bits(), "m {m}");
         }
     }

@@ -134,31 +134,20 @@ fn advise(v: &Vec<f64>) {
 /// AMD EPYC the OADEV sum at every τ ran 0.151 ns a term from the series, 0.113 from the
 /// copies). Four times the memory: for sweeps whose work is many times N.
 pub(crate) struct Shifted {
-    /// Copy `r` and the index in it of `x[r]`.
-    copies: [(Vec<f64>, usize); 4],
-    /// N, the series' length.
-    len: usize,
+    /// Copy `r` holds `x[r..]` (copy 0 is the whole series).
+    copies: Vec<F64Buf>,
 }
 
 impl Shifted {
     /// The four copies of `x`, made in parallel.
     pub(crate) fn new(x: &[f64]) -> Shifted {
         let copies = crate::par::map(&[0usize, 1, 2, 3], |&r| {
-            let len = x.len().saturating_sub(r);
-            let mut v = vec_with_capacity(len + 8);
-            // pad to the first 64-byte boundary (an f64 allocation is 8-byte aligned)
-            let pad = (v.as_ptr() as usize).next_multiple_of(64) - v.as_ptr() as usize;
-            let off = pad / std::mem::size_of::<f64>();
-            v.resize(off, 0.0);
-            v.extend_from_slice(&x[x.len() - len..]);
-            (v, off)
+            let from = r.min(x.len());
+            let mut c = F64Buf::aligned_zeros(x.len() - from);
+            c.copy_from_slice(&x[from..]);
+            c
         });
-        let mut it = copies.into_iter();
-        let mut next = || it.next().unwrap_or_default();
-        Shifted {
-            copies: [next(), next(), next(), next()],
-            len: x.len(),
-        }
+        Shifted { copies }
     }
 }
 
@@ -178,7 +167,7 @@ impl<'a> Runs<'a> {
     pub(crate) fn len(self) -> usize {
         match self {
             Runs::Plain(x) => x.len(),
-            Runs::Shifted(s) => s.len,
+            Runs::Shifted(s) => s.copies[0].len(),
         }
     }
 
@@ -189,9 +178,7 @@ impl<'a> Runs<'a> {
             Runs::Plain(x) => &x[p..p + len],
             Runs::Shifted(s) => {
                 let r = p % 4;
-                let (v, off) = &s.copies[r];
-                let at = off + p - r;
-                &v[at..at + len]
+                &s.copies[r][p - r..p - r + len]
             }
         }
     }

@@ -237,13 +237,10 @@ mod tests {
     /// machine without AVX2 both runs take the baseline and the test is trivially true).
     #[test]
     fn avx2_and_baseline_copies_give_identical_bits() {
-        let mut u = crate::test_uniform(7);
-        let mut acc = 0.0;
-        let x: Vec<f64> = (0..50_001)
-            .map(|i| {
-                acc += u();
-                1e3 + acc + 1e-9 * (i as f64).powi(2)
-            })
+        let x: Vec<f64> = crate::test_walk(7, 50_001, 1e3)
+            .into_iter()
+            .enumerate()
+            .map(|(i, w)| w + 1e-9 * (i as f64).powi(2))
             .collect();
         let ms = [1usize, 2, 3, 7, 64, 1000, 9000, 16_000];
         let run = || {
