@@ -1,4 +1,5 @@
-//! Runtime selection of AVX2 (with FMA) code generation for the hot loops (std only, no dependency).
+//! Runtime selection of AVX2 (with FMA) code generation for the hot loops (std only, no
+//! dependency).
 //!
 //! The kernels are plain Rust written so that they vectorize (fixed-width lane
 //! accumulators over contiguous slices). [`avx2_dispatch!`] defines a function whose body
@@ -8,8 +9,8 @@
 //! copies perform the same IEEE operations in the same order and give bit-identical
 //! results; only the instruction width differs. A fused multiply-add is written out
 //! (`f64::mul_add`, [`F4::mul_add`]): one instruction in the AVX2 copy, the same correctly
-//! rounded value from the C library in the baseline. Helpers called from the body must be `#[inline(always)]` to be compiled
-//! inside the AVX2 copy.
+//! rounded value from the C library in the baseline. Helpers called from the body must be
+//! `#[inline(always)]` to be compiled inside the AVX2 copy.
 //!
 //! [`simd_dispatch!`] does the same for kernels written with explicit 4-lane values
 //! ([`F4`]): `Avx` (AVX intrinsics) in the AVX2 copy, `Sc` (four scalars) in the baseline,
@@ -22,7 +23,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Set by tests to run the baseline copies and compare their bits with the AVX2 ones.
 static BASELINE_ONLY: AtomicBool = AtomicBool::new(false);
 
-/// Whether the AVX2 copies may run: the CPU has AVX2 and the baseline is not forced.
+/// Whether the AVX2 copies may run: the CPU has AVX2 and FMA and the baseline is not
+/// forced.
 #[cfg(target_arch = "x86_64")]
 #[inline]
 pub(crate) fn use_avx2() -> bool {
@@ -37,26 +39,13 @@ pub(crate) fn force_baseline(on: bool) {
     BASELINE_ONLY.store(on, Ordering::Relaxed);
 }
 
-/// Defines a function whose body runs as AVX2 code where the CPU supports it.
+/// Defines a function whose body runs as AVX2 code where the CPU supports it: a
+/// [`simd_dispatch!`] function whose body does not use the lane type.
 macro_rules! avx2_dispatch {
     ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
-        $(#[$meta])*
-        $vis fn $name($($arg: $ty),*) -> $ret {
-            #[inline(always)]
-            fn imp($($arg: $ty),*) -> $ret $body
-            #[cfg(target_arch = "x86_64")]
-            {
-                #[target_feature(enable = "avx2,fma")]
-                fn avx2($($arg: $ty),*) -> $ret {
-                    imp($($arg),*)
-                }
-                if $crate::simd::use_avx2() {
-                    // SAFETY: the CPU has just been checked for AVX2.
-                    #[allow(unsafe_code)]
-                    return unsafe { avx2($($arg),*) };
-                }
-            }
-            imp($($arg),*)
+        $crate::simd::simd_dispatch! {
+            $(#[$meta])*
+            $vis fn $name<Lanes>($($arg: $ty),*) -> $ret $body
         }
     };
 }
@@ -64,7 +53,7 @@ pub(crate) use avx2_dispatch;
 
 /// Defines a function whose body is generic over a 4-lane vector type `V:`[`F4`]: it runs
 /// with `V = `[`Avx`] (one `ymm` register per value) in an AVX2 copy where the CPU has
-/// AVX2, else with `V = `[`Sc`] (four scalars). For kernels whose loops LLVM would not
+/// AVX2 and FMA, else with `V = `[`Sc`] (four scalars). For kernels whose loops LLVM would not
 /// vectorize well on its own (several reductions over shared loads, shifted windows).
 macro_rules! simd_dispatch {
     ($(#[$meta:meta])* $vis:vis fn $name:ident<$v:ident>($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
@@ -79,7 +68,7 @@ macro_rules! simd_dispatch {
                     imp::<$crate::simd::Avx>($($arg),*)
                 }
                 if $crate::simd::use_avx2() {
-                    // SAFETY: the CPU has just been checked for AVX2.
+                    // SAFETY: the CPU has just been checked for AVX2 and FMA.
                     #[allow(unsafe_code)]
                     return unsafe { avx2($($arg),*) };
                 }
