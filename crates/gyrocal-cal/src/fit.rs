@@ -19,9 +19,8 @@ pub const MAX_CV_ORDER: usize = 3;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
-    /// The lab procedure's Excel steps, reproduced exactly (`seed` in cal.json, its first
-    /// name).
-    #[serde(rename = "seed")]
+    /// The lab procedure's Excel steps, reproduced exactly (`lab` in cal.json).
+    #[serde(rename = "lab")]
     LabProcedure,
     /// Joint weighted least squares over all samples.
     Joint,
@@ -31,8 +30,7 @@ impl std::str::FromStr for Method {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
-            // "lab" names the lab procedure's method; "seed" is its earlier name in
-            // scripts and cal.json files, kept
+            // the second spelling is the method's first name, still in scripts and cal.json files
             "lab" | "seed" => Ok(Method::LabProcedure),
             "joint" => Ok(Method::Joint),
             _ => Err(format!(
@@ -43,11 +41,19 @@ impl std::str::FromStr for Method {
 }
 
 impl Method {
-    /// Name as in cal.json.
+    /// Name as in cal.json and on the command line.
     pub fn name(self) -> &'static str {
         match self {
-            Method::LabProcedure => "seed",
+            Method::LabProcedure => "lab",
             Method::Joint => "joint",
+        }
+    }
+
+    /// Name as the report and the summaries say it.
+    pub fn title(self) -> &'static str {
+        match self {
+            Method::LabProcedure => "the lab procedure (two-point slope per temperature)",
+            Method::Joint => "joint weighted least squares",
         }
     }
 }
@@ -176,7 +182,7 @@ pub fn temperature_groups(sessions: &[Session]) -> Vec<Vec<usize>> {
 /// The lab procedure's slope for one axis and group: OLS of true rate on measured rate over all
 /// samples of the group's static sessions and rotations about `axis`; with the group's
 /// temperature, the mean temp_c over those samples. `None` if the group lacks either kind.
-pub fn seed_group_slope(sessions: &[Session], group: &[usize], axis: usize) -> Option<(f64, f64)> {
+pub fn lab_group_slope(sessions: &[Session], group: &[usize], axis: usize) -> Option<(f64, f64)> {
     let members: Vec<&Session> = group.iter().map(|&i| &sessions[i]).collect();
     let has_static = members.iter().any(|s| s.is_static());
     let has_rot = members.iter().any(|s| s.rotates_about(axis));
@@ -199,14 +205,14 @@ pub fn seed_group_slope(sessions: &[Session], group: &[usize], axis: usize) -> O
 /// The lab procedure for one axis (see the crate docs): S(T) the OLS line through the
 /// groups' (temperature, slope); Bias(T) the OLS line through each static session's
 /// (mean temp_c, mean measured rate). Returns the fit and the per-group slopes.
-pub fn fit_seed_axis(
+pub fn fit_lab_axis(
     sessions: &[Session],
     groups: &[Vec<usize>],
     axis: usize,
 ) -> Result<(AxisFit, Vec<(f64, f64)>), CalError> {
     let slopes: Vec<(f64, f64)> = groups
         .iter()
-        .filter_map(|g| seed_group_slope(sessions, g, axis))
+        .filter_map(|g| lab_group_slope(sessions, g, axis))
         .collect();
     let name = AXES[axis];
     if slopes.len() < 2 {

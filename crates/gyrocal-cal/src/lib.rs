@@ -26,7 +26,7 @@ pub mod manifest;
 
 pub use checks::{check, CheckLimits, SessionChecks};
 pub use fit::{
-    cross_validate, errors, fit_joint_axis, fit_seed_axis, temperature_groups, valid_folds,
+    cross_validate, errors, fit_joint_axis, fit_lab_axis, temperature_groups, valid_folds,
     without_group, AxisFit, CvCandidate, Method, Model, Orders, AXES, MAX_CV_ORDER,
 };
 pub use manifest::{load_sessions, mean, CalError, Manifest, Session};
@@ -150,12 +150,13 @@ pub struct AxisCv {
 /// The comparison of the joint fit with the lab procedure, per axis.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MethodComparison {
-    /// Largest |S_joint − S_seed| over the calibrated range.
+    /// Largest |S_joint − S_lab| over the calibrated range.
     pub max_sensitivity_diff: f64,
-    /// Largest |B_joint − B_seed| over the range, deg/s.
+    /// Largest |B_joint − B_lab| over the range, deg/s.
     pub max_bias_diff_dps: f64,
     /// RMS calibration error over all sessions with the lab procedure's coefficients, deg/s.
-    pub seed_rms_error_dps: f64,
+    #[serde(alias = "seed_rms_error_dps")]
+    pub lab_rms_error_dps: f64,
     /// The same with the joint coefficients, deg/s.
     pub joint_rms_error_dps: f64,
 }
@@ -167,9 +168,12 @@ pub struct CalFile {
     pub format: String,
     /// Sensor from the manifest.
     pub sensor: Option<String>,
-    /// `joint` or `seed` (the lab procedure's method, under the name cal.json files have
-    /// always recorded; [`CalFile::method_title`] is the name to show).
+    /// `joint`, `lab` (the lab procedure's method) or `bias-only`; [`CalFile::title`]
+    /// is the name to show.
     pub method: String,
+    /// The method in words, for people reading the file.
+    #[serde(default)]
+    pub method_title: String,
     /// `diagonal` (default) or `matrix`.
     #[serde(default = "default_model")]
     pub model: String,
@@ -185,8 +189,9 @@ pub struct CalFile {
     pub cross_validation_dps: Option<BTreeMap<String, AxisCv>>,
     /// The lab procedure's per-temperature slopes per axis: [[temp_c, slope], …].
     #[serde(default)]
-    pub seed_slopes: BTreeMap<String, Vec<[f64; 2]>>,
-    /// Joint vs seed, per axis (when both could be fitted).
+    #[serde(alias = "lab_slopes")]
+    pub lab_slopes: BTreeMap<String, Vec<[f64; 2]>>,
+    /// Joint vs the lab procedure, per axis (when both could be fitted).
     #[serde(default)]
     pub comparison: Option<BTreeMap<String, MethodComparison>>,
     /// gyrocal version that wrote the file.
@@ -195,20 +200,23 @@ pub struct CalFile {
 }
 
 impl CalFile {
-    /// The method as the product names it: `joint`, or `lab procedure` for the value
-    /// `seed`.
-    pub fn method_title(&self) -> &str {
-        if self.method == Method::LabProcedure.name() {
-            "lab procedure"
-        } else {
-            &self.method
+    /// The method as the product names it in reports and summaries.
+    pub fn title(&self) -> &str {
+        match self.method.parse::<Method>() {
+            Ok(m) => m.title(),
+            Err(_) => &self.method,
         }
     }
 
     /// Parses and validates cal.json text (`what` names it in messages).
     pub fn parse(text: &str, what: &str) -> Result<CalFile, CalError> {
-        let c: CalFile = serde_json::from_str(text)
+        let mut c: CalFile = serde_json::from_str(text)
             .map_err(|e| CalError(format!("{what}: not a gyrocal calibration file: {e}")))?;
+        // files written before the method had its present name say so in its first name
+        if let Ok(m) = c.method.parse::<Method>() {
+            c.method = m.name().into();
+            c.method_title = m.title().into();
+        }
         if c.format != FORMAT {
             return err(format!("{what}: format '{}' is not {FORMAT}", c.format));
         }
@@ -225,7 +233,7 @@ impl CalFile {
     /// all axes (within [`fit::GROUP_TOLERANCE_C`]), ascending.
     pub fn slope_temperatures(&self) -> Vec<f64> {
         let mut ts: Vec<f64> = self
-            .seed_slopes
+            .lab_slopes
             .values()
             .flat_map(|v| v.iter().map(|p| p[0]))
             .collect();
@@ -244,7 +252,7 @@ impl CalFile {
 
     /// The lab procedure's slope of `axis` in the column at `temp_c`, if that axis has one there.
     pub fn slope_at(&self, axis: &str, temp_c: f64) -> Option<f64> {
-        self.seed_slopes
+        self.lab_slopes
             .get(axis)?
             .iter()
             .find(|p| (p[0] - temp_c).abs() <= fit::GROUP_TOLERANCE_C)
@@ -304,7 +312,7 @@ pub struct CalResult {
     /// Fitted axes of the chosen method (with covariances).
     pub axes: Vec<AxisFit>,
     /// The lab procedure's fit, when the campaign supports it.
-    pub seed_axes: Option<Vec<AxisFit>>,
+    pub lab_axes: Option<Vec<AxisFit>>,
     /// Warnings (not errors) for the user.
     pub warnings: Vec<String>,
 }
@@ -391,33 +399,33 @@ pub fn calibrate(
         .fold(f64::NEG_INFINITY, f64::max);
     let range = [lo, hi];
 
-    let mut seed_slopes = BTreeMap::new();
-    let mut seed_axes = Vec::new();
-    let mut seed_err = None;
+    let mut lab_slopes = BTreeMap::new();
+    let mut lab_axes = Vec::new();
+    let mut lab_err = None;
     for axis in 0..3 {
-        match fit_seed_axis(sessions, &groups, axis) {
+        match fit_lab_axis(sessions, &groups, axis) {
             Ok((f, sl)) => {
-                seed_slopes.insert(
+                lab_slopes.insert(
                     AXES[axis].to_string(),
                     sl.iter().map(|&(t, s)| [t, s]).collect(),
                 );
-                seed_axes.push(f);
+                lab_axes.push(f);
             }
             Err(e) => {
-                seed_slopes.insert(
+                lab_slopes.insert(
                     AXES[axis].to_string(),
                     groups
                         .iter()
-                        .filter_map(|g| fit::seed_group_slope(sessions, g, axis))
+                        .filter_map(|g| fit::lab_group_slope(sessions, g, axis))
                         .map(|(t, s)| [t, s])
                         .collect(),
                 );
-                seed_err = Some(e);
+                lab_err = Some(e);
             }
         }
     }
-    let seed_axes = if seed_axes.len() == 3 {
-        Some(seed_axes)
+    let lab_axes = if lab_axes.len() == 3 {
+        Some(lab_axes)
     } else {
         None
     };
@@ -427,10 +435,10 @@ pub fn calibrate(
             if o.order_bias.is_some() || o.order_sens.is_some() {
                 return err("--order-bias and --order-sens apply to --method joint; the lab procedure's method fits straight lines");
             }
-            match &seed_axes {
+            match &lab_axes {
                 Some(a) => (a.clone(), None),
                 None => {
-                    return Err(seed_err.unwrap_or(CalError(
+                    return Err(lab_err.unwrap_or(CalError(
                         "the lab procedure's method cannot fit this campaign".into(),
                     )))
                 }
@@ -453,14 +461,15 @@ pub fn calibrate(
         axes: [axes[0].model(), axes[1].model(), axes[2].model()],
     };
     let reports = session_reports(all_sessions, &model, &o.limits);
-    let comparison = match (&seed_axes, o.method) {
-        (Some(seed), Method::Joint) => Some(compare(sessions, seed, &axes, range)),
+    let comparison = match (&lab_axes, o.method) {
+        (Some(lab), Method::Joint) => Some(compare(sessions, lab, &axes, range)),
         _ => None,
     };
     let file = CalFile {
         format: FORMAT.into(),
         sensor: m.sensor.clone(),
         method: o.method.name().into(),
+        method_title: o.method.title().into(),
         model: o.model.name().into(),
         temp_range_c: range,
         axes: AXES
@@ -490,14 +499,14 @@ pub fn calibrate(
             .collect(),
         sessions: reports,
         cross_validation_dps: cv,
-        seed_slopes,
+        lab_slopes,
         comparison,
         gyrocal_version: env!("CARGO_PKG_VERSION").into(),
     };
     Ok(CalResult {
         file,
         axes,
-        seed_axes,
+        lab_axes,
         warnings,
     })
 }
@@ -660,13 +669,13 @@ fn joint_axis_with_orders(
 
 fn compare(
     sessions: &[Session],
-    seed: &[AxisFit],
+    lab: &[AxisFit],
     joint: &[AxisFit],
     range: [f64; 2],
 ) -> BTreeMap<String, MethodComparison> {
     let mut out = BTreeMap::new();
     for axis in 0..3 {
-        let (ms, mj) = (seed[axis].model(), joint[axis].model());
+        let (ms, mj) = (lab[axis].model(), joint[axis].model());
         let grid: Vec<f64> = (0..=50)
             .map(|k| range[0] + (range[1] - range[0]) * k as f64 / 50.0)
             .collect();
@@ -693,7 +702,7 @@ fn compare(
             MethodComparison {
                 max_sensitivity_diff: ds,
                 max_bias_diff_dps: db,
-                seed_rms_error_dps: rms(&ms),
+                lab_rms_error_dps: rms(&ms),
                 joint_rms_error_dps: rms(&mj),
             },
         );
@@ -770,7 +779,7 @@ pub fn fmt_sig(v: f64) -> String {
 
 /// The lab procedure's two tables (Axis | Slope at each temperature | Sensitivity equation; Axis |
 /// Bias equation) for a calibration.
-pub fn seed_tables(c: &CalFile) -> String {
+pub fn lab_tables(c: &CalFile) -> String {
     use std::fmt::Write;
     let mut out = String::new();
     let cols = c.slope_temperatures();
@@ -778,7 +787,7 @@ pub fn seed_tables(c: &CalFile) -> String {
     for t in &cols {
         let _ = write!(out, " {:>15}", format!("Slope ({t:.1} °C)"));
     }
-    let _ = writeln!(out, "  Sensitivity equation ({})", c.method_title());
+    let _ = writeln!(out, "  Sensitivity equation — {}", c.title());
     for name in AXES {
         let _ = write!(out, "{:<5}", name.to_uppercase());
         for &t in &cols {
@@ -793,12 +802,7 @@ pub fn seed_tables(c: &CalFile) -> String {
             equation(&a.sensitivity)
         );
     }
-    let _ = writeln!(
-        out,
-        "\n{:<5}  Bias equation ({}), deg/s",
-        "Axis",
-        c.method_title()
-    );
+    let _ = writeln!(out, "\n{:<5}  Bias equation, deg/s — {}", "Axis", c.title());
     for name in AXES {
         let _ = writeln!(
             out,

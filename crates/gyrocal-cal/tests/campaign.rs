@@ -5,7 +5,7 @@ use gyrocal_cal::{
 };
 use gyrocal_model::AxisCal;
 use gyrocal_sim::{
-    seed_campaign, write_campaign, Motion, Rng, SensorConfig, SessionSpec, TempProfile, Thermal,
+    lab_campaign, write_campaign, Motion, Rng, SensorConfig, SessionSpec, TempProfile, Thermal,
 };
 use std::path::{Path, PathBuf};
 
@@ -26,7 +26,7 @@ impl Drop for Dir {
 
 fn campaign(dir: &Path, seed: u64, specs: Option<Vec<SessionSpec>>) -> (Manifest, Vec<Session>) {
     let cfg = SensorConfig::default();
-    let specs = specs.unwrap_or_else(|| seed_campaign(1200, &mut Rng::new(seed)));
+    let specs = specs.unwrap_or_else(|| lab_campaign(1200, &mut Rng::new(seed)));
     write_campaign(dir, &cfg, &specs, seed, "test").unwrap();
     let m = Manifest::load(&dir.join("campaign.toml")).unwrap();
     let s = load_sessions(&m).unwrap();
@@ -96,7 +96,7 @@ fn seed_reference(sessions: &[Session], axis: usize) -> ([f64; 2], [f64; 2]) {
 
 #[test]
 fn seed_method_matches_an_independent_implementation() {
-    let d = Dir::new("seed");
+    let d = Dir::new("lab");
     let (m, s) = campaign(&d.0, 21, None);
     let r = calibrate(
         &m,
@@ -125,7 +125,7 @@ fn seed_method_matches_an_independent_implementation() {
             );
         }
     }
-    assert_eq!(r.file.method, "seed");
+    assert_eq!(r.file.method, "lab");
     assert!(r.file.cross_validation_dps.is_none());
 }
 
@@ -224,7 +224,7 @@ fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
         }
         // the joint fit beats the lab procedure's method on these sessions where 1/S matters (z)
         let cmp = r.file.comparison.as_ref().unwrap();
-        assert!(cmp["z"].joint_rms_error_dps < cmp["z"].seed_rms_error_dps);
+        assert!(cmp["z"].joint_rms_error_dps < cmp["z"].lab_rms_error_dps);
         let cv = r.file.cross_validation_dps.as_ref().unwrap();
         assert!(cv["x"].rms_dps < 0.05, "{:?}", cv["x"]);
     }
@@ -460,7 +460,7 @@ fn matrix_model_recovers_cross_axis_coupling() {
     // x senses 1 % of the rate about y, z senses −0.8 % of x (misalignment)
     cfg.cross_axis[0][1] = 0.01;
     cfg.cross_axis[2][0] = -0.008;
-    let specs = seed_campaign(1200, &mut Rng::new(5));
+    let specs = lab_campaign(1200, &mut Rng::new(5));
     write_campaign(&d.0, &cfg, &specs, 5, "test").unwrap();
     let m = Manifest::load(&d.0.join("campaign.toml")).unwrap();
     let s = load_sessions(&m).unwrap();
@@ -527,7 +527,7 @@ fn matrix_model_recovers_cross_axis_coupling() {
 #[test]
 fn verification_sessions_stay_out_of_the_fit_and_are_reported() {
     let d = Dir::new("verify");
-    let plan = seed_campaign(1200, &mut Rng::new(6));
+    let plan = lab_campaign(1200, &mut Rng::new(6));
     let (m1, s1) = campaign(&d.0.join("a"), 6, Some(plan.clone()));
     let mut with = plan;
     with.extend(gyrocal_sim::verification_sessions(1200));

@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use gyrocal_cal::export::{export, Format};
 use gyrocal_cal::{
-    calibrate, load_sessions, seed_tables, CalFile, FitOptions, Manifest, Method, AXES,
+    calibrate, lab_tables, load_sessions, CalFile, FitOptions, Manifest, Method, AXES,
 };
 use gyrocal_io::{read, read_raw, RawLine, ReadOptions};
 use std::fmt::Write as _;
@@ -40,8 +40,8 @@ pub struct FitArgs {
     /// Output calibration file.
     #[arg(long, value_name = "cal.json")]
     pub out: PathBuf,
-    /// joint (weighted least squares, default) or lab (the lab procedure's Excel steps; also
-    /// accepted as seed).
+    /// joint (weighted least squares, default) or lab (the lab procedure's Excel steps:
+    /// two-point slope per temperature).
     #[arg(long, default_value = "joint")]
     pub method: Method,
     /// diagonal (one sensitivity per axis) or matrix (plus constant cross-axis terms:
@@ -89,13 +89,13 @@ pub fn summary(c: &CalFile) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "# calibration ({} method), {} sessions, temperatures {:.1} .. {:.1} degC",
-        c.method_title(),
+        "# calibration by {}, {} sessions, temperatures {:.1} .. {:.1} degC",
+        c.title(),
         c.sessions.len(),
         c.temp_range_c[0],
         c.temp_range_c[1]
     );
-    s.push_str(&seed_tables(c));
+    s.push_str(&lab_tables(c));
     let _ = writeln!(s, "\nstandard errors (ascending powers of T):");
     for n in AXES {
         let a = &c.axes[n];
@@ -156,7 +156,7 @@ pub fn summary(c: &CalFile) -> String {
         );
         for n in AXES {
             if let Some(v) = cmp.get(n) {
-                let _ = writeln!(s, "  {}: max |dS| {:.5}, max |dB| {:.4} deg/s; RMS error over all sessions: seed {:.4}, joint {:.4} deg/s", n.to_uppercase(), v.max_sensitivity_diff, v.max_bias_diff_dps, v.seed_rms_error_dps, v.joint_rms_error_dps);
+                let _ = writeln!(s, "  {}: max |dS| {:.5}, max |dB| {:.4} deg/s; RMS error over all sessions: lab procedure {:.4}, joint {:.4} deg/s", n.to_uppercase(), v.max_sensitivity_diff, v.max_bias_diff_dps, v.lab_rms_error_dps, v.joint_rms_error_dps);
             }
         }
     }
@@ -260,7 +260,7 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
         "# calibrated by gyrocal {} apply with {} (method {}, temp range {} .. {} degC)",
         env!("CARGO_PKG_VERSION"),
         a.cal.display(),
-        cal.method_title(),
+        cal.title(),
         cal.temp_range_c[0],
         cal.temp_range_c[1]
     )?;

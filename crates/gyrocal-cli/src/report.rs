@@ -11,7 +11,7 @@ use gyrocal_io::{read, ReadOptions};
 use gyrocal_noise::{characterize, Term};
 use gyrocal_report::{write_report, AxisNoise, ReportInput, ReportOutput, Requirements};
 use gyrocal_sim::{
-    seed_campaign, simulate_session, write_campaign, Motion, Rng, SensorConfig, SessionSpec,
+    lab_campaign, simulate_session, write_campaign, Motion, Rng, SensorConfig, SessionSpec,
     TempProfile, Thermal,
 };
 use std::path::{Path, PathBuf};
@@ -88,7 +88,7 @@ struct Fitted {
     manifest: Manifest,
     sessions: Vec<Session>,
     joint: CalResult,
-    seed: Option<CalResult>,
+    lab: Option<CalResult>,
 }
 
 fn fit_both(campaign: &Path) -> Result<Fitted> {
@@ -98,7 +98,7 @@ fn fit_both(campaign: &Path) -> Result<Fitted> {
     for w in &joint.warnings {
         eprintln!("gyrocal: warning: {w}");
     }
-    let seed = calibrate(
+    let lab = calibrate(
         &manifest,
         &sessions,
         &FitOptions {
@@ -111,7 +111,7 @@ fn fit_both(campaign: &Path) -> Result<Fitted> {
         manifest,
         sessions,
         joint,
-        seed,
+        lab,
     })
 }
 
@@ -138,7 +138,7 @@ fn report(
         sessions: &f.sessions,
         cal,
         joint: &f.joint,
-        seed: f.seed.as_ref(),
+        lab: f.lab.as_ref(),
         noise,
         noise_source,
         requirements: req,
@@ -170,8 +170,8 @@ pub fn run_report(a: ReportArgs) -> Result<()> {
             let mut c = CalFile::parse(&text, &p.display().to_string())?;
             let model = c.model()?;
             c.sessions = session_reports(&f.sessions, &model, &gyrocal_cal::CheckLimits::default());
-            if c.seed_slopes.is_empty() {
-                c.seed_slopes = f.joint.file.seed_slopes.clone();
+            if c.lab_slopes.is_empty() {
+                c.lab_slopes = f.joint.file.lab_slopes.clone();
             }
             c
         }
@@ -266,7 +266,7 @@ pub fn run_demo(a: DemoArgs) -> Result<()> {
         "simulating the lab procedure's campaign (10 sessions, 1200 samples at 10 Hz each)",
     );
     let camp = out.join("campaign");
-    let mut specs = seed_campaign(1200, &mut Rng::new(a.seed ^ 0xC0FFEE));
+    let mut specs = lab_campaign(1200, &mut Rng::new(a.seed ^ 0xC0FFEE));
     specs.extend(gyrocal_sim::verification_sessions(1200));
     write_campaign(&camp, &cfg, &specs, a.seed, version)
         .with_context(|| format!("{}: cannot write", camp.display()))?;
@@ -314,9 +314,9 @@ pub fn run_demo(a: DemoArgs) -> Result<()> {
         out.join("cal.json"),
         serde_json::to_string_pretty(&f.joint.file)? + "\n",
     )?;
-    if let Some(s) = &f.seed {
+    if let Some(s) = &f.lab {
         std::fs::write(
-            out.join("cal_seed.json"),
+            out.join("cal_lab.json"),
             serde_json::to_string_pretty(&s.file)? + "\n",
         )?;
     }
@@ -340,11 +340,11 @@ pub fn run_demo(a: DemoArgs) -> Result<()> {
         },
     )?;
     step(&t0, "done");
-    print!("{}", gyrocal_cal::seed_tables(&f.joint.file));
+    print!("{}", gyrocal_cal::lab_tables(&f.joint.file));
     println!();
     println!("{}", recovered_vs_true(&f, &noise, &cfg));
     print_outcome(&o);
-    println!("files: {}/ (campaign/, static_long.csv, cal.json, cal_seed.json, gyro_cal.h, gyro_cal.rs, report/)", out.display());
+    println!("files: {}/ (campaign/, static_long.csv, cal.json, cal_lab.json, gyro_cal.h, gyro_cal.rs, report/)", out.display());
     Ok(())
 }
 
@@ -376,7 +376,7 @@ fn recovered_vs_true(f: &Fitted, noise: &[AxisNoise], cfg: &SensorConfig) -> Str
     );
     for (axis, name) in gyrocal_cal::AXES.iter().enumerate() {
         let j = &f.joint.axes[axis];
-        let sd = f.seed.as_ref().map(|s| &s.axes[axis]);
+        let sd = f.lab.as_ref().map(|s| &s.axes[axis]);
         let rows = [
             (
                 "S0",

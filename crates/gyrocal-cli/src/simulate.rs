@@ -3,7 +3,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use gyrocal_sim::{
-    seed_campaign, simulate_session, write_campaign, Motion, Rng, SensorConfig, SessionSpec,
+    lab_campaign, simulate_session, write_campaign, Motion, Rng, SensorConfig, SessionSpec,
     TempProfile, AXES,
 };
 use std::path::PathBuf;
@@ -376,7 +376,7 @@ fn run_campaign(a: CampaignArgs) -> Result<()> {
         bail!("--samples must be at least 2, got {}", a.samples);
     }
     let mut rng = Rng::new(a.sensor.seed ^ 0xC0FFEE);
-    let mut specs = seed_campaign(a.samples, &mut rng);
+    let mut specs = lab_campaign(a.samples, &mut rng);
     if a.verify {
         specs.extend(gyrocal_sim::verification_sessions(a.samples));
     }

@@ -23,14 +23,14 @@ fn fit_apply_export_and_the_c_header_agree_with_apply() {
         o.stdout
     );
     assert!(o.stdout.contains("X_sens = "), "{}", o.stdout);
-    let seed = d.0.join("cal_seed.json");
+    let lab = d.0.join("cal_lab.json");
     let o = gyrocal(&[
         "fit",
         p(&dir.join("campaign.toml")),
         "--out",
-        p(&seed),
+        p(&lab),
         "--method",
-        "seed",
+        "lab",
     ]);
     assert_eq!(o.code, 0, "{}", o.stderr);
 
@@ -256,8 +256,31 @@ fn method_lab_is_the_lab_procedure_and_seed_still_works() {
     let (a, b) = (d.0.join("a.json"), d.0.join("b.json"));
     let o = gyrocal(&["fit", p(&manifest), "--method", "lab", "--out", p(&a)]);
     assert_eq!(o.code, 0, "{}", o.stderr);
-    assert!(o.stdout.contains("lab procedure method"), "{}", o.stdout);
+    assert!(
+        o.stdout
+            .contains("by the lab procedure (two-point slope per temperature)"),
+        "{}",
+        o.stdout
+    );
     assert!(!o.stdout.contains("seed"), "{}", o.stdout);
+    let json = std::fs::read_to_string(&a).unwrap();
+    assert!(json.contains("\"method\": \"lab\""), "{json}");
+    assert!(json.contains("\"lab_slopes\""), "{json}");
+    assert!(
+        !json.contains("\"seed") && !json.contains("seed_"),
+        "{json}"
+    );
+    // a cal.json written under the method's first name still reads, with today's names
+    let old = d.0.join("old.json");
+    std::fs::write(
+        &old,
+        json.replace("\"method\": \"lab\"", "\"method\": \"seed\"")
+            .replace("lab_slopes", "seed_slopes"),
+    )
+    .unwrap();
+    let o = gyrocal(&["export", "--cal", p(&old), "--format", "json", "--out", "-"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stdout.contains("\"method\": \"lab\""), "{}", o.stdout);
     let o = gyrocal(&["fit", p(&manifest), "--method", "seed", "--out", p(&b)]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert_eq!(

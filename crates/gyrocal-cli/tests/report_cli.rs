@@ -96,7 +96,7 @@ fn demo_writes_the_whole_chain() {
         "campaign/truth.json",
         "static_long.csv",
         "cal.json",
-        "cal_seed.json",
+        "cal_lab.json",
         "gyro_cal.h",
         "gyro_cal.rs",
     ] {
@@ -143,7 +143,7 @@ fn report_with_a_given_cal_and_anomalies() {
             "--out",
             p(&cal),
             "--method",
-            "seed"
+            "lab"
         ])
         .code,
         0
@@ -169,7 +169,7 @@ fn report_with_a_given_cal_and_anomalies() {
         "anomaly missing"
     );
     assert!(html.contains("No long static log was given"));
-    assert!(html.contains("method <b>lab procedure</b>"));
+    assert!(html.contains("method <b>the lab procedure (two-point slope per temperature)</b>"));
     // bad requirements file and missing campaign
     let badreq = d.file("bad.toml", b"max_static_bias = 1\n");
     let o = gyrocal(&[

@@ -1,4 +1,4 @@
-//! # gyrocal-filter — the moving-average "circular queue" (seed §3.1)
+//! # gyrocal-filter — the moving-average "circular queue" (the lab procedure, §3.1)
 //!
 //! `Ŷ = (1/N) Σ_{n=1}^{N} X(n)` over the last `N` samples, as a fixed-capacity ring buffer:
 //! O(1) per sample, no heap, `no_std`, the same code on the STM32 and on the host.

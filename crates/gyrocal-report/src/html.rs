@@ -232,7 +232,7 @@ pub fn build(inp: &ReportInput) -> Built {
         "Characterization and temperature calibration of the gyroscope <b>{}</b>, following the lab procedure (Allan variance characterization, then static and rotation sessions at several temperatures). Campaign manifest: <code>{}</code>. Calibration reported: method <b>{}</b>{}.",
         esc(&sensor),
         esc(&inp.manifest.path.display().to_string()),
-        esc(cal.method_title()),
+        esc(cal.title()),
         if cal.method == "joint" { " (joint weighted least squares over all samples; the lab procedure's own steps are shown beside it)" } else { "" }
     ));
     for (k, v) in &inp.manifest.metadata {
@@ -509,10 +509,10 @@ pub fn build(inp: &ReportInput) -> Built {
         let c = PALETTE[axis];
         let jf = &inp.joint.axes[axis];
         let jm = jf.model();
-        if let Some(sl) = cal.seed_slopes.get(*name) {
+        if let Some(sl) = cal.lab_slopes.get(*name) {
             fig.series.push(
                 Series::markers(
-                    &format!("{name}: slope per temperature (seed)"),
+                    &format!("{name}: slope per temperature (the lab procedure)"),
                     sl.iter().map(|p| (p[0], p[1])).collect(),
                 )
                 .with_color(c),
@@ -598,11 +598,11 @@ pub fn build(inp: &ReportInput) -> Built {
             )
             .with_color(PALETTE[1]),
         );
-        if let Some(seed) = inp.seed {
-            let sm = seed.axes[axis].model();
+        if let Some(lab) = inp.lab {
+            let sm = lab.axes[axis].model();
             fig.series.push(
                 Series::dashed(
-                    "seed: Bias(T) line",
+                    "the lab procedure: Bias(T) line",
                     grid.iter().map(|&t| (t, sm.bias_dps.eval(t))).collect(),
                 )
                 .with_color(PALETTE[2]),
@@ -615,9 +615,9 @@ pub fn build(inp: &ReportInput) -> Built {
     d.h2("4. Calibration tables");
     d.p("Model per axis: <b>calibrated = S(T) · measured − B(T)</b>, T the sensor temperature in °C, B in deg/s. Standard errors in brackets.");
     let mut cals: Vec<(&str, &CalFile)> = vec![(cal.method.as_str(), cal)];
-    if let Some(seed) = inp.seed {
-        if cal.method != "seed" {
-            cals.push(("seed", &seed.file));
+    if let Some(lab) = inp.lab {
+        if cal.method != lab.file.method {
+            cals.push((lab.file.method.as_str(), &lab.file));
         }
     }
     let slope_cols = cal.slope_temperatures();
@@ -676,7 +676,7 @@ pub fn build(inp: &ReportInput) -> Built {
                         n.to_uppercase(),
                         fmt_sig(v.max_sensitivity_diff),
                         fmt_sig(v.max_bias_diff_dps),
-                        fmt_sig(v.seed_rms_error_dps),
+                        fmt_sig(v.lab_rms_error_dps),
                         fmt_sig(v.joint_rms_error_dps),
                     ]
                 })
@@ -931,7 +931,7 @@ pub fn build(inp: &ReportInput) -> Built {
         esc(&sensor),
         CSS,
         esc(&sensor),
-        esc(&format!("method {}", cal.method_title())),
+        esc(&format!("method {}", cal.title())),
         esc(&inp.generator),
         d.body
     );

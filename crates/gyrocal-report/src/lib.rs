@@ -79,7 +79,7 @@ pub struct ReportInput<'a> {
     /// The joint fit, for the bands on the plots.
     pub joint: &'a CalResult,
     /// The lab procedure's method, side by side, when the campaign supports it.
-    pub seed: Option<&'a CalResult>,
+    pub lab: Option<&'a CalResult>,
     /// Noise characterization of a long static log, per axis.
     pub noise: &'a [AxisNoise],
     /// Path of that log.

@@ -461,7 +461,7 @@ pub fn time_decimals(rate_hz: f64) -> usize {
 /// axis at 25 and 40 °C; `samples` each (the lab procedure asks for at least 1000). Each session's
 /// die temperature sits a little off its nominal set-point and drifts slightly, as a
 /// freezer or a lamp would; `rng` picks those offsets.
-pub fn seed_campaign(samples: usize, rng: &mut Rng) -> Vec<SessionSpec> {
+pub fn lab_campaign(samples: usize, rng: &mut Rng) -> Vec<SessionSpec> {
     let mut specs = Vec::new();
     let temp = |nominal: f64, rng: &mut Rng| {
         let start = nominal + (rng.uniform() - 0.5);
