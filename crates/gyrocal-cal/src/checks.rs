@@ -75,8 +75,19 @@ pub fn check(s: &Session, lim: &CheckLimits) -> SessionChecks {
     let n = s.len();
     let tenth = (n / 10).max(1);
     let drift = mean(&s.temp_c[n - tenth..]) - mean(&s.temp_c[..tenth]);
-    let ref_diff = s.entry.ref_temp_c.map(|r| s.mean_temp_c() - r);
-    let outliers = [0, 1, 2].map(|a| count_outliers(&s.rate_dps[a], lim.outlier_sigma));
+    let ref_diff = s
+        .entry
+        .ref_temp_c
+        .filter(|_| s.has_temp)
+        .map(|r| s.mean_temp_c() - r);
+    // a hand turn's rate is not constant: nothing to call an outlier
+    let outliers = [0, 1, 2].map(|a| {
+        if s.is_turn() {
+            0
+        } else {
+            count_outliers(&s.rate_dps[a], lim.outlier_sigma)
+        }
+    });
     let mut findings = Vec::new();
     if drift.abs() > lim.max_drift_c {
         findings.push(format!(

@@ -61,29 +61,37 @@ pub fn c_header(cal: &CalFile) -> String {
         " * Method: {}. Model per axis: calibrated = S(T) * measured - B(T),",
         cal.method
     );
-    let _ = writeln!(
-        h,
-        " * S dimensionless, B in deg/s, T the sensor temperature in degC clamped to"
-    );
-    let _ = writeln!(
-        h,
-        " * [{}, {}] degC; coefficients in ascending powers of T. C99. */",
-        cal.temp_range_c[0], cal.temp_range_c[1]
-    );
+    // a calibration at one temperature is constant: no clamp range, temp_c unused
+    let (lo, hi) = match cal.temp_range_c {
+        Some([lo, hi]) => {
+            let _ = writeln!(
+                h,
+                " * S dimensionless, B in deg/s, T the sensor temperature in degC clamped to"
+            );
+            let _ = writeln!(
+                h,
+                " * [{lo}, {hi}] degC; coefficients in ascending powers of T. C99. */"
+            );
+            (c_float(lo), c_float(hi))
+        }
+        None => {
+            let _ = writeln!(
+                h,
+                " * S dimensionless, B in deg/s; calibrated at one temperature: S and B are"
+            );
+            let _ = writeln!(h, " * constants and temp_c is not used. C99. */");
+            (
+                "-3.40282347e+38f".to_string(),
+                "3.40282347e+38f".to_string(),
+            )
+        }
+    };
     let _ = writeln!(
         h,
         "#ifndef GYROCAL_CALIBRATION_H\n#define GYROCAL_CALIBRATION_H\n"
     );
-    let _ = writeln!(
-        h,
-        "#define GYRO_CAL_TEMP_MIN_C ({})",
-        c_float(cal.temp_range_c[0])
-    );
-    let _ = writeln!(
-        h,
-        "#define GYRO_CAL_TEMP_MAX_C ({})\n",
-        c_float(cal.temp_range_c[1])
-    );
+    let _ = writeln!(h, "#define GYRO_CAL_TEMP_MIN_C ({lo})");
+    let _ = writeln!(h, "#define GYRO_CAL_TEMP_MAX_C ({hi})\n");
     for name in AXES {
         let a = &cal.axes[name];
         let up = name.to_uppercase();
@@ -187,11 +195,10 @@ pub fn rust_const(cal: &CalFile) -> String {
     let _ = writeln!(r, "use gyrocal_model::{{AxisCal, Calibration, Poly}};\n");
     let _ = writeln!(r, "/// The calibration.");
     let _ = writeln!(r, "pub const CALIBRATION: Calibration = Calibration {{");
-    let _ = writeln!(
-        r,
-        "    temp_range_c: [{:?}, {:?}],",
-        cal.temp_range_c[0], cal.temp_range_c[1]
-    );
+    let _ = match cal.temp_range_c {
+        Some([lo, hi]) => writeln!(r, "    temp_range_c: [{lo:?}, {hi:?}],"),
+        None => writeln!(r, "    temp_range_c: [f64::NEG_INFINITY, f64::INFINITY],"),
+    };
     let _ = writeln!(r, "    axes: [");
     let poly = |c: &[f64]| {
         let mut a = [0.0f64; gyrocal_model::MAX_COEFFS];

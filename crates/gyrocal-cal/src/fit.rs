@@ -24,6 +24,9 @@ pub enum Method {
     LabProcedure,
     /// Joint weighted least squares over all samples.
     Joint,
+    /// B(T) alone, by the joint fit, with S(T) given (1, or an earlier calibration's):
+    /// static sessions and temperature ramps without a rate table.
+    BiasOnly,
 }
 
 impl std::str::FromStr for Method {
@@ -33,8 +36,9 @@ impl std::str::FromStr for Method {
             // the second spelling is the method's first name, still in scripts and cal.json files
             "lab" | "seed" => Ok(Method::LabProcedure),
             "joint" => Ok(Method::Joint),
+            "bias-only" => Ok(Method::BiasOnly),
             _ => Err(format!(
-                "unknown method '{s}': use joint or lab (the lab procedure's)"
+                "unknown method '{s}': use joint, lab (the lab procedure's) or bias-only"
             )),
         }
     }
@@ -46,6 +50,7 @@ impl Method {
         match self {
             Method::LabProcedure => "lab",
             Method::Joint => "joint",
+            Method::BiasOnly => "bias-only",
         }
     }
 
@@ -54,6 +59,7 @@ impl Method {
         match self {
             Method::LabProcedure => "the lab procedure (two-point slope per temperature)",
             Method::Joint => "joint weighted least squares",
+            Method::BiasOnly => "bias only: B(T) by joint weighted least squares, S(T) given",
         }
     }
 }
@@ -180,22 +186,21 @@ pub fn temperature_groups(sessions: &[Session]) -> Vec<Vec<usize>> {
 }
 
 /// The lab procedure's slope for one axis and group: OLS of true rate on measured rate over all
-/// samples of the group's static sessions and rotations about `axis`; with the group's
-/// temperature, the mean temp_c over those samples. `None` if the group lacks either kind.
+/// samples of the group's static sessions and rotations about `axis` at a known rate; with
+/// the group's temperature, the mean temp_c over those samples. `None` if the group lacks
+/// either kind. (Turns by a known angle have no rate to regress on.)
 pub fn lab_group_slope(sessions: &[Session], group: &[usize], axis: usize) -> Option<(f64, f64)> {
     let members: Vec<&Session> = group.iter().map(|&i| &sessions[i]).collect();
+    let at_rate = |s: &Session| s.rotates_about(axis) && !s.is_turn();
     let has_static = members.iter().any(|s| s.is_static());
-    let has_rot = members.iter().any(|s| s.rotates_about(axis));
+    let has_rot = members.iter().any(|s| at_rate(s));
     if !(has_static && has_rot) {
         return None;
     }
     let (mut x, mut y, mut t) = (Vec::new(), Vec::new(), Vec::new());
-    for s in members
-        .iter()
-        .filter(|s| s.is_static() || s.rotates_about(axis))
-    {
+    for s in members.iter().filter(|s| s.is_static() || at_rate(s)) {
         x.extend_from_slice(&s.rate_dps[axis]);
-        y.extend(std::iter::repeat_n(s.entry.true_rate_dps[axis], s.len()));
+        y.extend(std::iter::repeat_n(s.true_rate_dps()[axis], s.len()));
         t.extend_from_slice(&s.temp_c);
     }
     let (slope, _) = ols_line(&x, &y)?;
@@ -269,7 +274,7 @@ fn line_stderr(x: &[f64], y: &[f64], slope: f64, intercept: f64) -> Vec<f64> {
 }
 
 /// Orders of one axis's polynomials, and whether cross-axis terms are fitted.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Orders {
     /// Order of S(T).
     pub sensitivity: usize,
@@ -277,6 +282,21 @@ pub struct Orders {
     pub bias: usize,
     /// Constant cross-axis coefficients on the other two measured axes (`--model matrix`).
     pub cross: bool,
+    /// S(T) given, not fitted (a bias-only calibration): only B(T) is fitted.
+    #[serde(skip)]
+    pub fixed_sensitivity: Option<Poly>,
+}
+
+impl Orders {
+    /// Orders of a fit of S(T) and B(T).
+    pub fn new(sensitivity: usize, bias: usize, cross: bool, fixed: Option<Poly>) -> Orders {
+        Orders {
+            sensitivity,
+            bias,
+            cross,
+            fixed_sensitivity: fixed,
+        }
+    }
 }
 
 /// Temperature centring and scale of the joint fit's basis, `u = (T − tc)/ts`.
@@ -319,23 +339,43 @@ pub fn support(
 /// with `A = Σ_g w_g Σxxᵀ`: an offset that a high-leverage session (one of two rotations
 /// setting S) cannot reveal in its own residual still widens the errors. Coefficients are
 /// returned in ascending powers of T.
+///
+/// A turn by a known angle θ over n samples (duration D) is one equation, its mean:
+/// `mean(S(T)·m − B(T)) = θ/D`, since only the integral of the rate is known. Its σ_g² is
+/// the pooled white-noise variance of the other sessions plus `n (u_θ/D)²` for the angle's
+/// own uncertainty u_θ, so its mean has the variance of an integrated angle. In the
+/// diagonal model a turn enters only the axes it turns about: on the others it would say
+/// no more than a static session and carry the turn's misalignment into their bias.
+///
+/// With `orders.fixed_sensitivity` S(T) is given and only B(T) is fitted: each sample's
+/// target becomes `true − S(T)·m`.
 pub fn fit_joint_axis(
     sessions: &[Session],
     subset: &[usize],
     axis: usize,
     orders: Orders,
 ) -> Result<AxisFit, CalError> {
-    let ps = orders.sensitivity + 1;
+    let fixed = orders.fixed_sensitivity;
+    let ps = if fixed.is_some() {
+        0
+    } else {
+        orders.sensitivity + 1
+    };
     let pb = orders.bias + 1;
     let others: [usize; 2] = [(axis + 1) % 3, (axis + 2) % 3];
     let pc = if orders.cross { 2 } else { 0 };
     let p = ps + pb + pc;
-    if ps > MAX_COEFFS || pb > MAX_COEFFS {
+    if orders.sensitivity + 1 > MAX_COEFFS || pb > MAX_COEFFS {
         return err(format!(
             "polynomial order above {} is not supported",
             MAX_COEFFS - 1
         ));
     }
+    let subset: Vec<usize> = subset
+        .iter()
+        .copied()
+        .filter(|&i| !sessions[i].is_turn() || orders.cross || sessions[i].rotates_about(axis))
+        .collect();
     let (tsum, tn) = subset.iter().fold((0.0, 0usize), |(s, n), &i| {
         (
             s + sessions[i].temp_c.iter().sum::<f64>(),
@@ -360,32 +400,43 @@ pub fn fit_joint_axis(
             up *= u;
         }
     };
-    // per-session sufficient statistics: Σxxᵀ, Σx, n, and the session's true rate y
+    // per-session sufficient statistics: Σxxᵀ, Σx, Σxy, Σy, Σy², n
     struct Stats {
         sxx: Vec<Vec<f64>>,
         sx: Vec<f64>,
+        sxy: Vec<f64>,
+        sy: f64,
+        syy: f64,
         n: f64,
-        y: f64,
+        /// A turn: only the mean is an observation; its per-sample variance is set, not
+        /// estimated.
+        turn: Option<f64>,
     }
     let mut x = vec![0.0; p];
     let stats: Vec<Stats> = subset
         .iter()
         .map(|&i| {
             let s = &sessions[i];
+            let y_true = s.true_rate_dps()[axis];
             let mut st = Stats {
                 sxx: vec![vec![0.0; p]; p],
                 sx: vec![0.0; p],
+                sxy: vec![0.0; p],
+                sy: 0.0,
+                syy: 0.0,
                 n: s.len() as f64,
-                y: s.entry.true_rate_dps[axis],
+                turn: None,
             };
             for k in 0..s.len() {
-                feats(
-                    [s.rate_dps[0][k], s.rate_dps[1][k], s.rate_dps[2][k]],
-                    s.temp_c[k],
-                    &mut x,
-                );
+                let m3 = [s.rate_dps[0][k], s.rate_dps[1][k], s.rate_dps[2][k]];
+                let t = s.temp_c[k];
+                feats(m3, t, &mut x);
+                let y = y_true - fixed.map_or(0.0, |f| f.eval(t) * m3[axis]);
+                st.sy += y;
+                st.syy += y * y;
                 for r in 0..p {
                     st.sx[r] += x[r];
+                    st.sxy[r] += x[r] * y;
                     for c in 0..=r {
                         st.sxx[r][c] += x[r] * x[c];
                     }
@@ -396,6 +447,21 @@ pub fn fit_joint_axis(
                     st.sxx[r][c] = st.sxx[c][r];
                 }
             }
+            if let crate::manifest::Truth::Angle {
+                uncertainty_deg, ..
+            } = s.truth
+            {
+                // the mean alone: Σxxᵀ → n x̄x̄ᵀ, Σxy → n x̄ȳ, Σy² → n ȳ²
+                let n = st.n;
+                for r in 0..p {
+                    for c in 0..p {
+                        st.sxx[r][c] = st.sx[r] * st.sx[c] / n;
+                    }
+                    st.sxy[r] = st.sx[r] * st.sy / n;
+                }
+                st.syy = st.sy * st.sy / n;
+                st.turn = Some(n * (uncertainty_deg / s.duration_s()).powi(2));
+            }
             st
         })
         .collect();
@@ -405,10 +471,8 @@ pub fn fit_joint_axis(
         stats
             .iter()
             .map(|st| {
-                let sxb = dot(&st.sx, beta);
-                let bsb = dot(beta, &mat_vec(&st.sxx, beta));
-                let mean = st.y - sxb / st.n;
-                let ss = st.n * st.y * st.y - 2.0 * st.y * sxb + bsb; // Σ r²
+                let mean = (st.sy - dot(&st.sx, beta)) / st.n;
+                let ss = st.syy - 2.0 * dot(&st.sxy, beta) + dot(beta, &mat_vec(&st.sxx, beta)); // Σ r²
                 let var = ((ss - st.n * mean * mean) / (st.n - 1.0).max(1.0)).max(0.0);
                 (mean, var)
             })
@@ -426,7 +490,7 @@ pub fn fit_joint_axis(
         for (k, st) in stats.iter().enumerate() {
             let w = weights[k];
             for r in 0..p {
-                b[r] += w * st.y * st.sx[r];
+                b[r] += w * st.sxy[r];
                 for cc in 0..p {
                     a[r][cc] += w * st.sxx[r][cc];
                 }
@@ -434,19 +498,41 @@ pub fn fit_joint_axis(
         }
         ainv = spd_inverse(&a).ok_or_else(|| {
             CalError(format!(
-                "axis {}: the data cannot determine S(T) of order {} and B(T) of order {} (too few temperatures or rotations)",
-                AXES[axis], orders.sensitivity, orders.bias
+                "axis {}: the data cannot determine {} (too few temperatures or rotations)",
+                AXES[axis],
+                if fixed.is_some() {
+                    format!("B(T) of order {}", orders.bias)
+                } else {
+                    format!(
+                        "S(T) of order {} and B(T) of order {}",
+                        orders.sensitivity, orders.bias
+                    )
+                }
             ))
         })?;
         beta = mat_vec(&ainv, &b);
         let r = resid(&beta);
         for (k, &(_, v)) in r.iter().enumerate() {
-            sigma2[k] = v.max(1e-12);
+            if stats[k].turn.is_none() {
+                sigma2[k] = v.max(1e-12);
+            }
+        }
+        // white noise of a turn: the pooled within-session variance of the others
+        let (pool, pool_n) = stats
+            .iter()
+            .zip(&sigma2)
+            .filter(|(st, _)| st.turn.is_none())
+            .fold((0.0, 0.0), |(a, n), (st, v)| (a + v * st.n, n + st.n));
+        for (k, st) in stats.iter().enumerate() {
+            if let Some(angle_var) = st.turn {
+                sigma2[k] = (if pool_n > 0.0 { pool / pool_n } else { 0.0 } + angle_var).max(1e-12);
+            }
         }
         let new_tau2 = if g > p {
             let excess: f64 = r
                 .iter()
                 .zip(&stats)
+                .filter(|(_, st)| st.turn.is_none())
                 .map(|(&(m, v), st)| m * m - v / st.n)
                 .sum();
             (excess / (g - p) as f64).max(0.0)
@@ -497,21 +583,41 @@ pub fn fit_joint_axis(
         cross[j] = c[ps + pb + k];
         cross_stderr[j] = se[ps + pb + k];
     }
+    let Some(f) = fixed else {
+        return Ok(AxisFit {
+            sensitivity: c[..ps].to_vec(),
+            bias_dps: c[ps..ps + pb].to_vec(),
+            sensitivity_stderr: se[..ps].to_vec(),
+            bias_stderr_dps: se[ps..ps + pb].to_vec(),
+            cross,
+            cross_stderr,
+            cov: cov_c,
+        });
+    };
+    // S(T) given: its coefficients lead the covariance with zero variance here (the
+    // caller adds what the source knew of them)
+    let fs = f.coeffs().len();
+    let mut cov = vec![vec![0.0; fs + p]; fs + p];
+    for r in 0..p {
+        cov[fs + r][fs..].copy_from_slice(&cov_c[r]);
+    }
     Ok(AxisFit {
-        sensitivity: c[..ps].to_vec(),
-        bias_dps: c[ps..ps + pb].to_vec(),
-        sensitivity_stderr: se[..ps].to_vec(),
-        bias_stderr_dps: se[ps..ps + pb].to_vec(),
+        sensitivity: f.coeffs().to_vec(),
+        bias_dps: c[..pb].to_vec(),
+        sensitivity_stderr: vec![f64::NAN; fs],
+        bias_stderr_dps: se[..pb].to_vec(),
         cross,
         cross_stderr,
-        cov: cov_c,
+        cov,
     })
 }
 
-/// Calibration error (calibrated − true, deg/s) of every sample of `s` on `axis`.
+/// Calibration error (calibrated − true, deg/s) of every sample of `s` on `axis`. A turn
+/// by a known angle has no true rate sample by sample: each of its samples carries the
+/// turn's mean error, (calibrated angle − true angle) / duration.
 pub fn errors(s: &Session, axis: usize, cal: &AxisCal, temp_range_c: [f64; 2]) -> Vec<f64> {
-    let yt = s.entry.true_rate_dps[axis];
-    (0..s.len())
+    let yt = s.true_rate_dps()[axis];
+    let e: Vec<f64> = (0..s.len())
         .map(|k| {
             let t = s.temp_c[k].clamp(temp_range_c[0], temp_range_c[1]);
             cal.apply3(
@@ -520,7 +626,12 @@ pub fn errors(s: &Session, axis: usize, cal: &AxisCal, temp_range_c: [f64; 2]) -
                 t,
             ) - yt
         })
-        .collect()
+        .collect();
+    if s.is_turn() {
+        vec![mean(&e); e.len()]
+    } else {
+        e
+    }
 }
 
 /// One candidate's leave-one-temperature-out score.
@@ -555,7 +666,7 @@ pub fn valid_folds(
     (0..groups.len())
         .filter(|&gi| {
             let (rot, all) = support(sessions, groups, &without_group(groups, gi), axis);
-            rot > max.sensitivity && all > max.bias
+            (max.fixed_sensitivity.is_some() || rot > max.sensitivity) && all > max.bias
         })
         .collect()
 }

@@ -23,13 +23,14 @@ pub mod export;
 pub mod fit;
 pub mod linalg;
 pub mod manifest;
+pub mod thermal;
 
 pub use checks::{check, CheckLimits, SessionChecks};
 pub use fit::{
     cross_validate, errors, fit_joint_axis, fit_lab_axis, temperature_groups, valid_folds,
     without_group, AxisFit, CvCandidate, Method, Model, Orders, AXES, MAX_CV_ORDER,
 };
-pub use manifest::{load_sessions, mean, CalError, Manifest, Session};
+pub use manifest::{load_sessions, mean, CalError, Manifest, RateUnit, Session, Truth};
 
 use fit::support;
 use gyrocal_model::{AxisCal, Calibration, Poly};
@@ -53,6 +54,8 @@ pub struct FitOptions {
     pub model: Model,
     /// Check thresholds.
     pub limits: CheckLimits,
+    /// S(T) of an earlier calibration, kept: only B(T) is fitted.
+    pub sensitivity_from: Option<FixedSensitivity>,
 }
 
 impl Default for FitOptions {
@@ -63,6 +66,7 @@ impl Default for FitOptions {
             order_sens: None,
             model: Model::Diagonal,
             limits: CheckLimits::default(),
+            sensitivity_from: None,
         }
     }
 }
@@ -85,19 +89,31 @@ fn error_stats(per_axis: [Vec<f64>; 3]) -> ErrorStats {
     }
 }
 
-/// One session in cal.json.
+/// One session (or segment, or ramp bin) in cal.json.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SessionReport {
     /// File as in the manifest.
     pub file: String,
+    /// The part of the file: a segment's rows, a ramp bin; absent for a whole file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub part: Option<String>,
     /// Samples.
     pub samples: usize,
     /// Sample rate, Hz.
     pub rate_hz: f64,
-    /// Mean sensor temperature, °C.
-    pub mean_temp_c: f64,
-    /// Platform truth, deg/s.
+    /// Mean sensor temperature, °C (null without a temperature column).
+    pub mean_temp_c: Option<f64>,
+    /// Platform truth, deg/s (for a turn, its mean rate: angle / duration).
     pub true_rate_dps: [f64; 3],
+    /// A turn's true angle, deg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub true_angle_deg: Option<[f64; 3]>,
+    /// A turn's integrated measured angle, deg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_before_deg: Option<[f64; 3]>,
+    /// A turn's integrated calibrated angle, deg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_after_deg: Option<[f64; 3]>,
     /// Reference thermometer, °C.
     pub ref_temp_c: Option<f64>,
     /// Raw measured − true.
@@ -177,8 +193,12 @@ pub struct CalFile {
     /// `diagonal` (default) or `matrix`.
     #[serde(default = "default_model")]
     pub model: String,
-    /// `[low, high]` °C; apply clamps to it.
-    pub temp_range_c: [f64; 2],
+    /// `[low, high]` °C; apply clamps to it. `null`: a calibration at one temperature
+    /// (the sessions had no temperature), constant S and B, applied without temp_c.
+    pub temp_range_c: Option<[f64; 2]>,
+    /// Where S(T) came from when it was not fitted (a bias-only calibration).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivity_source: Option<String>,
     /// x, y, z.
     pub axes: BTreeMap<String, AxisOut>,
     /// Per session, before and after.
@@ -194,12 +214,24 @@ pub struct CalFile {
     /// Joint vs the lab procedure, per axis (when both could be fitted).
     #[serde(default)]
     pub comparison: Option<BTreeMap<String, MethodComparison>>,
+    /// Thermal lag: warming against cooling (or early against late) residual bias per axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thermal_lag: Option<BTreeMap<String, thermal::ThermalLag>>,
     /// gyrocal version that wrote the file.
     #[serde(default)]
     pub gyrocal_version: String,
 }
 
 impl CalFile {
+    /// The calibrated temperature range in words: `-15.8 .. 40.6 degC`, or that there is
+    /// none.
+    pub fn temp_range_text(&self) -> String {
+        match self.temp_range_c {
+            Some([lo, hi]) => format!("{lo:.1} .. {hi:.1} degC"),
+            None => "one temperature (the sessions had no temp_c)".into(),
+        }
+    }
+
     /// The method as the product names it in reports and summaries.
     pub fn title(&self) -> &str {
         match self.method.parse::<Method>() {
@@ -220,9 +252,18 @@ impl CalFile {
         if c.format != FORMAT {
             return err(format!("{what}: format '{}' is not {FORMAT}", c.format));
         }
-        let [lo, hi] = c.temp_range_c;
-        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-            return err(format!("{what}: temp_range_c [{lo}, {hi}] is not a range"));
+        if let Some([lo, hi]) = c.temp_range_c {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return err(format!("{what}: temp_range_c [{lo}, {hi}] is not a range"));
+            }
+        } else if c
+            .axes
+            .values()
+            .any(|a| a.sensitivity.len() > 1 || a.bias_dps.len() > 1)
+        {
+            return err(format!(
+                "{what}: temp_range_c is null (a calibration at one temperature) but the coefficients depend on temperature"
+            ));
         }
         c.model()
             .map_err(|e| CalError(format!("{what}: {}", e.0)))?;
@@ -294,7 +335,7 @@ impl CalFile {
             };
         }
         Ok(Calibration {
-            temp_range_c: self.temp_range_c,
+            temp_range_c: self.temp_range_c.unwrap_or(UNBOUNDED_C),
             axes,
         })
     }
@@ -341,37 +382,85 @@ pub fn calibrate(
             all_sessions.len()
         ));
     }
-    let groups = temperature_groups(sessions);
-    let all: Vec<usize> = (0..sessions.len()).collect();
     let mut warnings = Vec::new();
     for s in sessions {
         warnings.extend(s.warnings.iter().cloned());
     }
-    // what the campaign can determine
-    if groups.len() < 2 {
+    // a temperature column in every session, or in none (a one-temperature calibration)
+    let with_temp = all_sessions.iter().filter(|s| s.has_temp).count();
+    if with_temp != 0 && with_temp != all_sessions.len() {
+        let s = all_sessions
+            .iter()
+            .find(|s| !s.has_temp)
+            .unwrap_or(&all_sessions[0]);
         return err(format!(
-            "{}: all sessions are at one temperature (about {:.1} degC): the temperature dependence cannot be determined; record static sessions at other temperatures (the lab procedure: -16, 10, 25, 40 degC) and rotations at two of them",
+            "{}: {} has no temperature column but other sessions have one: give every session its sensor temperature (temp_c), or none for a calibration at one temperature",
             m.path.display(),
-            sessions[0].mean_temp_c()
+            s.entry.file
         ));
     }
-    for (axis, name) in AXES.iter().enumerate() {
-        let (rot, _) = support(sessions, &groups, &all, axis);
-        if rot == 0 {
-            return err(format!(
-                "{}: no session rotates about {name}: the sensitivity of {name} cannot be determined; record a rotation about {name} at a known rate (the lab procedure: 13.6 deg/s) at two temperatures (e.g. 25 and 40 degC)",
-                m.path.display()
-            ));
+    let has_temp = with_temp > 0;
+    let groups = temperature_groups(sessions);
+    let all: Vec<usize> = (0..sessions.len()).collect();
+    let mut method = o.method;
+    let fixed = match (&o.sensitivity_from, method) {
+        (Some(_), Method::LabProcedure) => {
+            return err("--sensitivity-from goes with the joint fit: the lab procedure's method measures S from its rotations")
         }
-        if rot == 1 {
+        (Some(f), _) => {
+            method = Method::BiasOnly;
+            Some(f.clone())
+        }
+        (None, Method::BiasOnly) => Some(FixedSensitivity::unity()),
+        (None, Method::Joint) if !sessions.iter().any(|s| (0..3).any(|a| s.rotates_about(a))) => {
+            warnings.push("no session turns: a bias-only calibration, B(T) per axis with S = 1; give --sensitivity-from an earlier cal.json to keep its S(T)".into());
+            method = Method::BiasOnly;
+            Some(FixedSensitivity::unity())
+        }
+        (None, _) => None,
+    };
+    // what the campaign can determine
+    if groups.len() < 2 {
+        if has_temp {
             warnings.push(format!(
-                "rotations about {name} at one temperature only: S_{name}(T) is fitted as a constant; record a rotation at a second temperature to see its temperature dependence"
+                "all sessions are at one temperature (about {:.1} degC): S and B are fitted as constants; record static sessions at other temperatures (the lab procedure: -16, 10, 25, 40 degC) and rotations at two of them for their temperature dependence",
+                sessions[0].mean_temp_c()
             ));
+        } else {
+            warnings.push("the sessions have no temperature column: S and B are fitted as constants, a calibration at one temperature".into());
+        }
+    }
+    if fixed.is_none() {
+        for (axis, name) in AXES.iter().enumerate() {
+            let (rot, _) = support(sessions, &groups, &all, axis);
+            if rot == 0 {
+                return err(format!(
+                    "{}: no session rotates about {name}: the sensitivity of {name} cannot be determined; record a rotation about {name} at a known rate (the lab procedure: 13.6 deg/s) at two temperatures (e.g. 25 and 40 degC), or a turn by a known angle (true_angle_deg), or keep an earlier calibration's S(T) with --sensitivity-from",
+                    m.path.display()
+                ));
+            }
+            if rot == 1 && groups.len() > 1 {
+                warnings.push(format!(
+                    "rotations about {name} at one temperature only: S_{name}(T) is fitted as a constant; record a rotation at a second temperature to see its temperature dependence"
+                ));
+            }
+            if let Some(s) = sessions
+                .iter()
+                .find(|s| s.is_turn() && s.rotates_about(axis))
+            {
+                let mean_dps = s.true_rate_dps()[axis];
+                if mean_dps.abs() < 1.0 {
+                    warnings.push(format!(
+                        "{}: the turn about {name} averages {mean_dps:.3} deg/s: a slow turn weighs the bias heavily in its angle; turn faster",
+                        s.name()
+                    ));
+                }
+            }
         }
     }
     if o.model == Model::Matrix {
-        if o.method == Method::LabProcedure {
-            return err("--model matrix needs --method joint: the lab procedure fits one sensitivity per axis");
+        if method != Method::Joint {
+            return err("--model matrix needs --method joint: the lab procedure and the bias-only calibration fit one sensitivity per axis");
         }
         // cross-axis terms need each axis turned on its own, so the others are separable
         for (axis, name) in AXES.iter().enumerate() {
@@ -389,15 +478,20 @@ pub fn calibrate(
     if !sessions.iter().any(Session::is_static) {
         warnings.push("no static session: the bias rests on the rotation sessions alone".into());
     }
-    let lo = sessions
-        .iter()
-        .flat_map(|s| s.temp_c.iter().copied())
-        .fold(f64::INFINITY, f64::min);
-    let hi = sessions
-        .iter()
-        .flat_map(|s| s.temp_c.iter().copied())
-        .fold(f64::NEG_INFINITY, f64::max);
-    let range = [lo, hi];
+    let range = if has_temp {
+        let lo = sessions
+            .iter()
+            .flat_map(|s| s.temp_c.iter().copied())
+            .fold(f64::INFINITY, f64::min);
+        let hi = sessions
+            .iter()
+            .flat_map(|s| s.temp_c.iter().copied())
+            .fold(f64::NEG_INFINITY, f64::max);
+        Some([lo, hi])
+    } else {
+        None
+    };
+    let clamp_range = range.unwrap_or(UNBOUNDED_C);
 
     let mut lab_slopes = BTreeMap::new();
     let mut lab_axes = Vec::new();
@@ -424,13 +518,13 @@ pub fn calibrate(
             }
         }
     }
-    let lab_axes = if lab_axes.len() == 3 {
+    let lab_axes = if lab_axes.len() == 3 && has_temp {
         Some(lab_axes)
     } else {
         None
     };
 
-    let (axes, cv) = match o.method {
+    let (mut axes, cv) = match method {
         Method::LabProcedure => {
             if o.order_bias.is_some() || o.order_sens.is_some() {
                 return err("--order-bias and --order-sens apply to --method joint; the lab procedure's method fits straight lines");
@@ -439,39 +533,77 @@ pub fn calibrate(
                 Some(a) => (a.clone(), None),
                 None => {
                     return Err(lab_err.unwrap_or(CalError(
-                        "the lab procedure's method cannot fit this campaign".into(),
+                        "the lab procedure's method needs each session's temperature (temp_c)"
+                            .into(),
                     )))
                 }
             }
         }
-        Method::Joint => {
+        Method::Joint | Method::BiasOnly => {
+            if fixed.is_some() && o.order_sens.is_some() {
+                return err("--order-sens does not apply to a bias-only calibration: S(T) is given, not fitted");
+            }
             let mut axes = Vec::new();
             let mut cvs = BTreeMap::new();
             for axis in 0..3 {
-                let (f, cv) = joint_axis_with_orders(sessions, &groups, axis, o, range)?;
+                let (f, cv) = joint_axis_with_orders(
+                    sessions,
+                    &groups,
+                    axis,
+                    o,
+                    clamp_range,
+                    fixed.as_ref().map(|f| f.polys[axis]),
+                )?;
                 axes.push(f);
                 cvs.insert(AXES[axis].to_string(), cv);
             }
             (axes, Some(cvs))
         }
     };
+    if let Some(f) = &fixed {
+        for (axis, a) in axes.iter_mut().enumerate() {
+            a.sensitivity_stderr = f.stderr[axis].clone();
+        }
+    }
+    for (axis, a) in axes.iter().enumerate() {
+        if a.sensitivity.first().is_some_and(|&s0| s0 < 0.0) && a.sensitivity.len() == 1 {
+            warnings.push(format!(
+                "the sensitivity of {} is negative ({:.4}): the sign of its rotations disagrees with the sensor's axis; check the sign of true_rate_dps / true_angle_deg (right-hand rule about the sensor's {} axis)",
+                AXES[axis],
+                a.sensitivity[0],
+                AXES[axis]
+            ));
+        }
+    }
 
     let model = Calibration {
-        temp_range_c: range,
+        temp_range_c: clamp_range,
         axes: [axes[0].model(), axes[1].model(), axes[2].model()],
     };
     let reports = session_reports(all_sessions, &model, &o.limits);
-    let comparison = match (&lab_axes, o.method) {
-        (Some(lab), Method::Joint) => Some(compare(sessions, lab, &axes, range)),
+    let comparison = match (&lab_axes, method, range) {
+        (Some(lab), Method::Joint, Some(r)) => Some(compare(sessions, lab, &axes, r)),
         _ => None,
+    };
+    let thermal_lag = if has_temp {
+        let lag = thermal::check(sessions, &model);
+        for (name, l) in &lag {
+            if l.significant {
+                warnings.push(format!("{name}: {}", l.summary()));
+            }
+        }
+        (!lag.is_empty()).then_some(lag)
+    } else {
+        None
     };
     let file = CalFile {
         format: FORMAT.into(),
         sensor: m.sensor.clone(),
-        method: o.method.name().into(),
-        method_title: o.method.title().into(),
+        method: method.name().into(),
+        method_title: method.title().into(),
         model: o.model.name().into(),
         temp_range_c: range,
+        sensitivity_source: fixed.as_ref().map(|f| f.source.clone()),
         axes: AXES
             .iter()
             .zip(&axes)
@@ -501,6 +633,7 @@ pub fn calibrate(
         cross_validation_dps: cv,
         lab_slopes,
         comparison,
+        thermal_lag,
         gyrocal_version: env!("CARGO_PKG_VERSION").into(),
     };
     Ok(CalResult {
@@ -509,6 +642,50 @@ pub fn calibrate(
         lab_axes,
         warnings,
     })
+}
+
+/// The clamp range of a calibration without temperature: none.
+pub const UNBOUNDED_C: [f64; 2] = [f64::NEG_INFINITY, f64::INFINITY];
+
+/// S(T) per axis taken as given by a bias-only calibration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FixedSensitivity {
+    /// Where it came from, for cal.json and the report.
+    pub source: String,
+    /// S(T) of x, y, z.
+    pub polys: [Poly; 3],
+    /// Their standard errors, where the source knew them.
+    pub stderr: [Vec<f64>; 3],
+}
+
+impl FixedSensitivity {
+    /// S = 1 on every axis: the sensor's nominal scale.
+    pub fn unity() -> Self {
+        FixedSensitivity {
+            source: "1 (nominal: no rotation measured it)".into(),
+            polys: [Poly::constant(1.0); 3],
+            stderr: [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]],
+        }
+    }
+
+    /// S(T) of an earlier calibration (`what` names it).
+    pub fn from_cal(c: &CalFile, what: &str) -> Result<Self, CalError> {
+        let m = c
+            .model()
+            .map_err(|e| CalError(format!("{what}: {}", e.0)))?;
+        let se = |n: &str| -> Vec<f64> {
+            c.axes[n]
+                .sensitivity_stderr
+                .iter()
+                .map(|v| v.unwrap_or(f64::NAN))
+                .collect()
+        };
+        Ok(FixedSensitivity {
+            source: format!("{what} ({})", c.title()),
+            polys: [0, 1, 2].map(|a| m.axes[a].sensitivity),
+            stderr: [se("x"), se("y"), se("z")],
+        })
+    }
 }
 
 /// Before/after errors and checks of every session under `model` (sample temperatures
@@ -520,22 +697,42 @@ pub fn session_reports(
 ) -> Vec<SessionReport> {
     sessions
         .iter()
-        .map(|s| SessionReport {
-            file: s.entry.file.clone(),
-            samples: s.len(),
-            rate_hz: s.rate_hz,
-            mean_temp_c: s.mean_temp_c(),
-            true_rate_dps: s.entry.true_rate_dps,
-            ref_temp_c: s.entry.ref_temp_c,
-            before: error_stats([0, 1, 2].map(|a| {
-                s.rate_dps[a]
-                    .iter()
-                    .map(|v| v - s.entry.true_rate_dps[a])
-                    .collect()
-            })),
-            after: error_stats([0, 1, 2].map(|a| errors(s, a, &model.axes[a], model.temp_range_c))),
-            checks: check(s, limits),
-            verify: s.entry.verify,
+        .map(|s| {
+            let truth = s.true_rate_dps();
+            let calibrated_angle = |a: usize| {
+                (0..s.len())
+                    .map(|k| {
+                        let m3 = [0, 1, 2].map(|j| s.rate_dps[j][k]);
+                        model.apply(m3, s.temp_c[k]).rate_dps[a]
+                    })
+                    .sum::<f64>()
+                    / s.rate_hz
+            };
+            SessionReport {
+                file: s.entry.file.clone(),
+                part: s.part.clone(),
+                samples: s.len(),
+                rate_hz: s.rate_hz,
+                mean_temp_c: s.has_temp.then(|| s.mean_temp_c()),
+                true_rate_dps: truth,
+                true_angle_deg: s.true_angle_deg(),
+                angle_before_deg: s.is_turn().then(|| s.measured_angle_deg()),
+                angle_after_deg: s.is_turn().then(|| [0, 1, 2].map(calibrated_angle)),
+                ref_temp_c: s.entry.ref_temp_c,
+                before: error_stats([0, 1, 2].map(|a| {
+                    let e: Vec<f64> = s.rate_dps[a].iter().map(|v| v - truth[a]).collect();
+                    if s.is_turn() {
+                        vec![mean(&e); e.len()]
+                    } else {
+                        e
+                    }
+                })),
+                after: error_stats(
+                    [0, 1, 2].map(|a| errors(s, a, &model.axes[a], model.temp_range_c)),
+                ),
+                checks: check(s, limits),
+                verify: s.entry.verify,
+            }
         })
         .collect()
 }
@@ -546,6 +743,7 @@ fn joint_axis_with_orders(
     axis: usize,
     o: &FitOptions,
     range: [f64; 2],
+    fixed: Option<Poly>,
 ) -> Result<(AxisFit, AxisCv), CalError> {
     let all: Vec<usize> = (0..sessions.len()).collect();
     let (rot, n_groups) = support(sessions, groups, &all, axis);
@@ -568,6 +766,7 @@ fn joint_axis_with_orders(
     }
     // candidate orders: what leave-one-temperature-out can still judge
     let sens_cands: Vec<usize> = match o.order_sens {
+        _ if fixed.is_some() => vec![0],
         Some(k) => vec![k],
         None if rot >= 3 => (0..=MAX_CV_ORDER.min(rot - 2)).collect(),
         None => vec![rot - 1],
@@ -577,11 +776,13 @@ fn joint_axis_with_orders(
         None if n_groups >= 3 => (0..=MAX_CV_ORDER.min(n_groups - 2)).collect(),
         None => vec![n_groups - 1],
     };
-    let max = Orders {
-        sensitivity: *sens_cands.iter().max().unwrap_or(&0),
-        bias: *bias_cands.iter().max().unwrap_or(&0),
-        cross: o.model == Model::Matrix,
-    };
+    let cross = o.model == Model::Matrix;
+    let max = Orders::new(
+        *sens_cands.iter().max().unwrap_or(&0),
+        *bias_cands.iter().max().unwrap_or(&0),
+        cross,
+        fixed,
+    );
     let folds = fit::valid_folds(sessions, groups, axis, max);
     let held: Vec<String> = folds
         .iter()
@@ -606,11 +807,7 @@ fn joint_axis_with_orders(
                     groups,
                     &folds,
                     axis,
-                    Orders {
-                        sensitivity: s,
-                        bias: b,
-                        cross: o.model == Model::Matrix,
-                    },
+                    Orders::new(s, b, cross, fixed),
                     range,
                 ));
             }
@@ -642,21 +839,26 @@ fn joint_axis_with_orders(
         ),
         None => (
             CvCandidate {
-                orders: Orders {
-                    sensitivity: o.order_sens.unwrap_or(1.min(rot - 1)),
-                    bias: o.order_bias.unwrap_or(1.min(n_groups - 1)),
-                    cross: o.model == Model::Matrix,
-                },
+                orders: Orders::new(
+                    o.order_sens.unwrap_or(1.min(rot.saturating_sub(1))),
+                    o.order_bias.unwrap_or(1.min(n_groups - 1)),
+                    cross,
+                    fixed,
+                ),
                 rms_dps: f64::NAN,
                 folds: 0,
             },
-            "no temperature can be held out and still determine the model: straight lines, as the lab procedure".to_string(),
+            if n_groups == 1 {
+                "one temperature: constants".to_string()
+            } else {
+                "no temperature can be held out and still determine the model: straight lines, as the lab procedure".to_string()
+            },
         ),
     };
     let f = fit_joint_axis(sessions, &all, axis, chosen.orders)?;
     let cv = AxisCv {
         rms_dps: chosen.rms_dps,
-        sensitivity_order: chosen.orders.sensitivity,
+        sensitivity_order: f.sensitivity.len() - 1,
         bias_order: chosen.orders.bias,
         chosen_by,
         candidates: cands

@@ -7,7 +7,29 @@
 //! true_rate_dps = [0.0, 0.0, 0.0]        # platform truth per axis (x, y, z)
 //! ref_temp_c = 25.0                      # optional: an external thermometer's reading
 //! verify = false                         # optional: true keeps it out of the fit (a check)
+//!
+//! [[session]]                            # a hand turn: the angle is known, the rate is not
+//! file = "turn_x.csv"
+//! true_angle_deg = [360.0, 0.0, 0.0]
+//! angle_uncertainty_deg = 1.0            # optional: how well the turn's end was hit
+//!
+//! [[session]]                            # one file, cut into static and turned segments
+//! file = "ferraris.csv"                  # rows: data rows, 0-based, end exclusive
+//! rate_unit = "counts"                   # dps (default), rad/s, mrad/s or counts
+//! counts_per_dps = 16.4
+//! columns = ["gyr_x", "gyr_y", "gyr_z"]  # the x, y, z rate columns
+//! rate_hz = 204.8                        # needed when the file has no time_s column
+//! segments = [
+//!   { rows = [0, 1061], true_rate_dps = [0.0, 0.0, 0.0] },
+//!   { rows = [2089, 3394], true_angle_deg = [360.0, 0.0, 0.0] },
+//! ]
 //! ```
+//!
+//! `rate_unit`, `counts_per_dps`, `columns`, `temp_column`, `time_column` and `rate_hz` may
+//! also be given at the top of the manifest, for every session. A static session whose
+//! temperature spans [`RAMP_SPAN_C`] or more is a temperature ramp: it is cut into
+//! temperature bins of [`RAMP_BIN_C`], each a fit unit of its own, so that one warm-up log
+//! can be cross-validated by temperature band.
 
 use gyrocal_io::{read, ReadOptions};
 use serde::Deserialize;
@@ -29,6 +51,183 @@ pub fn err<T>(msg: impl Into<String>) -> Result<T, CalError> {
     Err(CalError(msg.into()))
 }
 
+/// A static session whose temperature (5th to 95th percentile) spans this much, °C, is a
+/// temperature ramp and is cut into bins.
+pub const RAMP_SPAN_C: f64 = 3.0;
+
+/// Width of a ramp's temperature bins, °C: a bin ends where the temperature has moved this
+/// far from the bin's first sample.
+pub const RAMP_BIN_C: f64 = 0.5;
+
+/// Fewest samples in a ramp bin; a shorter bin joins the next one.
+pub const RAMP_MIN_BIN_SAMPLES: usize = 20;
+
+/// The unit of the rate columns of a session file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RateUnit {
+    /// deg/s (the session CSV contract).
+    Dps,
+    /// rad/s.
+    RadPerS,
+    /// mrad/s.
+    MradPerS,
+    /// Raw sensor counts, with the nominal counts per deg/s (the datasheet's sensitivity,
+    /// e.g. 16.4 LSB/(deg/s) at ±2000 deg/s); the calibration's S corrects it.
+    Counts {
+        /// Nominal counts per deg/s.
+        counts_per_dps: f64,
+    },
+}
+
+impl RateUnit {
+    /// Parses `rate_unit` (with `counts_per_dps` for counts).
+    pub fn parse(unit: &str, counts_per_dps: Option<f64>) -> Result<RateUnit, String> {
+        let u = match unit {
+            "dps" | "deg/s" => RateUnit::Dps,
+            "rad/s" => RateUnit::RadPerS,
+            "mrad/s" => RateUnit::MradPerS,
+            "counts" => match counts_per_dps {
+                Some(c) if c.is_finite() && c > 0.0 => RateUnit::Counts { counts_per_dps: c },
+                Some(c) => {
+                    return Err(format!(
+                        "counts_per_dps must be a positive number, got {c}"
+                    ))
+                }
+                None => return Err(
+                    "rate_unit = \"counts\" needs counts_per_dps (the nominal sensitivity, e.g. 16.4 counts per deg/s)"
+                        .into(),
+                ),
+            },
+            _ => {
+                return Err(format!(
+                    "unknown rate_unit '{unit}': use dps, rad/s, mrad/s or counts"
+                ))
+            }
+        };
+        if counts_per_dps.is_some() && !matches!(u, RateUnit::Counts { .. }) {
+            return Err(format!(
+                "counts_per_dps is given but rate_unit is '{unit}', not counts"
+            ));
+        }
+        Ok(u)
+    }
+
+    /// deg/s per unit of the file.
+    pub fn dps_per_unit(self) -> f64 {
+        match self {
+            RateUnit::Dps => 1.0,
+            RateUnit::RadPerS => 180.0 / std::f64::consts::PI,
+            RateUnit::MradPerS => 0.18 / std::f64::consts::PI,
+            RateUnit::Counts { counts_per_dps } => 1.0 / counts_per_dps,
+        }
+    }
+
+    /// The unit as written in the manifest.
+    pub fn name(self) -> &'static str {
+        match self {
+            RateUnit::Dps => "dps",
+            RateUnit::RadPerS => "rad/s",
+            RateUnit::MradPerS => "mrad/s",
+            RateUnit::Counts { .. } => "counts",
+        }
+    }
+}
+
+/// What the platform did during a session or segment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Truth {
+    /// A known constant rate per axis, deg/s (zeros: static).
+    Rate([f64; 3]),
+    /// A turn by a known angle per axis, deg, at whatever rate; the angle is known to
+    /// `uncertainty_deg` (one standard deviation).
+    Angle {
+        /// Angle turned about x, y, z, deg (right-hand rule about the sensor's axes).
+        deg: [f64; 3],
+        /// Standard uncertainty of the angle, deg.
+        uncertainty_deg: f64,
+    },
+}
+
+/// A row range of a session file with its truth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    /// Data rows `[start, end)`, 0-based over the data rows; `None`: the whole file.
+    pub rows: Option<[usize; 2]>,
+    /// What the platform did.
+    pub truth: Truth,
+    /// Optional label.
+    pub label: Option<String>,
+}
+
+/// How to read a session file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadSpec {
+    /// Unit of the rate columns.
+    pub unit: RateUnit,
+    /// The x, y, z rate columns (default `gx_dps, gy_dps, gz_dps`).
+    pub columns: Option<[String; 3]>,
+    /// Temperature column, °C (default `temp_c`).
+    pub temp_column: Option<String>,
+    /// Time column, s (default `time_s`).
+    pub time_column: Option<String>,
+    /// Sample rate, Hz (default: from the time column).
+    pub rate_hz: Option<f64>,
+}
+
+#[derive(Deserialize, Debug, Default, Clone)]
+#[serde(deny_unknown_fields)]
+struct RawRead {
+    rate_unit: Option<String>,
+    counts_per_dps: Option<f64>,
+    columns: Option<Vec<String>>,
+    temp_column: Option<String>,
+    time_column: Option<String>,
+    rate_hz: Option<f64>,
+}
+
+impl RawRead {
+    /// This session's keys, falling back on the manifest's.
+    fn or(&self, d: &RawRead) -> RawRead {
+        RawRead {
+            rate_unit: self.rate_unit.clone().or(d.rate_unit.clone()),
+            counts_per_dps: self.counts_per_dps.or(d.counts_per_dps),
+            columns: self.columns.clone().or(d.columns.clone()),
+            temp_column: self.temp_column.clone().or(d.temp_column.clone()),
+            time_column: self.time_column.clone().or(d.time_column.clone()),
+            rate_hz: self.rate_hz.or(d.rate_hz),
+        }
+    }
+
+    fn spec(&self) -> Result<ReadSpec, String> {
+        let unit = RateUnit::parse(
+            self.rate_unit.as_deref().unwrap_or("dps"),
+            self.counts_per_dps,
+        )?;
+        let columns = match &self.columns {
+            None => None,
+            Some(c) if c.len() == 3 => Some([c[0].clone(), c[1].clone(), c[2].clone()]),
+            Some(c) => {
+                return Err(format!(
+                    "columns must name the x, y and z rate columns, got {} names",
+                    c.len()
+                ))
+            }
+        };
+        if let Some(r) = self.rate_hz {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(format!("rate_hz must be a positive number of Hz, got {r}"));
+            }
+        }
+        Ok(ReadSpec {
+            unit,
+            columns,
+            temp_column: self.temp_column.clone(),
+            time_column: self.time_column.clone(),
+            rate_hz: self.rate_hz,
+        })
+    }
+}
+
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 struct RawManifest {
@@ -41,18 +240,85 @@ struct RawManifest {
     date: Option<String>,
     #[serde(default)]
     notes: Option<String>,
+    #[serde(flatten)]
+    read: RawRead,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RawTruth {
+    true_rate_dps: Option<Vec<f64>>,
+    true_angle_deg: Option<Vec<f64>>,
+    angle_uncertainty_deg: Option<f64>,
+}
+
+impl RawTruth {
+    fn truth(&self) -> Result<Option<Truth>, String> {
+        let three = |v: &Vec<f64>, key: &str, unit: &str| -> Result<[f64; 3], String> {
+            if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+                return Err(format!(
+                    "{key} must be three finite numbers [x, y, z] in {unit}, got {v:?}"
+                ));
+            }
+            Ok([v[0], v[1], v[2]])
+        };
+        match (&self.true_rate_dps, &self.true_angle_deg) {
+            (Some(_), Some(_)) => Err(
+                "give true_rate_dps (a constant rate) or true_angle_deg (a turn by a known angle), not both"
+                    .into(),
+            ),
+            (Some(r), None) => {
+                if self.angle_uncertainty_deg.is_some() {
+                    return Err("angle_uncertainty_deg goes with true_angle_deg".into());
+                }
+                Ok(Some(Truth::Rate(three(r, "true_rate_dps", "deg/s")?)))
+            }
+            (None, Some(a)) => {
+                let u = self.angle_uncertainty_deg.unwrap_or(0.0);
+                if !(u.is_finite() && u >= 0.0) {
+                    return Err(format!(
+                        "angle_uncertainty_deg must be a number of deg, 0 or more, got {u}"
+                    ));
+                }
+                let deg = three(a, "true_angle_deg", "deg")?;
+                if deg.iter().all(|&d| d == 0.0) {
+                    return Err("true_angle_deg is zero on every axis: a static segment takes true_rate_dps = [0.0, 0.0, 0.0]".into());
+                }
+                Ok(Some(Truth::Angle {
+                    deg,
+                    uncertainty_deg: u,
+                }))
+            }
+            (None, None) => Ok(None),
+        }
+    }
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct RawSegment {
+    rows: Vec<usize>,
+    #[serde(flatten)]
+    truth: RawTruth,
+    #[serde(default)]
+    label: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 struct RawSession {
     file: String,
-    true_rate_dps: Option<Vec<f64>>,
+    #[serde(flatten)]
+    truth: RawTruth,
     ref_temp_c: Option<f64>,
     #[serde(default)]
     label: Option<String>,
     #[serde(default)]
     verify: bool,
+    #[serde(default)]
+    segments: Option<Vec<RawSegment>>,
+    #[serde(flatten)]
+    read: RawRead,
 }
 
 /// One session's entry in the manifest.
@@ -62,14 +328,16 @@ pub struct SessionEntry {
     pub file: String,
     /// Resolved path.
     pub path: PathBuf,
-    /// Platform truth, deg/s, x y z.
-    pub true_rate_dps: [f64; 3],
+    /// The session's segments: one without rows for a whole-file session.
+    pub segments: Vec<Segment>,
     /// External thermometer, °C.
     pub ref_temp_c: Option<f64>,
     /// Optional label.
     pub label: Option<String>,
     /// `verify = true`: left out of the fit, used to check the calibration.
     pub verify: bool,
+    /// How to read the file.
+    pub read: ReadSpec,
 }
 
 /// The parsed manifest.
@@ -111,16 +379,72 @@ impl Manifest {
         let mut sessions = Vec::new();
         for (i, s) in raw.session.iter().enumerate() {
             let which = format!("{}: session {} ('{}')", path.display(), i + 1, s.file);
-            let Some(t) = &s.true_rate_dps else {
-                return err(format!(
-                    "{which}: no true_rate_dps: give the platform rate per axis, e.g. true_rate_dps = [0.0, 0.0, 0.0] for a static session"
-                ));
+            let read = s
+                .read
+                .or(&raw.read)
+                .spec()
+                .map_err(|e| CalError(format!("{which}: {e}")))?;
+            let whole = s
+                .truth
+                .truth()
+                .map_err(|e| CalError(format!("{which}: {e}")))?;
+            let segments = match (&s.segments, whole) {
+                (Some(_), Some(_)) => {
+                    return err(format!(
+                        "{which}: give the truth per segment, or for the whole session without segments, not both"
+                    ))
+                }
+                (None, None) => {
+                    return err(format!(
+                        "{which}: no true_rate_dps: give the platform rate per axis, e.g. true_rate_dps = [0.0, 0.0, 0.0] for a static session, or true_angle_deg = [360.0, 0.0, 0.0] for a turn by a known angle"
+                    ))
+                }
+                (None, Some(t)) => vec![Segment {
+                    rows: None,
+                    truth: t,
+                    label: None,
+                }],
+                (Some(segs), None) => {
+                    if segs.is_empty() {
+                        return err(format!("{which}: segments is empty"));
+                    }
+                    let mut out: Vec<Segment> = Vec::new();
+                    for (k, g) in segs.iter().enumerate() {
+                        let at = format!("{which}: segment {}", k + 1);
+                        let rows = match g.rows[..] {
+                            [a, b] if a < b => [a, b],
+                            _ => {
+                                return err(format!(
+                                    "{at}: rows must be [start, end] with start < end (data rows, 0-based, end exclusive), got {:?}",
+                                    g.rows
+                                ))
+                            }
+                        };
+                        if let Some(o) = out
+                            .iter()
+                            .position(|p| p.rows.is_some_and(|r| r[0] < rows[1] && rows[0] < r[1]))
+                        {
+                            return err(format!(
+                                "{at}: rows {rows:?} overlap segment {}",
+                                o + 1
+                            ));
+                        }
+                        let Some(truth) =
+                            g.truth.truth().map_err(|e| CalError(format!("{at}: {e}")))?
+                        else {
+                            return err(format!(
+                                "{at}: give true_rate_dps or true_angle_deg"
+                            ));
+                        };
+                        out.push(Segment {
+                            rows: Some(rows),
+                            truth,
+                            label: g.label.clone(),
+                        });
+                    }
+                    out
+                }
             };
-            if t.len() != 3 || t.iter().any(|v| !v.is_finite()) {
-                return err(format!(
-                    "{which}: true_rate_dps must be three finite numbers [x, y, z] in deg/s, got {t:?}"
-                ));
-            }
             if let Some(r) = s.ref_temp_c {
                 if !r.is_finite() {
                     return err(format!(
@@ -131,10 +455,11 @@ impl Manifest {
             sessions.push(SessionEntry {
                 file: s.file.clone(),
                 path: dir.join(&s.file),
-                true_rate_dps: [t[0], t[1], t[2]],
+                segments,
                 ref_temp_c: s.ref_temp_c,
                 label: s.label.clone(),
                 verify: s.verify,
+                read,
             });
         }
         let mut metadata = Vec::new();
@@ -156,17 +481,39 @@ impl Manifest {
     }
 }
 
-/// A session's data, as the fit uses it.
+/// Where a fit unit sits on a temperature ramp.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RampBin {
+    /// Index of the manifest session the ramp is.
+    pub session: usize,
+    /// Time of the bin's first sample from the session's start, s.
+    pub start_s: f64,
+    /// +1 warming, −1 cooling, 0 steady (moved less than half a bin).
+    pub direction: i8,
+}
+
+/// A fit unit: a session, one of its segments, or a bin of a temperature ramp.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Session {
-    /// Manifest entry.
+    /// Manifest entry of the file.
     pub entry: SessionEntry,
+    /// What the platform did.
+    pub truth: Truth,
+    /// Which part of the file, for messages and tables ("rows 540..1271",
+    /// "ramp bin 12.0 .. 12.5 degC"); `None` for a whole file.
+    pub part: Option<String>,
+    /// Data rows of the file `[start, end)`.
+    pub rows: [usize; 2],
+    /// Set for the bins of a temperature ramp.
+    pub ramp: Option<RampBin>,
     /// Sample rate, Hz.
     pub rate_hz: f64,
     /// Measured rate per axis, deg/s.
     pub rate_dps: [Vec<f64>; 3],
-    /// Sensor temperature per sample, °C.
+    /// Sensor temperature per sample, °C (zeros when the file has none).
     pub temp_c: Vec<f64>,
+    /// Whether the file has a temperature column.
+    pub has_temp: bool,
     /// Reader warnings.
     pub warnings: Vec<String>,
 }
@@ -182,19 +529,62 @@ impl Session {
         self.temp_c.is_empty()
     }
 
+    /// The file, with the part of it when it is a segment or a ramp bin.
+    pub fn name(&self) -> String {
+        match &self.part {
+            Some(p) => format!("{} [{p}]", self.entry.file),
+            None => self.entry.file.clone(),
+        }
+    }
+
+    /// Duration, s.
+    pub fn duration_s(&self) -> f64 {
+        self.len() as f64 / self.rate_hz
+    }
+
     /// Mean sensor temperature, °C.
     pub fn mean_temp_c(&self) -> f64 {
         mean(&self.temp_c)
     }
 
+    /// The true rate per axis, deg/s: the platform's, or for a turn its mean rate
+    /// (angle / duration).
+    pub fn true_rate_dps(&self) -> [f64; 3] {
+        match self.truth {
+            Truth::Rate(r) => r,
+            Truth::Angle { deg, .. } => deg.map(|d| d / self.duration_s()),
+        }
+    }
+
+    /// The turn's true angle per axis, deg, for a known-angle segment.
+    pub fn true_angle_deg(&self) -> Option<[f64; 3]> {
+        match self.truth {
+            Truth::Angle { deg, .. } => Some(deg),
+            Truth::Rate(_) => None,
+        }
+    }
+
+    /// Whether this is a turn by a known angle (only its integral is known).
+    pub fn is_turn(&self) -> bool {
+        matches!(self.truth, Truth::Angle { .. })
+    }
+
     /// Whether the platform turns about `axis` during the session.
     pub fn rotates_about(&self, axis: usize) -> bool {
-        self.entry.true_rate_dps[axis] != 0.0
+        match self.truth {
+            Truth::Rate(r) => r[axis] != 0.0,
+            Truth::Angle { deg, .. } => deg[axis] != 0.0,
+        }
     }
 
     /// Whether all true rates are zero.
     pub fn is_static(&self) -> bool {
-        self.entry.true_rate_dps.iter().all(|&r| r == 0.0)
+        self.truth == Truth::Rate([0.0; 3])
+    }
+
+    /// The measured angle per axis over the session, deg: Σ rate · (1 / rate_hz).
+    pub fn measured_angle_deg(&self) -> [f64; 3] {
+        [0, 1, 2].map(|a| self.rate_dps[a].iter().sum::<f64>() / self.rate_hz)
     }
 }
 
@@ -203,7 +593,8 @@ pub fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
 }
 
-/// Loads every session of a manifest (session CSV with gx_dps, gy_dps, gz_dps, temp_c).
+/// Loads every session of a manifest as fit units: whole files, their segments, and the
+/// temperature bins of static ramps.
 pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
     let mut out = Vec::new();
     for (i, e) in m.sessions.iter().enumerate() {
@@ -216,16 +607,29 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
                 e.path.display()
             ));
         }
+        let columns: Vec<String> = match &e.read.columns {
+            Some(c) => c.to_vec(),
+            None => gyrocal_io::DEFAULT_RATE_COLUMNS
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+        };
         // rows lost from a capture are no error: the fit is sample by sample, so the
         // missing samples are left out
         let mut ds = read(
             &e.path,
             &ReadOptions {
                 allow_time_gaps: true,
+                rate_hz: e.read.rate_hz,
+                columns,
+                time_column: e.read.time_column.clone(),
+                temp_column: e.read.temp_column.clone(),
                 ..ReadOptions::default()
             },
         )
         .map_err(|x| CalError(x.to_string()))?;
+        // positions of the data rows in the gap-filled series
+        let gap = ds.gap_mask();
         let lost = ds.drop_gap_rows();
         if lost > 0 {
             ds.warnings.push(format!(
@@ -233,33 +637,167 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
                 e.path.display()
             ));
         }
-        let Some(temp) = ds.temp_c.clone() else {
-            return err(format!(
-                "{}: no temp_c column: calibration needs the sensor temperature of each sample",
-                e.path.display()
-            ));
+        let gaps_before: Vec<usize> = {
+            let mut v = Vec::with_capacity(gap.len() - lost + 1);
+            let mut run = 0;
+            for g in &gap {
+                if *g {
+                    run += 1;
+                } else {
+                    v.push(run);
+                }
+            }
+            v.push(run);
+            v
         };
+        let has_temp = ds.temp_c.is_some();
+        let n = ds.series.first().map_or(0, |s| s.values.len());
+        let temp = ds.temp_c.clone().unwrap_or_else(|| vec![0.0; n]);
         if let Some(k) = temp.iter().position(|t| !t.is_finite()) {
             return err(format!(
-                "{}: temp_c of data row {} is not a number",
+                "{}: the temperature of data row {} is not a number",
                 e.path.display(),
                 k + 1
             ));
         }
-        let mut it = ds.series.into_iter().map(|s| s.values);
+        let scale = e.read.unit.dps_per_unit();
+        let mut it = ds
+            .series
+            .into_iter()
+            .map(|s| s.values.into_iter().map(|v| v * scale).collect::<Vec<_>>());
         let (Some(x), Some(y), Some(z)) = (it.next(), it.next(), it.next()) else {
             return err(format!(
-                "{}: needs gx_dps, gy_dps and gz_dps",
+                "{}: needs the x, y and z rate columns",
                 e.path.display()
             ));
         };
-        out.push(Session {
-            entry: e.clone(),
-            rate_hz: ds.rate_hz,
-            rate_dps: [x, y, z],
-            temp_c: temp,
-            warnings: ds.warnings,
-        });
+        for (k, seg) in e.segments.iter().enumerate() {
+            let [a, b] = seg.rows.unwrap_or([0, n]);
+            let at = if seg.rows.is_some() {
+                format!(
+                    "{}: session {} ('{}') segment {}",
+                    m.path.display(),
+                    i + 1,
+                    e.file,
+                    k + 1
+                )
+            } else {
+                e.path.display().to_string()
+            };
+            if b > n {
+                return err(format!(
+                    "{at}: rows [{a}, {b}) run past the file's {n} data rows"
+                ));
+            }
+            if matches!(seg.truth, Truth::Angle { .. }) && gaps_before[b - 1] != gaps_before[a] {
+                return err(format!(
+                    "{at}: {} samples are missing inside rows [{a}, {b}) (time gaps): a turn's angle needs every sample",
+                    gaps_before[b - 1] - gaps_before[a]
+                ));
+            }
+            let part = seg.rows.map(|_| {
+                let mut p = format!("rows {a}..{b}");
+                if let Some(l) = &seg.label {
+                    p = format!("{l}, {p}");
+                }
+                p
+            });
+            let unit = Session {
+                entry: e.clone(),
+                truth: seg.truth,
+                part,
+                rows: [a, b],
+                ramp: None,
+                rate_hz: ds.rate_hz,
+                rate_dps: [x[a..b].to_vec(), y[a..b].to_vec(), z[a..b].to_vec()],
+                temp_c: temp[a..b].to_vec(),
+                has_temp,
+                warnings: if k == 0 {
+                    ds.warnings.clone()
+                } else {
+                    Vec::new()
+                },
+            };
+            if has_temp && unit.is_static() && temp_span_c(&unit.temp_c) >= RAMP_SPAN_C {
+                out.extend(ramp_bins(&unit, i));
+            } else {
+                out.push(unit);
+            }
+        }
     }
     Ok(out)
+}
+
+/// 5th to 95th percentile of the temperatures, °C.
+fn temp_span_c(t: &[f64]) -> f64 {
+    let mut s = t.to_vec();
+    s.sort_by(f64::total_cmp);
+    let q = |p: f64| s[((s.len() - 1) as f64 * p).round() as usize];
+    if s.is_empty() {
+        0.0
+    } else {
+        q(0.95) - q(0.05)
+    }
+}
+
+/// Cuts a static ramp into consecutive temperature bins of [`RAMP_BIN_C`].
+fn ramp_bins(u: &Session, session: usize) -> Vec<Session> {
+    let n = u.len();
+    let mut cuts = vec![0];
+    let mut start = 0;
+    for k in 0..n {
+        if (u.temp_c[k] - u.temp_c[start]).abs() > RAMP_BIN_C && k - start >= RAMP_MIN_BIN_SAMPLES {
+            cuts.push(k);
+            start = k;
+        }
+    }
+    if n - start < RAMP_MIN_BIN_SAMPLES && cuts.len() > 1 {
+        cuts.pop();
+    }
+    cuts.push(n);
+    cuts.windows(2)
+        .enumerate()
+        .map(|(j, w)| {
+            let (a, b) = (w[0], w[1]);
+            let t = &u.temp_c[a..b];
+            let (t0, t1) = (t[0], t[t.len() - 1]);
+            let moved = t1 - t0;
+            let direction = if moved >= 0.5 * RAMP_BIN_C {
+                1
+            } else if moved <= -0.5 * RAMP_BIN_C {
+                -1
+            } else {
+                0
+            };
+            let lo = t.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let base = u.rows[0];
+            Session {
+                entry: u.entry.clone(),
+                truth: u.truth,
+                part: Some(format!(
+                    "ramp bin {}: {lo:.2} .. {hi:.2} degC, {}, rows {}..{}",
+                    j + 1,
+                    ["cooling", "steady", "warming"][(direction + 1) as usize],
+                    base + a,
+                    base + b
+                )),
+                rows: [base + a, base + b],
+                ramp: Some(RampBin {
+                    session,
+                    start_s: a as f64 / u.rate_hz,
+                    direction,
+                }),
+                rate_hz: u.rate_hz,
+                rate_dps: [0, 1, 2].map(|ax| u.rate_dps[ax][a..b].to_vec()),
+                temp_c: t.to_vec(),
+                has_temp: true,
+                warnings: if j == 0 {
+                    u.warnings.clone()
+                } else {
+                    Vec::new()
+                },
+            }
+        })
+        .collect()
 }

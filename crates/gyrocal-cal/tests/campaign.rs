@@ -65,13 +65,13 @@ fn seed_reference(sessions: &[Session], axis: usize) -> ([f64; 2], [f64; 2]) {
         }
         groups.last_mut().unwrap().push(i);
     }
-    let is_static = |s: &Session| s.entry.true_rate_dps == [0.0; 3];
+    let is_static = |s: &Session| s.true_rate_dps() == [0.0; 3];
     let mut slope_pts = vec![];
     for g in &groups {
         let use_: Vec<&Session> = g
             .iter()
             .map(|&i| &sessions[i])
-            .filter(|s| is_static(s) || s.entry.true_rate_dps[axis] != 0.0)
+            .filter(|s| is_static(s) || s.true_rate_dps()[axis] != 0.0)
             .collect();
         if !(use_.iter().any(|s| is_static(s)) && use_.iter().any(|s| !is_static(s))) {
             continue;
@@ -80,7 +80,7 @@ fn seed_reference(sessions: &[Session], axis: usize) -> ([f64; 2], [f64; 2]) {
         let mut temps = vec![];
         for s in use_ {
             for k in 0..s.len() {
-                pts.push((s.rate_dps[axis][k], s.entry.true_rate_dps[axis]));
+                pts.push((s.rate_dps[axis][k], s.true_rate_dps()[axis]));
                 temps.push(s.temp_c[k]);
             }
         }
@@ -136,7 +136,7 @@ fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
     for seed in [3u64, 4] {
         let (m, s) = campaign(&d.0.join(seed.to_string()), seed, None);
         let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
-        let range = r.file.temp_range_c;
+        let range = r.file.temp_range_c.unwrap();
         for axis in 0..3 {
             let f = &r.axes[axis];
             let model = f.model();
@@ -206,8 +206,8 @@ fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
             for axis in 0..3 {
                 let e = errors(h, axis, &model.axes[axis], range);
                 let mean = e.iter().sum::<f64>() / e.len() as f64;
-                let raw_mean = h.rate_dps[axis].iter().sum::<f64>() / h.len() as f64
-                    - h.entry.true_rate_dps[axis];
+                let raw_mean =
+                    h.rate_dps[axis].iter().sum::<f64>() / h.len() as f64 - h.true_rate_dps()[axis];
                 let m_mean = h.rate_dps[axis].iter().sum::<f64>() / h.len() as f64;
                 let se = r.axes[axis].prediction_se(m_mean, h.mean_temp_c());
                 // within the calibration's own uncertainty plus the session's noise (white
@@ -291,12 +291,32 @@ fn unusable_campaigns_say_what_to_measure() {
             verify: false,
         },
     ];
+    // one temperature: constants, with a warning that says what to record
+    let mut one_temp = one_temp;
+    for axis in [1, 2] {
+        one_temp.push(SessionSpec {
+            file: format!("rot{axis}.csv"),
+            samples: 1000,
+            temp: TempProfile::Constant { temp_c: 25.2 },
+            motion: Motion::Rotation {
+                axis,
+                rate_dps: 13.6,
+            },
+            verify: false,
+        });
+    }
     let (m, s) = campaign(&d.0.join("1"), 1, Some(one_temp));
-    let e = calibrate(&m, &s, &FitOptions::default()).unwrap_err();
+    let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
     assert!(
-        e.0.contains("one temperature") && e.0.contains("record static sessions"),
-        "{e}"
+        r.warnings
+            .iter()
+            .any(|w| w.contains("one temperature") && w.contains("record static sessions")),
+        "{:?}",
+        r.warnings
     );
+    for a in r.file.axes.values() {
+        assert_eq!((a.sensitivity.len(), a.bias_dps.len()), (1, 1));
+    }
     let no_rot = vec![
         SessionSpec {
             file: "a.csv".into(),

@@ -20,6 +20,8 @@ Examples:
   gyrocal fit campaign.toml --out cal.json --order-bias 2 --order-sens 1
   # with misalignment (cross-axis) terms
   gyrocal fit campaign.toml --out cal.json --model matrix
+  # static sessions or a temperature ramp only: B(T), keeping an earlier S(T)
+  gyrocal fit campaign.toml --out cal_bias.json --sensitivity-from cal.json
 
 The manifest lists each session with its platform truth:
   sensor = \"IIM-42652 SN 0042\"
@@ -27,6 +29,20 @@ The manifest lists each session with its platform truth:
   file = \"static_25c.csv\"          # relative to the manifest
   true_rate_dps = [0.0, 0.0, 0.0]  # x, y, z
   ref_temp_c = 25.0                # optional external thermometer
+  [[session]]                      # a turn by a known angle (by hand, to a mark)
+  file = \"turn_x.csv\"
+  true_angle_deg = [360.0, 0.0, 0.0]
+  [[session]]                      # raw counts, no time column, cut into segments
+  file = \"ferraris.csv\"
+  rate_unit = \"counts\"             # dps (default), rad/s, mrad/s, counts
+  counts_per_dps = 16.4
+  columns = [\"gyr_x\", \"gyr_y\", \"gyr_z\"]
+  rate_hz = 204.8
+  segments = [{ rows = [0, 1061], true_rate_dps = [0.0, 0.0, 0.0] },
+              { rows = [2089, 3394], true_angle_deg = [360.0, 0.0, 0.0] }]
+A static session spanning 3 degC or more is a temperature ramp, cut into 0.5 degC bins
+(cross-validated by temperature band, and checked for thermal lag). Without a temp_c
+column the calibration is at one temperature (constant S and B; temp_range_c null).
 
 Model per axis: calibrated = S(T) * measured - B(T), T = temp_c of each sample.
 cal.json coefficients are ascending powers of temp_c (degC); bias in deg/s.";
@@ -40,10 +56,15 @@ pub struct FitArgs {
     /// Output calibration file.
     #[arg(long, value_name = "cal.json")]
     pub out: PathBuf,
-    /// joint (weighted least squares, default) or lab (the lab procedure's Excel steps:
-    /// two-point slope per temperature).
+    /// joint (weighted least squares, default), lab (the lab procedure's Excel steps:
+    /// two-point slope per temperature) or bias-only (B(T) alone, S = 1 or
+    /// --sensitivity-from; chosen by itself when no session turns).
     #[arg(long, default_value = "joint")]
     pub method: Method,
+    /// Keep S(T) of an earlier calibration and fit only B(T) (static sessions, temperature
+    /// ramps).
+    #[arg(long, value_name = "cal.json")]
+    pub sensitivity_from: Option<PathBuf>,
     /// diagonal (one sensitivity per axis) or matrix (plus constant cross-axis terms:
     /// misalignment; needs a rotation about each axis alone; joint only).
     #[arg(long, default_value = "diagonal")]
@@ -65,11 +86,19 @@ pub struct FitArgs {
 pub fn run_fit(a: FitArgs) -> Result<()> {
     let m = Manifest::load(&a.campaign)?;
     let sessions = load_sessions(&m)?;
+    let sensitivity_from = match &a.sensitivity_from {
+        Some(p) => Some(gyrocal_cal::FixedSensitivity::from_cal(
+            &load_cal(p)?,
+            &p.display().to_string(),
+        )?),
+        None => None,
+    };
     let mut opts = FitOptions {
         method: a.method,
         order_bias: a.order_bias,
         order_sens: a.order_sens,
         model: a.model,
+        sensitivity_from,
         ..FitOptions::default()
     };
     opts.limits.max_drift_c = a.max_drift_c;
@@ -89,12 +118,14 @@ pub fn summary(c: &CalFile) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "# calibration by {}, {} sessions, temperatures {:.1} .. {:.1} degC",
+        "# calibration by {}, {} sessions, temperatures {}",
         c.title(),
         c.sessions.len(),
-        c.temp_range_c[0],
-        c.temp_range_c[1]
+        c.temp_range_text()
     );
+    if let Some(src) = &c.sensitivity_source {
+        let _ = writeln!(s, "# S(T) not fitted: taken from {src}");
+    }
     s.push_str(&lab_tables(c));
     let _ = writeln!(s, "\nstandard errors (ascending powers of T):");
     for n in AXES {
@@ -151,13 +182,19 @@ pub fn summary(c: &CalFile) -> String {
     if let Some(cmp) = &c.comparison {
         let _ = writeln!(
             s,
-            "\njoint vs the lab procedure's method (over {:.1} .. {:.1} degC):",
-            c.temp_range_c[0], c.temp_range_c[1]
+            "\njoint vs the lab procedure's method (over {}):",
+            c.temp_range_text()
         );
         for n in AXES {
             if let Some(v) = cmp.get(n) {
                 let _ = writeln!(s, "  {}: max |dS| {:.5}, max |dB| {:.4} deg/s; RMS error over all sessions: lab procedure {:.4}, joint {:.4} deg/s", n.to_uppercase(), v.max_sensitivity_diff, v.max_bias_diff_dps, v.lab_rms_error_dps, v.joint_rms_error_dps);
             }
+        }
+    }
+    if let Some(lag) = &c.thermal_lag {
+        let _ = writeln!(s, "\nthermal lag (ramp bins):");
+        for (n, l) in lag {
+            let _ = writeln!(s, "  {}: {}", n.to_uppercase(), l.summary());
         }
     }
     let _ = writeln!(
@@ -167,15 +204,31 @@ pub fn summary(c: &CalFile) -> String {
     );
     for r in &c.sessions {
         let f = |v: [f64; 3]| format!("{:+.3}/{:+.3}/{:+.3}", v[0], v[1], v[2]);
+        let name = match &r.part {
+            Some(p) => format!("{} [{p}]", r.file),
+            None => r.file.clone(),
+        };
         let _ = writeln!(
             s,
-            "{:<28} {:>8} {:>8.2}  {:>26}  {:>26}",
-            r.file,
+            "{:<28} {:>8} {:>8}  {:>26}  {:>26}",
+            name,
             r.samples,
-            r.mean_temp_c,
+            r.mean_temp_c.map_or("-".into(), |t| format!("{t:.2}")),
             f(r.before.mean_error_dps),
             f(r.after.mean_error_dps)
         );
+        if let (Some(t), Some(b), Some(a)) =
+            (r.true_angle_deg, r.angle_before_deg, r.angle_after_deg)
+        {
+            let g = |v: [f64; 3]| format!("{:+.2}/{:+.2}/{:+.2}", v[0], v[1], v[2]);
+            let _ = writeln!(
+                s,
+                "    turn x/y/z: true {} deg, measured {} deg, calibrated {} deg",
+                g(t),
+                g(b),
+                g(a)
+            );
+        }
         for finding in &r.checks.findings {
             let _ = writeln!(s, "    ! {finding}");
         }
@@ -192,7 +245,7 @@ fn load_cal(p: &Path) -> Result<CalFile> {
 /// Apply a calibration to a session CSV, sample by sample, with each sample's temperature.
 #[derive(Args, Debug)]
 #[command(
-    after_help = "Example:\n  gyrocal apply --cal cal.json rot_x_13.6dps_25c.csv --out rot_x_cal.csv\n\nReplaces gx_dps, gy_dps, gz_dps with S(T)*measured - B(T); every other column and comment is\nkept. Temperatures outside the calibrated range are clamped (a warning counts them)."
+    after_help = "Examples:\n  gyrocal apply --cal cal.json rot_x_13.6dps_25c.csv --out rot_x_cal.csv\n  gyrocal apply --cal cal.json raw.csv --out cal.csv --columns gyr_x,gyr_y,gyr_z --rate-unit counts --counts-per-dps 16.4 --rate 204.8\n\nReplaces gx_dps, gy_dps, gz_dps (or the --columns) with S(T)*measured - B(T) in deg/s; every\nother column and comment is kept. Temperatures outside the calibrated range are clamped (a\nwarning counts them). A calibration at one temperature (temp_range_c null) needs no temp_c."
 )]
 pub struct ApplyArgs {
     /// Calibration file from `gyrocal fit`.
@@ -203,17 +256,52 @@ pub struct ApplyArgs {
     /// Output CSV.
     #[arg(long, value_name = "OUT.csv")]
     pub out: PathBuf,
+    /// The x, y, z rate columns (default gx_dps,gy_dps,gz_dps).
+    #[arg(long, value_name = "X,Y,Z", value_delimiter = ',')]
+    pub columns: Vec<String>,
+    /// Unit of the rate columns: dps, rad/s, mrad/s or counts (with --counts-per-dps), as
+    /// the manifest's rate_unit; written back in deg/s.
+    #[arg(long, value_name = "UNIT", default_value = "dps")]
+    pub rate_unit: String,
+    /// Nominal counts per deg/s, with --rate-unit counts.
+    #[arg(long, value_name = "COUNTS")]
+    pub counts_per_dps: Option<f64>,
+    /// Temperature column (default temp_c).
+    #[arg(long, value_name = "NAME")]
+    pub temp_column: Option<String>,
+    /// Sample rate, Hz (for a file without a time_s column).
+    #[arg(long, value_name = "HZ", value_parser = crate::units::parse_rate_hz)]
+    pub rate: Option<f64>,
 }
 
 pub fn run_apply(a: ApplyArgs) -> Result<()> {
     let cal = load_cal(&a.cal)?;
     let model = cal.model()?;
+    let unit = gyrocal_cal::RateUnit::parse(&a.rate_unit, a.counts_per_dps)
+        .map_err(|e| anyhow::anyhow!("--rate-unit: {e}"))?;
+    if !(a.columns.is_empty() || a.columns.len() == 3) {
+        bail!(
+            "--columns names the x, y and z rate columns: three names, got {}",
+            a.columns.len()
+        );
+    }
+    let columns: Vec<String> = if a.columns.is_empty() {
+        gyrocal_io::DEFAULT_RATE_COLUMNS
+            .iter()
+            .map(|c| c.to_string())
+            .collect()
+    } else {
+        a.columns.clone()
+    };
     // rows lost from the capture (time gaps) have nothing to calibrate: the file's own rows
     // are calibrated one by one
     let mut ds = read(
         &a.input,
         &ReadOptions {
             allow_time_gaps: true,
+            columns: columns.clone(),
+            rate_hz: a.rate,
+            temp_column: a.temp_column.clone(),
             ..ReadOptions::default()
         },
     )?;
@@ -221,14 +309,21 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
     for w in &ds.warnings {
         eprintln!("gyrocal: warning: {w}");
     }
-    let Some(temp) = &ds.temp_c else {
-        bail!(
-            "{}: no temp_c column: the calibration needs each sample's temperature",
-            a.input.display()
-        );
+    let n_rows = ds.series.first().map_or(0, |s| s.values.len());
+    let temp: Vec<f64> = match (&ds.temp_c, cal.temp_range_c) {
+        (Some(t), _) => t.clone(),
+        // a calibration at one temperature does not use it
+        (None, None) => vec![0.0; n_rows],
+        (None, Some(_)) => bail!(
+            "{}: no {} column: the calibration needs each sample's temperature",
+            a.input.display(),
+            a.temp_column.as_deref().unwrap_or("temp_c")
+        ),
     };
+    let temp = &temp;
+    let scale = unit.dps_per_unit();
     let rates: Vec<[f64; 3]> = (0..temp.len())
-        .map(|i| [0, 1, 2].map(|j| ds.series[j].values[i]))
+        .map(|i| [0, 1, 2].map(|j| ds.series[j].values[i] * scale))
         .collect();
     if let Some(k) = temp.iter().position(|t| t.is_nan()) {
         bail!(
@@ -249,21 +344,25 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
             raw.data_rows()
         );
     }
-    let idx: Vec<usize> = ["gx_dps", "gy_dps", "gz_dps"]
-        .iter()
-        .filter_map(|c| raw.column(c))
-        .collect();
+    let idx: Vec<usize> = columns.iter().filter_map(|c| raw.column(c)).collect();
     let file = crate::create_file(&a.out)?;
     let mut w = std::io::BufWriter::new(file);
     writeln!(
         w,
-        "# calibrated by gyrocal {} apply with {} (method {}, temp range {} .. {} degC)",
+        "# calibrated by gyrocal {} apply with {} (method {}, temperatures {})",
         env!("CARGO_PKG_VERSION"),
         a.cal.display(),
         cal.title(),
-        cal.temp_range_c[0],
-        cal.temp_range_c[1]
+        cal.temp_range_text()
     )?;
+    if unit != gyrocal_cal::RateUnit::Dps {
+        writeln!(
+            w,
+            "# {} were in {}; they are calibrated deg/s now",
+            columns.join(", "),
+            unit.name()
+        )?;
+    }
     let mut k = 0;
     let mut clamped = 0usize;
     for line in &raw.lines {
@@ -286,8 +385,8 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
         .with_context(|| format!("{}: cannot write", a.out.display()))?;
     if clamped > 0 {
         eprintln!(
-            "gyrocal: warning: {clamped} of {n} samples had temperatures outside the calibrated range {:.2} .. {:.2} degC and were clamped to it",
-            cal.temp_range_c[0], cal.temp_range_c[1]
+            "gyrocal: warning: {clamped} of {n} samples had temperatures outside the calibrated range {} and were clamped to it",
+            cal.temp_range_text()
         );
     }
     eprintln!(

@@ -364,6 +364,7 @@ pub fn run(a: NoiseArgs) -> Result<()> {
             columns: a.columns.clone(),
             allow_gaps: a.allow_gaps,
             allow_time_gaps: true,
+            ..ReadOptions::default()
         },
     )?;
     for w in &ds.warnings {

@@ -184,7 +184,11 @@ fn bad_calibration_input() {
     let one = d.file("one.toml", b"[[session]]\nfile = \"camp/static_25c.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n[[session]]\nfile = \"camp/rot_x_13.6dps_25c.csv\"\ntrue_rate_dps = [13.6, 0.0, 0.0]\n");
     assert_bad(
         &gyrocal(&["fit", p(&one), "--out", p(&out)]),
-        &["one temperature"],
+        &[
+            "no session rotates about y",
+            "true_angle_deg",
+            "--sensitivity-from",
+        ],
     );
     let o = gyrocal(&[
         "fit",

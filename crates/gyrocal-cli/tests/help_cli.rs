@@ -88,6 +88,11 @@ fn help_examples_run_as_pasted() {
     }
     std::fs::write(w.join("allan.csv"), curve).unwrap();
     std::fs::write(w.join("req.toml"), "max_arw_deg_per_sqrt_h = 1.0\n").unwrap();
+    let mut raw = String::from("gyr_x,gyr_y,gyr_z,temp_c\n");
+    for k in 0..200 {
+        raw.push_str(&format!("{},{},{},25.0\n", k % 3, 220, -(k % 5)));
+    }
+    std::fs::write(w.join("raw.csv"), raw).unwrap();
     // fit first: apply, export and report read its cal.json
     for cmd in [
         "allan", "noise", "average", "simulate", "fit", "apply", "export", "report",

@@ -21,6 +21,7 @@ impl Header {
 /// A parsed data row: line number and the requested fields.
 struct Row {
     line_no: usize,
+    /// NaN when the file has no time column.
     time_s: f64,
     values: Vec<f64>,
     temp_c: Option<f64>,
@@ -102,7 +103,9 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
     } else {
         opts.columns.clone()
     };
-    let mut idx_time = 0;
+    let time_name = opts.time_column.as_deref().unwrap_or("time_s");
+    let temp_name = opts.temp_column.as_deref().unwrap_or("temp_c");
+    let mut idx_time: Option<usize> = None;
     let mut idx_vals: Vec<usize> = Vec::new();
     let mut idx_temp: Option<usize> = None;
     let mut rows: Vec<Row> = Vec::new();
@@ -122,9 +125,9 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
                 .collect();
             let h = Header { names, line_no };
             let mut missing: Vec<&str> = Vec::new();
-            match h.index("time_s") {
-                Some(t) => idx_time = t,
-                None => missing.push("time_s"),
+            idx_time = h.index(time_name);
+            if idx_time.is_none() && opts.rate_hz.is_none() {
+                missing.push(time_name);
             }
             for w in &wanted {
                 match h.index(w) {
@@ -133,17 +136,32 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
                 }
             }
             if !missing.is_empty() {
+                let hint = if idx_time.is_none() {
+                    " (a file without timestamps is read as equally spaced samples when the sample rate is given)"
+                } else {
+                    ""
+                };
                 return Err(InputError::line(
                     path,
                     line_no,
                     format!(
-                        "header lacks column(s) {}; it has: {}",
+                        "header lacks column(s) {}; it has: {}{hint}",
                         missing.join(", "),
                         h.names.join(", ")
                     ),
                 ));
             }
-            idx_temp = h.index("temp_c");
+            if opts.temp_column.is_some() && h.index(temp_name).is_none() {
+                return Err(InputError::line(
+                    path,
+                    line_no,
+                    format!(
+                        "header lacks the temperature column {temp_name}; it has: {}",
+                        h.names.join(", ")
+                    ),
+                ));
+            }
+            idx_temp = h.index(temp_name);
             header = Some(h);
             continue;
         };
@@ -169,7 +187,10 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
             ));
         }
         let parsed = (|| -> Result<Row, InputError> {
-            let time_s = parse_field(path, line_no, idx_time, "time_s", fields[idx_time], false)?;
+            let time_s = match idx_time {
+                Some(k) => parse_field(path, line_no, k, time_name, fields[k], false)?,
+                None => f64::NAN,
+            };
             let mut values = Vec::with_capacity(idx_vals.len());
             for &k in &idx_vals {
                 values.push(parse_field(
@@ -182,7 +203,7 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
                 )?);
             }
             let temp_c = match idx_temp {
-                Some(k) => Some(parse_field(path, line_no, k, "temp_c", fields[k], true)?),
+                Some(k) => Some(parse_field(path, line_no, k, temp_name, fields[k], true)?),
                 None => None,
             };
             Ok(Row {
@@ -217,25 +238,25 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
         ));
     }
     // time must increase strictly
-    for w in rows.windows(2) {
+    for w in rows.windows(2).filter(|_| idx_time.is_some()) {
         let dt = w[1].time_s - w[0].time_s;
         if dt <= 0.0 {
             let what = if dt == 0.0 {
                 format!(
-                    "time_s {} repeats the previous row (line {})",
+                    "{time_name} {} repeats the previous row (line {})",
                     w[1].time_s, w[0].line_no
                 )
             } else {
                 format!(
-                    "time_s goes backwards: {} after {} (line {})",
+                    "{time_name} goes backwards: {} after {} (line {})",
                     w[1].time_s, w[0].time_s, w[0].line_no
                 )
             };
             return Err(InputError::cell(
                 path,
                 w[1].line_no,
-                idx_time + 1,
-                Some("time_s"),
+                idx_time.unwrap_or(0) + 1,
+                Some(time_name),
                 what,
             ));
         }
@@ -265,7 +286,7 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
     let mut temps: Vec<f64> = Vec::with_capacity(rows.len());
     let mut gap_samples = 0usize;
     for (k, r) in rows.iter().enumerate() {
-        if k > 0 {
+        if k > 0 && idx_time.is_some() {
             let dt = r.time_s - rows[k - 1].time_s;
             if dt > GAP_FACTOR * tau0 {
                 let lost = ((dt / tau0).round() as usize).saturating_sub(1);
@@ -273,8 +294,8 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
                     return Err(InputError::cell(
                         path,
                         r.line_no,
-                        idx_time + 1,
-                        Some("time_s"),
+                        idx_time.unwrap_or(0) + 1,
+                        Some(time_name),
                         format!(
                             "gap of {dt} s after time_s {} (line {}): about {lost} samples missing at {rate_hz} Hz (use --allow-gaps for a gap-tolerant estimate)",
                             rows[k - 1].time_s,

@@ -3,9 +3,11 @@
 //! Reads what a lab records into named series of rate (deg/s) or angle (deg) samples:
 //!
 //! * **Session CSV** — a header naming columns in any order: `time_s`, `gx_dps`, `gy_dps`,
-//!   `gz_dps`, `temp_c` (others, e.g. `seq`, are ignored). `#` lines are comments; a UTF-8
-//!   BOM and CRLF endings are accepted. `time_s` must increase strictly; the rate is the
-//!   inverse of the median spacing unless given. A spacing over 1.5× nominal is a gap.
+//!   `gz_dps`, `temp_c` (others, e.g. `seq`, are ignored; other names can be asked for).
+//!   `#` lines are comments; a UTF-8 BOM and CRLF endings are accepted. `time_s` must
+//!   increase strictly; the rate is the inverse of the median spacing unless given. A
+//!   spacing over 1.5× nominal is a gap. A file without a time column is read as equally
+//!   spaced samples at a given rate.
 //!   A last line cut short by a crash (no final newline, wrong field count or a cut number)
 //!   is skipped with a warning.
 //! * **Plain text** (`.txt`, `.dat`, as Stable32 and allantools read): one number per line
@@ -49,6 +51,11 @@ pub struct ReadOptions {
     /// Accept time gaps (rows lost from a capture: dropped frames, a pulled cable) as
     /// missing samples even when NaN values are refused; implied by `allow_gaps`.
     pub allow_time_gaps: bool,
+    /// Session CSV time column, seconds (default `time_s`). A file without it is read as
+    /// equally spaced samples when `rate_hz` is given.
+    pub time_column: Option<String>,
+    /// Session CSV temperature column, °C (default `temp_c`).
+    pub temp_column: Option<String>,
 }
 
 /// One named series of equally spaced samples.
@@ -78,17 +85,22 @@ pub struct Dataset {
 }
 
 impl Dataset {
+    /// Which samples a time gap filled in: every series and the temperature missing.
+    pub fn gap_mask(&self) -> Vec<bool> {
+        let n = self.series.first().map_or(0, |s| s.values.len());
+        (0..n)
+            .map(|i| {
+                !(self.temp_c.as_ref().is_some_and(|t| t[i].is_finite())
+                    || self.series.iter().any(|s| s.values[i].is_finite()))
+            })
+            .collect()
+    }
+
     /// Removes the samples that a time gap filled in (every series and the temperature
     /// missing: rows lost from the capture), for commands that work row by row; returns how
     /// many there were.
     pub fn drop_gap_rows(&mut self) -> usize {
-        let n = self.series.first().map_or(0, |s| s.values.len());
-        let keep: Vec<bool> = (0..n)
-            .map(|i| {
-                self.temp_c.as_ref().is_some_and(|t| t[i].is_finite())
-                    || self.series.iter().any(|s| s.values[i].is_finite())
-            })
-            .collect();
+        let keep: Vec<bool> = self.gap_mask().iter().map(|g| !g).collect();
         let lost = keep.iter().filter(|k| !**k).count();
         if lost > 0 {
             let pick = |v: &mut Vec<f64>| {

@@ -151,10 +151,20 @@ fn csv_field(s: &str) -> String {
 }
 
 fn kind(s: &Session) -> String {
-    if s.is_static() {
+    if let Some(deg) = s.true_angle_deg() {
+        let parts: Vec<String> = AXES
+            .iter()
+            .zip(deg)
+            .filter(|(_, v)| *v != 0.0)
+            .map(|(a, v)| format!("{v} deg about {a}"))
+            .collect();
+        format!("turn by {}", parts.join(", "))
+    } else if s.ramp.is_some() {
+        "static, temperature ramp bin".into()
+    } else if s.is_static() {
         "static".into()
     } else {
-        let r = s.entry.true_rate_dps;
+        let r = s.true_rate_dps();
         let parts: Vec<String> = AXES
             .iter()
             .zip(r)
@@ -215,7 +225,7 @@ pub fn build(inp: &ReportInput) -> Built {
     };
     let cal = inp.cal;
     let model = cal.model().unwrap_or(Calibration {
-        temp_range_c: cal.temp_range_c,
+        temp_range_c: gyrocal_cal::UNBOUNDED_C,
         axes: [gyrocal_model::AxisCal::IDENTITY; 3],
     });
     let sensor = inp
@@ -245,12 +255,16 @@ pub fn build(inp: &ReportInput) -> Built {
         .iter()
         .map(|s| {
             vec![
-                s.entry.file.clone(),
+                s.name(),
                 kind(s),
                 s.len().to_string(),
                 format!("{}", s.rate_hz),
                 format!("{:.1}", s.len() as f64 / s.rate_hz),
-                format!("{:.2}", s.mean_temp_c()),
+                if s.has_temp {
+                    format!("{:.2}", s.mean_temp_c())
+                } else {
+                    "-".into()
+                },
                 s.entry.ref_temp_c.map_or("-".into(), |t| format!("{t:.2}")),
             ]
         })
@@ -268,14 +282,24 @@ pub fn build(inp: &ReportInput) -> Built {
         ],
         &rows,
     );
-    d.p(&format!(
-        "{} sessions from {:.1} °C to {:.1} °C. Calibrated temperature range (the samples' extremes; apply clamps outside it): {:.2} … {:.2} °C.",
-        inp.sessions.len(),
-        temps.iter().cloned().fold(f64::INFINITY, f64::min),
-        temps.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-        cal.temp_range_c[0],
-        cal.temp_range_c[1]
-    ));
+    match cal.temp_range_c {
+        Some([lo, hi]) => d.p(&format!(
+            "{} sessions from {:.1} °C to {:.1} °C. Calibrated temperature range (the samples' extremes; apply clamps outside it): {lo:.2} … {hi:.2} °C.",
+            inp.sessions.len(),
+            temps.iter().cloned().fold(f64::INFINITY, f64::min),
+            temps.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        )),
+        None => d.p(&format!(
+            "{} sessions without a temperature column: a calibration at one temperature, constant S and B per axis, applied without temp_c.",
+            inp.sessions.len()
+        )),
+    }
+    if let Some(src) = &cal.sensitivity_source {
+        d.p(&format!(
+            "<b>Bias-only calibration.</b> No rotation measured the sensitivity: B(T) is fitted per axis with S(T) given, from {}.",
+            esc(src)
+        ));
+    }
 
     // 2. Allan characterization
     d.h2("2. Allan variance characterization");
@@ -473,7 +497,7 @@ pub fn build(inp: &ReportInput) -> Built {
                 .map(|&i| {
                     (
                         mean(&fit_sessions[i].rate_dps[axis]),
-                        fit_sessions[i].entry.true_rate_dps[axis],
+                        fit_sessions[i].true_rate_dps()[axis],
                     )
                 })
                 .collect();
@@ -482,7 +506,7 @@ pub fn build(inp: &ReportInput) -> Built {
                 .fold((0.0f64, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
             let (lo, hi) = (lo - 1.0, hi + 1.0);
             let ax = &model.axes[axis];
-            let t = tg.clamp(cal.temp_range_c[0], cal.temp_range_c[1]);
+            let t = tg.clamp(model.temp_range_c[0], model.temp_range_c[1]);
             fig.series
                 .push(Series::markers(&format!("{tg:.1} °C sessions"), pts).with_color(c));
             fig.series.push(
@@ -495,120 +519,175 @@ pub fn build(inp: &ReportInput) -> Built {
         }
         d.figure(&format!("real_vs_measured_{name}"), &fig, &format!("Axis {name}: session mean of the measured rate against the platform's real rate, per temperature group, with the calibration line at that temperature."));
     }
-    let grid: Vec<f64> = (0..=60)
-        .map(|k| {
-            cal.temp_range_c[0] + (cal.temp_range_c[1] - cal.temp_range_c[0]) * k as f64 / 60.0
-        })
-        .collect();
-    let mut fig = Figure::new(
-        "Sensitivity (slope) against temperature",
-        Axis::linear("temperature (°C)"),
-        Axis::linear("sensitivity S (real/measured)"),
-    );
-    for (axis, name) in AXES.iter().enumerate() {
-        let c = PALETTE[axis];
-        let jf = &inp.joint.axes[axis];
-        let jm = jf.model();
-        if let Some(sl) = cal.lab_slopes.get(*name) {
+    if let Some([t_lo, t_hi]) = cal.temp_range_c {
+        let grid: Vec<f64> = (0..=60)
+            .map(|k| t_lo + (t_hi - t_lo) * k as f64 / 60.0)
+            .collect();
+        let mut fig = Figure::new(
+            "Sensitivity (slope) against temperature",
+            Axis::linear("temperature (°C)"),
+            Axis::linear("sensitivity S (real/measured)"),
+        );
+        for (axis, name) in AXES.iter().enumerate() {
+            let c = PALETTE[axis];
+            let jf = &inp.joint.axes[axis];
+            let jm = jf.model();
+            if let Some(sl) = cal.lab_slopes.get(*name) {
+                fig.series.push(
+                    Series::markers(
+                        &format!("{name}: slope per temperature (the lab procedure)"),
+                        sl.iter().map(|p| (p[0], p[1])).collect(),
+                    )
+                    .with_color(c),
+                );
+            }
             fig.series.push(
-                Series::markers(
-                    &format!("{name}: slope per temperature (the lab procedure)"),
-                    sl.iter().map(|p| (p[0], p[1])).collect(),
+                Series::line(
+                    &format!("{name}: S(T) joint"),
+                    grid.iter().map(|&t| (t, jm.sensitivity.eval(t))).collect(),
+                )
+                .with_color(c),
+            );
+            fig.series.push(
+                Series::dashed(
+                    &format!("{name}: ±2σ band"),
+                    grid.iter()
+                        .map(|&t| (t, jm.sensitivity.eval(t) + 2.0 * jf.sensitivity_se_at(t)))
+                        .collect(),
+                )
+                .with_color(c),
+            );
+            fig.series.push(
+                Series::dashed(
+                    "",
+                    grid.iter()
+                        .map(|&t| (t, jm.sensitivity.eval(t) - 2.0 * jf.sensitivity_se_at(t)))
+                        .collect(),
                 )
                 .with_color(c),
             );
         }
-        fig.series.push(
-            Series::line(
-                &format!("{name}: S(T) joint"),
-                grid.iter().map(|&t| (t, jm.sensitivity.eval(t))).collect(),
-            )
-            .with_color(c),
-        );
-        fig.series.push(
-            Series::dashed(
-                &format!("{name}: ±2σ band"),
-                grid.iter()
-                    .map(|&t| (t, jm.sensitivity.eval(t) + 2.0 * jf.sensitivity_se_at(t)))
-                    .collect(),
-            )
-            .with_color(c),
-        );
-        fig.series.push(
-            Series::dashed(
-                "",
-                grid.iter()
-                    .map(|&t| (t, jm.sensitivity.eval(t) - 2.0 * jf.sensitivity_se_at(t)))
-                    .collect(),
-            )
-            .with_color(c),
-        );
-    }
-    d.figure("sensitivity_vs_temperature", &fig, "Slope of real on measured rate at each temperature (the lab procedure, markers) and the joint fit's S(T) with its ±2 standard-error band.");
-    for (axis, name) in AXES.iter().enumerate() {
-        let jf = &inp.joint.axes[axis];
-        let jm = jf.model();
-        let mut fig = Figure::new(
-            &format!("Static reading against temperature, axis {name}"),
-            Axis::linear("temperature (°C)"),
-            Axis::linear(&format!("static g{name} (deg/s)")),
-        );
-        let pts: Vec<(f64, f64)> = inp
-            .sessions
-            .iter()
-            .filter(|s| s.is_static())
-            .map(|s| (s.mean_temp_c(), mean(&s.rate_dps[axis])))
-            .collect();
-        fig.series
-            .push(Series::markers("static sessions (mean)", pts).with_color(PALETTE[0]));
-        fig.series.push(
-            Series::line(
-                "joint: B(T)/S(T), the reading it predicts",
-                grid.iter()
-                    .map(|&t| (t, jm.bias_dps.eval(t) / jm.sensitivity.eval(t)))
-                    .collect(),
-            )
-            .with_color(PALETTE[1]),
-        );
-        fig.series.push(
-            Series::dashed(
-                "joint ±2σ on B",
-                grid.iter()
-                    .map(|&t| {
-                        (
-                            t,
-                            (jm.bias_dps.eval(t) + 2.0 * jf.bias_se_at(t)) / jm.sensitivity.eval(t),
-                        )
-                    })
-                    .collect(),
-            )
-            .with_color(PALETTE[1]),
-        );
-        fig.series.push(
-            Series::dashed(
-                "",
-                grid.iter()
-                    .map(|&t| {
-                        (
-                            t,
-                            (jm.bias_dps.eval(t) - 2.0 * jf.bias_se_at(t)) / jm.sensitivity.eval(t),
-                        )
-                    })
-                    .collect(),
-            )
-            .with_color(PALETTE[1]),
-        );
-        if let Some(lab) = inp.lab {
-            let sm = lab.axes[axis].model();
+        d.figure("sensitivity_vs_temperature", &fig, "Slope of real on measured rate at each temperature (the lab procedure, markers) and the joint fit's S(T) with its ±2 standard-error band.");
+        for (axis, name) in AXES.iter().enumerate() {
+            let jf = &inp.joint.axes[axis];
+            let jm = jf.model();
+            let mut fig = Figure::new(
+                &format!("Static reading against temperature, axis {name}"),
+                Axis::linear("temperature (°C)"),
+                Axis::linear(&format!("static g{name} (deg/s)")),
+            );
+            let static_means = |keep: &dyn Fn(&Session) -> bool| -> Vec<(f64, f64)> {
+                inp.sessions
+                    .iter()
+                    .filter(|s| s.is_static() && keep(s))
+                    .map(|s| (s.mean_temp_c(), mean(&s.rate_dps[axis])))
+                    .collect()
+            };
+            let pts = static_means(&|s| s.ramp.is_none());
+            if !pts.is_empty() {
+                fig.series
+                    .push(Series::markers("static sessions (mean)", pts).with_color(PALETTE[0]));
+            }
+            for (dir, label, c) in [
+                (1, "ramp bins, warming", 3),
+                (-1, "ramp bins, cooling", 4),
+                (0, "ramp bins, steady", 5),
+            ] {
+                let pts = static_means(&|s| s.ramp.is_some_and(|r| r.direction == dir));
+                if !pts.is_empty() {
+                    fig.series
+                        .push(Series::markers(label, pts).with_color(PALETTE[c % PALETTE.len()]));
+                }
+            }
+            fig.series.push(
+                Series::line(
+                    "joint: B(T)/S(T), the reading it predicts",
+                    grid.iter()
+                        .map(|&t| (t, jm.bias_dps.eval(t) / jm.sensitivity.eval(t)))
+                        .collect(),
+                )
+                .with_color(PALETTE[1]),
+            );
             fig.series.push(
                 Series::dashed(
-                    "the lab procedure: Bias(T) line",
-                    grid.iter().map(|&t| (t, sm.bias_dps.eval(t))).collect(),
+                    "joint ±2σ on B",
+                    grid.iter()
+                        .map(|&t| {
+                            (
+                                t,
+                                (jm.bias_dps.eval(t) + 2.0 * jf.bias_se_at(t))
+                                    / jm.sensitivity.eval(t),
+                            )
+                        })
+                        .collect(),
                 )
-                .with_color(PALETTE[2]),
+                .with_color(PALETTE[1]),
+            );
+            fig.series.push(
+                Series::dashed(
+                    "",
+                    grid.iter()
+                        .map(|&t| {
+                            (
+                                t,
+                                (jm.bias_dps.eval(t) - 2.0 * jf.bias_se_at(t))
+                                    / jm.sensitivity.eval(t),
+                            )
+                        })
+                        .collect(),
+                )
+                .with_color(PALETTE[1]),
+            );
+            if let Some(lab) = inp.lab {
+                let sm = lab.axes[axis].model();
+                fig.series.push(
+                    Series::dashed(
+                        "the lab procedure: Bias(T) line",
+                        grid.iter().map(|&t| (t, sm.bias_dps.eval(t))).collect(),
+                    )
+                    .with_color(PALETTE[2]),
+                );
+            }
+            d.figure(&format!("bias_vs_temperature_{name}"), &fig, &format!("Axis {name}: mean static reading against temperature (a temperature ramp as its bins, warming and cooling apart); the joint fit's prediction B(T)/S(T) with a ±2σ band, and the lab procedure's Bias(T) line."));
+        }
+        if let Some(lag) = &cal.thermal_lag {
+            d.p("<b>Thermal lag.</b> Over the temperatures a ramp covers both ways (or early and late), the bins' mean calibration error compared: a difference beyond 3 standard errors means the bias depends on the way the temperature goes (the temperature reading lags the die).");
+            let rows: Vec<Vec<String>> = AXES
+                .iter()
+                .filter_map(|n| lag.get(*n).map(|l| (n, l)))
+                .map(|(n, l)| {
+                    vec![
+                        n.to_uppercase(),
+                        l.compared.clone(),
+                        format!("{:.1} … {:.1}", l.overlap_c[0], l.overlap_c[1]),
+                        fmt_pm(l.difference_dps, l.stderr_dps),
+                        l.equivalent_lag_c
+                            .map_or("-".into(), |v| format!("{v:+.2}")),
+                        format!("{} / {}", l.bins[0], l.bins[1]),
+                        if l.significant {
+                            "thermal lag".into()
+                        } else {
+                            "within the noise".into()
+                        },
+                    ]
+                })
+                .collect();
+            d.table(
+                "thermal_lag",
+                &[
+                    "Axis",
+                    "compared",
+                    "temperatures (°C)",
+                    "bias difference (deg/s)",
+                    "as a temperature offset (°C)",
+                    "bins",
+                    "verdict",
+                ],
+                &rows,
             );
         }
-        d.figure(&format!("bias_vs_temperature_{name}"), &fig, &format!("Axis {name}: mean static reading against temperature; the joint fit's prediction B(T)/S(T) with a ±2σ band, and the lab procedure's Bias(T) line."));
+    } else {
+        d.p("The sessions have no temperature: S and B are constants, and there is no temperature dependence to show.");
     }
 
     // 4. calibration tables
@@ -797,7 +876,7 @@ pub fn build(inp: &ReportInput) -> Built {
         let Some(axis) = (0..3).find(|&a| s.rotates_about(a)) else {
             continue;
         };
-        let truth = s.entry.true_rate_dps[axis];
+        let truth = s.true_rate_dps()[axis];
         let calv = calibrated(s, &model, axis);
         let n10 = (10.0 * s.rate_hz).round() as usize;
         let nrec = (window_s * s.rate_hz).round().max(1.0) as usize;
@@ -872,18 +951,34 @@ pub fn build(inp: &ReportInput) -> Built {
         }
     }
     let [lo, hi] = inp.requirements.temp_range_c;
-    if cal.temp_range_c[0] > lo || cal.temp_range_c[1] < hi {
-        anomalies.push(format!(
-            "the calibrated range {:.1} … {:.1} °C does not cover the required {lo} … {hi} °C: samples outside are clamped",
-            cal.temp_range_c[0], cal.temp_range_c[1]
-        ));
+    match cal.temp_range_c {
+        Some([c_lo, c_hi]) => {
+            if c_lo > lo || c_hi < hi {
+                anomalies.push(format!(
+                    "the calibrated range {c_lo:.1} … {c_hi:.1} °C does not cover the required {lo} … {hi} °C: samples outside are clamped"
+                ));
+            }
+            verdicts.push(Verdict {
+                requirement: format!("calibration covers {lo} … {hi} °C"),
+                measured: format!("{c_lo:.1} … {c_hi:.1} °C"),
+                pass: c_lo <= lo && c_hi >= hi,
+                evaluated: true,
+            });
+        }
+        None => verdicts.push(Verdict {
+            requirement: format!("calibration covers {lo} … {hi} °C"),
+            measured:
+                "not evaluated: the sessions have no temperature (a calibration at one temperature)"
+                    .into(),
+            pass: false,
+            evaluated: false,
+        }),
     }
-    verdicts.push(Verdict {
-        requirement: format!("calibration covers {lo} … {hi} °C"),
-        measured: format!("{:.1} … {:.1} °C", cal.temp_range_c[0], cal.temp_range_c[1]),
-        pass: cal.temp_range_c[0] <= lo && cal.temp_range_c[1] >= hi,
-        evaluated: true,
-    });
+    if let Some(lag) = &cal.thermal_lag {
+        for (n, l) in lag.iter().filter(|(_, l)| l.significant) {
+            anomalies.push(format!("{n}: {}", l.summary()));
+        }
+    }
     if anomalies.is_empty() {
         d.p("None: every session's temperature was settled, agreed with the reference thermometer where one was given, and had enough samples without outliers.");
     } else {
