@@ -330,10 +330,12 @@ pub fn support(
 /// Samples within a session are not independent: bias instability and rate random walk
 /// give each session its own slowly varying offset. The error model is therefore a random
 /// effect: residual = session offset (variance τ²) + white noise (variance σ_g² in session
-/// g). Each sample of session g gets the weight `w_g = 1/(σ_g² + n_g τ²)`, so a session
-/// counts as the inverse variance of its mean, `1/(σ_g²/n_g + τ²)` (full GLS would also
-/// regress on the within-session scatter of the noisy measured rate, which biases S
-/// towards zero; this does not). σ_g² is the within-session residual variance, τ² the
+/// g). Each session enters through its mean equation, `mean(x)ᵀβ = mean(y)`, weighted by
+/// the inverse variance of its mean, `1/(σ_g²/n_g + τ²)`: regressing sample by sample
+/// would also fit the within-session scatter of the noisy measured rate, an
+/// errors-in-variables regression that shrinks S towards zero (by σ_m²/m̄² of each
+/// session: 2 % for six static poses beside one hand turn). σ_g² is the within-session
+/// residual variance (sample by sample), τ² the
 /// method-of-moments estimate from the session mean residuals (G − p degrees of freedom),
 /// iterated. The covariance is the sandwich `A⁻¹ [Σ_g w_g² (σ_g² Σxxᵀ + τ² ΣxΣxᵀ)] A⁻¹`
 /// with `A = Σ_g w_g Σxxᵀ`: an offset that a high-leverage session (one of two rotations
@@ -400,13 +402,18 @@ pub fn fit_joint_axis(
             up *= u;
         }
     };
-    // per-session sufficient statistics: Σxxᵀ, Σx, Σxy, Σy, Σy², n
+    // per-session sufficient statistics: Σxxᵀ, Σx, Σxy, Σy, Σy², n; the normal equations
+    // use each session's mean equation (sxx = n x̄x̄ᵀ, …), the within-session variance the
+    // sample-by-sample sums (wxx, wxy, wyy)
     struct Stats {
         sxx: Vec<Vec<f64>>,
         sx: Vec<f64>,
         sxy: Vec<f64>,
         sy: f64,
         syy: f64,
+        wxx: Vec<Vec<f64>>,
+        wxy: Vec<f64>,
+        wyy: f64,
         n: f64,
         /// A turn: only the mean is an observation; its per-sample variance is set, not
         /// estimated.
@@ -424,6 +431,9 @@ pub fn fit_joint_axis(
                 sxy: vec![0.0; p],
                 sy: 0.0,
                 syy: 0.0,
+                wxx: Vec::new(),
+                wxy: Vec::new(),
+                wyy: 0.0,
                 n: s.len() as f64,
                 turn: None,
             };
@@ -447,19 +457,22 @@ pub fn fit_joint_axis(
                     st.sxx[r][c] = st.sxx[c][r];
                 }
             }
+            // the mean alone: Σxxᵀ → n x̄x̄ᵀ, Σxy → n x̄ȳ, Σy² → n ȳ²
+            let n = st.n;
+            st.wxx = st.sxx.clone();
+            st.wxy = st.sxy.clone();
+            st.wyy = st.syy;
+            for r in 0..p {
+                for c in 0..p {
+                    st.sxx[r][c] = st.sx[r] * st.sx[c] / n;
+                }
+                st.sxy[r] = st.sx[r] * st.sy / n;
+            }
+            st.syy = st.sy * st.sy / n;
             if let crate::manifest::Truth::Angle {
                 uncertainty_deg, ..
             } = s.truth
             {
-                // the mean alone: Σxxᵀ → n x̄x̄ᵀ, Σxy → n x̄ȳ, Σy² → n ȳ²
-                let n = st.n;
-                for r in 0..p {
-                    for c in 0..p {
-                        st.sxx[r][c] = st.sx[r] * st.sx[c] / n;
-                    }
-                    st.sxy[r] = st.sx[r] * st.sy / n;
-                }
-                st.syy = st.sy * st.sy / n;
                 st.turn = Some(n * (uncertainty_deg / s.duration_s()).powi(2));
             }
             st
@@ -472,7 +485,7 @@ pub fn fit_joint_axis(
             .iter()
             .map(|st| {
                 let mean = (st.sy - dot(&st.sx, beta)) / st.n;
-                let ss = st.syy - 2.0 * dot(&st.sxy, beta) + dot(beta, &mat_vec(&st.sxx, beta)); // Σ r²
+                let ss = st.wyy - 2.0 * dot(&st.wxy, beta) + dot(beta, &mat_vec(&st.wxx, beta)); // Σ r²
                 let var = ((ss - st.n * mean * mean) / (st.n - 1.0).max(1.0)).max(0.0);
                 (mean, var)
             })

@@ -127,6 +127,16 @@ pub struct SessionReport {
     pub verify: bool,
 }
 
+impl SessionReport {
+    /// The file, with the part of it when it is a segment or a ramp bin.
+    pub fn name(&self) -> String {
+        match &self.part {
+            Some(p) => format!("{} [{p}]", self.file),
+            None => self.file.clone(),
+        }
+    }
+}
+
 /// One axis in cal.json.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AxisOut {
@@ -151,8 +161,9 @@ pub struct AxisOut {
 /// Cross-validation of one axis.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AxisCv {
-    /// RMS held-out calibration error of the chosen orders, deg/s.
-    pub rms_dps: f64,
+    /// RMS held-out calibration error of the chosen orders, deg/s (null: nothing could
+    /// be held out).
+    pub rms_dps: Option<f64>,
     /// Chosen orders of S and B.
     pub sensitivity_order: usize,
     /// Chosen order of B.
@@ -160,7 +171,7 @@ pub struct AxisCv {
     /// How the orders were chosen.
     pub chosen_by: String,
     /// Every candidate tried: (sensitivity order, bias order, RMS deg/s, folds).
-    pub candidates: Vec<(usize, usize, f64, usize)>,
+    pub candidates: Vec<(usize, usize, Option<f64>, usize)>,
 }
 
 /// The comparison of the joint fit with the lab procedure, per axis.
@@ -474,6 +485,17 @@ pub fn calibrate(
                 ));
             }
         }
+    }
+    if sessions.iter().any(|s| {
+        matches!(
+            s.truth,
+            Truth::Angle {
+                uncertainty_deg: 0.0,
+                ..
+            }
+        )
+    }) {
+        warnings.push("turn angles are taken as exact (no angle_uncertainty_deg): the sensitivity's standard error counts only the rate noise integrated over each turn; give angle_uncertainty_deg (a hand turn to a mark is good to about 0.5 to 1 deg)".into());
     }
     if !sessions.iter().any(Session::is_static) {
         warnings.push("no static session: the bias rests on the rotation sessions alone".into());
@@ -857,13 +879,20 @@ fn joint_axis_with_orders(
     };
     let f = fit_joint_axis(sessions, &all, axis, chosen.orders)?;
     let cv = AxisCv {
-        rms_dps: chosen.rms_dps,
+        rms_dps: chosen.rms_dps.is_finite().then_some(chosen.rms_dps),
         sensitivity_order: f.sensitivity.len() - 1,
         bias_order: chosen.orders.bias,
         chosen_by,
         candidates: cands
             .iter()
-            .map(|c| (c.orders.sensitivity, c.orders.bias, c.rms_dps, c.folds))
+            .map(|c| {
+                (
+                    c.orders.sensitivity,
+                    c.orders.bias,
+                    c.rms_dps.is_finite().then_some(c.rms_dps),
+                    c.folds,
+                )
+            })
             .collect(),
     };
     Ok((f, cv))

@@ -51,7 +51,7 @@ pub fn err<T>(msg: impl Into<String>) -> Result<T, CalError> {
     Err(CalError(msg.into()))
 }
 
-/// A static session whose temperature (5th to 95th percentile) spans this much, °C, is a
+/// A static session whose temperature spans this much, °C (see `temp_span_c`), is a
 /// temperature ramp and is cut into bins.
 pub const RAMP_SPAN_C: f64 = 3.0;
 
@@ -186,7 +186,7 @@ struct RawRead {
 }
 
 impl RawRead {
-    /// This session's keys, falling back on the manifest's.
+    /// This session's keys, else the manifest's.
     fn or(&self, d: &RawRead) -> RawRead {
         RawRead {
             rate_unit: self.rate_unit.clone().or(d.rate_unit.clone()),
@@ -728,17 +728,29 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
     Ok(out)
 }
 
-/// 5th to 95th percentile of the temperatures, °C.
+/// The temperature span of a session, °C: largest minus smallest median of blocks of
+/// [`SPAN_BLOCK`] samples, so a single spike of the thermometer does not make a ramp but a
+/// fast swing of a few minutes does.
 fn temp_span_c(t: &[f64]) -> f64 {
-    let mut s = t.to_vec();
-    s.sort_by(f64::total_cmp);
-    let q = |p: f64| s[((s.len() - 1) as f64 * p).round() as usize];
-    if s.is_empty() {
+    let medians: Vec<f64> = t
+        .chunks(SPAN_BLOCK)
+        .map(|c| {
+            let mut c = c.to_vec();
+            c.sort_by(f64::total_cmp);
+            c[c.len() / 2]
+        })
+        .collect();
+    let lo = medians.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = medians.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if medians.is_empty() {
         0.0
     } else {
-        q(0.95) - q(0.05)
+        hi - lo
     }
 }
+
+/// Samples per block of [`temp_span_c`].
+const SPAN_BLOCK: usize = 16;
 
 /// Cuts a static ramp into consecutive temperature bins of [`RAMP_BIN_C`].
 fn ramp_bins(u: &Session, session: usize) -> Vec<Session> {

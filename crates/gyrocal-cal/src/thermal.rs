@@ -142,7 +142,10 @@ pub fn check(sessions: &[Session], model: &Calibration) -> BTreeMap<String, Ther
         let slope = (reading(mid + h) - reading(mid - h)) / (2.0 * h);
         // calibrated residual = S·reading − B, so a residual d is S·d of reading
         let s_mid = model.axes[axis].sensitivity.eval(mid);
-        let lag = (slope.abs() > 1e-12 && s_mid != 0.0).then(|| -d / s_mid / slope);
+        // meaningful only where the bias changes enough over the overlap to explain it
+        let lag = (slope.abs() > 1e-12 && s_mid != 0.0)
+            .then(|| -d / s_mid / slope)
+            .filter(|l| l.abs() <= hi - lo);
         out.insert(
             name.to_string(),
             ThermalLag {

@@ -226,7 +226,7 @@ fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
         let cmp = r.file.comparison.as_ref().unwrap();
         assert!(cmp["z"].joint_rms_error_dps < cmp["z"].lab_rms_error_dps);
         let cv = r.file.cross_validation_dps.as_ref().unwrap();
-        assert!(cv["x"].rms_dps < 0.05, "{:?}", cv["x"]);
+        assert!(cv["x"].rms_dps.unwrap() < 0.05, "{:?}", cv["x"]);
     }
 }
 

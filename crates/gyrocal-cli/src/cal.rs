@@ -169,9 +169,11 @@ pub fn summary(c: &CalFile) -> String {
             if let Some(v) = cv.get(n) {
                 let _ = writeln!(
                     s,
-                    "  {}: RMS {:.4} deg/s with S order {}, B order {} ({})",
+                    "  {}: {} with S order {}, B order {} ({})",
                     n.to_uppercase(),
-                    v.rms_dps,
+                    v.rms_dps.map_or("not cross-validated".into(), |r| format!(
+                        "held-out RMS {r:.4} deg/s"
+                    )),
                     v.sensitivity_order,
                     v.bias_order,
                     v.chosen_by
@@ -204,10 +206,7 @@ pub fn summary(c: &CalFile) -> String {
     );
     for r in &c.sessions {
         let f = |v: [f64; 3]| format!("{:+.3}/{:+.3}/{:+.3}", v[0], v[1], v[2]);
-        let name = match &r.part {
-            Some(p) => format!("{} [{p}]", r.file),
-            None => r.file.clone(),
-        };
+        let name = r.name();
         let _ = writeln!(
             s,
             "{:<28} {:>8} {:>8}  {:>26}  {:>26}",

@@ -5,89 +5,16 @@
 //! that spans [2 s, T/10], run 1's fit predicting run 2, the window leaving the floor, and
 //! the spread of B between the runs within the stated standard errors.
 
+#[path = "../../../tests-support/realdata.rs"]
+mod support;
+
 use gyrocal_noise::{characterize, NoiseFit, Term};
 use gyrocal_stats::Row;
-use std::io::Read;
-use std::path::PathBuf;
-
-fn realdata() -> Option<PathBuf> {
-    let dir = std::env::var_os("GYROCAL_REALDATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/realdata")
-        });
-    if dir.join("adis16405_run1.npz").is_file() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "skipped: no real recordings at {} (set GYROCAL_REALDATA)",
-            dir.display()
-        );
-        None
-    }
-}
-
-fn u16le(b: &[u8], at: usize) -> usize {
-    u16::from_le_bytes([b[at], b[at + 1]]) as usize
-}
-fn u32le(b: &[u8], at: usize) -> usize {
-    u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]]) as usize
-}
-
-/// One member of a .npz (a zip of .npy files, stored or deflated), found through the
-/// central directory.
-fn npz_member(zip: &[u8], name: &str) -> Vec<u8> {
-    let eocd = (0..zip.len() - 21)
-        .rev()
-        .find(|&i| u32le(zip, i) == 0x0605_4b50)
-        .expect("zip end record");
-    let (count, mut at) = (u16le(zip, eocd + 10), u32le(zip, eocd + 16));
-    for _ in 0..count {
-        assert_eq!(u32le(zip, at), 0x0201_4b50, "zip central directory");
-        let method = u16le(zip, at + 10);
-        let csize = u32le(zip, at + 20);
-        let (nlen, xlen, clen) = (
-            u16le(zip, at + 28),
-            u16le(zip, at + 30),
-            u16le(zip, at + 32),
-        );
-        let local = u32le(zip, at + 42);
-        let this = std::str::from_utf8(&zip[at + 46..at + 46 + nlen]).unwrap();
-        if this == name {
-            let data = local + 30 + u16le(zip, local + 26) + u16le(zip, local + 28);
-            let raw = &zip[data..data + csize];
-            return match method {
-                0 => raw.to_vec(),
-                8 => {
-                    let mut out = Vec::new();
-                    flate2::read::DeflateDecoder::new(raw)
-                        .read_to_end(&mut out)
-                        .unwrap();
-                    out
-                }
-                m => panic!("zip method {m}"),
-            };
-        }
-        at += 46 + nlen + xlen + clen;
-    }
-    panic!("{name} not in the archive")
-}
-
-/// The payload of a little-endian .npy and its header text.
-fn npy(bytes: &[u8]) -> (String, &[u8]) {
-    assert_eq!(&bytes[..6], b"\x93NUMPY");
-    let (hlen, start) = if bytes[6] == 1 {
-        (u16le(bytes, 8), 10)
-    } else {
-        (u32le(bytes, 8), 12)
-    };
-    let header = String::from_utf8_lossy(&bytes[start..start + hlen]).into_owned();
-    (header, &bytes[start + hlen..])
-}
+use support::{npy, npz_member, realdata};
 
 /// The three rate series of an ADIS run, deg/s: counts · lsb_dps, at rate_hz.
 fn adis(run: u32) -> Option<([Vec<f64>; 3], f64)> {
-    let zip = std::fs::read(realdata()?.join(format!("adis16405_run{run}.npz"))).unwrap();
+    let zip = std::fs::read(realdata(&format!("adis16405_run{run}.npz"))?).unwrap();
     let scalar = |name: &str| {
         let m = npz_member(&zip, name);
         let (h, d) = npy(&m);

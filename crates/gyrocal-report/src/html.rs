@@ -783,7 +783,7 @@ pub fn build(inp: &ReportInput) -> Built {
                         n.to_uppercase(),
                         v.sensitivity_order.to_string(),
                         v.bias_order.to_string(),
-                        fmt_sig(v.rms_dps),
+                        v.rms_dps.map_or("-".into(), fmt_sig),
                         v.chosen_by.clone(),
                     ]
                 })
@@ -811,7 +811,7 @@ pub fn build(inp: &ReportInput) -> Built {
     for r in &cal.sessions {
         for (a, name) in AXES.iter().enumerate() {
             rows.push(vec![
-                r.file.clone(),
+                r.name(),
                 if r.verify {
                     "verification".into()
                 } else {
@@ -824,7 +824,9 @@ pub fn build(inp: &ReportInput) -> Built {
                 fmt_sig(r.after.mean_error_dps[a]),
                 fmt_sig(r.after.rms_error_dps[a]),
             ]);
-            if r.true_rate_dps[a] == 0.0 {
+            if r.true_angle_deg.is_some_and(|t| t[a] == 0.0) {
+                // a turn's other axes see its misalignment, not a static bias
+            } else if r.true_rate_dps[a] == 0.0 {
                 worst_static = worst_static.max(r.after.mean_error_dps[a].abs());
             } else {
                 worst_rate_pct = worst_rate_pct
@@ -846,6 +848,46 @@ pub fn build(inp: &ReportInput) -> Built {
         ],
         &rows,
     );
+    let turns: Vec<Vec<String>> = cal
+        .sessions
+        .iter()
+        .filter_map(|r| {
+            Some((
+                r,
+                r.true_angle_deg?,
+                r.angle_before_deg?,
+                r.angle_after_deg?,
+            ))
+        })
+        .flat_map(|(r, t, b, a)| {
+            let name = r.name();
+            (0..3).filter(move |&k| t[k] != 0.0).map(move |k| {
+                vec![
+                    name.clone(),
+                    AXES[k].to_uppercase(),
+                    format!("{}", t[k]),
+                    format!("{:.2}", b[k]),
+                    format!("{:.2}", a[k]),
+                    format!("{:+.2}", a[k] - t[k]),
+                ]
+            })
+        })
+        .collect();
+    if !turns.is_empty() {
+        d.p("Turns by a known angle: the rate integrated over the turn (Σ rate / rate_hz) before and after calibration, against the true angle. A turn gives the sensitivity through its angle, with the bias of the static sessions removed.");
+        d.table(
+            "turns",
+            &[
+                "turn",
+                "axis",
+                "true angle (deg)",
+                "measured angle (deg)",
+                "calibrated angle (deg)",
+                "error after (deg)",
+            ],
+            &turns,
+        );
+    }
     verdicts.push(Verdict {
         requirement: format!(
             "static bias after calibration ≤ {} deg/s (every session, every axis)",
@@ -947,7 +989,7 @@ pub fn build(inp: &ReportInput) -> Built {
     d.h2("6. Anomalies");
     for r in &cal.sessions {
         for f in &r.checks.findings {
-            anomalies.push(format!("{}: {f}", r.file));
+            anomalies.push(format!("{}: {f}", r.name()));
         }
     }
     let [lo, hi] = inp.requirements.temp_range_c;

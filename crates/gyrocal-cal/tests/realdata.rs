@@ -1,0 +1,235 @@
+//! Calibration on real recordings from `../shared/realdata` (read its README; the CATS file
+//! is not in the repository, its licence is not ours):
+//! * the CATS tag's motionless period (25.5 h at 1 Hz, 16.3 -> 4.8 -> 16.3 degC, mrad/s): a
+//!   bias-only calibration from one temperature ramp, its prediction of the other half, the
+//!   y axis's bias slope, and the thermal lag between cooling and warming;
+//! * the imucal session (raw counts at 204.8 Hz, six static poses and a 360 deg hand turn
+//!   about each axis, no temperature): sensitivity and bias against imucal's own result.
+
+#[path = "../../../tests-support/realdata.rs"]
+mod support;
+
+use gyrocal_cal::{calibrate, load_sessions, FitOptions, Manifest};
+use std::path::{Path, PathBuf};
+use support::{imucal_parts, npz_f64, realdata};
+
+struct Dir(PathBuf);
+impl Dir {
+    fn new(name: &str) -> Dir {
+        let d =
+            std::env::temp_dir().join(format!("gyrocal-cal-real-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Dir(d)
+    }
+}
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// The CATS period.
+struct Cats {
+    /// Time, s.
+    t: Vec<f64>,
+    /// Rates x y z, mrad/s.
+    g: [Vec<f64>; 3],
+    /// Temperature, degC.
+    temp: Vec<f64>,
+}
+
+fn cats() -> Option<Cats> {
+    let zip = std::fs::read(realdata("cats_tag_period1_1hz.npz")?).unwrap();
+    let f = |n: &str| npz_f64(&zip, n);
+    Some(Cats {
+        t: f("t_s.npy"),
+        g: [f("gx_mrad_s.npy"), f("gy_mrad_s.npy"), f("gz_mrad_s.npy")],
+        temp: f("temp_c.npy"),
+    })
+}
+
+const DPS_PER_MRAD_S: f64 = 0.18 / std::f64::consts::PI;
+
+/// Rows `range` of the CATS period as a CSV in mrad/s and a manifest of one static
+/// session, as a user would write them.
+fn cats_campaign(dir: &Path, name: &str, range: std::ops::Range<usize>) -> Manifest {
+    let Cats { t, g, temp } = cats().unwrap();
+    let mut csv = String::from("time_s,gx_mrad_s,gy_mrad_s,gz_mrad_s,temp_c\n");
+    for i in range {
+        csv.push_str(&format!(
+            "{},{},{},{},{}\n",
+            t[i], g[0][i], g[1][i], g[2][i], temp[i]
+        ));
+    }
+    std::fs::write(dir.join(format!("{name}.csv")), csv).unwrap();
+    let toml = format!(
+        "rate_unit = \"mrad/s\"\ncolumns = [\"gx_mrad_s\", \"gy_mrad_s\", \"gz_mrad_s\"]\n[[session]]\nfile = \"{name}.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n"
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, toml).unwrap();
+    Manifest::load(&path).unwrap()
+}
+
+/// RMS over 10-minute means (white noise averaged away) of `v`.
+fn rms_of_10min_means(v: &[f64]) -> f64 {
+    let m: Vec<f64> = v
+        .chunks_exact(600)
+        .map(|c| c.iter().sum::<f64>() / c.len() as f64)
+        .collect();
+    (m.iter().map(|x| x * x).sum::<f64>() / m.len() as f64).sqrt()
+}
+
+#[test]
+fn cats_first_half_bias_fit_predicts_the_second_half() {
+    let Some(Cats { g, temp, .. }) = cats() else {
+        return;
+    };
+    let d = Dir::new("half");
+    let n = temp.len();
+    let m = cats_campaign(&d.0, "first", 0..n / 2);
+    let s = load_sessions(&m).unwrap();
+    assert!(s.len() > 10, "the ramp is cut into bins: {}", s.len());
+    let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
+    assert_eq!(r.file.method, "bias-only");
+    assert!(r.file.sensitivity_source.is_some());
+    let model = r.file.model().unwrap();
+    let mut ratios = Vec::new();
+    for (axis, ga) in g.iter().enumerate() {
+        let first_mean = ga[..n / 2].iter().sum::<f64>() / (n / 2) as f64 * DPS_PER_MRAD_S;
+        let (mut fitted, mut constant) = (Vec::new(), Vec::new());
+        for i in n / 2..n {
+            let reading = ga[i] * DPS_PER_MRAD_S;
+            let (t, _) = model.clamp_temp(temp[i]);
+            fitted.push(model.axes[axis].apply(reading, t));
+            constant.push(reading - first_mean);
+        }
+        let ratio = rms_of_10min_means(&fitted) / rms_of_10min_means(&constant);
+        eprintln!(
+            "axis {axis}: second-half bias error {:.4} deg/s with B(T) from the first half, {:.4} deg/s with its constant mean (ratio {ratio:.2})",
+            rms_of_10min_means(&fitted),
+            rms_of_10min_means(&constant)
+        );
+        ratios.push(ratio);
+    }
+    // y and z follow temperature (0.02 and 0.007 deg/s per degC); the first half's fast
+    // cool-down shows x a slope its slow warm-up does not have: thermal lag, which the
+    // full period flags (below)
+    assert!(ratios[1] < 0.7, "y: {ratios:?}");
+    assert!(ratios[2] < 0.7, "z: {ratios:?}");
+}
+
+#[test]
+fn cats_period_y_bias_slope_with_its_stderr_and_the_thermal_lag() {
+    let Some(Cats { temp, .. }) = cats() else {
+        return;
+    };
+    let d = Dir::new("full");
+    let m = cats_campaign(&d.0, "cats", 0..temp.len());
+    let s = load_sessions(&m).unwrap();
+    let warm = s
+        .iter()
+        .filter(|u| u.ramp.is_some_and(|r| r.direction > 0))
+        .count();
+    let cool = s
+        .iter()
+        .filter(|u| u.ramp.is_some_and(|r| r.direction < 0))
+        .count();
+    assert!(
+        warm >= 10 && cool >= 10,
+        "warming {warm}, cooling {cool} bins"
+    );
+    let r = calibrate(
+        &m,
+        &s,
+        &FitOptions {
+            order_bias: Some(1),
+            ..FitOptions::default()
+        },
+    )
+    .unwrap();
+    let y = &r.file.axes["y"];
+    let (slope, se) = (y.bias_dps[1], y.bias_stderr_dps[1].unwrap());
+    let slope_mrad = slope / DPS_PER_MRAD_S;
+    eprintln!(
+        "y bias slope {slope_mrad:.3} ± {:.3} mrad/s per degC",
+        se / DPS_PER_MRAD_S
+    );
+    // the README's "roughly 0.45 mrad/s per degC"
+    assert!((0.3..0.6).contains(&slope_mrad), "{slope_mrad}");
+    assert!(se > 0.0 && slope > 5.0 * se, "slope {slope} se {se}");
+    let lag = r.file.thermal_lag.as_ref().expect("a thermal-lag check");
+    for (axis, l) in lag {
+        eprintln!("{axis}: {}", l.summary());
+        assert_eq!(l.compared, "warming - cooling");
+        assert!(l.overlap_c[1] - l.overlap_c[0] > 5.0, "{l:?}");
+    }
+    // cooling took an hour, warming half a day: x and y disagree beyond the noise
+    assert!(lag["x"].significant && lag["y"].significant, "{lag:?}");
+    assert!(r.warnings.iter().any(|w| w.contains("thermal lag")));
+}
+
+#[test]
+fn imucal_turns_give_its_sensitivity_and_bias() {
+    let Some(dir) = realdata("imucal_ferraris") else {
+        return;
+    };
+    let csv = dir.join("annotated_session.csv");
+    let mut segs = String::new();
+    for (part, [a, b]) in imucal_parts(&csv) {
+        let truth = match part.as_str() {
+            "x_rot" => "true_angle_deg = [360.0, 0.0, 0.0]",
+            "y_rot" => "true_angle_deg = [0.0, 360.0, 0.0]",
+            "z_rot" => "true_angle_deg = [0.0, 0.0, 360.0]",
+            _ => "true_rate_dps = [0.0, 0.0, 0.0]",
+        };
+        segs.push_str(&format!(
+            "  {{ rows = [{a}, {b}], {truth}, label = \"{part}\" }},\n"
+        ));
+    }
+    let d = Dir::new("imucal");
+    let toml = format!(
+        "rate_unit = \"counts\"\ncounts_per_dps = 16.4\ncolumns = [\"gyr_x\", \"gyr_y\", \"gyr_z\"]\nrate_hz = 204.8\n[[session]]\nfile = \"{}\"\nsegments = [\n{segs}]\n",
+        csv.display()
+    );
+    let path = d.0.join("imucal.toml");
+    std::fs::write(&path, toml).unwrap();
+    let m = Manifest::load(&path).unwrap();
+    let s = load_sessions(&m).unwrap();
+    assert_eq!(s.len(), 9);
+    let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
+    assert_eq!(r.file.temp_range_c, None);
+    // imucal_result.json: K_g counts per deg/s and b_g counts
+    let k_g = [16.67769558952488, 16.187895200550262, 16.253362639451936];
+    let b_g = [1.960686204431737, -4.472837741243746, -3.6511794138670477];
+    for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+        let a = &r.file.axes[*name];
+        let (sens, bias) = (a.sensitivity[0], a.bias_dps[0]);
+        let counts_per_dps = 16.4 / sens;
+        eprintln!(
+            "{name}: {counts_per_dps:.3} counts per deg/s (imucal {:.3}), bias {bias:.4} deg/s (imucal {:.4})",
+            k_g[axis],
+            b_g[axis] / k_g[axis]
+        );
+        assert!(
+            (counts_per_dps / k_g[axis] - 1.0).abs() < 0.005,
+            "{name}: {counts_per_dps} vs {}",
+            k_g[axis]
+        );
+        assert!(
+            (bias - b_g[axis] / k_g[axis]).abs() < 0.05,
+            "{name}: {bias}"
+        );
+    }
+    for rep in r
+        .file
+        .sessions
+        .iter()
+        .filter(|x| x.true_angle_deg.is_some())
+    {
+        let (t, after) = (rep.true_angle_deg.unwrap(), rep.angle_after_deg.unwrap());
+        for k in (0..3).filter(|&k| t[k] != 0.0) {
+            assert!((after[k] - t[k]).abs() < 0.5, "{}: {after:?}", rep.name());
+        }
+    }
+}
