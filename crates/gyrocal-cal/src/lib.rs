@@ -411,6 +411,12 @@ pub fn calibrate(
         ));
     }
     let has_temp = with_temp > 0;
+    if !has_temp && o.method == Method::LabProcedure {
+        return err(format!(
+            "{}: the lab procedure's method needs each session's temperature (temp_c): it fits straight lines in temperature; without temperatures use --method joint (constant S and B)",
+            m.path.display()
+        ));
+    }
     let groups = temperature_groups(sessions);
     let all: Vec<usize> = (0..sessions.len()).collect();
     let mut method = o.method;

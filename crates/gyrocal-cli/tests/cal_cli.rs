@@ -441,3 +441,87 @@ fn export_and_apply_create_missing_output_folders() {
         o.stderr
     );
 }
+
+#[test]
+fn bad_segments_units_and_temperatures_say_what_and_where() {
+    let d = TempDir::new("segbad");
+    let mut csv = String::from("time_s,gx,gy,gz,temp_c\n");
+    for k in 0..100 {
+        csv.push_str(&format!("{},0.1,0.2,0.3,25.0\n", k as f64 * 0.1));
+    }
+    d.file("a.csv", csv.as_bytes());
+    d.file(
+        "nt.csv",
+        csv.replace(",temp_c", "").replace(",25.0", "").as_bytes(),
+    );
+    let mut gappy = String::from("time_s,gx,gy,gz,temp_c\n");
+    for k in (0..100).filter(|k| *k != 50) {
+        gappy.push_str(&format!("{},0.1,0.2,0.3,25.0\n", k as f64 * 0.1));
+    }
+    d.file("gap.csv", gappy.as_bytes());
+    let out = d.0.join("cal.json");
+    let cols = "columns = [\"gx\", \"gy\", \"gz\"]\n";
+    for (name, toml, needles) in [
+        (
+            "overlap",
+            format!("{cols}[[session]]\nfile = \"a.csv\"\nsegments = [{{ rows = [0, 50], true_rate_dps = [0.0, 0.0, 0.0] }}, {{ rows = [40, 90], true_angle_deg = [90.0, 0.0, 0.0] }}]\n"),
+            vec!["session 1 ('a.csv')", "segment 2", "overlap segment 1"],
+        ),
+        (
+            "past",
+            format!("{cols}[[session]]\nfile = \"a.csv\"\nsegments = [{{ rows = [0, 500], true_rate_dps = [0.0, 0.0, 0.0] }}]\n"),
+            vec!["segment 1", "run past the file's 100 data rows"],
+        ),
+        (
+            "empty",
+            format!("{cols}[[session]]\nfile = \"a.csv\"\nsegments = [{{ rows = [5, 5], true_rate_dps = [0.0, 0.0, 0.0] }}]\n"),
+            vec!["segment 1", "start < end"],
+        ),
+        (
+            "both",
+            format!("{cols}[[session]]\nfile = \"a.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\ntrue_angle_deg = [360.0, 0.0, 0.0]\n"),
+            vec!["session 1", "not both"],
+        ),
+        (
+            "zero-angle",
+            format!("{cols}[[session]]\nfile = \"a.csv\"\ntrue_angle_deg = [0.0, 0.0, 0.0]\n"),
+            vec!["zero on every axis", "true_rate_dps"],
+        ),
+        (
+            "counts",
+            format!("{cols}rate_unit = \"counts\"\n[[session]]\nfile = \"a.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n"),
+            vec!["session 1", "counts_per_dps"],
+        ),
+        (
+            "unit",
+            format!("{cols}rate_unit = \"rpm\"\n[[session]]\nfile = \"a.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n"),
+            vec!["unknown rate_unit 'rpm'"],
+        ),
+        (
+            "mixed",
+            format!("{cols}[[session]]\nfile = \"a.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n[[session]]\nfile = \"nt.csv\"\ntrue_angle_deg = [90.0, 0.0, 0.0]\n"),
+            vec!["nt.csv has no temperature column"],
+        ),
+        (
+            "turn-gap",
+            format!("{cols}[[session]]\nfile = \"gap.csv\"\nsegments = [{{ rows = [10, 90], true_angle_deg = [90.0, 0.0, 0.0] }}]\n"),
+            vec!["segment 1", "1 samples are missing inside rows [10, 90)"],
+        ),
+        (
+            "columns",
+            "[[session]]\nfile = \"a.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n".to_string(),
+            vec!["a.csv:1", "gx_dps"],
+        ),
+    ] {
+        let m = d.file(&format!("{name}.toml"), toml.as_bytes());
+        let o = gyrocal(&["fit", p(&m), "--out", p(&out)]);
+        assert_bad(&o, &needles);
+    }
+    // the lab procedure's method needs temperatures
+    let m = d.file(
+        "lab.toml",
+        format!("{cols}[[session]]\nfile = \"nt.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n[[session]]\nfile = \"nt.csv\"\ntrue_angle_deg = [90.0, 90.0, 90.0]\nrate_hz = 10.0\n").as_bytes(),
+    );
+    let o = gyrocal(&["fit", p(&m), "--out", p(&out), "--method", "lab"]);
+    assert_bad(&o, &["lab.toml", "needs each session's temperature"]);
+}
