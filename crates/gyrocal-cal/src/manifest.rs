@@ -31,6 +31,7 @@
 //! temperature bins of [`RAMP_BIN_C`], each a fit unit of its own, so that one warm-up log
 //! can be cross-validated by temperature band.
 
+pub use gyrocal_io::RateUnit;
 use gyrocal_io::{read, ReadOptions};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -62,77 +63,6 @@ pub const RAMP_BIN_C: f64 = 0.5;
 /// Fewest samples in a ramp bin; a shorter bin joins the next one.
 pub const RAMP_MIN_BIN_SAMPLES: usize = 20;
 
-/// The unit of the rate columns of a session file.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum RateUnit {
-    /// deg/s (the session CSV contract).
-    Dps,
-    /// rad/s.
-    RadPerS,
-    /// mrad/s.
-    MradPerS,
-    /// Raw sensor counts, with the nominal counts per deg/s (the datasheet's sensitivity,
-    /// e.g. 16.4 LSB/(deg/s) at ±2000 deg/s); the calibration's S corrects it.
-    Counts {
-        /// Nominal counts per deg/s.
-        counts_per_dps: f64,
-    },
-}
-
-impl RateUnit {
-    /// Parses `rate_unit` (with `counts_per_dps` for counts).
-    pub fn parse(unit: &str, counts_per_dps: Option<f64>) -> Result<RateUnit, String> {
-        let u = match unit {
-            "dps" | "deg/s" => RateUnit::Dps,
-            "rad/s" => RateUnit::RadPerS,
-            "mrad/s" => RateUnit::MradPerS,
-            "counts" => match counts_per_dps {
-                Some(c) if c.is_finite() && c > 0.0 => RateUnit::Counts { counts_per_dps: c },
-                Some(c) => {
-                    return Err(format!(
-                        "counts_per_dps must be a positive number, got {c}"
-                    ))
-                }
-                None => return Err(
-                    "rate_unit = \"counts\" needs counts_per_dps (the nominal sensitivity, e.g. 16.4 counts per deg/s)"
-                        .into(),
-                ),
-            },
-            _ => {
-                return Err(format!(
-                    "unknown rate_unit '{unit}': use dps, rad/s, mrad/s or counts"
-                ))
-            }
-        };
-        if counts_per_dps.is_some() && !matches!(u, RateUnit::Counts { .. }) {
-            return Err(format!(
-                "counts_per_dps is given but rate_unit is '{unit}', not counts"
-            ));
-        }
-        Ok(u)
-    }
-
-    /// deg/s per unit of the file.
-    pub fn dps_per_unit(self) -> f64 {
-        match self {
-            RateUnit::Dps => 1.0,
-            RateUnit::RadPerS => 180.0 / std::f64::consts::PI,
-            RateUnit::MradPerS => 0.18 / std::f64::consts::PI,
-            RateUnit::Counts { counts_per_dps } => 1.0 / counts_per_dps,
-        }
-    }
-
-    /// The unit as written in the manifest.
-    pub fn name(self) -> &'static str {
-        match self {
-            RateUnit::Dps => "dps",
-            RateUnit::RadPerS => "rad/s",
-            RateUnit::MradPerS => "mrad/s",
-            RateUnit::Counts { .. } => "counts",
-        }
-    }
-}
-
 /// What the platform did during a session or segment.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Truth {
@@ -162,8 +92,8 @@ pub struct Segment {
 /// How to read a session file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReadSpec {
-    /// Unit of the rate columns.
-    pub unit: RateUnit,
+    /// Unit of the rate columns (default: from the names' suffix, else deg/s).
+    pub unit: Option<RateUnit>,
     /// The x, y, z rate columns (default `gx_dps, gy_dps, gz_dps`).
     pub columns: Option<[String; 3]>,
     /// Temperature column, °C (default `temp_c`).
@@ -199,10 +129,10 @@ impl RawRead {
     }
 
     fn spec(&self) -> Result<ReadSpec, String> {
-        let unit = RateUnit::parse(
-            self.rate_unit.as_deref().unwrap_or("dps"),
-            self.counts_per_dps,
-        )?;
+        let unit = match (&self.rate_unit, self.counts_per_dps) {
+            (None, None) => None,
+            (u, c) => Some(RateUnit::parse(u.as_deref().unwrap_or("dps"), c)?),
+        };
         let columns = match &self.columns {
             None => None,
             Some(c) if c.len() == 3 => Some([c[0].clone(), c[1].clone(), c[2].clone()]),
@@ -624,6 +554,7 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
                 columns,
                 time_column: e.read.time_column.clone(),
                 temp_column: e.read.temp_column.clone(),
+                rate_unit: e.read.unit,
                 ..ReadOptions::default()
             },
         )
@@ -660,11 +591,7 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
                 k + 1
             ));
         }
-        let scale = e.read.unit.dps_per_unit();
-        let mut it = ds
-            .series
-            .into_iter()
-            .map(|s| s.values.into_iter().map(|v| v * scale).collect::<Vec<_>>());
+        let mut it = ds.series.into_iter().map(|s| s.values);
         let (Some(x), Some(y), Some(z)) = (it.next(), it.next(), it.next()) else {
             return err(format!(
                 "{}: needs the x, y and z rate columns",

@@ -54,6 +54,9 @@ pub struct AllanArgs {
     /// Column to analyse (repeatable; default gx_dps, gy_dps, gz_dps; a 0-based index for .npy).
     #[arg(long = "column", value_name = "NAME")]
     pub columns: Vec<String>,
+    /// Columns, units and separators of the file.
+    #[command(flatten)]
+    pub input: crate::input::InputArgs,
     /// Confidence level of the intervals (0.683 = one sigma, Stable32's default).
     #[arg(long = "ci", value_name = "LEVEL", default_value_t = gyrocal_stats::DEFAULT_CI_LEVEL, allow_hyphen_values = true, value_parser = crate::units::parse_ci_level)]
     pub ci_level: f64,
@@ -112,12 +115,12 @@ pub fn run(a: AllanArgs) -> Result<()> {
     if a.allow_gaps && !matches!(a.stat, Stat::Adev | Stat::Oadev) {
         bail!("--allow-gaps supports --stat adev and oadev only (the gap-tolerant estimator of allantools' gradev)");
     }
-    let opts = ReadOptions {
+    let opts = a.input.options(ReadOptions {
         rate_hz,
         columns: a.columns.clone(),
         allow_gaps: a.allow_gaps,
         ..ReadOptions::default()
-    };
+    })?;
     let out = match try_stream(&a, &spec, rate_hz)? {
         Some(out) => out,
         None => match mapped_rate_phase(&a, &opts) {
@@ -187,6 +190,7 @@ fn mapped_rate_phase(a: &AllanArgs, opts: &ReadOptions) -> Option<(Dataset, F64B
         }],
         temp_c: None,
         missing: 0,
+        rate_unit: None,
         warnings: Vec::new(),
     };
     Some((ds, phase))
@@ -266,7 +270,7 @@ fn compute(
                 a.stat
             );
         }
-        let unit = dev_unit(&s.column, a.phase, a.stat);
+        let unit = dev_unit(&s.column, ds.rate_unit.is_some(), a.phase, a.stat);
         series.push(series_out(&s.column, unit, n_values, missing, &rows));
     }
     let temperature = crate::temperature::check(&a.file, ds.temp_c.as_deref());
@@ -324,6 +328,7 @@ fn try_stream(a: &AllanArgs, spec: &TauSpec, rate_hz: Option<f64>) -> Result<Opt
         || a.phase
         || a.allow_gaps
         || a.columns.len() > 1
+        || a.input.rate_unit.is_some()
     {
         if a.stream {
             bail!("--stream needs a 1-D int16/int32 .npy of rate counts, --stat oadev, no --phase or --allow-gaps");

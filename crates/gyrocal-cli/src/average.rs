@@ -43,14 +43,17 @@ pub struct AverageArgs {
     /// Columns to average (default gx_dps, gy_dps, gz_dps).
     #[arg(long = "column", value_name = "NAME")]
     pub columns: Vec<String>,
+    /// Columns, units and separators of the file.
+    #[command(flatten)]
+    pub input: crate::input::InputArgs,
 }
 
 pub fn run(a: AverageArgs) -> Result<()> {
-    let opts = ReadOptions {
+    let opts = a.input.options(ReadOptions {
         columns: a.columns.clone(),
         allow_time_gaps: true,
         ..ReadOptions::default()
-    };
+    })?;
     let ds = read(&a.file, &opts)?;
     for w in &ds.warnings {
         eprintln!("gyrocal: warning: {w}");

@@ -244,30 +244,21 @@ fn load_cal(p: &Path) -> Result<CalFile> {
 /// Apply a calibration to a session CSV, sample by sample, with each sample's temperature.
 #[derive(Args, Debug)]
 #[command(
-    after_help = "Examples:\n  gyrocal apply --cal cal.json rot_x_13.6dps_25c.csv --out rot_x_cal.csv\n  gyrocal apply --cal cal.json raw.csv --out cal.csv --columns gyr_x,gyr_y,gyr_z --rate-unit counts --counts-per-dps 16.4 --rate 204.8\n\nReplaces gx_dps, gy_dps, gz_dps (or the --columns) with S(T)*measured - B(T) in deg/s; every\nother column and comment is kept. Temperatures outside the calibrated range are clamped (a\nwarning counts them). A calibration at one temperature (temp_range_c null) needs no temp_c."
+    after_help = "Examples:\n  gyrocal apply --cal cal.json rot_x_13.6dps_25c.csv --out rot_x_cal.csv\n  gyrocal apply --cal cal.json raw.csv --out cal.csv --gyro-columns gyr_x,gyr_y,gyr_z --rate-unit counts --counts-per-dps 16.4 --rate 204.8\n\nReplaces gx_dps, gy_dps, gz_dps (or the --gyro-columns) with S(T)*measured - B(T) in deg/s; every\nother column and comment is kept. Temperatures outside the calibrated range are clamped (a\nwarning counts them). A calibration at one temperature (temp_range_c null) needs no temp_c."
 )]
 pub struct ApplyArgs {
     /// Calibration file from `gyrocal fit`.
     #[arg(long, value_name = "cal.json")]
     pub cal: PathBuf,
     /// Session CSV.
-    pub input: PathBuf,
+    #[arg(value_name = "INPUT")]
+    pub file: PathBuf,
     /// Output CSV.
     #[arg(long, value_name = "OUT.csv")]
     pub out: PathBuf,
-    /// The x, y, z rate columns (default gx_dps,gy_dps,gz_dps).
-    #[arg(long, value_name = "X,Y,Z", value_delimiter = ',')]
-    pub columns: Vec<String>,
-    /// Unit of the rate columns: dps, rad/s, mrad/s or counts (with --counts-per-dps), as
-    /// the manifest's rate_unit; written back in deg/s.
-    #[arg(long, value_name = "UNIT", default_value = "dps")]
-    pub rate_unit: String,
-    /// Nominal counts per deg/s, with --rate-unit counts.
-    #[arg(long, value_name = "COUNTS")]
-    pub counts_per_dps: Option<f64>,
-    /// Temperature column (default temp_c).
-    #[arg(long, value_name = "NAME")]
-    pub temp_column: Option<String>,
+    /// Columns, units and separators of the file.
+    #[command(flatten)]
+    pub input: crate::input::InputArgs,
     /// Sample rate, Hz (for a file without a time_s column).
     #[arg(long, value_name = "HZ", value_parser = crate::units::parse_rate_hz)]
     pub rate: Option<f64>,
@@ -276,34 +267,23 @@ pub struct ApplyArgs {
 pub fn run_apply(a: ApplyArgs) -> Result<()> {
     let cal = load_cal(&a.cal)?;
     let model = cal.model()?;
-    let unit = gyrocal_cal::RateUnit::parse(&a.rate_unit, a.counts_per_dps)
-        .map_err(|e| anyhow::anyhow!("--rate-unit: {e}"))?;
-    if !(a.columns.is_empty() || a.columns.len() == 3) {
+    if !(a.input.gyro_columns.is_empty() || a.input.gyro_columns.len() == 3) {
         bail!(
-            "--columns names the x, y and z rate columns: three names, got {}",
-            a.columns.len()
+            "--gyro-columns names the x, y and z rate columns: three names, got {}",
+            a.input.gyro_columns.len()
         );
     }
-    let columns: Vec<String> = if a.columns.is_empty() {
-        gyrocal_io::DEFAULT_RATE_COLUMNS
-            .iter()
-            .map(|c| c.to_string())
-            .collect()
-    } else {
-        a.columns.clone()
-    };
     // rows lost from the capture (time gaps) have nothing to calibrate: the file's own rows
     // are calibrated one by one
     let mut ds = read(
-        &a.input,
-        &ReadOptions {
+        &a.file,
+        &a.input.options(ReadOptions {
             allow_time_gaps: true,
-            columns: columns.clone(),
             rate_hz: a.rate,
-            temp_column: a.temp_column.clone(),
             ..ReadOptions::default()
-        },
+        })?,
     )?;
+    let columns: Vec<String> = ds.series.iter().map(|s| s.column.clone()).collect();
     ds.drop_gap_rows();
     for w in &ds.warnings {
         eprintln!("gyrocal: warning: {w}");
@@ -315,23 +295,22 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
         (None, None) => vec![0.0; n_rows],
         (None, Some(_)) => bail!(
             "{}: no {} column: the calibration needs each sample's temperature",
-            a.input.display(),
-            a.temp_column.as_deref().unwrap_or("temp_c")
+            a.file.display(),
+            a.input.temp_column.as_deref().unwrap_or("temp_c")
         ),
     };
     let temp = &temp;
-    let scale = unit.dps_per_unit();
     let rates: Vec<[f64; 3]> = (0..temp.len())
-        .map(|i| [0, 1, 2].map(|j| ds.series[j].values[i] * scale))
+        .map(|i| [0, 1, 2].map(|j| ds.series[j].values[i]))
         .collect();
     if let Some(k) = temp.iter().position(|t| t.is_nan()) {
         bail!(
             "{}: data row {}: temp_c is not a number",
-            a.input.display(),
+            a.file.display(),
             k + 1
         );
     }
-    let mut raw = read_raw(&a.input)?;
+    let mut raw = read_raw(&a.file)?;
     let n = temp.len();
     while raw.data_rows() > n {
         raw.drop_last_data_row();
@@ -339,7 +318,7 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
     if raw.data_rows() != n {
         bail!(
             "{}: cannot line up {} data rows with {n} samples",
-            a.input.display(),
+            a.file.display(),
             raw.data_rows()
         );
     }
@@ -354,7 +333,7 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
         cal.title(),
         cal.temp_range_text()
     )?;
-    if unit != gyrocal_cal::RateUnit::Dps {
+    if let Some(unit) = ds.rate_unit.filter(|u| *u != gyrocal_cal::RateUnit::Dps) {
         writeln!(
             w,
             "# {} were in {}; they are calibrated deg/s now",
@@ -362,20 +341,27 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
             unit.name()
         )?;
     }
+    let sep = raw.delimiter.char().to_string();
     let mut k = 0;
     let mut clamped = 0usize;
     for line in &raw.lines {
         match line {
             RawLine::Other(t) => writeln!(w, "{t}")?,
-            RawLine::Header(h) => writeln!(w, "{}", h.join(","))?,
+            RawLine::Header(h) => writeln!(w, "{}", h.join(sep.as_str()))?,
             RawLine::Data(f) => {
                 let out = model.apply(rates[k], temp[k]);
                 clamped += usize::from(out.clamped);
                 let mut f = f.clone();
                 for (j, &i) in idx.iter().enumerate() {
-                    f[i] = format!("{}", out.rate_dps[j]);
+                    // a decimal comma stays one
+                    let v = format!("{}", out.rate_dps[j]);
+                    f[i] = if sep != "," && f[i].contains(',') {
+                        v.replace('.', ",")
+                    } else {
+                        v
+                    };
                 }
-                writeln!(w, "{}", f.join(","))?;
+                writeln!(w, "{}", f.join(sep.as_str()))?;
                 k += 1;
             }
         }

@@ -7,6 +7,7 @@ mod allan;
 mod average;
 mod cal;
 mod capture;
+mod input;
 mod noise;
 mod report;
 mod simulate;

@@ -64,6 +64,9 @@ pub struct NoiseArgs {
     /// deviation column(s) of a multi-axis table (a header name or a field number).
     #[arg(long = "column", value_name = "NAME")]
     pub columns: Vec<String>,
+    /// Columns, units and separators of the file.
+    #[command(flatten)]
+    pub input: crate::input::InputArgs,
     /// Also accept NaN values as missing samples (time gaps, rows lost from a capture, are
     /// always accepted: the gap-tolerant Allan deviation is used and the count reported).
     #[arg(long)]
@@ -359,13 +362,13 @@ pub fn run(a: NoiseArgs) -> Result<()> {
     let file = a.file.as_deref().unwrap_or(Path::new("-"));
     let ds = read(
         file,
-        &ReadOptions {
+        &a.input.options(ReadOptions {
             rate_hz: a.rate,
             columns: a.columns.clone(),
             allow_gaps: a.allow_gaps,
             allow_time_gaps: true,
             ..ReadOptions::default()
-        },
+        })?,
     )?;
     for w in &ds.warnings {
         eprintln!("gyrocal: warning: {w}");

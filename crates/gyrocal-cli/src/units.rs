@@ -2,9 +2,10 @@
 
 use gyrocal_stats::Stat;
 
-/// Units of the deviations of `stat` on a series named `column`.
-pub fn dev_unit(column: &str, phase_input: bool, stat: Stat) -> &'static str {
-    let is_dps = column.ends_with("_dps") || column.ends_with("_deg_s");
+/// Units of the deviations of `stat` on a series named `column`; `in_dps`: the reader
+/// converted it to deg/s from a known unit.
+pub fn dev_unit(column: &str, in_dps: bool, phase_input: bool, stat: Stat) -> &'static str {
+    let is_dps = in_dps || column.ends_with("_dps") || column.ends_with("_deg_s");
     let is_deg = column.ends_with("_deg");
     let (rate, angle) = if is_dps || (phase_input && is_deg) {
         ("deg/s", "deg")

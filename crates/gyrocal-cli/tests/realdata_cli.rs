@@ -145,7 +145,7 @@ fn imucal_counts_turns_fit_apply_and_export() {
     assert!(o.stdout.contains("temp_c is not used"), "{}", o.stdout);
     assert_bad(
         &apply(&["--columns", "gyr_x,gyr_y", "--rate", "204.8"]),
-        &["--columns", "three names"],
+        &["--gyro-columns", "three names"],
     );
     assert_bad(
         &apply(&["--columns", "gyr_x,gyr_y,gyr_z", "--rate-unit", "counts"]),

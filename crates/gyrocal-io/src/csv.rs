@@ -2,8 +2,8 @@
 //! ignored.
 
 use crate::{
-    check_rate, read_text_file, Dataset, InputError, ReadOptions, Series, DEFAULT_RATE_COLUMNS,
-    GAP_FACTOR,
+    check_rate, read_text_file, Dataset, Delimiter, InputError, RateUnit, ReadOptions, Series,
+    TimeUnit, DEFAULT_RATE_COLUMNS, GAP_FACTOR,
 };
 use std::path::Path;
 
@@ -98,13 +98,18 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
     };
 
     let mut header: Option<Header> = None;
-    let wanted: Vec<String> = if opts.columns.is_empty() {
+    let mut wanted: Vec<String> = if opts.columns.is_empty() {
         DEFAULT_RATE_COLUMNS.iter().map(|s| s.to_string()).collect()
     } else {
         opts.columns.clone()
     };
-    let time_name = opts.time_column.as_deref().unwrap_or("time_s");
+    let mut time_name: String = opts.time_column.clone().unwrap_or("time_s".into());
     let temp_name = opts.temp_column.as_deref().unwrap_or("temp_c");
+    let mut delim = opts.delimiter.unwrap_or(Delimiter::Comma);
+    let mut decimal_comma = opts.decimal_comma.unwrap_or(false);
+    let mut decimal_checked = opts.decimal_comma.is_some();
+    let mut rate_unit = opts.rate_unit;
+    let mut time_unit = opts.time_unit.unwrap_or(TimeUnit::S);
     let mut idx_time: Option<usize> = None;
     let mut idx_vals: Vec<usize> = Vec::new();
     let mut idx_temp: Option<usize> = None;
@@ -117,29 +122,65 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let fields: Vec<&str> = line.split(',').collect();
+        if header.is_none() && opts.delimiter.is_none() {
+            delim = Delimiter::detect(line);
+        }
+        let fields: Vec<&str> = line.split(delim.char()).collect();
         let Some(h) = &header else {
             let names: Vec<String> = fields
                 .iter()
                 .map(|f| f.trim().trim_matches('"').to_string())
                 .collect();
             let h = Header { names, line_no };
-            let mut missing: Vec<&str> = Vec::new();
-            idx_time = h.index(time_name);
+            let mut missing: Vec<String> = Vec::new();
+            // rates in other units by their suffix: gx_rad_s, gx_mrad_s
+            if opts.columns.is_empty() && h.index(&wanted[0]).is_none() {
+                for suffix in ["_rad_s", "_mrad_s", "_deg_s"] {
+                    let alt: Vec<String> = ["gx", "gy", "gz"]
+                        .iter()
+                        .map(|a| format!("{a}{suffix}"))
+                        .collect();
+                    if alt.iter().all(|c| h.index(c).is_some()) {
+                        wanted = alt;
+                        break;
+                    }
+                }
+            }
+            if rate_unit.is_none() {
+                rate_unit = RateUnit::from_suffix(&wanted[0]);
+            }
+            // a time column in other units by its suffix: time_ms, time_us, time_ns
+            if opts.time_column.is_none() && h.index(&time_name).is_none() {
+                if let Some(t) = ["time_ms", "time_us", "time_ns"]
+                    .iter()
+                    .find(|t| h.index(t).is_some())
+                {
+                    time_name = t.to_string();
+                }
+            }
+            if opts.time_unit.is_none() {
+                time_unit = TimeUnit::from_suffix(&time_name).unwrap_or(TimeUnit::S);
+            }
+            idx_time = h.index(&time_name);
             if idx_time.is_none() && opts.rate_hz.is_none() {
-                missing.push(time_name);
+                missing.push(time_name.clone());
             }
             for w in &wanted {
                 match h.index(w) {
                     Some(k) => idx_vals.push(k),
-                    None => missing.push(w),
+                    None => missing.push(w.clone()),
                 }
             }
             if !missing.is_empty() {
-                let hint = if idx_time.is_none() {
-                    " (a file without timestamps is read as equally spaced samples when the sample rate is given)"
+                let hint = if h.names.len() == 1 {
+                    format!(
+                        " (the header is one field when split at '{}': give --delimiter)",
+                        delim.char().escape_default()
+                    )
+                } else if idx_time.is_none() {
+                    " (a file without timestamps is read as equally spaced samples when the sample rate is given; other names: --time-column, --gyro-columns)".to_string()
                 } else {
-                    ""
+                    " (other names: --gyro-columns, --time-column)".to_string()
                 };
                 return Err(InputError::line(
                     path,
@@ -165,6 +206,26 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
             header = Some(h);
             continue;
         };
+        if !decimal_checked {
+            // a decimal comma shows in the first data row of a file not split at commas
+            decimal_comma = delim != Delimiter::Comma
+                && idx_vals.iter().chain(idx_time.iter()).any(|&k| {
+                    fields.get(k).is_some_and(|f| {
+                        let f = f.trim();
+                        f.contains(',')
+                            && !f.contains('.')
+                            && f.replace(',', ".").parse::<f64>().is_ok()
+                    })
+                });
+            decimal_checked = true;
+        }
+        let owned: Vec<String>;
+        let fields: Vec<&str> = if decimal_comma {
+            owned = fields.iter().map(|f| f.replace(',', ".")).collect();
+            owned.iter().map(String::as_str).collect()
+        } else {
+            fields
+        };
         let is_last = line_no == n_lines;
         let partial_ok = is_last && !ends_with_newline;
         if fields.len() != h.names.len() {
@@ -188,7 +249,10 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
         }
         let parsed = (|| -> Result<Row, InputError> {
             let time_s = match idx_time {
-                Some(k) => parse_field(path, line_no, k, time_name, fields[k], false)?,
+                Some(k) => {
+                    parse_field(path, line_no, k, &time_name, fields[k], false)?
+                        * time_unit.seconds()
+                }
                 None => f64::NAN,
             };
             let mut values = Vec::with_capacity(idx_vals.len());
@@ -256,7 +320,7 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
                 path,
                 w[1].line_no,
                 idx_time.unwrap_or(0) + 1,
-                Some(time_name),
+                Some(&time_name),
                 what,
             ));
         }
@@ -295,7 +359,7 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
                         path,
                         r.line_no,
                         idx_time.unwrap_or(0) + 1,
-                        Some(time_name),
+                        Some(&time_name),
                         format!(
                             "gap of {dt} s after time_s {} (line {}): about {lost} samples missing at {rate_hz} Hz (use --allow-gaps for a gap-tolerant estimate)",
                             rows[k - 1].time_s,
@@ -322,16 +386,33 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
             path.display()
         ));
     }
+    if opts.rate_hz.is_none() && !(1.0..=100_000.0).contains(&rate_hz) {
+        warnings.push(format!(
+            "{}: {time_name} spacing gives {rate_hz} Hz, outside 1 Hz .. 100 kHz: if {time_name} is not in seconds, give --time-unit ms, us or ns (or --rate)",
+            path.display()
+        ));
+    }
+    if decimal_comma && opts.decimal_comma.is_none() {
+        warnings.push(format!(
+            "{}: read with '{}' between fields and a decimal comma (detected; --delimiter and --decimal-comma set them)",
+            path.display(),
+            delim.char().escape_default()
+        ));
+    }
     Ok(Dataset {
         rate_hz,
         rate_source,
         series: wanted
             .into_iter()
             .zip(series)
-            .map(|(column, values)| Series { column, values })
+            .map(|(column, values)| Series {
+                column,
+                values: crate::to_dps(values, rate_unit),
+            })
             .collect(),
         temp_c: idx_temp.map(|_| temps),
         missing,
+        rate_unit,
         warnings,
     })
 }

@@ -24,11 +24,13 @@ mod error;
 mod npy;
 mod table;
 mod text;
+mod units;
 
 pub use curve::{read_curve, CurvePoint};
 pub use error::{InputError, Location};
 pub use npy::{npy_rate_view, NpyArray, NpyCounts, NpyDtype};
 pub use table::{read_raw, RawLine, RawTable};
+pub use units::{Delimiter, RateUnit, TimeUnit};
 
 use std::path::Path;
 
@@ -56,6 +58,15 @@ pub struct ReadOptions {
     pub time_column: Option<String>,
     /// Session CSV temperature column, °C (default `temp_c`).
     pub temp_column: Option<String>,
+    /// Field separator of a session CSV (default: detected from the header: `,`, `;`, tab).
+    pub delimiter: Option<Delimiter>,
+    /// Decimal comma (`0,25`) in a `;`- or tab-separated file (default: detected).
+    pub decimal_comma: Option<bool>,
+    /// Unit of the rate columns (default: from the column names' suffix, `_dps`,
+    /// `_rad_s`, `_mrad_s`); the series come out in deg/s.
+    pub rate_unit: Option<RateUnit>,
+    /// Unit of the time column (default: from its suffix, `_s`, `_ms`, `_us`, `_ns`).
+    pub time_unit: Option<TimeUnit>,
 }
 
 /// One named series of equally spaced samples.
@@ -80,6 +91,9 @@ pub struct Dataset {
     pub temp_c: Option<Vec<f64>>,
     /// Samples missing (NaN or in time gaps), counted over the first series.
     pub missing: usize,
+    /// The unit the series were read in and converted to deg/s from; `None` when unknown
+    /// (values as they are in the file).
+    pub rate_unit: Option<RateUnit>,
     /// Things the user should know that did not stop the read.
     pub warnings: Vec<String>,
 }
@@ -191,6 +205,15 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Dataset, InputError> {
         Format::PlainText => text::read_plain(path, opts),
         Format::Npy => npy::read_npy_series(path, opts),
     }
+}
+
+/// `values` in `unit`, as deg/s (unchanged for deg/s or an unknown unit).
+pub(crate) fn to_dps(mut values: Vec<f64>, unit: Option<RateUnit>) -> Vec<f64> {
+    if let Some(u) = unit.filter(|u| *u != RateUnit::Dps) {
+        let k = u.dps_per_unit();
+        values.iter_mut().for_each(|v| *v *= k);
+    }
+    values
 }
 
 /// Samples missing as NaN in `values`.

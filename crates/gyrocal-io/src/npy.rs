@@ -243,6 +243,7 @@ pub fn npy_rate_view(path: &Path, opts: &ReadOptions) -> Option<(NpyArray, f64)>
     let rate = opts.rate_hz?;
     if crate::Format::of(path) != crate::Format::Npy
         || opts.allow_gaps
+        || opts.rate_unit.is_some_and(|u| u != crate::RateUnit::Dps)
         || !(opts.columns.is_empty() || opts.columns == ["0"])
         || check_rate(path, rate).is_err()
     {
@@ -343,10 +344,11 @@ pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset
         rate_source: "--rate",
         series: vec![Series {
             column: format!("column {col}"),
-            values,
+            values: crate::to_dps(values, opts.rate_unit),
         }],
         temp_c: None,
         missing,
+        rate_unit: opts.rate_unit,
         warnings: Vec::new(),
     })
 }

@@ -1,7 +1,7 @@
 //! Session CSV as text, for tools that rewrite some columns and keep the rest (`gyrocal
 //! apply`): comments, header and every other column pass through unchanged.
 
-use crate::{read_text_file, InputError};
+use crate::{read_text_file, Delimiter, InputError};
 use std::path::Path;
 
 /// One line of a session CSV.
@@ -22,6 +22,8 @@ pub struct RawTable {
     pub lines: Vec<RawLine>,
     /// Column names of the header.
     pub columns: Vec<String>,
+    /// The field separator (detected from the header).
+    pub delimiter: Delimiter,
 }
 
 impl RawTable {
@@ -55,26 +57,34 @@ pub fn read_raw(path: &Path) -> Result<RawTable, InputError> {
     let text = read_text_file(path)?;
     let mut lines = Vec::new();
     let mut columns: Option<Vec<String>> = None;
+    let mut delimiter = Delimiter::Comma;
     for raw in text.lines() {
         let l = raw.strip_suffix('\r').unwrap_or(raw);
         let t = l.trim();
         if t.is_empty() || t.starts_with('#') {
             lines.push(RawLine::Other(l.to_string()));
         } else if columns.is_none() {
+            delimiter = Delimiter::detect(t);
             let names: Vec<String> = t
-                .split(',')
+                .split(delimiter.char())
                 .map(|f| f.trim().trim_matches('"').to_string())
                 .collect();
             columns = Some(names.clone());
             lines.push(RawLine::Header(names));
         } else {
             lines.push(RawLine::Data(
-                t.split(',').map(|f| f.trim().to_string()).collect(),
+                t.split(delimiter.char())
+                    .map(|f| f.trim().to_string())
+                    .collect(),
             ));
         }
     }
     let Some(columns) = columns else {
         return Err(InputError::file(path, "has no header row"));
     };
-    Ok(RawTable { lines, columns })
+    Ok(RawTable {
+        lines,
+        columns,
+        delimiter,
+    })
 }

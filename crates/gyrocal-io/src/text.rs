@@ -80,10 +80,11 @@ pub(crate) fn read_plain(path: &Path, opts: &ReadOptions) -> Result<Dataset, Inp
         rate_source,
         series: vec![Series {
             column: "value".to_string(),
-            values,
+            values: crate::to_dps(values, opts.rate_unit),
         }],
         temp_c: None,
         missing,
+        rate_unit: opts.rate_unit,
         warnings,
     })
 }
