@@ -652,7 +652,7 @@ pub fn errors(s: &Session, axis: usize, cal: &AxisCal, temp_range_c: [f64; 2]) -
 pub struct CvCandidate {
     /// Orders tried.
     pub orders: Orders,
-    /// RMS calibration error over all held-out samples, deg/s.
+    /// RMS over the held-out sessions of their mean calibration error (sample-weighted), deg/s.
     pub rms_dps: f64,
     /// Folds (temperatures) that could be held out.
     pub folds: usize,
@@ -686,7 +686,8 @@ pub fn valid_folds(
 
 /// Leave-one-temperature-out cross-validation of the joint fit for one axis: each
 /// temperature group in `folds` is held out in turn, the model refitted on the rest and
-/// the held-out samples calibrated. Candidates are compared on the same folds.
+/// the held-out sessions calibrated; the score is the RMS of their mean errors, weighted by
+/// their samples. Candidates are compared on the same folds.
 pub fn cross_validate(
     sessions: &[Session],
     groups: &[Vec<usize>],
@@ -706,11 +707,13 @@ pub fn cross_validate(
         };
         let model = f.model();
         done += 1;
+        // each held-out session by its mean error: the white noise, the same under every
+        // model, averages out and the score sees the model's error
         for &i in g {
-            for e in errors(&sessions[i], axis, &model, temp_range_c) {
-                sq += e * e;
-                n += 1;
-            }
+            let e = errors(&sessions[i], axis, &model, temp_range_c);
+            let m = e.iter().sum::<f64>() / e.len().max(1) as f64;
+            sq += e.len() as f64 * m * m;
+            n += e.len();
         }
     }
     CvCandidate {

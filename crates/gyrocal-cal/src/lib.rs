@@ -161,8 +161,8 @@ pub struct AxisOut {
 /// Cross-validation of one axis.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AxisCv {
-    /// RMS held-out calibration error of the chosen orders, deg/s (null: nothing could
-    /// be held out).
+    /// RMS of the held-out sessions' mean calibration error with the chosen orders, deg/s
+    /// (null: nothing could be held out).
     pub rms_dps: Option<f64>,
     /// Chosen orders of S and B.
     pub sensitivity_order: usize,

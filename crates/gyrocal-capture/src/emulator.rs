@@ -21,7 +21,8 @@ pub enum Pattern {
     /// Frame k: gx = (k mod 1000)·0.01 deg/s, gy = −gx, gz = 0.5 deg/s,
     /// temp = 25 + (k mod 100)·0.01 °C, quantized as the sensor would.
     Counter,
-    /// The simulator's IIM-42652 at rest at 25 °C.
+    /// The simulator's IIM-42652 with its temperature model, at rest or turning (see
+    /// [`EmulatorOptions::rotation`], [`EmulatorOptions::temp_c`]).
     Simulated,
 }
 
@@ -36,6 +37,37 @@ pub struct EmulatorOptions {
     pub corrupt_rate: f64,
     /// Random seed (noise and corruption).
     pub seed: u64,
+    /// A constant rotation: axis (0 x, 1 y, 2 z) and rate, deg/s (simulated pattern).
+    pub rotation: Option<(usize, f64)>,
+    /// Die temperature when the board starts, °C (simulated pattern).
+    pub temp_c: f64,
+    /// Temperature change, °C per minute from the start (a ramp; 0: constant).
+    pub temp_ramp_c_per_min: f64,
+}
+
+impl Default for EmulatorOptions {
+    fn default() -> Self {
+        EmulatorOptions {
+            pattern: Pattern::Simulated,
+            rate_hz: 10,
+            corrupt_rate: 0.0,
+            seed: 1,
+            rotation: None,
+            temp_c: 25.0,
+            temp_ramp_c_per_min: 0.0,
+        }
+    }
+}
+
+/// The simulated sensor: noise per axis, the temperature model, the platform and the
+/// thermometer's noise.
+struct SimSensor {
+    gens: [NoiseGen; 3],
+    thermal: [gyrocal_model::AxisCal; 3],
+    true_rate_dps: [f64; 3],
+    temp_c: f64,
+    ramp_c_per_s: f64,
+    rng: Rng,
 }
 
 /// The counter pattern's true values at frame `k`: (gx, gy, gz deg/s, temp °C).
@@ -50,9 +82,7 @@ struct Board {
     seq: u32,
     sent: u32,
     filter: MovingAverage3<i16, MAX_WINDOW>,
-    /// Simulated sensor: noise per axis, the static reading (B/S at 25 °C) per axis, and the
-    /// thermometer's noise.
-    sim: Option<([NoiseGen; 3], [f64; 3], Rng)>,
+    sim: Option<SimSensor>,
 }
 
 impl Board {
@@ -61,11 +91,15 @@ impl Board {
         let fs = f64::from(full_scale_dps(self.cfg.fs_sel).unwrap_or(250.0));
         let (rates, temp) = match &mut self.sim {
             None => counter_values(self.seq),
-            Some((gens, static_dps, rng)) => {
-                let t = 25.0 + 0.05 * rng.normal();
+            Some(sim) => {
+                // the die temperature now; the reading carries the thermometer's noise
+                let die_c =
+                    sim.temp_c + sim.ramp_c_per_s * at.saturating_duration_since(t0).as_secs_f64();
+                let t = die_c + 0.05 * sim.rng.normal();
                 let mut r = [0.0; 3];
-                for ((out, g), b) in r.iter_mut().zip(gens.iter_mut()).zip(static_dps.iter()) {
-                    *out = b + g.next_dps();
+                for (a, out) in r.iter_mut().enumerate() {
+                    *out = sim.thermal[a].predict_measured(sim.true_rate_dps[a], die_c)
+                        + sim.gens[a].next_dps();
                 }
                 (r, t)
             }
@@ -106,10 +140,11 @@ impl Board {
                         // the noise is made for the rate the samples now come at: white
                         // noise per sample is N·√rate, so a generator built for another
                         // rate would give the wrong N
-                        if let Some((gens, _, rng)) = &mut self.sim {
+                        if let Some(sim) = &mut self.sim {
                             let noise = SensorConfig::default().noise;
                             let rate = f64::from(cfg.stream_rate_hz);
-                            *gens = [0u64, 1, 2]
+                            let rng = &mut sim.rng;
+                            sim.gens = [0u64, 1, 2]
                                 .map(|a| NoiseGen::new(&noise, rate, 86_400.0, rng.fork(a)));
                         }
                         Message::Ack {
@@ -185,10 +220,19 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
                 let rate = f64::from(default_cfg.stream_rate_hz);
                 let gens =
                     [0u64, 1, 2].map(|a| NoiseGen::new(&sensor.noise, rate, 86_400.0, r.fork(a)));
-                // at rest at 25 °C the sensor reads B(25)/S(25) on each axis: once, not per sample
                 let thermal = sensor.thermal.to_model().map_err(std::io::Error::other)?;
-                let static_dps = [0, 1, 2].map(|a| thermal[a].predict_measured(0.0, 25.0));
-                Some((gens, static_dps, r))
+                let mut true_rate_dps = [0.0; 3];
+                if let Some((axis, rate_dps)) = opts.rotation {
+                    true_rate_dps[axis.min(2)] = rate_dps;
+                }
+                Some(SimSensor {
+                    gens,
+                    thermal,
+                    true_rate_dps,
+                    temp_c: opts.temp_c,
+                    ramp_c_per_s: opts.temp_ramp_c_per_min / 60.0,
+                    rng: r,
+                })
             }
         },
     };

@@ -12,14 +12,14 @@ use std::path::PathBuf;
 pub enum PatternArg {
     /// gx = (k mod 1000)*0.01, gy = -gx, gz = 0.5 deg/s, temp = 25 + (k mod 100)*0.01 degC.
     Counter,
-    /// The simulated IIM-42652 at rest at 25 degC.
+    /// The simulated IIM-42652 (at rest at 25 degC unless --rotate, --temp-c).
     Sim,
 }
 
 /// A board emulator on a pseudo-terminal (prints the PTY path first, serves until killed).
 #[derive(Args, Debug)]
 #[command(
-    after_help = "Examples:\n  gyrocal emulate --pattern counter --rate-hz 100 > port.txt &\n  gyrocal capture --port $(head -1 port.txt) --out test.csv --samples 1000\n  gyrocal emulate --corrupt-rate 0.02 --seed 4      # 2 % of frames damaged on the wire\n\nThe first stdout line is the PTY path. Speaks the board's wire protocol (COBS frames with\nCRC-32): Ping, Configure, StartStream, Stop, ReadOnce, Status."
+    after_help = "Examples:\n  gyrocal emulate --pattern counter --rate-hz 100 > port.txt &\n  gyrocal capture --port $(head -1 port.txt) --out test.csv --samples 1000\n  # 2 % of frames damaged on the wire\n  gyrocal emulate --corrupt-rate 0.02 --seed 4\n  # the lab procedure's sessions: 13.6 deg/s about x at 40 degC; a freezer warm-up\n  gyrocal emulate --rotate x --rate-dps 13.6 --temp-c 40\n  gyrocal emulate --temp-c -16 --temp-ramp-c-per-min 0.5\n\nThe first stdout line is the PTY path. Speaks the board's wire protocol (COBS frames with\nCRC-32): Ping, Configure, StartStream, Stop, ReadOnce, Status."
 )]
 pub struct EmulateArgs {
     /// Values the emulated sensor reports.
@@ -34,9 +34,56 @@ pub struct EmulateArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Turn about this axis (x, y or z) at --rate-dps: a rotation session on the rate table.
+    #[arg(long, value_name = "AXIS", value_parser = ["x", "y", "z"], requires = "rate_dps")]
+    pub rotate: Option<String>,
+    /// The platform's rate with --rotate, deg/s (the lab procedure: 13.6).
+    #[arg(
+        long,
+        value_name = "DPS",
+        requires = "rotate",
+        allow_hyphen_values = true
+    )]
+    pub rate_dps: Option<f64>,
+    /// The sensor's temperature, degC (the simulated IIM-42652's bias and sensitivity follow
+    /// it).
+    #[arg(
+        long,
+        value_name = "DEGC",
+        default_value_t = 25.0,
+        allow_hyphen_values = true
+    )]
+    pub temp_c: f64,
+    /// A temperature ramp from --temp-c, degC per minute (a warm-up or a cool-down).
+    #[arg(
+        long,
+        value_name = "DEGC_PER_MIN",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub temp_ramp_c_per_min: f64,
 }
 
 pub fn run_emulate(a: EmulateArgs) -> Result<()> {
+    let moved = a.rotate.is_some() || a.temp_c != 25.0 || a.temp_ramp_c_per_min != 0.0;
+    if moved && matches!(a.pattern, PatternArg::Counter) {
+        bail!("--rotate, --temp-c and --temp-ramp-c-per-min go with --pattern sim (the counter pattern is fixed)");
+    }
+    for (what, v) in [
+        ("--rate-dps", a.rate_dps.unwrap_or(0.0)),
+        ("--temp-c", a.temp_c),
+        ("--temp-ramp-c-per-min", a.temp_ramp_c_per_min),
+    ] {
+        if !v.is_finite() {
+            bail!("{what} must be a finite number, got {v}");
+        }
+    }
+    if !(-40.0..=85.0).contains(&a.temp_c) {
+        bail!(
+            "--temp-c {} degC is outside the IIM-42652's operating range -40 .. 85 degC",
+            a.temp_c
+        );
+    }
     if !(0.0..=1.0).contains(&a.corrupt_rate) {
         bail!("--corrupt-rate must be in 0..1, got {}", a.corrupt_rate);
     }
@@ -55,6 +102,14 @@ pub fn run_emulate(a: EmulateArgs) -> Result<()> {
         rate_hz: a.rate_hz,
         corrupt_rate: a.corrupt_rate,
         seed: a.seed,
+        rotation: a.rotate.as_deref().map(|axis| {
+            (
+                ["x", "y", "z"].iter().position(|n| *n == axis).unwrap_or(0),
+                a.rate_dps.unwrap_or(0.0),
+            )
+        }),
+        temp_c: a.temp_c,
+        temp_ramp_c_per_min: a.temp_ramp_c_per_min,
     };
     emulator::run(&opts, |path| {
         let mut out = std::io::stdout();

@@ -465,3 +465,126 @@ fn a_capture_with_lost_frames_goes_through_the_whole_chain() {
     ]);
     assert_eq!(o.code, 0, "report: {}", o.stderr);
 }
+
+/// The lab guide end to end with the emulator in place of the board: the lab procedure's
+/// sessions (static at four temperatures, 13.6 deg/s about each axis at 25 and 40 degC)
+/// captured over the wire, a manifest, the fit and the report. The emulated IIM-42652
+/// follows the lab procedure's equations, so the fit must give them back.
+#[test]
+fn the_lab_guide_with_the_emulator_end_to_end() {
+    let d = TempDir::new("cap-lab");
+    let mut plan: Vec<(String, Vec<String>, [f64; 3])> = Vec::new();
+    for t in [-16.0, 10.0, 25.0, 40.0] {
+        plan.push((
+            format!("static_{t}c.csv"),
+            vec!["--temp-c".into(), format!("{t}")],
+            [0.0; 3],
+        ));
+    }
+    for t in [25.0, 40.0] {
+        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+            let mut truth = [0.0; 3];
+            truth[axis] = 13.6;
+            plan.push((
+                format!("rot_{name}_{t}c.csv"),
+                vec![
+                    "--temp-c".into(),
+                    format!("{t}"),
+                    "--rotate".into(),
+                    name.to_string(),
+                    "--rate-dps".into(),
+                    "13.6".into(),
+                ],
+                truth,
+            ));
+        }
+    }
+    std::thread::scope(|s| {
+        for (file, args, _) in &plan {
+            let out = d.0.join(file);
+            s.spawn(move || {
+                let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+                let emu = Emulator::start(&refs);
+                let o = gyrocal(&[
+                    "capture",
+                    "--port",
+                    &emu.port,
+                    "--out",
+                    p(&out),
+                    "--samples",
+                    "1200",
+                    "--rate-hz",
+                    "400",
+                ]);
+                assert_eq!(o.code, 0, "{file}: {}", o.stderr);
+            });
+        }
+    });
+    let mut manifest = String::from("sensor = \"emulated IIM-42652\"\n");
+    for (file, _, truth) in &plan {
+        manifest.push_str(&format!(
+            "[[session]]\nfile = \"{file}\"\ntrue_rate_dps = [{:?}, {:?}, {:?}]\n",
+            truth[0], truth[1], truth[2]
+        ));
+    }
+    let m = d.file("campaign.toml", manifest.as_bytes());
+    let cal = d.0.join("cal.json");
+    // the lab procedure's own steps run on it; the joint fit recovers the truth (the lab
+    // procedure's Bias(T) is B/S, off by B·(1 − 1/S))
+    let o = gyrocal(&[
+        "fit",
+        p(&m),
+        "--out",
+        p(&d.0.join("lab.json")),
+        "--method",
+        "lab",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let o = gyrocal(&["fit", p(&m), "--out", p(&cal)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cal).unwrap()).unwrap();
+    let truth = gyrocal_sim::Thermal::default().to_model().unwrap();
+    for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+        let coef = |key: &str| -> Vec<f64> {
+            c["axes"][name][key]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
+        };
+        let (s, b) = (coef("sensitivity"), coef("bias_dps"));
+        for t in [-10.0, 25.0, 40.0] {
+            let eval = |c: &[f64]| c.iter().rev().fold(0.0, |acc, k| acc * t + k);
+            let ds = eval(&s) - truth[axis].sensitivity.eval(t);
+            let db = eval(&b) - truth[axis].bias_dps.eval(t);
+            assert!(ds.abs() < 0.002, "{name} at {t} degC: S off by {ds}");
+            assert!(db.abs() < 0.02, "{name} at {t} degC: B off by {db} deg/s");
+        }
+    }
+    let o = gyrocal(&[
+        "report",
+        p(&m),
+        "--cal",
+        p(&cal),
+        "--out",
+        p(&d.0.join("report")),
+        "--no-png",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(d.0.join("report/report.html").is_file());
+}
+
+#[test]
+fn emulator_motion_and_temperature_options_are_checked() {
+    let o = gyrocal(&["emulate", "--pattern", "counter", "--temp-c", "40"]);
+    assert_bad(&o, &["--pattern sim"]);
+    let o = gyrocal(&["emulate", "--temp-c", "120"]);
+    assert_bad(&o, &["-40 .. 85"]);
+    assert_eq!(
+        gyrocal(&["emulate", "--rotate", "w", "--rate-dps", "1"]).code,
+        2
+    );
+    assert_eq!(gyrocal(&["emulate", "--rotate", "x"]).code, 2);
+}
