@@ -90,14 +90,17 @@ impl std::error::Error for CaptureError {}
 
 static STOP: AtomicBool = AtomicBool::new(false);
 
+#[cfg(unix)]
 extern "C" fn on_signal(_: libc::c_int) {
     STOP.store(true, Ordering::SeqCst);
 }
 
 /// Ctrl-C and SIGTERM set a flag the capture loop checks (it then stops the board, syncs
-/// and summarizes). Returns the flag.
+/// and summarizes). Returns the flag. On Windows Ctrl-C ends the process; the file, synced
+/// every second, keeps every complete row.
 pub fn install_stop_signals() -> &'static AtomicBool {
     // SAFETY: the handler only stores to an atomic.
+    #[cfg(unix)]
     unsafe {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
         libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);

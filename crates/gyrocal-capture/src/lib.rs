@@ -6,8 +6,11 @@
 #![deny(missing_docs)]
 
 pub mod capture;
+// the emulator serves a pseudo-terminal: Linux and macOS
+#[cfg(unix)]
 pub mod emulator;
 pub mod port;
 
 pub use capture::{capture, install_stop_signals, CaptureError, CaptureOptions, Summary};
+#[cfg(unix)]
 pub use emulator::{counter_values, EmulatorOptions, Pattern};

@@ -2,10 +2,11 @@
 
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
+#[cfg(unix)]
 use gyrocal_capture::emulator::{self, EmulatorOptions, Pattern};
 use gyrocal_capture::{capture, install_stop_signals, CaptureOptions};
 use gyrocal_proto::Config;
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -94,6 +95,12 @@ pub fn run_emulate(a: EmulateArgs) -> Result<()> {
             a.rate_hz
         );
     }
+    serve(a)
+}
+
+/// Serves the board on a pseudo-terminal.
+#[cfg(unix)]
+fn serve(a: EmulateArgs) -> Result<()> {
     let opts = EmulatorOptions {
         pattern: match a.pattern {
             PatternArg::Counter => Pattern::Counter,
@@ -112,12 +119,19 @@ pub fn run_emulate(a: EmulateArgs) -> Result<()> {
         temp_ramp_c_per_min: a.temp_ramp_c_per_min,
     };
     emulator::run(&opts, |path| {
+        use std::io::Write;
         let mut out = std::io::stdout();
         let _ = writeln!(out, "{path}");
         let _ = out.flush();
         eprintln!("gyrocal: emulating the board on {path} (Ctrl-C or kill to stop)");
     })?;
     Ok(())
+}
+
+/// The emulator needs a pseudo-terminal.
+#[cfg(not(unix))]
+fn serve(_: EmulateArgs) -> Result<()> {
+    bail!("gyrocal emulate serves a pseudo-terminal, which Windows does not have: run it on Linux or macOS (or WSL); capture, and every other command, work here")
 }
 
 /// Record a session from the board over its serial port (crash-safe session CSV).

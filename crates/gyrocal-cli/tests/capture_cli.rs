@@ -3,6 +3,8 @@
 //! file; SIGKILL leaves a valid file; a killed emulator ends the capture with an error
 //! naming the port, rows kept; Ctrl-C finishes cleanly.
 
+#![cfg(unix)]
+
 mod common;
 use common::*;
 use std::io::{BufRead, BufReader};

@@ -22,6 +22,7 @@ mod csv;
 mod curve;
 mod error;
 mod npy;
+mod platform;
 mod table;
 mod text;
 mod units;

@@ -401,12 +401,14 @@ impl NpyCounts {
 
     /// Reads samples `start..` into `out`; returns how many (fewer only at the end).
     pub fn read(&self, start: usize, out: &mut [i64]) -> std::io::Result<usize> {
-        use std::os::unix::fs::FileExt;
         let n = out.len().min(self.len.saturating_sub(start));
         let size = self.dtype.size();
         let mut bytes = vec![0u8; n * size];
-        self.file
-            .read_exact_at(&mut bytes, self.offset + (start * size) as u64)?;
+        crate::platform::read_exact_at(
+            &self.file,
+            &mut bytes,
+            self.offset + (start * size) as u64,
+        )?;
         // one loop per layout: no per-sample branch on the type
         let o = out.iter_mut();
         match (self.dtype, self.big_endian) {

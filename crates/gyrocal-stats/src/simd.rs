@@ -18,9 +18,11 @@
 //! compiled on its own, without AVX, and the intrinsics would become calls); use
 //! `#[inline(always)]` functions.
 
+#[cfg(target_arch = "x86_64")]
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Set by tests to run the baseline copies and compare their bits with the AVX2 ones.
+#[cfg(target_arch = "x86_64")]
 static BASELINE_ONLY: AtomicBool = AtomicBool::new(false);
 
 /// Whether the AVX2 copies may run: the CPU has AVX2 and FMA and the baseline is not
@@ -36,7 +38,10 @@ pub(crate) fn use_avx2() -> bool {
 /// Forces (or stops forcing) the baseline copies; for tests.
 #[cfg(test)]
 pub(crate) fn force_baseline(on: bool) {
+    #[cfg(target_arch = "x86_64")]
     BASELINE_ONLY.store(on, Ordering::Relaxed);
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = on;
 }
 
 /// Defines a function whose body runs as AVX2 code where the CPU supports it: a
