@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
 need=()
 command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 || need+=(gcc-mingw-w64-x86-64)
-command -v wine >/dev/null 2>&1 || need+=(wine64)
+command -v wine >/dev/null 2>&1 || [ -x /usr/lib/wine/wine64 ] || need+=(wine64 wine)
 if [ ${#need[@]} -gt 0 ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
@@ -29,6 +29,7 @@ x86_64-w64-mingw32-gcc -shared -O2 -o "$win_dir/bcryptprimitives.dll" \
 cargo build --quiet --release -p gyrocal-cli
 lin="$PWD/target/release/gyrocal"
 win="$PWD/$win_dir/gyrocal.exe"
+wine=$(command -v wine || echo /usr/lib/wine/wine64)
 export WINEDEBUG=-all WINEPREFIX="${WINEPREFIX:-$PWD/target/wineprefix}"
 same="$PWD/.ci/windows/same_numbers.py"
 work=$(mktemp -d)
@@ -37,12 +38,12 @@ cd "$work"
 run_both() { # name, then the arguments: both binaries, outputs compared
   local name=$1; shift
   "$lin" "$@" > "lin_$name.out"
-  wine "$win" "$@" > "win_$name.out"
+  "$wine" "$win" "$@" > "win_$name.out"
   echo -n "gyrocal $*: "
   python3 "$same" "lin_$name.out" "win_$name.out"
 }
 "$lin" demo --out lin --no-png > /dev/null
-wine "$win" demo --out win --no-png > /dev/null
+"$wine" "$win" demo --out win --no-png > /dev/null
 tables=$(cd lin && ls report/tables/*.csv)
 for f in cal.json cal_lab.json gyro_cal.h gyro_cal.rs $tables; do
   echo -n "demo's $f: "
@@ -54,7 +55,7 @@ run_both allan allan static_long.csv --stat oadev --json -
 run_both noise noise static_long.csv --json -
 run_both fit fit campaign/campaign.toml --out cal.json
 "$lin" apply --cal cal.json campaign/rot_x_13.6dps_40c.csv --out lin_apply.csv 2>/dev/null
-wine "$win" apply --cal cal.json campaign/rot_x_13.6dps_40c.csv --out win_apply.csv 2>/dev/null
+"$wine" "$win" apply --cal cal.json campaign/rot_x_13.6dps_40c.csv --out win_apply.csv 2>/dev/null
 echo -n "apply's calibrated CSV: "
 python3 "$same" lin_apply.csv win_apply.csv
 run_both export export --cal cal.json --format c --out -
