@@ -37,8 +37,8 @@ pub struct CaptureOptions {
     pub reconnect: bool,
     /// Overwrite an existing output file.
     pub force: bool,
-    /// Show progress on stderr.
-    pub progress: bool,
+    /// Progress on stderr.
+    pub progress: Progress,
     /// gyrocal version for the metadata.
     pub version: String,
 }
@@ -87,6 +87,27 @@ impl std::fmt::Display for CaptureError {
     }
 }
 impl std::error::Error for CaptureError {}
+
+/// How a capture shows its progress on stderr.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Progress {
+    /// Nothing.
+    Off,
+    /// One line rewritten twice a second (a terminal).
+    Terminal,
+    /// A line at this interval (a log file, a pipe).
+    Log(Duration),
+}
+
+impl Progress {
+    fn every(self) -> Option<Duration> {
+        match self {
+            Progress::Off => None,
+            Progress::Terminal => Some(Duration::from_millis(500)),
+            Progress::Log(d) => Some(d),
+        }
+    }
+}
 
 static STOP: AtomicBool = AtomicBool::new(false);
 
@@ -377,7 +398,7 @@ pub fn capture(opts: &CaptureOptions, stop: &AtomicBool) -> Result<Summary, Capt
                     &sum,
                 ));
             }
-            if opts.progress {
+            if opts.progress != Progress::Off {
                 eprintln!("\ngyrocal: {port_name} {why}; waiting to reconnect (Ctrl-C to finish)");
             }
             loop {
@@ -393,18 +414,26 @@ pub fn capture(opts: &CaptureOptions, stop: &AtomicBool) -> Result<Summary, Capt
                 }
             }
         }
-        if opts.progress && last_progress.elapsed() >= Duration::from_millis(500) {
-            let rate = sum.written as f64 / started.elapsed().as_secs_f64().max(1e-3);
-            let total = opts.samples.map_or(String::new(), |n| format!("/{n}"));
-            eprint!(
-                "\r{}{total} samples  {rate:.1} Hz  {last_temp:.2} degC  dropped {}  gaps {}   ",
-                sum.written, sum.dropped, sum.gaps
-            );
-            last_progress = Instant::now();
+        if let Some(every) = opts.progress.every() {
+            if last_progress.elapsed() >= every {
+                let secs = started.elapsed().as_secs_f64();
+                let rate = sum.written as f64 / secs.max(1e-3);
+                let total = opts.samples.map_or(String::new(), |n| format!("/{n}"));
+                let line = format!(
+                    "{}{total} samples  {rate:.1} Hz  {last_temp:.2} degC  dropped {}  gaps {}",
+                    sum.written, sum.dropped, sum.gaps
+                );
+                if opts.progress == Progress::Terminal {
+                    eprint!("\r{line}   ");
+                } else {
+                    eprintln!("gyrocal capture [{secs:7.1} s] {line}");
+                }
+                last_progress = Instant::now();
+            }
         }
     }
     file.sync_data().map_err(|e| io(e, &sum))?;
-    if opts.progress {
+    if opts.progress == Progress::Terminal {
         eprintln!();
     }
     Ok(sum)

@@ -11,6 +11,6 @@ pub mod capture;
 pub mod emulator;
 pub mod port;
 
-pub use capture::{capture, install_stop_signals, CaptureError, CaptureOptions, Summary};
+pub use capture::{capture, install_stop_signals, CaptureError, CaptureOptions, Progress, Summary};
 #[cfg(unix)]
 pub use emulator::{counter_values, EmulatorOptions, Pattern};

@@ -1,8 +1,6 @@
 //! A serial port as a raw byte pipe with read timeouts: termios on Linux and macOS (which
 //! also serves the emulator's pseudo-terminal), the serialport crate on Windows (COM ports).
 
-
-
 /// What a read found.
 #[derive(Debug, PartialEq, Eq)]
 pub enum ReadOutcome {
@@ -25,6 +23,3 @@ mod imp;
 pub use imp::Port;
 #[cfg(unix)]
 pub use imp::{make_raw, open_pty};
-
-
-

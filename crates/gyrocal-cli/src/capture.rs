@@ -170,6 +170,10 @@ pub struct CaptureArgs {
     /// Overwrite the output file if it exists.
     #[arg(long)]
     pub force: bool,
+    /// Seconds between progress lines when stderr is not a terminal (a logged capture);
+    /// on a terminal one line is updated twice a second.
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = crate::units::parse_seconds)]
+    pub progress_s: f64,
 }
 
 /// GYRO_ODR code at or above a stream rate (the sensor samples at least as fast).
@@ -224,7 +228,11 @@ pub fn run_capture(a: CaptureArgs) -> Result<()> {
         },
         reconnect: a.reconnect,
         force: a.force,
-        progress: std::io::stderr().is_terminal(),
+        progress: if std::io::stderr().is_terminal() {
+            gyrocal_capture::Progress::Terminal
+        } else {
+            gyrocal_capture::Progress::Log(std::time::Duration::from_secs_f64(a.progress_s))
+        },
         version: env!("CARGO_PKG_VERSION").to_string(),
     };
     let stop = install_stop_signals();

@@ -71,6 +71,14 @@ fn main() -> ExitCode {
     }
 }
 
+/// A progress line on stderr: `gyrocal report [  3.2 s] writing the report`.
+pub fn step(command: &str, t0: &std::time::Instant, what: &str) {
+    eprintln!(
+        "gyrocal {command} [{:5.1} s] {what}",
+        t0.elapsed().as_secs_f64()
+    );
+}
+
 /// Writes `text` to `path`, or to stdout when `path` is "-".
 pub fn write_text(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
     use anyhow::Context;

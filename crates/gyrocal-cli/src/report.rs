@@ -154,6 +154,7 @@ fn report(
 }
 
 pub fn run_report(a: ReportArgs) -> Result<()> {
+    let t0 = Instant::now();
     let req = match &a.requirements {
         Some(p) => {
             let t = std::fs::read_to_string(p)
@@ -162,6 +163,7 @@ pub fn run_report(a: ReportArgs) -> Result<()> {
         }
         None => Requirements::default(),
     };
+    crate::step("report", &t0, "reading and fitting the campaign");
     let f = fit_both(&a.campaign)?;
     let cal = match &a.cal {
         Some(p) => {
@@ -178,9 +180,21 @@ pub fn run_report(a: ReportArgs) -> Result<()> {
         None => f.joint.file.clone(),
     };
     let noise = match &a.static_log {
-        Some(p) => load_noise(p)?,
+        Some(p) => {
+            crate::step("report", &t0, "Allan characterization of the static log");
+            load_noise(p)?
+        }
         None => Vec::new(),
     };
+    crate::step(
+        "report",
+        &t0,
+        if a.no_png {
+            "writing the report"
+        } else {
+            "writing the report (and its PNG figures)"
+        },
+    );
     let o = report(
         &f,
         &cal,
@@ -194,6 +208,7 @@ pub fn run_report(a: ReportArgs) -> Result<()> {
             requirements_source: a.requirements.as_ref().map(|p| p.display().to_string()),
         },
     )?;
+    crate::step("report", &t0, "done");
     print_outcome(&o);
     Ok(())
 }
@@ -248,10 +263,6 @@ pub struct DemoArgs {
     pub no_png: bool,
 }
 
-fn step(t0: &Instant, what: &str) {
-    eprintln!("gyrocal demo [{:5.1} s] {what}", t0.elapsed().as_secs_f64());
-}
-
 pub fn run_demo(a: DemoArgs) -> Result<()> {
     if !(a.static_hours.is_finite() && a.static_hours > 0.0 && a.static_hours <= 48.0) {
         bail!("--static-hours must be in (0, 48], got {}", a.static_hours);
@@ -261,7 +272,8 @@ pub fn run_demo(a: DemoArgs) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let cfg = demo_sensor();
     let version = env!("CARGO_PKG_VERSION");
-    step(
+    crate::step(
+        "demo",
         &t0,
         "simulating the lab procedure's campaign (10 sessions, 1200 samples at 10 Hz each)",
     );
@@ -271,7 +283,8 @@ pub fn run_demo(a: DemoArgs) -> Result<()> {
     write_campaign(&camp, &cfg, &specs, a.seed, version)
         .with_context(|| format!("{}: cannot write", camp.display()))?;
     let samples = (a.static_hours * 3600.0 * 100.0).round() as usize;
-    step(
+    crate::step(
+        "demo",
         &t0,
         &format!(
             "simulating a {} h static log at 100 Hz ({samples} samples)",
@@ -303,9 +316,10 @@ pub fn run_demo(a: DemoArgs) -> Result<()> {
         )],
     )
     .with_context(|| format!("{}: cannot write", long_path.display()))?;
-    step(&t0, "Allan characterization and noise terms");
+    crate::step("demo", &t0, "Allan characterization and noise terms");
     let noise = load_noise(&long_path)?;
-    step(
+    crate::step(
+        "demo",
         &t0,
         "fitting the calibration (joint and the lab procedure's method)",
     );
@@ -322,7 +336,7 @@ pub fn run_demo(a: DemoArgs) -> Result<()> {
     }
     std::fs::write(out.join("gyro_cal.h"), export(&f.joint.file, Format::C))?;
     std::fs::write(out.join("gyro_cal.rs"), export(&f.joint.file, Format::Rust))?;
-    step(&t0, "writing the report");
+    crate::step("demo", &t0, "writing the report");
     let o = report(
         &f,
         &f.joint.file,
@@ -339,7 +353,7 @@ pub fn run_demo(a: DemoArgs) -> Result<()> {
             requirements_source: None,
         },
     )?;
-    step(&t0, "done");
+    crate::step("demo", &t0, "done");
     print!("{}", gyrocal_cal::lab_tables(&f.joint.file));
     println!();
     println!("{}", recovered_vs_true(&f, &noise, &cfg));

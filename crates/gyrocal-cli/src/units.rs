@@ -51,3 +51,11 @@ pub fn parse_ci_level(s: &str) -> Result<f64, String> {
         )),
     }
 }
+
+/// A positive, finite number of seconds (a usage error otherwise, exit 2).
+pub fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("must be a positive number of seconds, got '{s}'")),
+    }
+}

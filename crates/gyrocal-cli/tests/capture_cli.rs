@@ -590,3 +590,43 @@ fn emulator_motion_and_temperature_options_are_checked() {
     );
     assert_eq!(gyrocal(&["emulate", "--rotate", "x"]).code, 2);
 }
+
+#[test]
+fn a_logged_capture_prints_progress_lines() {
+    let d = TempDir::new("cap-progress");
+    let emu = Emulator::start(&["--rate-hz", "100"]);
+    let out = d.0.join("p.csv");
+    let o = gyrocal(&[
+        "capture",
+        "--port",
+        &emu.port,
+        "--out",
+        p(&out),
+        "--samples",
+        "250",
+        "--rate-hz",
+        "100",
+        "--progress-s",
+        "0.5",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let lines = o
+        .stderr
+        .lines()
+        .filter(|l| l.starts_with("gyrocal capture [") && l.contains("samples"))
+        .count();
+    assert!(lines >= 2, "{}", o.stderr);
+    assert_eq!(
+        gyrocal(&[
+            "capture",
+            "--port",
+            &emu.port,
+            "--out",
+            p(&out),
+            "--progress-s",
+            "0"
+        ])
+        .code,
+        2
+    );
+}

@@ -295,3 +295,44 @@ fn a_report_without_a_static_log_is_incomplete_not_completed() {
     assert!(html.contains("Thresholds from") && html.contains("req.toml"));
     assert!(!html.contains("defaults shown"));
 }
+
+#[test]
+fn a_report_rewritten_into_its_folder_keeps_no_stale_figures_and_shows_progress() {
+    let d = TempDir::new("report-stale");
+    let camp = d.0.join("camp");
+    let o = gyrocal(&["simulate", "campaign", "--out", p(&camp), "--seed", "9"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let out = d.0.join("r");
+    std::fs::create_dir_all(out.join("figures")).unwrap();
+    std::fs::create_dir_all(out.join("tables")).unwrap();
+    // what an earlier report of another campaign left, and a file of the user's
+    std::fs::write(out.join("figures/verify_old_session.svg"), "<svg/>").unwrap();
+    std::fs::write(out.join("figures/verify_old_session.png"), "png").unwrap();
+    std::fs::write(out.join("tables/old.csv"), "a\n").unwrap();
+    std::fs::write(out.join("figures/notes.txt"), "mine").unwrap();
+    let o = gyrocal(&[
+        "report",
+        p(&camp.join("campaign.toml")),
+        "--out",
+        p(&out),
+        "--no-png",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(!out.join("figures/verify_old_session.svg").exists());
+    assert!(!out.join("figures/verify_old_session.png").exists());
+    assert!(!out.join("tables/old.csv").exists());
+    assert!(out.join("figures/notes.txt").exists());
+    assert!(
+        o.stderr.contains("removed 3 figure and table files"),
+        "{}",
+        o.stderr
+    );
+    for stage in [
+        "reading and fitting the campaign",
+        "writing the report",
+        "done",
+    ] {
+        assert!(o.stderr.contains(stage), "no '{stage}' in {}", o.stderr);
+    }
+    assert!(o.stderr.contains("gyrocal report ["), "{}", o.stderr);
+}

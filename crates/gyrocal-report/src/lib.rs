@@ -122,6 +122,34 @@ pub struct ReportOutput {
     pub notes: Vec<String>,
 }
 
+/// Removes the figures (`.svg`, `.png`) and tables (`.csv`) in `dir` that are not among
+/// `figures` and `tables` (an earlier report's, of sessions or axes no longer there);
+/// returns how many. Other files are left alone.
+fn remove_stale(
+    dir: &Path,
+    figures: &[std::path::PathBuf],
+    tables: &[std::path::PathBuf],
+) -> std::io::Result<usize> {
+    let mut removed = 0;
+    for (sub, exts, keep) in [
+        ("figures", &["svg", "png"][..], figures),
+        ("tables", &["csv"][..], tables),
+    ] {
+        for entry in std::fs::read_dir(dir.join(sub))? {
+            let path = entry?.path();
+            let ours = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| exts.contains(&e));
+            if ours && !keep.contains(&path) {
+                std::fs::remove_file(&path)?;
+                removed += 1;
+            }
+        }
+    }
+    Ok(removed)
+}
+
 /// Writes the report into `dir`; PNG copies of the figures if `png` and a headless
 /// Chromium is found.
 pub fn write_report(input: &ReportInput, dir: &Path, png: bool) -> std::io::Result<ReportOutput> {
@@ -149,6 +177,12 @@ pub fn write_report(input: &ReportInput, dir: &Path, png: bool) -> std::io::Resu
     }
     let html_path = dir.join("report.html");
     std::fs::write(&html_path, &built.html)?;
+    let stale = remove_stale(dir, &figures, &tables)?;
+    if stale > 0 {
+        notes.push(format!(
+            "removed {stale} figure and table files an earlier report left that this one does not write"
+        ));
+    }
     Ok(ReportOutput {
         html: html_path,
         figures,
