@@ -14,6 +14,45 @@ const SECTIONS: [&str; 7] = [
     "7. Conclusions",
 ];
 
+/// The number after `key="` in `tag`.
+fn attr(tag: &str, key: &str) -> Option<f64> {
+    let at = tag.find(&format!(" {key}=\""))? + key.len() + 3;
+    tag[at..].split('"').next()?.parse().ok()
+}
+
+/// No marker and no line vertex of the data lies under the legend box.
+fn legend_hides_nothing(svg: &str, name: &str) {
+    let Some(legend_at) = svg.find(r#"class="legend""#) else {
+        return;
+    };
+    let tag = &svg[legend_at..svg[legend_at..].find('>').unwrap() + legend_at];
+    let (x, y, w, h) = (
+        attr(tag, "x").unwrap(),
+        attr(tag, "y").unwrap(),
+        attr(tag, "width").unwrap(),
+        attr(tag, "height").unwrap(),
+    );
+    // the data are drawn before the legend
+    let data = &svg[..legend_at];
+    let mut points = Vec::new();
+    for c in data.split("<circle").skip(1) {
+        points.push((attr(c, "cx").unwrap(), attr(c, "cy").unwrap()));
+    }
+    for l in data.split("<polyline points=\"").skip(1) {
+        for xy in l.split('"').next().unwrap().split(' ') {
+            let (a, b) = xy.split_once(',').unwrap();
+            points.push((a.parse().unwrap(), b.parse().unwrap()));
+        }
+    }
+    assert!(!points.is_empty(), "{name}: no data points found");
+    for (px, py) in points {
+        assert!(
+            !(px > x && px < x + w && py > y && py < y + h),
+            "{name}: the legend ({x}, {y}, {w} x {h}) hides the data point ({px}, {py})"
+        );
+    }
+}
+
 fn check_report(dir: &std::path::Path, with_noise: bool) -> String {
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
     for s in SECTIONS {
@@ -46,6 +85,7 @@ fn check_report(dir: &std::path::Path, with_noise: bool) -> String {
             svg.starts_with("<svg") && svg.contains("</svg>") && svg.contains("polyline"),
             "figure {f} is empty"
         );
+        legend_hides_nothing(&svg, f);
     }
     for t in [
         "sessions",

@@ -517,7 +517,19 @@ pub fn build(inp: &ReportInput) -> Built {
                 .with_color(c),
             );
         }
-        d.figure(&format!("real_vs_measured_{name}"), &fig, &format!("Axis {name}: session mean of the measured rate against the platform's real rate, per temperature group, with the calibration line at that temperature."));
+        let verify: Vec<(f64, f64)> = inp
+            .sessions
+            .iter()
+            .filter(|s| s.entry.verify)
+            .map(|s| (mean(&s.rate_dps[axis]), s.true_rate_dps()[axis]))
+            .collect();
+        if !verify.is_empty() {
+            fig.series.push(
+                Series::markers("verification sessions (not fitted)", verify)
+                    .with_color(PALETTE[6]),
+            );
+        }
+        d.figure(&format!("real_vs_measured_{name}"), &fig, &format!("Axis {name}: session mean of the measured rate against the platform's real rate, per temperature group, with the calibration line at that temperature; verification sessions, left out of the fit, in black."));
     }
     if let Some([t_lo, t_hi]) = cal.temp_range_c {
         let grid: Vec<f64> = (0..=60)
