@@ -36,6 +36,9 @@ the minimum of the fitted curve, with the measured deviation there. Rows lost fr
 capture are missing samples (gap-tolerant estimate, count reported); a log whose temp_c
 drifts over 1 degC gets a warning.";
 
+/// Logs from this many samples print their progress.
+const LONG_LOG_SAMPLES: usize = 1_000_000;
+
 /// Noise terms (IEEE-952 Q, N, B, K, R and Gauss-Markov) with standard errors, the fit range, and the averaging window.
 #[derive(Args, Debug)]
 #[command(after_help = AFTER_HELP)]
@@ -375,6 +378,24 @@ pub fn run(a: NoiseArgs) -> Result<()> {
     }
     let temperature = crate::temperature::check(file, ds.temp_c.as_deref());
     let ci = gyrocal_stats::DEFAULT_CI_LEVEL;
+    // a long log takes seconds per axis: say what is happening
+    let long = ds
+        .series
+        .first()
+        .is_some_and(|s| s.values.len() >= LONG_LOG_SAMPLES);
+    let t0 = std::time::Instant::now();
+    if long {
+        crate::step(
+            "noise",
+            &t0,
+            &format!(
+                "{} axes of {} samples at {} Hz read; Allan deviation and the noise fit",
+                ds.series.len(),
+                ds.series[0].values.len(),
+                ds.rate_hz
+            ),
+        );
+    }
     if a.bootstrap > 0 && a.bootstrap < 10 {
         bail!(
             "--bootstrap needs at least 10 replicates for a usable spread, got {}",
@@ -414,6 +435,9 @@ pub fn run(a: NoiseArgs) -> Result<()> {
                             bootstrap,
                             0xB007 + k as u64,
                         )?;
+                    }
+                    if long {
+                        crate::step("noise", &t0, &format!("{} done", s.column));
                     }
                     Ok((s.column.clone(), s.values.len(), rows, f))
                 })
