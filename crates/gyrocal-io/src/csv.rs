@@ -178,9 +178,9 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
                         delim.char().escape_default()
                     )
                 } else if idx_time.is_none() {
-                    " (a file without timestamps is read as equally spaced samples when the sample rate is given; other names: --time-column, --gyro-columns)".to_string()
+                    " (a file without timestamps is read as equally spaced samples when the sample rate is given; other names: --time-column and --gyro-columns, or time_column and columns in a campaign manifest)".to_string()
                 } else {
-                    " (other names: --gyro-columns, --time-column)".to_string()
+                    " (other names: --gyro-columns and --time-column, or columns and time_column in a campaign manifest)".to_string()
                 };
                 return Err(InputError::line(
                     path,
