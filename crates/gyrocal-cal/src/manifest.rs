@@ -116,7 +116,7 @@ struct RawRead {
 }
 
 impl RawRead {
-    /// This session's keys, else the manifest's.
+    /// The entry's own keys, the manifest's where it has none.
     fn or(&self, d: &RawRead) -> RawRead {
         RawRead {
             rate_unit: self.rate_unit.clone().or(d.rate_unit.clone()),

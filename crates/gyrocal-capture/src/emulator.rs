@@ -1,19 +1,16 @@
 //! `gyrocal emulate`: the board on a pseudo-terminal, speaking the wire protocol.
 
 use crate::port::{open_pty, Port, ReadOutcome};
-use gyrocal_filter::MovingAverage3;
-use gyrocal_proto::{
-    flags, full_scale_dps, kind, nak, Command, Config, Decoder, Message, Sample, StatusReport,
-    MAX_FRAME, PROTOCOL_VERSION,
-};
+use gyrocal_board::{Board, BusError, GyroFs, GyroOdr, RawReading, Sensor, DEFAULT_CONFIG};
+use gyrocal_proto::{Command, Config, Decoder, Message, MAX_FRAME};
 use gyrocal_sim::{quantize_i16, NoiseGen, Rng, SensorConfig, TEMP_LSB_PER_C};
 use std::time::{Duration, Instant};
 
 /// Firmware version the emulator reports (major << 8 | minor).
 pub const EMULATOR_FIRMWARE: u16 = 0x0001;
 
-/// Largest averaging window the board accepts, samples.
-pub const MAX_WINDOW: usize = gyrocal_proto::MAX_WINDOW_SAMPLES;
+/// The WHO_AM_I the emulated IIM-42652 answers.
+pub const WHO_AM_I: u8 = 0x6F;
 
 /// What the emulated sensor reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,8 +56,24 @@ impl Default for EmulatorOptions {
     }
 }
 
-/// The simulated sensor: noise per axis, the temperature model, the platform and the
-/// thermometer's noise.
+/// The counter pattern's true values at frame `k`: (gx, gy, gz deg/s, temp °C).
+pub fn counter_values(k: u32) -> ([f64; 3], f64) {
+    let gx = f64::from(k % 1000) * 0.01;
+    ([gx, -gx, 0.5], 25.0 + f64::from(k % 100) * 0.01)
+}
+
+/// The emulated sensor: the counter pattern, or the simulated IIM-42652 (noise per axis, the
+/// temperature model, the platform and the thermometer's noise), read by the board.
+struct EmuSensor {
+    sim: Option<SimSensor>,
+    /// Reads since StartStream (the counter pattern's frame number).
+    reads: u32,
+    /// Full scale in force, deg/s.
+    fs_dps: f64,
+    /// Board time of the next read, s.
+    now_s: f64,
+}
+
 struct SimSensor {
     gens: [NoiseGen; 3],
     thermal: [gyrocal_model::AxisCal; 3],
@@ -70,31 +83,18 @@ struct SimSensor {
     rng: Rng,
 }
 
-/// The counter pattern's true values at frame `k`: (gx, gy, gz deg/s, temp °C).
-pub fn counter_values(k: u32) -> ([f64; 3], f64) {
-    let gx = f64::from(k % 1000) * 0.01;
-    ([gx, -gx, 0.5], 25.0 + f64::from(k % 100) * 0.01)
-}
+impl Sensor for EmuSensor {
+    fn configure(&mut self, fs: GyroFs, _odr: GyroOdr) -> Result<(), BusError> {
+        self.fs_dps = f64::from(fs.dps());
+        Ok(())
+    }
 
-struct Board {
-    cfg: Config,
-    streaming: bool,
-    seq: u32,
-    sent: u32,
-    filter: MovingAverage3<i16, MAX_WINDOW>,
-    sim: Option<SimSensor>,
-}
-
-impl Board {
-    /// The sample taken at `at` (the sensor's sampling instant, on the board clock `t0`).
-    fn sample(&mut self, at: Instant, t0: Instant) -> Sample {
-        let fs = f64::from(full_scale_dps(self.cfg.fs_sel).unwrap_or(250.0));
+    fn read(&mut self) -> Result<RawReading, BusError> {
         let (rates, temp) = match &mut self.sim {
-            None => counter_values(self.seq),
+            None => counter_values(self.reads),
             Some(sim) => {
                 // the die temperature now; the reading carries the thermometer's noise
-                let die_c =
-                    sim.temp_c + sim.ramp_c_per_s * at.saturating_duration_since(t0).as_secs_f64();
+                let die_c = sim.temp_c + sim.ramp_c_per_s * self.now_s;
                 let t = die_c + 0.05 * sim.rng.normal();
                 let mut r = [0.0; 3];
                 for (a, out) in r.iter_mut().enumerate() {
@@ -104,80 +104,24 @@ impl Board {
                 (r, t)
             }
         };
-        let raw = rates.map(|v| quantize_i16(v * 32768.0 / fs));
-        let temp_raw = quantize_i16((temp - 25.0) * TEMP_LSB_PER_C);
-        let mean = self.filter.push(raw);
-        let averaged = self.filter.window() > 1;
-        let s = Sample {
-            seq: self.seq,
-            board_time_us: at.saturating_duration_since(t0).as_micros() as u64,
-            gyro_raw: raw,
-            temp_raw,
-            fs_sel: self.cfg.fs_sel,
-            flags: if averaged { flags::AVERAGED } else { 0 },
-            rate_dps: mean.map(|m| (m * fs / 32768.0) as f32),
-        };
-        self.seq = self.seq.wrapping_add(1);
-        self.sent = self.sent.wrapping_add(1);
-        s
+        self.reads = self.reads.wrapping_add(1);
+        // a saturated reading stops at ±32767: 0x8000 is the sensor's invalid marker
+        let counts = |v: f64| quantize_i16(v).max(-32767);
+        Ok(RawReading {
+            gyro: rates.map(|v| counts(v * 32768.0 / self.fs_dps)),
+            temp: quantize_i16((temp - 25.0) * TEMP_LSB_PER_C),
+        })
     }
+}
 
-    fn handle(&mut self, c: Command, t0: Instant) -> Message {
-        match c {
-            Command::Ping => Message::Pong {
-                version: PROTOCOL_VERSION,
-                firmware: EMULATOR_FIRMWARE,
-            },
-            Command::Configure(cfg) => {
-                let ok = full_scale_dps(cfg.fs_sel).is_some()
-                    && matches!(cfg.odr_sel, 0x01..=0x0B | 0x0F)
-                    && (1..=gyrocal_proto::MAX_STREAM_RATE_HZ).contains(&cfg.stream_rate_hz)
-                    && (1..=MAX_WINDOW as u16).contains(&cfg.window_samples);
-                match (ok, MovingAverage3::new(usize::from(cfg.window_samples))) {
-                    (true, Ok(f)) => {
-                        self.cfg = cfg;
-                        self.filter = f;
-                        // the noise is made for the rate the samples now come at: white
-                        // noise per sample is N·√rate, so a generator built for another
-                        // rate would give the wrong N
-                        if let Some(sim) = &mut self.sim {
-                            let noise = SensorConfig::default().noise;
-                            let rate = f64::from(cfg.stream_rate_hz);
-                            let rng = &mut sim.rng;
-                            sim.gens = [0u64, 1, 2]
-                                .map(|a| NoiseGen::new(&noise, rate, 86_400.0, rng.fork(a)));
-                        }
-                        Message::Ack {
-                            command: kind::CONFIGURE,
-                        }
-                    }
-                    _ => Message::Nak {
-                        command: kind::CONFIGURE,
-                        code: nak::BAD_PARAMETER,
-                    },
-                }
-            }
-            Command::StartStream => {
-                self.streaming = true;
-                self.seq = 0;
-                Message::Ack {
-                    command: kind::START,
-                }
-            }
-            Command::Stop => {
-                self.streaming = false;
-                Message::Ack {
-                    command: kind::STOP,
-                }
-            }
-            Command::ReadOnce => Message::Sample(self.sample(Instant::now(), t0)),
-            Command::Status => Message::Status(StatusReport {
-                streaming: self.streaming,
-                config: self.cfg,
-                who_am_i: 0x6F,
-                samples_sent: self.sent,
-                bus_errors: 0,
-            }),
+impl EmuSensor {
+    /// The noise is made for the rate the samples come at: white noise per sample is
+    /// N·√rate, so a generator built for another rate would give the wrong N.
+    fn noise_for_rate(&mut self, rate_hz: f64) {
+        if let Some(sim) = &mut self.sim {
+            let noise = SensorConfig::default().noise;
+            let rng = &mut sim.rng;
+            sim.gens = [0u64, 1, 2].map(|a| NoiseGen::new(&noise, rate_hz, 86_400.0, rng.fork(a)));
         }
     }
 }
@@ -201,26 +145,23 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
     let t0 = Instant::now();
     let mut rng = Rng::new(opts.seed ^ 0x5EED);
     let default_cfg = Config {
-        fs_sel: 3,
-        odr_sel: 0x08,
         stream_rate_hz: opts.rate_hz.max(1),
-        window_samples: 1,
+        ..DEFAULT_CONFIG
     };
-    let mut board = Board {
-        cfg: default_cfg,
-        streaming: false,
-        seq: 0,
-        sent: 0,
-        filter: MovingAverage3::new(1).map_err(|e| std::io::Error::other(e.to_string()))?,
+    let mut board =
+        Board::new(default_cfg, EMULATOR_FIRMWARE, WHO_AM_I, true, None).ok_or_else(|| {
+            std::io::Error::other("the default configuration is out of the board's limits")
+        })?;
+    let mut sensor = EmuSensor {
         sim: match opts.pattern {
             Pattern::Counter => None,
             Pattern::Simulated => {
                 let mut r = Rng::new(opts.seed);
-                let sensor = SensorConfig::default();
+                let cfg = SensorConfig::default();
                 let rate = f64::from(default_cfg.stream_rate_hz);
                 let gens =
-                    [0u64, 1, 2].map(|a| NoiseGen::new(&sensor.noise, rate, 86_400.0, r.fork(a)));
-                let thermal = sensor.thermal.to_model().map_err(std::io::Error::other)?;
+                    [0u64, 1, 2].map(|a| NoiseGen::new(&cfg.noise, rate, 86_400.0, r.fork(a)));
+                let thermal = cfg.thermal.to_model().map_err(std::io::Error::other)?;
                 let mut true_rate_dps = [0.0; 3];
                 if let Some((axis, rate_dps)) = opts.rotation {
                     true_rate_dps[axis.min(2)] = rate_dps;
@@ -235,14 +176,18 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
                 })
             }
         },
+        reads: 0,
+        fs_dps: f64::from(GyroFs::from_code(default_cfg.fs_sel).map_or(250.0, GyroFs::dps)),
+        now_s: 0.0,
     };
+    let board_us = |at: Instant| at.saturating_duration_since(t0).as_micros() as u64;
     let mut decoder = Decoder::new();
     let mut buf = [0u8; 256];
     let mut next = Instant::now();
     loop {
-        let period = Duration::from_secs_f64(1.0 / f64::from(board.cfg.stream_rate_hz.max(1)));
+        let period = Duration::from_micros(board.period_us());
         let wait = next.saturating_duration_since(Instant::now());
-        let timeout = if board.streaming {
+        let timeout = if board.streaming() {
             wait.as_millis().min(50) as i32
         } else {
             50
@@ -251,12 +196,18 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
             ReadOutcome::Data(n) => {
                 for &b in &buf[..n] {
                     if let Some(Ok(p)) = decoder.push(b) {
-                        if let Ok(c) = Command::parse(&p) {
-                            let reply = board.handle(c, t0);
-                            send(&mut port, &reply, &mut rng, 0.0);
-                            if c == Command::StartStream {
-                                next = Instant::now();
-                            }
+                        let cmd = Command::parse(&p);
+                        let rate = board.config().stream_rate_hz;
+                        sensor.now_s = t0.elapsed().as_secs_f64();
+                        let reply =
+                            board.handle(p.kind, cmd, &mut sensor, board_us(Instant::now()));
+                        send(&mut port, &reply, &mut rng, 0.0);
+                        if board.config().stream_rate_hz != rate {
+                            sensor.noise_for_rate(f64::from(board.config().stream_rate_hz));
+                        }
+                        if cmd == Ok(Command::StartStream) {
+                            sensor.reads = 0;
+                            next = Instant::now();
                         }
                     }
                 }
@@ -265,12 +216,14 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
             // no reader on the slave side yet (or it closed): keep serving
             ReadOutcome::Gone => std::thread::sleep(Duration::from_millis(20)),
         }
-        if board.streaming {
+        if board.streaming() {
             let mut burst = 0;
             while Instant::now() >= next && burst < 64 {
                 // stamped at its scheduled instant, as a sensor's ODR clock would
-                let s = board.sample(next, t0);
-                send(&mut port, &Message::Sample(s), &mut rng, opts.corrupt_rate);
+                sensor.now_s = next.saturating_duration_since(t0).as_secs_f64();
+                if let Some(s) = board.sample(&mut sensor, board_us(next), false) {
+                    send(&mut port, &Message::Sample(s), &mut rng, opts.corrupt_rate);
+                }
                 next += period;
                 burst += 1;
             }

@@ -14,19 +14,13 @@ use embassy_stm32::time::Hertz;
 use embassy_stm32::usart::{self, Uart};
 use embassy_time::{Delay, Duration, Instant};
 use embedded_hal_nb::serial::Read as _;
-use gyrocal_filter::MovingAverage3;
-use gyrocal_proto::{
-    flags, kind, nak, Command, Config, Decoder, Message, Sample, StatusReport, MAX_FRAME,
-    MAX_STREAM_RATE_HZ, MAX_WINDOW_SAMPLES, PROTOCOL_VERSION,
-};
-use iim42652::{Address, GyroFs, GyroOdr, Iim42652, INVALID_SAMPLE};
+use gyrocal_board::{Board, DEFAULT_CONFIG};
+use gyrocal_proto::{Command, Decoder, Message, MAX_FRAME};
+use iim42652::{Address, GyroFs, GyroOdr, Iim42652};
 use panic_halt as _;
 
 /// Firmware version reported in Pong (major << 8 | minor).
-const FIRMWARE: u16 = 0x0100;
-
-/// Largest averaging window, samples (a 1 kB ring per axis).
-const MAX_WINDOW: usize = MAX_WINDOW_SAMPLES;
+const FIRMWARE: u16 = 0x0101;
 
 #[entry]
 fn main() -> ! {
@@ -42,23 +36,16 @@ fn main() -> ! {
     let mut imu = Iim42652::new_i2c(i2c, Address::Ad0Low);
     let mut delay = Delay;
 
-    let mut cfg = Config {
-        fs_sel: GyroFs::Dps250 as u8,
-        odr_sel: GyroOdr::Hz100 as u8,
-        stream_rate_hz: 10,
-        window_samples: 1,
-    };
-    let mut sensor_ok = imu.init(&mut delay, GyroFs::Dps250, GyroOdr::Hz100).is_ok();
+    let sensor_ok = imu.init(&mut delay, GyroFs::Dps250, GyroOdr::Hz100).is_ok();
     let who_am_i = imu.who_am_i().unwrap_or(0);
-    let Ok(mut filter) = MovingAverage3::<i16, MAX_WINDOW>::new(1) else {
+    // commands, limits, averaging and invalid samples: the state machine the host emulator
+    // runs too (gyrocal-board)
+    let calibration = cfg!(feature = "calibrate").then_some(cal::CALIBRATION);
+    let Some(mut board) = Board::new(DEFAULT_CONFIG, FIRMWARE, who_am_i, sensor_ok, calibration)
+    else {
         halt()
     };
     let mut decoder = Decoder::new();
-    let mut streaming = false;
-    let mut seq: u32 = 0;
-    let mut sent: u32 = 0;
-    let mut bus_errors: u32 = 0;
-    let mut pending_bus_error = false;
     let mut next = Instant::now();
     let mut frame = [0u8; MAX_FRAME];
 
@@ -68,91 +55,16 @@ fn main() -> ! {
             let Some(Ok(packet)) = decoder.push(b) else {
                 continue;
             };
-            let Ok(cmd) = Command::parse(&packet) else {
-                send(
-                    &mut uart,
-                    &mut frame,
-                    &Message::Nak {
-                        command: packet.kind,
-                        code: nak::UNKNOWN,
-                    },
-                );
-                continue;
-            };
-            let reply = match cmd {
-                Command::Ping => Message::Pong {
-                    version: PROTOCOL_VERSION,
-                    firmware: FIRMWARE,
-                },
-                Command::Configure(c) => {
-                    let fs = GyroFs::from_code(c.fs_sel);
-                    let odr = GyroOdr::from_code(c.odr_sel);
-                    let window = usize::from(c.window_samples);
-                    match (fs, odr, MovingAverage3::new(window)) {
-                        (Some(fs), Some(odr), Ok(f))
-                            if (1..=MAX_STREAM_RATE_HZ).contains(&c.stream_rate_hz) =>
-                        {
-                            if imu.set_gyro_config(fs, odr).is_ok() {
-                                cfg = c;
-                                filter = f;
-                                sensor_ok = true;
-                                Message::Ack {
-                                    command: kind::CONFIGURE,
-                                }
-                            } else {
-                                bus_errors = bus_errors.wrapping_add(1);
-                                Message::Nak {
-                                    command: kind::CONFIGURE,
-                                    code: nak::NO_SENSOR,
-                                }
-                            }
-                        }
-                        _ => Message::Nak {
-                            command: kind::CONFIGURE,
-                            code: nak::BAD_PARAMETER,
-                        },
-                    }
-                }
-                Command::StartStream => {
-                    streaming = true;
-                    seq = 0;
-                    next = Instant::now();
-                    Message::Ack {
-                        command: kind::START,
-                    }
-                }
-                Command::Stop => {
-                    streaming = false;
-                    Message::Ack {
-                        command: kind::STOP,
-                    }
-                }
-                Command::ReadOnce => match take_sample(
-                    &mut imu,
-                    &mut filter,
-                    &cfg,
-                    &mut seq,
-                    &mut pending_bus_error,
-                ) {
-                    Some(s) => Message::Sample(s),
-                    None => Message::Nak {
-                        command: kind::READ_ONCE,
-                        code: nak::NO_SENSOR,
-                    },
-                },
-                Command::Status => Message::Status(StatusReport {
-                    streaming,
-                    config: cfg,
-                    who_am_i,
-                    samples_sent: sent,
-                    bus_errors,
-                }),
-            };
+            let cmd = Command::parse(&packet);
+            let reply = board.handle(packet.kind, cmd, &mut imu, Instant::now().as_micros());
+            if cmd == Ok(Command::StartStream) {
+                next = Instant::now();
+            }
             send(&mut uart, &mut frame, &reply);
         }
         // the stream, on a fixed schedule
-        if streaming && sensor_ok && Instant::now() >= next {
-            let period = Duration::from_micros(1_000_000 / u64::from(cfg.stream_rate_hz.max(1)));
+        if board.streaming() && Instant::now() >= next {
+            let period = Duration::from_micros(board.period_us());
             let mut overrun = false;
             next += period;
             if Instant::now() > next + period {
@@ -160,68 +72,11 @@ fn main() -> ! {
                 next = Instant::now() + period;
                 overrun = true;
             }
-            if let Some(mut s) = take_sample(
-                &mut imu,
-                &mut filter,
-                &cfg,
-                &mut seq,
-                &mut pending_bus_error,
-            ) {
-                if overrun {
-                    s.flags |= flags::OVERRUN;
-                }
+            if let Some(s) = board.sample(&mut imu, Instant::now().as_micros(), overrun) {
                 send(&mut uart, &mut frame, &Message::Sample(s));
-                sent = sent.wrapping_add(1);
-            } else {
-                bus_errors = bus_errors.wrapping_add(1);
             }
         }
     }
-}
-
-/// Reads the sensor, filters and (with the `calibrate` feature) calibrates.
-fn take_sample<IF: iim42652::Interface>(
-    imu: &mut Iim42652<IF>,
-    filter: &mut MovingAverage3<i16, MAX_WINDOW>,
-    cfg: &Config,
-    seq: &mut u32,
-    bus_error: &mut bool,
-) -> Option<Sample> {
-    let t = Instant::now().as_micros();
-    let Ok(raw) = imu.read_raw() else {
-        *bus_error = true;
-        return None;
-    };
-    let invalid = raw.gyro.contains(&INVALID_SAMPLE);
-    let mean = filter.push(raw.gyro);
-    let fs = gyrocal_proto::full_scale_dps(cfg.fs_sel).unwrap_or(2000.0);
-    let mut rate = mean.map(|m| m * f64::from(fs) / 32768.0);
-    let mut fl = 0;
-    if filter.window() > 1 {
-        fl |= flags::AVERAGED;
-    }
-    if cfg!(feature = "calibrate") {
-        let temp_c = f64::from(gyrocal_proto::temp_c_from_raw(raw.temp));
-        rate = cal::CALIBRATION.apply(rate, temp_c).rate_dps;
-        fl |= flags::CALIBRATED;
-    }
-    if invalid {
-        fl |= flags::INVALID;
-    }
-    if core::mem::take(bus_error) {
-        fl |= flags::BUS_ERROR;
-    }
-    let s = Sample {
-        seq: *seq,
-        board_time_us: t,
-        gyro_raw: raw.gyro,
-        temp_raw: raw.temp,
-        fs_sel: cfg.fs_sel,
-        flags: fl,
-        rate_dps: rate.map(|r| r as f32),
-    };
-    *seq = seq.wrapping_add(1);
-    Some(s)
 }
 
 fn send(

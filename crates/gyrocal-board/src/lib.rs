@@ -1,0 +1,263 @@
+//! # gyrocal-board — the OBC simulator's logic, on the board and on the host
+//!
+//! The state machine the lab procedure's on-board computer runs: it answers the PC's commands
+//! ([`gyrocal_proto::Command`]), checks every setting against the limits the wire protocol
+//! shares with capture ([`gyrocal_proto::MAX_STREAM_RATE_HZ`],
+//! [`gyrocal_proto::MAX_WINDOW_SAMPLES`]), reads the sensor, averages (the circular queue of
+//! [`gyrocal_filter`]), optionally calibrates ([`gyrocal_model`]) and builds the sample frames.
+//! The firmware (`firmware/nucleo-l476rg`) drives it with the IIM-42652 driver and a UART;
+//! `gyrocal emulate` with a simulated sensor and a pseudo-terminal. Both therefore answer a
+//! command script with the same frames; only the clock and the sensor differ.
+//!
+//! **Invalid samples.** The IIM-42652 reports 0x8000 on an axis without valid data (after a
+//! configuration change, or a sensor fault). Such a sample is not pushed into the average: the
+//! frame carries the raw reading, the flag [`gyrocal_proto::flags::INVALID`], and for that
+//! axis the average of the valid samples before it (NaN when there are none), so one bad
+//! sample does not spoil the next `window − 1` averages.
+#![no_std]
+#![deny(missing_docs)]
+
+use gyrocal_filter::MovingAverage;
+use gyrocal_model::Calibration;
+use gyrocal_proto::{
+    flags, full_scale_dps, kind, nak, Command, Config, DecodeError, Message, Sample, StatusReport,
+    MAX_STREAM_RATE_HZ, MAX_WINDOW_SAMPLES, PROTOCOL_VERSION,
+};
+pub use iim42652::{GyroFs, GyroOdr, RawReading, INVALID_SAMPLE};
+
+/// The sensor did not answer on its bus (I2C NACK, a timeout).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BusError;
+
+impl core::fmt::Display for BusError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("the sensor did not answer on its bus")
+    }
+}
+
+/// What the board needs from its gyro.
+pub trait Sensor {
+    /// Sets full scale and output data rate (codes of GYRO_CONFIG0); `Err` on a bus error.
+    fn configure(&mut self, fs: GyroFs, odr: GyroOdr) -> Result<(), BusError>;
+    /// One reading (gyro and temperature counts); `Err` on a bus error.
+    fn read(&mut self) -> Result<RawReading, BusError>;
+}
+
+impl<IF: iim42652::Interface> Sensor for iim42652::Iim42652<IF> {
+    fn configure(&mut self, fs: GyroFs, odr: GyroOdr) -> Result<(), BusError> {
+        self.set_gyro_config(fs, odr).map_err(|_| BusError)
+    }
+    fn read(&mut self) -> Result<RawReading, BusError> {
+        self.read_raw().map_err(|_| BusError)
+    }
+}
+
+/// The board's state: configuration, stream, counters, the averaging queue.
+pub struct Board {
+    cfg: Config,
+    streaming: bool,
+    seq: u32,
+    sent: u32,
+    bus_errors: u32,
+    pending_bus_error: bool,
+    sensor_ok: bool,
+    who_am_i: u8,
+    firmware: u16,
+    calibration: Option<Calibration>,
+    filter: [MovingAverage<i16, MAX_WINDOW_SAMPLES>; 3],
+}
+
+/// The configuration at power-up: ±250 deg/s, 100 Hz ODR, 10 Hz stream, no averaging (the
+/// lab procedure's 10 Hz).
+pub const DEFAULT_CONFIG: Config = Config {
+    fs_sel: 3,
+    odr_sel: 0x08,
+    stream_rate_hz: 10,
+    window_samples: 1,
+};
+
+fn queue(window: u16) -> Option<[MovingAverage<i16, MAX_WINDOW_SAMPLES>; 3]> {
+    let f = MovingAverage::new(usize::from(window)).ok()?;
+    Some([f.clone(), f.clone(), f])
+}
+
+impl Board {
+    /// A board reporting `firmware` (major << 8 | minor) and `who_am_i`, with `cfg` applied
+    /// (`sensor_ok`: whether the sensor answered its initialization), calibrating samples
+    /// with `calibration` if given. `None` if `cfg` is out of the limits ([`valid`]).
+    pub fn new(
+        cfg: Config,
+        firmware: u16,
+        who_am_i: u8,
+        sensor_ok: bool,
+        calibration: Option<Calibration>,
+    ) -> Option<Board> {
+        let filter = queue(cfg.window_samples).filter(|_| valid(&cfg))?;
+        Some(Board {
+            cfg,
+            streaming: false,
+            seq: 0,
+            sent: 0,
+            bus_errors: 0,
+            pending_bus_error: false,
+            sensor_ok,
+            who_am_i,
+            firmware,
+            calibration,
+            filter,
+        })
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> Config {
+        self.cfg
+    }
+
+    /// Whether samples should be streamed now (StartStream given, the sensor answering).
+    pub fn streaming(&self) -> bool {
+        self.streaming && self.sensor_ok
+    }
+
+    /// Time between streamed samples, µs.
+    pub fn period_us(&self) -> u64 {
+        1_000_000 / u64::from(self.cfg.stream_rate_hz.max(1))
+    }
+
+    /// The answer to one decoded command packet (a packet that is no command gets a Nak
+    /// `UNKNOWN`). `now_us` stamps a ReadOnce sample.
+    pub fn handle(
+        &mut self,
+        packet_kind: u8,
+        cmd: Result<Command, DecodeError>,
+        sensor: &mut impl Sensor,
+        now_us: u64,
+    ) -> Message {
+        let Ok(cmd) = cmd else {
+            return Message::Nak {
+                command: packet_kind,
+                code: nak::UNKNOWN,
+            };
+        };
+        match cmd {
+            Command::Ping => Message::Pong {
+                version: PROTOCOL_VERSION,
+                firmware: self.firmware,
+            },
+            Command::Configure(c) => {
+                let (Some(fs), Some(odr), Some(f)) = (
+                    GyroFs::from_code(c.fs_sel),
+                    GyroOdr::from_code(c.odr_sel),
+                    queue(c.window_samples).filter(|_| valid(&c)),
+                ) else {
+                    return Message::Nak {
+                        command: kind::CONFIGURE,
+                        code: nak::BAD_PARAMETER,
+                    };
+                };
+                if sensor.configure(fs, odr).is_err() {
+                    self.bus_errors = self.bus_errors.wrapping_add(1);
+                    return Message::Nak {
+                        command: kind::CONFIGURE,
+                        code: nak::NO_SENSOR,
+                    };
+                }
+                self.cfg = c;
+                self.filter = f;
+                self.sensor_ok = true;
+                Message::Ack {
+                    command: kind::CONFIGURE,
+                }
+            }
+            Command::StartStream => {
+                self.streaming = true;
+                self.seq = 0;
+                Message::Ack {
+                    command: kind::START,
+                }
+            }
+            Command::Stop => {
+                self.streaming = false;
+                Message::Ack {
+                    command: kind::STOP,
+                }
+            }
+            Command::ReadOnce => match self.sample(sensor, now_us, false) {
+                Some(s) => Message::Sample(s),
+                None => Message::Nak {
+                    command: kind::READ_ONCE,
+                    code: nak::NO_SENSOR,
+                },
+            },
+            Command::Status => Message::Status(StatusReport {
+                streaming: self.streaming,
+                config: self.cfg,
+                who_am_i: self.who_am_i,
+                samples_sent: self.sent,
+                bus_errors: self.bus_errors,
+            }),
+        }
+    }
+
+    /// Reads, averages and (if configured) calibrates one sample stamped `t_us`; `overrun`:
+    /// the board fell behind its schedule before it. `None` on a bus error (counted, and
+    /// flagged on the next sample).
+    pub fn sample(&mut self, sensor: &mut impl Sensor, t_us: u64, overrun: bool) -> Option<Sample> {
+        let Ok(raw) = sensor.read() else {
+            self.bus_errors = self.bus_errors.wrapping_add(1);
+            self.pending_bus_error = true;
+            return None;
+        };
+        let fs = f64::from(full_scale_dps(self.cfg.fs_sel).unwrap_or(2000.0));
+        let mut invalid = false;
+        let mut mean = [f64::NAN; 3];
+        for (a, m) in mean.iter_mut().enumerate() {
+            let f = &mut self.filter[a];
+            *m = if raw.gyro[a] == INVALID_SAMPLE {
+                invalid = true;
+                f.mean().unwrap_or(f64::NAN)
+            } else {
+                f.push(raw.gyro[a])
+            };
+        }
+        let mut rate = mean.map(|m| m * fs / 32768.0);
+        let mut fl = 0;
+        if self.cfg.window_samples > 1 {
+            fl |= flags::AVERAGED;
+        }
+        if let Some(cal) = &self.calibration {
+            let temp_c = f64::from(gyrocal_proto::temp_c_from_raw(raw.temp));
+            rate = cal.apply(rate, temp_c).rate_dps;
+            fl |= flags::CALIBRATED;
+        }
+        if invalid {
+            fl |= flags::INVALID;
+        }
+        if core::mem::take(&mut self.pending_bus_error) {
+            fl |= flags::BUS_ERROR;
+        }
+        if overrun {
+            fl |= flags::OVERRUN;
+        }
+        let s = Sample {
+            seq: self.seq,
+            board_time_us: t_us,
+            gyro_raw: raw.gyro,
+            temp_raw: raw.temp,
+            fs_sel: self.cfg.fs_sel,
+            flags: fl,
+            rate_dps: rate.map(|r| r as f32),
+        };
+        self.seq = self.seq.wrapping_add(1);
+        self.sent = self.sent.wrapping_add(1);
+        Some(s)
+    }
+}
+
+/// Whether a configuration is within what the board accepts: a known full scale and ODR, a
+/// stream rate of 1 ..= [`MAX_STREAM_RATE_HZ`] and a window of 1 ..= [`MAX_WINDOW_SAMPLES`].
+pub fn valid(c: &Config) -> bool {
+    GyroFs::from_code(c.fs_sel).is_some()
+        && GyroOdr::from_code(c.odr_sel).is_some()
+        && (1..=MAX_STREAM_RATE_HZ).contains(&c.stream_rate_hz)
+        && (1..=MAX_WINDOW_SAMPLES as u16).contains(&c.window_samples)
+}
