@@ -27,15 +27,23 @@ time_s spacing), plain text (.txt/.dat, one value per line) or NumPy .npy (--rat
 Values are rates in deg/s unless --phase says they are angles in deg.
 Rate data become angle as x = [0, cumsum(y - mean(y)) * tau0] (Stable32, allantools).
 
-Statistics: adev oadev mdev tdev hdev ohdev totdev mtotdev ttotdev htotdev theo1 mtie tierms.
-tdev, ttotdev, mtie and tierms are in angle units (deg); the others in rate units (deg/s).
-
 Exit status: 0 ok, 1 bad input (the message names file, line and column), 2 usage error.";
+
+/// The help's end: the examples, then every statistic from its specification.
+fn after_help() -> String {
+    let mut s = String::from("Statistics (--stat; units for rates in deg/s):\n");
+    for st in Stat::ALL {
+        let spec = st.spec();
+        let unit = if spec.time_domain { "deg" } else { "deg/s" };
+        s.push_str(&format!("  {:<8} {} [{unit}]\n", spec.name, spec.help));
+    }
+    format!("{AFTER_HELP}\n\n{s}")
+}
 
 /// Allan-family deviations (ADEV, OADEV, MDEV, Hadamard, total, Theo1, MTIE…) with
 /// noise identification and confidence intervals.
 #[derive(Args, Debug)]
-#[command(after_help = AFTER_HELP)]
+#[command(after_help = after_help())]
 pub struct AllanArgs {
     /// Data file: session CSV, .txt/.dat (one value per line) or .npy.
     pub file: PathBuf,
@@ -418,19 +426,11 @@ fn check_taus(
 }
 
 fn needs(stat: Stat, m: usize) -> String {
-    let phase_pts = match stat {
-        Stat::Adev | Stat::Oadev => 2 * m + 2,
-        Stat::Mdev | Stat::Tdev => 3 * m + 2,
-        Stat::Hdev | Stat::Ohdev => 3 * m + 2,
-        Stat::Totdev | Stat::Mtie | Stat::Tierms => m + 2,
-        Stat::Mtotdev | Stat::Ttotdev | Stat::Htotdev => 3 * m + 2,
-        Stat::Theo1 => {
-            if m % 2 == 1 {
-                return format!("theo1 needs an even averaging factor (m = {m})");
-            }
-            m + 2
-        }
-    };
+    let spec = stat.spec();
+    if spec.even_m_only && m % 2 == 1 {
+        return format!("{stat} needs an even averaging factor (m = {m})");
+    }
+    let phase_pts = spec.min_points(m);
     format!(
         "m = {m} needs at least {} phase points ({} rate samples)",
         phase_pts,
@@ -528,22 +528,7 @@ fn to_csv(out: &AllanOut) -> String {
 }
 
 fn stat_title(stat: &str) -> &'static str {
-    match stat {
-        "adev" => "Allan deviation",
-        "oadev" => "Overlapping Allan deviation",
-        "mdev" => "Modified Allan deviation",
-        "tdev" => "Time deviation",
-        "hdev" => "Hadamard deviation",
-        "ohdev" => "Overlapping Hadamard deviation",
-        "totdev" => "Total deviation",
-        "mtotdev" => "Modified total deviation",
-        "ttotdev" => "Time total deviation",
-        "htotdev" => "Hadamard total deviation",
-        "theo1" => "Theo1 deviation",
-        "mtie" => "MTIE",
-        "tierms" => "TIE rms",
-        _ => "Deviation",
-    }
+    stat.parse::<Stat>().map_or("Deviation", |s| s.spec().title)
 }
 
 fn write_plot(path: &Path, out: &AllanOut) -> Result<()> {

@@ -67,11 +67,7 @@ pub(crate) fn deviations_with(
             (_, Some(&mid)) if mid.is_finite() => total_with_middle(phase, tau0, m, mid),
             _ => one(stat, phase, &freq, mdev, tau0, m),
         };
-        let tau_s = if stat == Stat::Theo1 {
-            0.75 * m as f64 * tau0
-        } else {
-            m as f64 * tau0
-        };
+        let tau_s = stat.spec().tau_factor * m as f64 * tau0;
         DevPoint { m, tau_s, dev, n }
     })
     .into_iter()

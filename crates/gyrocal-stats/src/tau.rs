@@ -64,18 +64,18 @@ impl FromStr for TauSpec {
 /// Length of the series the statistic's τ list is drawn from: the phase length, except
 /// HTOTDEV, which allantools draws from the frequency series (one shorter).
 pub fn series_len(stat: Stat, n_phase: usize) -> usize {
-    match stat {
-        Stat::Htotdev => n_phase.saturating_sub(1),
-        _ => n_phase,
+    if stat.spec().tau_from_rate {
+        n_phase.saturating_sub(1)
+    } else {
+        n_phase
     }
 }
 
 /// Largest averaging factor allantools allows before computing (`maximum_m`).
 fn max_m(stat: Stat, len: usize) -> f64 {
-    match stat {
-        Stat::Mtotdev | Stat::Ttotdev | Stat::Htotdev => len as f64 / 3.0,
-        _ => f64::INFINITY,
-    }
+    stat.spec()
+        .max_m_divisor
+        .map_or(f64::INFINITY, |d| len as f64 / d as f64)
 }
 
 /// Candidate averaging factors before validity filtering, as floats (allantools works in
@@ -120,7 +120,7 @@ pub fn averaging_factors(stat: Stat, spec: &TauSpec, n_phase: usize, rate_hz: f6
         .into_iter()
         .filter(|&m| m > 0.0 && m < len as f64 && m <= limit)
         .map(|m| m as usize)
-        .filter(|&m| stat != Stat::Theo1 || m % 2 == 0)
+        .filter(|&m| !stat.spec().even_m_only || m % 2 == 0)
         .collect();
     ms.sort_unstable();
     ms.dedup();
