@@ -122,6 +122,7 @@ extern "C" fn on_signal(_: libc::c_int) {
 pub fn install_stop_signals() -> &'static AtomicBool {
     // SAFETY: the handler only stores to an atomic.
     #[cfg(unix)]
+    #[allow(unsafe_code)]
     unsafe {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
         libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);

@@ -1,5 +1,9 @@
 //! The serial port and pseudo-terminal on Linux and macOS: termios raw mode, poll with
 //! timeout.
+//!
+//! Unsafe code: the libc calls (open, termios, poll, read, write, openpty, fcntl) on file
+//! descriptors this module owns, each with its SAFETY note.
+#![allow(unsafe_code)]
 
 use super::ReadOutcome;
 use std::ffi::CString;
