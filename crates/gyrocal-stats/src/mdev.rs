@@ -387,7 +387,8 @@ fn stretch_start<V: crate::simd::F4>(
 }
 
 /// Where a stretch reads its W values: the shared sums, or its own buffers, made block by
-/// block (allocated only then: 32 KiB of zeros per stretch was 4 % of an MDEV run).
+/// block (allocated only then: zeroing 32 KiB per stretch that never needs them is not
+/// free).
 enum WSource<'a> {
     Shared(&'a [f64]),
     Local(Box<[[f64; 4 * MDEV_ADV]; 4]>),

@@ -1,12 +1,11 @@
 //! Large `f64` buffers backed by transparent huge pages where the kernel offers them.
 //!
-//! A 1e7-sample log is 80 MB per array; touched 4 KiB at a time it costs 20 000 page faults
-//! (a fifth of `gyrocal allan`'s run time at that size). On Linux with transparent huge
-//! pages in `madvise` mode, advising the fresh allocation makes those 40 faults of 2 MiB.
-//! The buffers are sized so that glibc maps them on a 2 MiB boundary, and the first huge
-//! page is collapsed after the allocator's header touched it: at 1e6 samples this took
-//! `gyrocal allan --stat mdev` from 1311 page faults to 283. Elsewhere, or for small
-//! buffers, this is `Vec::with_capacity`.
+//! A 1e7-sample log is 80 MB per array; touched 4 KiB at a time it costs 20 000 page faults.
+//! On Linux with transparent huge pages in `madvise` mode, advising the fresh allocation
+//! makes those 40 faults of 2 MiB. The buffers are sized so that glibc maps them on a 2 MiB
+//! boundary, and the first huge page is collapsed after the allocator's header touched it.
+//! Elsewhere, or for small buffers, this is `Vec::with_capacity`. What it saves is measured
+//! in `docs/performance.md`.
 
 /// Below this size the advice is not worth a system call.
 const MIN_BYTES: usize = 4 << 20;
@@ -130,9 +129,8 @@ fn advise(v: &Vec<f64>) {
 /// that a run `x[p..]` read four values at a time from a `p` that is any whole number of
 /// four values past a 4-aligned start is read with aligned loads. A 4-lane load at an
 /// arbitrary 8-byte offset crosses a 64-byte cache line three times in eight and then
-/// costs two loads; the blocked sweeps at many τ are bound by loads (on this project's
-/// AMD EPYC the OADEV sum at every τ ran 0.151 ns a term from the series, 0.113 from the
-/// copies). Four times the memory: for sweeps whose work is many times N.
+/// costs two loads, and the blocked sweeps at many τ are bound by loads (measured in
+/// `docs/performance.md`). Four times the memory: for sweeps whose work is many times N.
 pub(crate) struct Shifted {
     /// Copy `r` holds `x[r..]` (copy 0 is the whole series).
     copies: Vec<F64Buf>,
