@@ -28,6 +28,7 @@ mod phase;
 mod simd;
 mod stat;
 pub mod stream;
+mod sweep;
 mod tau;
 
 /// Starts the worker threads of the parallel computations now (else they start on first

@@ -1,11 +1,11 @@
 //! Modified Allan deviation (MDEV) at one τ or many, and its fast form for noise
 //! identification.
 
-use crate::dev::{blocked_sweep, second_difference_sum, sweep_blocks, Sweep};
 use crate::mem::{F64Buf, Runs};
 use crate::par;
 use crate::phase::{mean, neumaier, PHASE_CHUNKS};
 use crate::simd::{simd_dispatch, F4};
+use crate::sweep::{blocked_sweep, second_difference_sum, sweep_blocks, Sweep};
 use crate::Stat;
 
 /// Modified Allan deviation, SP 1065 eq. 14:
