@@ -201,7 +201,7 @@ impl NpyArray {
     /// `N + 1` points and can then be formed in place).
     pub fn column(&self, col: usize) -> Vec<f64> {
         let (r, c) = (self.rows(), self.cols());
-        let mut out = gyrocal_stats::mem::vec_with_capacity(r + 1);
+        let mut out = gyrocal_buf::vec_with_capacity(r + 1);
         // element k of the column is flat index `first + k * stride`
         let (first, stride) = if self.fortran_order {
             (col * r, 1)
