@@ -161,17 +161,9 @@ pub struct NoiseSeriesOut {
     pub samples: usize,
     /// Samples missing (lost frames, time gaps, NaN): the gap-tolerant estimate was used.
     pub missing_samples: usize,
-    pub quantization_deg: Option<f64>,
-    pub quantization_deg_stderr: Option<f64>,
-    pub arw_deg_per_sqrt_h: Option<f64>,
-    pub arw_deg_per_sqrt_h_stderr: Option<f64>,
-    pub bias_instability_deg_per_h: Option<f64>,
-    pub bias_instability_deg_per_h_stderr: Option<f64>,
-    pub bias_instability_tau_s: f64,
-    pub rrw_deg_per_h_per_sqrt_h: Option<f64>,
-    pub rrw_deg_per_h_per_sqrt_h_stderr: Option<f64>,
-    pub rate_ramp_deg_per_h2: Option<f64>,
-    pub rate_ramp_deg_per_h2_stderr: Option<f64>,
+    /// Every term of the model as `<key>` and `<key>_stderr` ([`Term::key`]).
+    #[serde(flatten)]
+    pub terms: TermValues,
     pub recommended_window_s: f64,
     pub recommended_window_samples: usize,
     pub recommended_window_residual_dps: f64,
@@ -191,6 +183,38 @@ pub struct NoiseSeriesOut {
     pub notes: BTreeMap<&'static str, String>,
     pub slope_method: gyrocal_noise::SlopeReadoff,
     pub allan: AllanPoints,
+}
+
+/// The model's terms, written from the term list in its order: `<key>` and `<key>_stderr`
+/// per term, and beside bias instability the τ where the slope read-off found it.
+#[derive(Debug)]
+pub struct TermValues {
+    /// (term, value, standard error), in [`TERMS`] order.
+    pub values: Vec<(Term, Option<f64>, Option<f64>)>,
+    /// τ of the Allan floor the slope read-off took B from, s.
+    pub bias_instability_tau_s: f64,
+}
+
+impl TermValues {
+    /// The value of `t`.
+    pub fn get(&self, t: Term) -> Option<f64> {
+        self.values.iter().find(|v| v.0 == t).and_then(|v| v.1)
+    }
+}
+
+impl Serialize for TermValues {
+    fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = ser.serialize_map(None)?;
+        for &(t, v, e) in &self.values {
+            m.serialize_entry(t.key(), &v)?;
+            m.serialize_entry(&format!("{}_stderr", t.key()), &e)?;
+            if t == Term::BiasInstability {
+                m.serialize_entry("bias_instability_tau_s", &self.bias_instability_tau_s)?;
+            }
+        }
+        m.end()
+    }
 }
 
 #[derive(Serialize, Debug)]
@@ -224,17 +248,10 @@ pub fn series_out(column: &str, samples: usize, rows: &[Row], f: &NoiseFit) -> N
         column: column.to_string(),
         samples,
         missing_samples: f.missing_samples,
-        quantization_deg: v(Term::Quantization),
-        quantization_deg_stderr: e(Term::Quantization),
-        arw_deg_per_sqrt_h: v(Term::AngleRandomWalk),
-        arw_deg_per_sqrt_h_stderr: e(Term::AngleRandomWalk),
-        bias_instability_deg_per_h: v(Term::BiasInstability),
-        bias_instability_deg_per_h_stderr: e(Term::BiasInstability),
-        bias_instability_tau_s: f.slope.bias_instability_tau_s,
-        rrw_deg_per_h_per_sqrt_h: v(Term::RateRandomWalk),
-        rrw_deg_per_h_per_sqrt_h_stderr: e(Term::RateRandomWalk),
-        rate_ramp_deg_per_h2: v(Term::RateRamp),
-        rate_ramp_deg_per_h2_stderr: e(Term::RateRamp),
+        terms: TermValues {
+            values: TERMS.iter().map(|&t| (t, v(t), e(t))).collect(),
+            bias_instability_tau_s: f.slope.bias_instability_tau_s,
+        },
         recommended_window_s: f.window.tau_s,
         recommended_window_samples: f.window.samples,
         recommended_window_residual_dps: f.window.residual_dps,
@@ -646,8 +663,8 @@ fn kalibr_yaml(out: &NoiseOut, file: &Path) -> String {
             .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
     };
     // N deg/sqrt(h) -> deg/s/sqrt(Hz): /60; K deg/h/sqrt(h) -> deg/s^2/sqrt(Hz): /216000
-    let nd = worst(&|s| s.arw_deg_per_sqrt_h).map(|n| n / 60.0 * deg2rad);
-    let rw = worst(&|s| s.rrw_deg_per_h_per_sqrt_h).map(|k| k / 216_000.0 * deg2rad);
+    let nd = worst(&|s| s.terms.get(Term::AngleRandomWalk)).map(|n| n / 60.0 * deg2rad);
+    let rw = worst(&|s| s.terms.get(Term::RateRandomWalk)).map(|k| k / 216_000.0 * deg2rad);
     let mut y = String::new();
     let _ = writeln!(
         y,

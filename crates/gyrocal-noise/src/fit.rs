@@ -51,7 +51,7 @@ pub(crate) struct Candidate {
 impl Candidate {
     pub fn model(&self) -> Model {
         let mut ieee = [0.0; N_TERMS];
-        ieee.copy_from_slice(&self.c[..5]);
+        ieee.copy_from_slice(&self.c[..N_TERMS]);
         let mut gauss_markov: Vec<(f64, f64)> = self
             .gm_tau
             .iter()
