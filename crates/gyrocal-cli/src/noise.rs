@@ -36,6 +36,10 @@ the minimum of the fitted curve, with the measured deviation there. Rows lost fr
 capture are missing samples (gap-tolerant estimate, count reported); a log whose temp_c
 drifts over 1 degC gets a warning.";
 
+/// An angle random walk below this (deg/√h) suggests rad/s read as deg/s: MEMS gyros are
+/// 0.1 .. 10 deg/√h, navigation-grade fibre-optic gyros 0.001 .. 0.01.
+const IMPLAUSIBLE_ARW: f64 = 0.005;
+
 /// Logs from this many samples print their progress.
 const LONG_LOG_SAMPLES: usize = 1_000_000;
 
@@ -469,6 +473,21 @@ pub fn run(a: NoiseArgs) -> Result<()> {
             .collect()
     });
     let fits = results.into_iter().collect::<Result<Vec<_>>>()?;
+    // rates in rad/s read as deg/s come out 57.3 times too small
+    if ds.rate_unit.is_none_or(|u| u == gyrocal_io::RateUnit::Dps) {
+        for (column, _, _, f) in &fits {
+            if let Some(n) = f
+                .get(Term::AngleRandomWalk)
+                .value
+                .filter(|&n| n < IMPLAUSIBLE_ARW)
+            {
+                eprintln!(
+                    "gyrocal: warning: {}: column '{column}': N = {n:.3e} deg/sqrt(h) is far below any MEMS gyro's (0.1 .. 10): if the rates are in rad/s they were read as deg/s; give --rate-unit rad/s",
+                    file.display()
+                );
+            }
+        }
+    }
     let method = if a.bootstrap > 0 {
         format!("parametric bootstrap, {} replicates", a.bootstrap)
     } else {

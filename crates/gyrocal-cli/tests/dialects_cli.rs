@@ -143,6 +143,20 @@ fn european_csv_rad_s_with_ms_and_counts_read_as_the_deg_s_file() {
         arw(&b)
     );
 
+    // rad/s under deg/s names: the noise terms say they look wrong
+    let renamed = d.file(
+        "renamed.csv",
+        rs.replace(
+            "time_ms,gx_rad_s,gy_rad_s,gz_rad_s",
+            "time_ms,gx_dps,gy_dps,gz_dps",
+        )
+        .as_bytes(),
+    );
+    let o = gyrocal(&["noise", p(&renamed), "--column", "gx_dps"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stderr.contains("--rate-unit rad/s"), "{}", o.stderr);
+    let o = gyrocal(&["noise", p(&src), "--column", "gx_dps"]);
+    assert!(!o.stderr.contains("--rate-unit rad/s"), "{}", o.stderr);
     // a time column in ms read as seconds says so
     let o = gyrocal(&[
         "allan",
