@@ -38,6 +38,13 @@ impl Emulator {
     }
 }
 
+/// `gyrocal capture --port PORT --out OUT` with more arguments.
+fn capture(port: &str, out: &std::path::Path, more: &[&str]) -> Out {
+    let mut args = vec!["capture", "--port", port, "--out", p(out)];
+    args.extend_from_slice(more);
+    gyrocal(&args)
+}
+
 impl Drop for Emulator {
     fn drop(&mut self) {
         let _ = self.child.kill();
@@ -90,19 +97,18 @@ fn clean_capture_equals_the_pattern_and_reads_as_a_session() {
     let emu = Emulator::start(&["--pattern", "counter"]);
     let d = TempDir::new("cap-clean");
     let out = d.0.join("s.csv");
-    let o = gyrocal(&[
-        "capture",
-        "--port",
+    let o = capture(
         &emu.port,
-        "--out",
-        p(&out),
-        "--samples",
-        "1200",
-        "--rate-hz",
-        "400",
-        "--fs-dps",
-        "15.625",
-    ]);
+        &out,
+        &[
+            "--samples",
+            "1200",
+            "--rate-hz",
+            "400",
+            "--fs-dps",
+            "15.625",
+        ],
+    );
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(
         o.stderr.contains("received 1200 samples") && o.stderr.contains("dropped 0"),
@@ -122,15 +128,7 @@ fn clean_capture_equals_the_pattern_and_reads_as_a_session() {
     let a = gyrocal(&["allan", p(&out), "--taus", "0.01,0.1"]);
     assert_eq!(a.code, 0, "{}", a.stderr);
     // refusing to overwrite
-    let o = gyrocal(&[
-        "capture",
-        "--port",
-        &emu.port,
-        "--out",
-        p(&out),
-        "--samples",
-        "10",
-    ]);
+    let o = capture(&emu.port, &out, &["--samples", "10"]);
     assert_bad(&o, &["exists", "--force"]);
 }
 
@@ -146,19 +144,18 @@ fn corrupted_frames_never_reach_the_file_and_are_counted() {
     ]);
     let d = TempDir::new("cap-corrupt");
     let out = d.0.join("s.csv");
-    let o = gyrocal(&[
-        "capture",
-        "--port",
+    let o = capture(
         &emu.port,
-        "--out",
-        p(&out),
-        "--samples",
-        "3000",
-        "--rate-hz",
-        "1000",
-        "--fs-dps",
-        "15.625",
-    ]);
+        &out,
+        &[
+            "--samples",
+            "3000",
+            "--rate-hz",
+            "1000",
+            "--fs-dps",
+            "15.625",
+        ],
+    );
     assert_eq!(o.code, 0, "{}", o.stderr);
     let r = rows(&out);
     assert_eq!(r.len(), 3000);
@@ -304,27 +301,11 @@ fn no_board_and_bad_options() {
     let d = TempDir::new("cap-bad");
     let out = d.0.join("s.csv");
     assert_bad(
-        &gyrocal(&[
-            "capture",
-            "--port",
-            "/dev/does-not-exist",
-            "--out",
-            p(&out),
-            "--samples",
-            "5",
-        ]),
+        &capture("/dev/does-not-exist", &out, &["--samples", "5"]),
         &["/dev/does-not-exist", "cannot open"],
     );
     assert_bad(
-        &gyrocal(&[
-            "capture",
-            "--port",
-            "/dev/null",
-            "--out",
-            p(&out),
-            "--fs-dps",
-            "300",
-        ]),
+        &capture("/dev/null", &out, &["--fs-dps", "300"]),
         &["--fs-dps"],
     );
     // a PTY with nobody behind it answers nothing
@@ -332,15 +313,7 @@ fn no_board_and_bad_options() {
         let e = Emulator::start(&["--pattern", "counter"]);
         e.port.clone()
     };
-    let o = gyrocal(&[
-        "capture",
-        "--port",
-        &emu_less,
-        "--out",
-        p(&out),
-        "--samples",
-        "5",
-    ]);
+    let o = capture(&emu_less, &out, &["--samples", "5"]);
     assert_eq!(o.code, 1, "{}", o.stderr);
     assert!(!o.stderr.contains("panicked"));
 }
@@ -398,17 +371,7 @@ fn a_capture_with_lost_frames_goes_through_the_whole_chain() {
     let emu = Emulator::start(&["--corrupt-rate", "0.02", "--seed", "7"]);
     let d = TempDir::new("cap-chain");
     let log = d.0.join("static.csv");
-    let o = gyrocal(&[
-        "capture",
-        "--port",
-        &emu.port,
-        "--out",
-        p(&log),
-        "--samples",
-        "6000",
-        "--rate-hz",
-        "1000",
-    ]);
+    let o = capture(&emu.port, &log, &["--samples", "6000", "--rate-hz", "1000"]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(o.stderr.contains("samples missing"), "{}", o.stderr);
     let json = d.0.join("noise.json");
@@ -507,17 +470,7 @@ fn the_lab_guide_with_the_emulator_end_to_end() {
             s.spawn(move || {
                 let refs: Vec<&str> = args.iter().map(String::as_str).collect();
                 let emu = Emulator::start(&refs);
-                let o = gyrocal(&[
-                    "capture",
-                    "--port",
-                    &emu.port,
-                    "--out",
-                    p(&out),
-                    "--samples",
-                    "1200",
-                    "--rate-hz",
-                    "400",
-                ]);
+                let o = capture(&emu.port, &out, &["--samples", "1200", "--rate-hz", "400"]);
                 assert_eq!(o.code, 0, "{file}: {}", o.stderr);
             });
         }
@@ -596,19 +549,18 @@ fn a_logged_capture_prints_progress_lines() {
     let d = TempDir::new("cap-progress");
     let emu = Emulator::start(&["--rate-hz", "100"]);
     let out = d.0.join("p.csv");
-    let o = gyrocal(&[
-        "capture",
-        "--port",
+    let o = capture(
         &emu.port,
-        "--out",
-        p(&out),
-        "--samples",
-        "250",
-        "--rate-hz",
-        "100",
-        "--progress-s",
-        "0.5",
-    ]);
+        &out,
+        &[
+            "--samples",
+            "250",
+            "--rate-hz",
+            "100",
+            "--progress-s",
+            "0.5",
+        ],
+    );
     assert_eq!(o.code, 0, "{}", o.stderr);
     let lines = o
         .stderr
@@ -616,17 +568,5 @@ fn a_logged_capture_prints_progress_lines() {
         .filter(|l| l.starts_with("gyrocal capture [") && l.contains("samples"))
         .count();
     assert!(lines >= 2, "{}", o.stderr);
-    assert_eq!(
-        gyrocal(&[
-            "capture",
-            "--port",
-            &emu.port,
-            "--out",
-            p(&out),
-            "--progress-s",
-            "0"
-        ])
-        .code,
-        2
-    );
+    assert_eq!(capture(&emu.port, &out, &["--progress-s", "0"]).code, 2);
 }

@@ -414,12 +414,7 @@ impl Figure {
             }
         };
         for s in &self.series {
-            let pts: Vec<(f64, f64)> = s
-                .points
-                .iter()
-                .filter(|p| self.ok(p.0, p.1))
-                .map(|p| (sx.t(p.0), sy.t(p.1)))
-                .collect();
+            let pts = self.pixels(s, &sx, &sy);
             if s.style == Style::Markers || s.style == Style::LineMarkers || pts.len() == 1 {
                 out.extend(pts.iter().copied());
             }
@@ -439,6 +434,15 @@ impl Figure {
         }
         out.retain(inside);
         out
+    }
+
+    /// A series' drawable points in pixels.
+    fn pixels(&self, s: &Series, sx: &Scale, sy: &Scale) -> Vec<(f64, f64)> {
+        s.points
+            .iter()
+            .filter(|p| self.ok(p.0, p.1))
+            .map(|p| (sx.t(p.0), sy.t(p.1)))
+            .collect()
     }
 
     /// Renders the figure as a standalone SVG document of `width` × `height` px.
@@ -558,12 +562,7 @@ impl Figure {
                     }
                 }
             }
-            let pts: Vec<(f64, f64)> = s
-                .points
-                .iter()
-                .filter(|p| self.ok(p.0, p.1))
-                .map(|p| (sx.t(p.0), sy.t(p.1)))
-                .collect();
+            let pts = self.pixels(s, &sx, &sy);
             if matches!(s.style, Style::Line | Style::Dashed | Style::LineMarkers) && pts.len() > 1
             {
                 let d: Vec<String> = pts.iter().map(|(x, y)| format!("{x:.1},{y:.1}")).collect();
