@@ -227,13 +227,14 @@ pub fn fit_lab_axis(
         ));
     }
     let (ts, ss): (Vec<f64>, Vec<f64>) = slopes.iter().cloned().unzip();
-    let (s1, s0) = ols_line(&ts, &ss)
-        .ok_or_else(|| CalError(format!("axis {name}: the slope temperatures are all equal")))?;
+    let (s1, s0) = ols_line(&ts, &ss).ok_or_else(|| {
+        CalError::Campaign(format!("axis {name}: the slope temperatures are all equal"))
+    })?;
     let statics: Vec<&Session> = sessions.iter().filter(|s| s.is_static()).collect();
     let bt: Vec<f64> = statics.iter().map(|s| s.mean_temp_c()).collect();
     let bm: Vec<f64> = statics.iter().map(|s| mean(&s.rate_dps[axis])).collect();
     let (b1, b0) = ols_line(&bt, &bm).ok_or_else(|| {
-        CalError(format!(
+        CalError::Campaign(format!(
             "the lab procedure's method needs static sessions at two or more temperatures for the bias line; found {}: record static sessions at other temperatures (the lab procedure: -16, 10, 25, 40 degC)",
             statics.len()
         ))
@@ -510,7 +511,7 @@ pub fn fit_joint_axis(
             }
         }
         ainv = spd_inverse(&a).ok_or_else(|| {
-            CalError(format!(
+            CalError::Campaign(format!(
                 "axis {}: the data cannot determine {} (too few temperatures or rotations)",
                 AXES[axis],
                 if fixed.is_some() {

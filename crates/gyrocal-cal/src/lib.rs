@@ -253,8 +253,9 @@ impl CalFile {
 
     /// Parses and validates cal.json text (`what` names it in messages).
     pub fn parse(text: &str, what: &str) -> Result<CalFile, CalError> {
-        let mut c: CalFile = serde_json::from_str(text)
-            .map_err(|e| CalError(format!("{what}: not a gyrocal calibration file: {e}")))?;
+        let mut c: CalFile = serde_json::from_str(text).map_err(|e| {
+            CalError::Campaign(format!("{what}: not a gyrocal calibration file: {e}"))
+        })?;
         // files written before the method had its present name say so in its first name
         if let Ok(m) = c.method.parse::<Method>() {
             c.method = m.name().into();
@@ -277,7 +278,7 @@ impl CalFile {
             ));
         }
         c.model()
-            .map_err(|e| CalError(format!("{what}: {}", e.0)))?;
+            .map_err(|e| CalError::Campaign(format!("{what}: {e}")))?;
         Ok(c)
     }
 
@@ -339,9 +340,9 @@ impl CalFile {
             }
             axes[i] = AxisCal {
                 sensitivity: Poly::new(&a.sensitivity)
-                    .map_err(|e| CalError(format!("axes.{name}.sensitivity: {e}")))?,
+                    .map_err(|e| CalError::Campaign(format!("axes.{name}.sensitivity: {e}")))?,
                 bias_dps: Poly::new(&a.bias_dps)
-                    .map_err(|e| CalError(format!("axes.{name}.bias_dps: {e}")))?,
+                    .map_err(|e| CalError::Campaign(format!("axes.{name}.bias_dps: {e}")))?,
                 cross,
             };
         }
@@ -560,7 +561,7 @@ pub fn calibrate(
             match &lab_axes {
                 Some(a) => (a.clone(), None),
                 None => {
-                    return Err(lab_err.unwrap_or(CalError(
+                    return Err(lab_err.unwrap_or(CalError::Campaign(
                         "the lab procedure's method needs each session's temperature (temp_c)"
                             .into(),
                     )))
@@ -700,7 +701,7 @@ impl FixedSensitivity {
     pub fn from_cal(c: &CalFile, what: &str) -> Result<Self, CalError> {
         let m = c
             .model()
-            .map_err(|e| CalError(format!("{what}: {}", e.0)))?;
+            .map_err(|e| CalError::Campaign(format!("{what}: {e}")))?;
         let se = |n: &str| -> Vec<f64> {
             c.axes[n]
                 .sensitivity_stderr

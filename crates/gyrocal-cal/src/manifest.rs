@@ -32,24 +32,46 @@
 //! can be cross-validated by temperature band.
 
 pub use gyrocal_io::RateUnit;
-use gyrocal_io::{read, ReadOptions};
+use gyrocal_io::{read, InputError, ReadOptions};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// A problem with the campaign, its files or its contents; the message says what and where.
 #[derive(Clone, Debug, PartialEq)]
-pub struct CalError(pub String);
+pub enum CalError {
+    /// A session file could not be read: the reader's error, with its file:line:column.
+    Input(InputError),
+    /// The manifest, the campaign or the fit: what is wrong and what to record or give.
+    Campaign(String),
+}
 
 impl std::fmt::Display for CalError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        match self {
+            CalError::Input(e) => e.fmt(f),
+            CalError::Campaign(m) => f.write_str(m),
+        }
     }
 }
-impl std::error::Error for CalError {}
+
+impl std::error::Error for CalError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            CalError::Input(e) => Some(e),
+            CalError::Campaign(_) => None,
+        }
+    }
+}
+
+impl From<InputError> for CalError {
+    fn from(e: InputError) -> Self {
+        CalError::Input(e)
+    }
+}
 
 /// Shorthand.
 pub fn err<T>(msg: impl Into<String>) -> Result<T, CalError> {
-    Err(CalError(msg.into()))
+    Err(CalError::Campaign(msg.into()))
 }
 
 /// A static session whose temperature spans this much, °C (see `temp_span_c`), is a
@@ -287,7 +309,7 @@ impl Manifest {
     /// Reads and checks a manifest; session paths are resolved against its directory.
     pub fn load(path: &Path) -> Result<Manifest, CalError> {
         let text = std::fs::read_to_string(path).map_err(|e| {
-            CalError(format!(
+            CalError::Campaign(format!(
                 "{}: cannot read the campaign manifest: {e}",
                 path.display()
             ))
@@ -297,8 +319,9 @@ impl Manifest {
 
     /// Parses manifest text; `path` names it in messages and anchors relative files.
     pub fn parse(text: &str, path: &Path) -> Result<Manifest, CalError> {
-        let raw: RawManifest = toml::from_str(text)
-            .map_err(|e| CalError(format!("{}: {}", path.display(), e.to_string().trim_end())))?;
+        let raw: RawManifest = toml::from_str(text).map_err(|e| {
+            CalError::Campaign(format!("{}: {}", path.display(), e.to_string().trim_end()))
+        })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         if raw.session.is_empty() {
             return err(format!(
@@ -313,11 +336,11 @@ impl Manifest {
                 .read
                 .or(&raw.read)
                 .spec()
-                .map_err(|e| CalError(format!("{which}: {e}")))?;
+                .map_err(|e| CalError::Campaign(format!("{which}: {e}")))?;
             let whole = s
                 .truth
                 .truth()
-                .map_err(|e| CalError(format!("{which}: {e}")))?;
+                .map_err(|e| CalError::Campaign(format!("{which}: {e}")))?;
             let segments = match (&s.segments, whole) {
                 (Some(_), Some(_)) => {
                     return err(format!(
@@ -360,7 +383,7 @@ impl Manifest {
                             ));
                         }
                         let Some(truth) =
-                            g.truth.truth().map_err(|e| CalError(format!("{at}: {e}")))?
+                            g.truth.truth().map_err(|e| CalError::Campaign(format!("{at}: {e}")))?
                         else {
                             return err(format!(
                                 "{at}: give true_rate_dps or true_angle_deg"
@@ -557,8 +580,7 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
                 rate_unit: e.read.unit,
                 ..ReadOptions::default()
             },
-        )
-        .map_err(|x| CalError(x.to_string()))?;
+        )?;
         // positions of the data rows in the gap-filled series
         let gap = ds.gap_mask();
         let lost = ds.drop_gap_rows();

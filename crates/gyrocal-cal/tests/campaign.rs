@@ -265,7 +265,7 @@ fn cal_json_round_trips_and_corrupt_files_are_errors() {
         ("{\"format\":\"gyrocal-calibration/1\",\"sensor\":null,\"method\":\"joint\",\"temp_range_c\":[0,1],\"axes\":{}}", "axes.x is missing"),
     ] {
         let e = CalFile::parse(bad, "cal.json").unwrap_err();
-        assert!(e.0.contains(needle), "{e}");
+        assert!(e.to_string().contains(needle), "{e}");
     }
 }
 
@@ -346,7 +346,8 @@ fn unusable_campaigns_say_what_to_measure() {
     let (m, s) = campaign(&d.0.join("2"), 1, Some(no_rot));
     let e = calibrate(&m, &s, &FitOptions::default()).unwrap_err();
     assert!(
-        e.0.contains("no session rotates about y") && e.0.contains("record a rotation about y"),
+        e.to_string().contains("no session rotates about y")
+            && e.to_string().contains("record a rotation about y"),
         "{e}"
     );
     // the lab procedure's method needs rotations at two temperatures
@@ -410,7 +411,8 @@ fn unusable_campaigns_say_what_to_measure() {
     )
     .unwrap_err();
     assert!(
-        e.0.contains("two or more temperatures") && e.0.contains("another temperature"),
+        e.to_string().contains("two or more temperatures")
+            && e.to_string().contains("another temperature"),
         "{e}"
     );
     // the joint fit still works, with a constant S and a warning
@@ -429,7 +431,7 @@ fn unusable_campaigns_say_what_to_measure() {
         },
     )
     .unwrap_err();
-    assert!(e.0.contains("--order-sens 1"), "{e}");
+    assert!(e.to_string().contains("--order-sens 1"), "{e}");
 }
 
 #[test]
@@ -441,25 +443,25 @@ fn manifest_errors_name_the_place() {
     )
     .unwrap_err();
     assert!(
-        e.0.contains("campaign.toml") && e.0.contains("line 4"),
+        e.to_string().contains("campaign.toml") && e.to_string().contains("line 4"),
         "{e}"
     );
     let e = Manifest::parse("[[session]]\nfile = \"x.csv\"\n", p).unwrap_err();
     assert!(
-        e.0.contains("session 1 ('x.csv')") && e.0.contains("no true_rate_dps"),
+        e.to_string().contains("session 1 ('x.csv')") && e.to_string().contains("no true_rate_dps"),
         "{e}"
     );
     let e =
         Manifest::parse("[[session]]\nfile = \"x.csv\"\ntrue_rate_dps = [1.0]\n", p).unwrap_err();
-    assert!(e.0.contains("three finite numbers"), "{e}");
+    assert!(e.to_string().contains("three finite numbers"), "{e}");
     let e = Manifest::parse("sensor = \"a\"\n", p).unwrap_err();
-    assert!(e.0.contains("no [[session]]"), "{e}");
+    assert!(e.to_string().contains("no [[session]]"), "{e}");
     let e = Manifest::parse(
         "[[session]]\nfile = \"x.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\nrate = 3\n",
         p,
     )
     .unwrap_err();
-    assert!(e.0.contains("unknown field"), "{e}");
+    assert!(e.to_string().contains("unknown field"), "{e}");
     let m = Manifest::parse(
         "[[session]]\nfile = \"missing.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n",
         p,
@@ -467,7 +469,7 @@ fn manifest_errors_name_the_place() {
     .unwrap();
     let e = load_sessions(&m).unwrap_err();
     assert!(
-        e.0.contains("missing.csv") && e.0.contains("not found"),
+        e.to_string().contains("missing.csv") && e.to_string().contains("not found"),
         "{e}"
     );
 }
@@ -530,7 +532,7 @@ fn matrix_model_recovers_cross_axis_coupling() {
         },
     )
     .unwrap_err();
-    assert!(e.0.contains("--method joint"), "{e}");
+    assert!(e.to_string().contains("--method joint"), "{e}");
     let only_static: Vec<Session> = s.iter().filter(|x| !x.rotates_about(2)).cloned().collect();
     let e = calibrate(
         &m,
@@ -541,7 +543,7 @@ fn matrix_model_recovers_cross_axis_coupling() {
         },
     )
     .unwrap_err();
-    assert!(e.0.contains("z"), "{e}");
+    assert!(e.to_string().contains("z"), "{e}");
 }
 
 #[test]
