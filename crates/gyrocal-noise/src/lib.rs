@@ -228,15 +228,58 @@ impl NoiseFit {
     }
 }
 
-/// A fit that could not be made.
+/// Why a noise characterization could not be made.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FitError(pub String);
+pub enum FitError {
+    /// Fewer than 16 (valid) samples.
+    TooFewSamples {
+        /// Samples there are (valid ones, with gaps).
+        samples: usize,
+        /// Whether the count is of valid samples in a log with gaps.
+        with_gaps: bool,
+    },
+    /// Every sample has the same value, deg/s: a stuck or disconnected sensor.
+    ConstantSeries(f64),
+    /// Every Allan deviation is zero.
+    ZeroDeviations,
+    /// Fewer than 3 usable Allan deviations.
+    TooFewPoints {
+        /// Usable points.
+        points: usize,
+        /// Samples of the log (0 for a curve).
+        samples: usize,
+    },
+    /// The τ of a curve do not increase strictly.
+    TauNotIncreasing,
+    /// The least-squares system is singular.
+    Singular,
+}
 
 impl std::fmt::Display for FitError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        match self {
+            FitError::TooFewSamples { samples, with_gaps } => write!(
+                f,
+                "{samples} {}samples are too few to characterize noise (at least 16)",
+                if *with_gaps { "valid " } else { "" }
+            ),
+            FitError::ConstantSeries(v) => write!(
+                f,
+                "every sample is {v} deg/s: the series is constant (a stuck or disconnected sensor?)"
+            ),
+            FitError::ZeroDeviations => f.write_str(
+                "every Allan deviation is zero: the series is constant (a stuck or disconnected sensor?)",
+            ),
+            FitError::TooFewPoints { points, samples } => write!(
+                f,
+                "need Allan deviations at 3 or more tau to fit noise terms, got {points} (is the log long enough? {samples} samples)"
+            ),
+            FitError::TauNotIncreasing => f.write_str("tau must increase strictly from row to row"),
+            FitError::Singular => f.write_str("the noise-term fit is singular"),
+        }
     }
 }
+
 impl std::error::Error for FitError {}
 
 /// The white-noise region: the longest τ on a log grid over `[lo, hi]` (up to the floor)
@@ -266,21 +309,16 @@ pub fn fit(rows: &[Row], rate_hz: f64, n_samples: usize) -> Result<NoiseFit, Fit
     let usable = |r: &Row| r.dev.is_finite() && r.dev > 0.0 && r.tau_s > 0.0;
     let idx: Vec<usize> = (0..rows.len()).filter(|&i| usable(&rows[i])).collect();
     if idx.len() < 3 && !rows.is_empty() && rows.iter().all(|r| r.dev == 0.0) {
-        return Err(FitError(
-            "every Allan deviation is zero: the series is constant (a stuck or disconnected sensor?)".into(),
-        ));
+        return Err(FitError::ZeroDeviations);
     }
     if idx.len() < 3 {
-        return Err(FitError(format!(
-            "need Allan deviations at 3 or more tau to fit noise terms, got {} (is the log long enough? {} samples)",
-            idx.len(),
-            n_samples
-        )));
+        return Err(FitError::TooFewPoints {
+            points: idx.len(),
+            samples: n_samples,
+        });
     }
     if idx.windows(2).any(|w| rows[w[1]].tau_s <= rows[w[0]].tau_s) {
-        return Err(FitError(
-            "tau must increase strictly from row to row".into(),
-        ));
+        return Err(FitError::TauNotIncreasing);
     }
     let pts: Vec<Point> = idx
         .iter()
@@ -306,8 +344,8 @@ pub fn fit(rows: &[Row], rate_hz: f64, n_samples: usize) -> Result<NoiseFit, Fit
     } else {
         pts.len()
     };
-    let (lo, cand, candidates) = fit_range(&pts[..fit_end], 1.0 / rate_hz)
-        .ok_or_else(|| FitError("the noise-term fit is singular".into()))?;
+    let (lo, cand, candidates) =
+        fit_range(&pts[..fit_end], 1.0 / rate_hz).ok_or(FitError::Singular)?;
     let used = &pts[lo..fit_end];
     let model = cand.model();
     let (tau_lo, tau_hi) = (used[0].tau, used[used.len() - 1].tau);
@@ -595,19 +633,16 @@ pub fn characterize(
 ) -> Result<(Vec<Row>, NoiseFit), FitError> {
     use gyrocal_stats::{analyze, averaging_factors, rate_to_phase, Stat, TauSpec};
     if rate_dps.len() < 16 {
-        return Err(FitError(format!(
-            "{} samples are too few to characterize noise (at least 16)",
-            rate_dps.len()
-        )));
+        return Err(FitError::TooFewSamples {
+            samples: rate_dps.len(),
+            with_gaps: false,
+        });
     }
     if rate_dps.iter().any(|v| !v.is_finite()) {
         return characterize_with_gaps(rate_dps, rate_hz, ci_level);
     }
     if rate_dps.iter().all(|&v| v == rate_dps[0]) {
-        return Err(FitError(format!(
-            "every sample is {} deg/s: the series is constant (a stuck or disconnected sensor?)",
-            rate_dps[0]
-        )));
+        return Err(FitError::ConstantSeries(rate_dps[0]));
     }
     let phase = rate_to_phase(rate_dps, rate_hz);
     let ms = averaging_factors(Stat::Oadev, &TauSpec::Octave, phase.len(), rate_hz);
@@ -642,9 +677,10 @@ pub fn characterize_with_gaps(
     };
     let valid = rate_dps.iter().filter(|v| v.is_finite()).count();
     if valid < 16 {
-        return Err(FitError(format!(
-            "{valid} valid samples are too few to characterize noise (at least 16)"
-        )));
+        return Err(FitError::TooFewSamples {
+            samples: valid,
+            with_gaps: true,
+        });
     }
     // the longest run of valid samples, for the noise type
     let (mut best, mut start) = ((0, 0), None::<usize>);

@@ -134,11 +134,18 @@ fn quantization_and_ramp_when_present() {
 #[test]
 fn too_few_points_is_an_error() {
     let e = fit(&[], 10.0, 3).unwrap_err();
-    assert!(e.0.contains("3 or more"), "{e}");
+    assert_eq!(
+        e,
+        gyrocal_noise::FitError::TooFewPoints {
+            points: 0,
+            samples: 3
+        }
+    );
+    assert!(e.to_string().contains("3 or more"), "{e}");
     for v in [0.5, 0.3] {
         // 0.3 leaves rounding-level deviations after the mean is removed: still constant
         let e = gyrocal_noise::characterize(&[v; 2000], 10.0, 0.683).unwrap_err();
-        assert!(e.0.contains("constant"), "{e}");
+        assert!(e.to_string().contains("constant"), "{e}");
     }
 }
 
