@@ -641,6 +641,12 @@ pub fn errors(s: &Session, axis: usize, cal: &AxisCal, temp_range_c: [f64; 2]) -
             ) - yt
         })
         .collect();
+    as_known(s, e)
+}
+
+/// Errors of `s` sample by sample as its truth knows them: as they are, or for a turn,
+/// whose rate is known only on average, the mean error on every sample.
+pub(crate) fn as_known(s: &Session, e: Vec<f64>) -> Vec<f64> {
     if s.is_turn() {
         vec![mean(&e); e.len()]
     } else {

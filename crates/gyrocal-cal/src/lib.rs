@@ -30,7 +30,7 @@ pub use fit::{
     cross_validate, errors, fit_joint_axis, fit_lab_axis, temperature_groups, valid_folds,
     without_group, AxisFit, CvCandidate, Method, Model, Orders, AXES, MAX_CV_ORDER,
 };
-pub use manifest::{load_sessions, mean, CalError, Manifest, RateUnit, Session, Truth};
+pub use manifest::{load_sessions, mean, variance, CalError, Manifest, RateUnit, Session, Truth};
 
 use fit::support;
 use gyrocal_model::{AxisCal, Calibration, Poly};
@@ -130,10 +130,7 @@ pub struct SessionReport {
 impl SessionReport {
     /// The file, with the part of it when it is a segment or a ramp bin.
     pub fn name(&self) -> String {
-        match &self.part {
-            Some(p) => format!("{} [{p}]", self.file),
-            None => self.file.clone(),
-        }
+        manifest::part_name(&self.file, self.part.as_deref())
     }
 }
 
@@ -749,12 +746,7 @@ pub fn session_reports(
                 angle_after_deg: s.is_turn().then(|| [0, 1, 2].map(calibrated_angle)),
                 ref_temp_c: s.entry.ref_temp_c,
                 before: error_stats([0, 1, 2].map(|a| {
-                    let e: Vec<f64> = s.rate_dps[a].iter().map(|v| v - truth[a]).collect();
-                    if s.is_turn() {
-                        vec![mean(&e); e.len()]
-                    } else {
-                        e
-                    }
+                    fit::as_known(s, s.rate_dps[a].iter().map(|v| v - truth[a]).collect())
                 })),
                 after: error_stats(
                     [0, 1, 2].map(|a| errors(s, a, &model.axes[a], model.temp_range_c)),

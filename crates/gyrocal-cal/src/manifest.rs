@@ -484,10 +484,7 @@ impl Session {
 
     /// The file, with the part of it when it is a segment or a ramp bin.
     pub fn name(&self) -> String {
-        match &self.part {
-            Some(p) => format!("{} [{p}]", self.entry.file),
-            None => self.entry.file.clone(),
-        }
+        part_name(&self.entry.file, self.part.as_deref())
     }
 
     /// Duration, s.
@@ -544,6 +541,20 @@ impl Session {
 /// Arithmetic mean (NaN for an empty slice).
 pub fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Sample variance, `Σ (x − mean)² / (n − 1)` (over 1 for a single value).
+pub fn variance(v: &[f64]) -> f64 {
+    let m = mean(v);
+    v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64
+}
+
+/// A file with the part of it a fit unit is (`ferraris.csv [rows 540..1271]`).
+pub fn part_name(file: &str, part: Option<&str>) -> String {
+    match part {
+        Some(p) => format!("{file} [{p}]"),
+        None => file.to_string(),
+    }
 }
 
 /// Loads every session of a manifest as fit units: whole files, their segments, and the

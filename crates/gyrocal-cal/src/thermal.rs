@@ -10,7 +10,7 @@
 //! `sqrt(s_a²/k_a + s_b²/k_b)`.
 
 use crate::fit::AXES;
-use crate::manifest::{mean, Session};
+use crate::manifest::{mean, variance, Session};
 use gyrocal_model::Calibration;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -134,7 +134,7 @@ pub fn check(sessions: &[Session], model: &Calibration) -> BTreeMap<String, Ther
         let xa: Vec<f64> = ra.iter().map(|r| r[axis]).collect();
         let xb: Vec<f64> = rb.iter().map(|r| r[axis]).collect();
         let d = mean(&xa) - mean(&xb);
-        let se = (var(&xa) / xa.len() as f64 + var(&xb) / xb.len() as f64).sqrt();
+        let se = (variance(&xa) / xa.len() as f64 + variance(&xb) / xb.len() as f64).sqrt();
         // d(static reading)/dT of the fitted model at the middle of the overlap
         let mid = 0.5 * (lo + hi);
         let h = (0.25 * (hi - lo)).max(0.05);
@@ -176,9 +176,4 @@ fn overlap(a: &[&Bin], b: &[&Bin]) -> Option<(f64, f64)> {
     let (lb, hb) = range(b);
     let (lo, hi) = (la.max(lb), ha.min(hb));
     (hi > lo).then_some((lo, hi))
-}
-
-fn var(v: &[f64]) -> f64 {
-    let m = mean(v);
-    v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64
 }

@@ -119,11 +119,16 @@ impl EmuSensor {
     /// N·√rate, so a generator built for another rate would give the wrong N.
     fn noise_for_rate(&mut self, rate_hz: f64) {
         if let Some(sim) = &mut self.sim {
-            let noise = SensorConfig::default().noise;
-            let rng = &mut sim.rng;
-            sim.gens = [0u64, 1, 2].map(|a| NoiseGen::new(&noise, rate_hz, 86_400.0, rng.fork(a)));
+            sim.gens = noise_gens(rate_hz, &mut sim.rng);
         }
     }
+}
+
+/// The simulated IIM-42652's noise per axis for samples at `rate_hz`, each axis its own
+/// stream forked from `rng`.
+fn noise_gens(rate_hz: f64, rng: &mut Rng) -> [NoiseGen; 3] {
+    let noise = SensorConfig::default().noise;
+    [0u64, 1, 2].map(|a| NoiseGen::new(&noise, rate_hz, 86_400.0, rng.fork(a)))
 }
 
 fn send(port: &mut Port, m: &Message, rng: &mut Rng, corrupt_rate: f64) {
@@ -158,9 +163,7 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
             Pattern::Simulated => {
                 let mut r = Rng::new(opts.seed);
                 let cfg = SensorConfig::default();
-                let rate = f64::from(default_cfg.stream_rate_hz);
-                let gens =
-                    [0u64, 1, 2].map(|a| NoiseGen::new(&cfg.noise, rate, 86_400.0, r.fork(a)));
+                let gens = noise_gens(f64::from(default_cfg.stream_rate_hz), &mut r);
                 let thermal = cfg.thermal.to_model().map_err(std::io::Error::other)?;
                 let mut true_rate_dps = [0.0; 3];
                 if let Some((axis, rate_dps)) = opts.rotation {

@@ -213,8 +213,7 @@ fn moving_average(v: &[f64], window: usize) -> Vec<f64> {
 }
 
 fn std_dev(v: &[f64]) -> f64 {
-    let m = mean(v);
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64).sqrt()
+    gyrocal_cal::variance(v).sqrt()
 }
 
 pub fn build(inp: &ReportInput) -> Built {
