@@ -8,6 +8,7 @@ use crate::mdev::Mdev;
 use crate::phase::{mean, phase_to_rate};
 use crate::simd::avx2_dispatch;
 use crate::sweep::{blocked_sweep, oadev_blocks, second_difference_sum_one, SecondDiff, Sweep};
+use crate::total::{hadamard_total, mod_total};
 use crate::{par, Stat};
 
 /// One point of a stability curve.
@@ -294,104 +295,6 @@ fn reflected_sumsq(c: &[f64], o: &[f64], mirror: &[f64], e: f64) -> f64 {
         s += v * v;
     }
     acc.iter().sum::<f64>() + s
-}
-
-/// Sum over the 6m second differences of m-point window sums of the 9m-point sequence
-/// `[rev(z), z, rev(z)]`, where `z` (3m points) is in `buf[3m..6m]` on entry.
-/// Returns `Σ_j (S_j - 2S_{j+m} + S_{j+2m})²` with `S_k` the sum of `xstar[k..k+m]`.
-fn reflected_second_difference_sumsq(buf: &mut [f64], m: usize) -> f64 {
-    let l = 3 * m;
-    for k in 0..l {
-        let v = buf[l + k];
-        buf[l - 1 - k] = v;
-        buf[3 * l - 1 - k] = v;
-    }
-    let (mut s1, mut s2, mut s3) = (0.0, 0.0, 0.0);
-    for k in 0..m {
-        s1 += buf[k];
-        s2 += buf[m + k];
-        s3 += buf[2 * m + k];
-    }
-    let mut sum = 0.0;
-    let v = s1 - 2.0 * s2 + s3;
-    sum += v * v;
-    for j in 1..6 * m {
-        s1 += buf[j + m - 1] - buf[j - 1];
-        s2 += buf[j + 2 * m - 1] - buf[j + m - 1];
-        s3 += buf[j + 3 * m - 1] - buf[j + 2 * m - 1];
-        let v = s1 - 2.0 * s2 + s3;
-        sum += v * v;
-    }
-    sum
-}
-
-/// Slope between the means of the first and last halves of a 3m-point subsequence,
-/// per sample (SP 1065 section 5.2.12; allantools' half-average convention).
-fn half_average_slope(xs: &[f64], m: usize) -> f64 {
-    let l = 3 * m;
-    let h1 = l / 2;
-    let h2 = l.div_ceil(2);
-    let mean1 = xs[..h1].iter().sum::<f64>() / h1 as f64;
-    let mean2 = xs[h2..].iter().sum::<f64>() / (l - h2) as f64;
-    let dist = if l % 2 == 1 {
-        0.5 * (l as f64 - 1.0) + 1.0
-    } else {
-        0.5 * l as f64
-    };
-    (mean2 - mean1) / dist
-}
-
-/// Modified total deviation, SP 1065 eq. 27. For each of the N - 3m + 1 subsequences of
-/// 3m phase points: remove the half-average linear trend, extend by uninverted even
-/// reflection to 9m points, and average the squares of the 6m second differences of
-/// m-point means; `Mod Tot σ²(τ) = Σ_n mean_j(z²) / (2 τ² (N - 3m + 1))`.
-/// O(m) per subsequence with sliding window sums.
-pub fn mod_total(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
-    let n_pts = x.len();
-    if m == 0 || n_pts < 3 * m {
-        return (f64::NAN, 0);
-    }
-    let n = n_pts - 3 * m + 1;
-    let mut buf = vec![0.0; 9 * m];
-    let mf = m as f64;
-    let mut total = 0.0;
-    for i in 0..n {
-        let xs = &x[i..i + 3 * m];
-        let slope = half_average_slope(xs, m);
-        for (k, &v) in xs.iter().enumerate() {
-            buf[3 * m + k] = v - slope * k as f64;
-        }
-        let sq = reflected_second_difference_sumsq(&mut buf, m) / (mf * mf);
-        total += sq / (6.0 * mf);
-    }
-    let tau = mf * tau0;
-    ((total / (2.0 * tau * tau * n as f64)).sqrt(), n)
-}
-
-/// Hadamard total deviation, SP 1065 eq. 29, on rate data `y` (N_y points): the same
-/// detrend-and-reflect construction as MTOTDEV applied to 3m-point rate subsequences,
-/// `Htot σ²(τ) = Σ_n (1/6) mean_j(z²) / (N_y - 3m + 1)`. No bias correction (as
-/// allantools and Stable32's "no bias" runs).
-pub fn hadamard_total(y: &[f64], m: usize) -> (f64, usize) {
-    let n_pts = y.len();
-    if m == 0 || n_pts < 3 * m {
-        return (f64::NAN, 0);
-    }
-    let n = n_pts - 3 * m + 1;
-    let mut buf = vec![0.0; 9 * m];
-    let mf = m as f64;
-    let centre = (3 * m / 2) as f64;
-    let mut total = 0.0;
-    for i in 0..n {
-        let ys = &y[i..i + 3 * m];
-        let slope = half_average_slope(ys, m);
-        for (k, &v) in ys.iter().enumerate() {
-            buf[3 * m + k] = v - slope * (k as f64 - centre);
-        }
-        let sq = reflected_second_difference_sumsq(&mut buf, m) / (mf * mf);
-        total += sq / (36.0 * mf);
-    }
-    ((total / n as f64).sqrt(), n)
 }
 
 /// Theo1 deviation, SP 1065 eq. 30, m even:

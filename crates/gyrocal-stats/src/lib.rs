@@ -30,6 +30,7 @@ mod stat;
 pub mod stream;
 mod sweep;
 mod tau;
+mod total;
 
 /// Starts the worker threads of the parallel computations now (else they start on first
 /// use), so that a short run overlaps their start with its reading of the input.
@@ -38,14 +39,15 @@ pub fn start_threads() {
 }
 
 pub use dev::{
-    allan, allan_with_gaps_rate, deviations, hadamard, hadamard_total, mod_total, mtie, oadev_many,
-    theo1, tie_rms, total, DevPoint,
+    allan, allan_with_gaps_rate, deviations, hadamard, mtie, oadev_many, theo1, tie_rms, total,
+    DevPoint,
 };
 pub use mdev::{mod_allan, Mdev};
 pub use noise_id::{identify, noise_name, NoiseId, NoiseIdMethod};
 pub use phase::{mean, phase_to_rate, rate_into_phase, rate_to_phase, rate_to_phase_finite};
 pub use stat::{Stat, UnknownStat};
 pub use tau::{averaging_factors, series_len, TauSpec, TauSpecError};
+pub use total::{hadamard_total, mod_total};
 
 /// The default confidence level, Stable32's "Confidence Factor = 0.683" (one sigma).
 pub const DEFAULT_CI_LEVEL: f64 = 0.683;

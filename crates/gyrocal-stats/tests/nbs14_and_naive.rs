@@ -241,40 +241,61 @@ fn mdev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
     (s / (2.0 * (m * m) as f64 * tau * tau * terms as f64)).sqrt()
 }
 
+/// The half-average trend of a 3m-point subsequence (SP 1065 section 5.2.12), removed,
+/// and the result extended by uninverted even reflection to 9m points.
+fn detrended_reflection(xs: &[f64], m: usize) -> Vec<f64> {
+    let h1 = 3 * m / 2;
+    let h2 = (3 * m).div_ceil(2);
+    let m1: f64 = xs[..h1].iter().sum::<f64>() / h1 as f64;
+    let m2: f64 = xs[h2..].iter().sum::<f64>() / (3 * m - h2) as f64;
+    let dist = if (3 * m) % 2 == 1 {
+        0.5 * (3 * m - 1) as f64 + 1.0
+    } else {
+        1.5 * m as f64
+    };
+    let slope = (m2 - m1) / dist;
+    let x0: Vec<f64> = xs
+        .iter()
+        .enumerate()
+        .map(|(k, v)| v - slope * k as f64)
+        .collect();
+    let mut star: Vec<f64> = x0.iter().rev().copied().collect();
+    star.extend(&x0);
+    star.extend(x0.iter().rev());
+    star
+}
+
+/// `Σ_j z_j²` over the 6m second differences of m-point means of a 9m-point sequence.
+fn second_differences_of_means(star: &[f64], m: usize) -> f64 {
+    let mean = |a: usize| star[a..a + m].iter().sum::<f64>() / m as f64;
+    (0..6 * m)
+        .map(|j| (mean(j) - 2.0 * mean(j + m) + mean(j + 2 * m)).powi(2))
+        .sum()
+}
+
 /// MTOTDEV straight from SP 1065 eq. 27, with an explicit 9m array and explicit means.
 fn mtotdev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
     let n = x.len();
     let mut total = 0.0;
     for i in 0..=n - 3 * m {
-        let xs = &x[i..i + 3 * m];
-        let h1 = 3 * m / 2;
-        let h2 = (3 * m).div_ceil(2);
-        let m1: f64 = xs[..h1].iter().sum::<f64>() / h1 as f64;
-        let m2: f64 = xs[h2..].iter().sum::<f64>() / (3 * m - h2) as f64;
-        let dist = if (3 * m) % 2 == 1 {
-            0.5 * (3 * m - 1) as f64 + 1.0
-        } else {
-            1.5 * m as f64
-        };
-        let slope = (m2 - m1) / dist;
-        let x0: Vec<f64> = xs
-            .iter()
-            .enumerate()
-            .map(|(k, v)| v - slope * k as f64)
-            .collect();
-        let mut star: Vec<f64> = x0.iter().rev().copied().collect();
-        star.extend(&x0);
-        star.extend(x0.iter().rev());
-        let mean = |a: usize| star[a..a + m].iter().sum::<f64>() / m as f64;
-        let mut s = 0.0;
-        for j in 0..6 * m {
-            let z = mean(j) - 2.0 * mean(j + m) + mean(j + 2 * m);
-            s += z * z;
-        }
-        total += s / (6.0 * m as f64);
+        let star = detrended_reflection(&x[i..i + 3 * m], m);
+        total += second_differences_of_means(&star, m) / (6.0 * m as f64);
     }
     let tau = m as f64 * tau0;
     (total / (2.0 * tau * tau * (n - 3 * m + 1) as f64)).sqrt()
+}
+
+/// HTOTDEV straight from SP 1065 eq. 29 on the rate `y = Δx/τ0`, m ≥ 2 (at m = 1 it is
+/// the overlapping Hadamard deviation).
+fn htotdev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
+    let y: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]) / tau0).collect();
+    let n = y.len();
+    let mut total = 0.0;
+    for i in 0..=n - 3 * m {
+        let star = detrended_reflection(&y[i..i + 3 * m], m);
+        total += second_differences_of_means(&star, m) / (6.0 * m as f64) / 6.0;
+    }
+    (total / (n - 3 * m + 1) as f64).sqrt()
 }
 
 fn mtie_naive(x: &[f64], m: usize) -> f64 {
@@ -323,12 +344,49 @@ fn fast_estimators_equal_naive_formulas_on_random_data() {
                 if 3 * m < n {
                     check(Stat::Mdev, mdev_naive(&x, tau0, m));
                 }
-                if 3 * m <= n && m <= 12 {
+                if 3 * m <= n && m <= 40 {
                     check(Stat::Mtotdev, mtotdev_naive(&x, tau0, m));
+                }
+                if m >= 2 && 3 * m < n && m <= 40 {
+                    check(Stat::Htotdev, htotdev_naive(&x, tau0, m));
                 }
                 check(Stat::Mtie, mtie_naive(&x, m));
                 check(Stat::Totdev, totdev_naive(&x, tau0, m));
             }
+        }
+    }
+}
+
+/// MTOTDEV, TTOTDEV and HTOTDEV at every kind of m (the direct sum below 8, one block of
+/// the closed form, many blocks, one region longer than the data's remainder) against
+/// the naive formulas, on a random walk riding on a large offset and a quadratic drift.
+#[test]
+fn total_family_equals_naive_formulas_at_long_tau() {
+    let n = 1_501;
+    let walk = random_phase(11, n, true);
+    let x: Vec<f64> = walk
+        .iter()
+        .enumerate()
+        .map(|(i, w)| 1e3 + 0.05 * w + 2e-9 * (i as f64).powi(2))
+        .collect();
+    let tau0 = 0.5;
+    let ms = [2usize, 7, 8, 9, 31, 64, 100, 250, 499];
+    for stat in [Stat::Mtotdev, Stat::Ttotdev, Stat::Htotdev] {
+        let got = deviations(stat, &x, 1.0 / tau0, &ms);
+        assert_eq!(got.len(), ms.len(), "{stat}");
+        for (p, &m) in got.iter().zip(&ms) {
+            let tau = m as f64 * tau0;
+            let want = match stat {
+                Stat::Mtotdev => mtotdev_naive(&x, tau0, m),
+                Stat::Ttotdev => tau * mtotdev_naive(&x, tau0, m) / 3f64.sqrt(),
+                _ => htotdev_naive(&x, tau0, m),
+            };
+            assert!(
+                rel_err(p.dev, want) < 1e-9,
+                "{stat} m {m}: {} vs {want} ({:e})",
+                p.dev,
+                rel_err(p.dev, want)
+            );
         }
     }
 }
