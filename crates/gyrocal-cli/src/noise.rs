@@ -4,7 +4,7 @@ use crate::write_text;
 use anyhow::{bail, Result};
 use clap::Args;
 use gyrocal_io::{read, ReadOptions};
-use gyrocal_noise::{characterize, NoiseFit, Term, TERMS};
+use gyrocal_noise::{characterize, characterize_owned, NoiseFit, Term, TERMS};
 use gyrocal_plot::Figure;
 use gyrocal_stats::Row;
 use serde::Serialize;
@@ -384,7 +384,7 @@ pub fn run(a: NoiseArgs) -> Result<()> {
         );
     }
     let file = a.file.as_deref().unwrap_or(Path::new("-"));
-    let ds = read(
+    let mut ds = read(
         file,
         &a.input.options(ReadOptions {
             rate_hz: a.rate,
@@ -397,7 +397,7 @@ pub fn run(a: NoiseArgs) -> Result<()> {
     for w in &ds.warnings {
         eprintln!("gyrocal: warning: {w}");
     }
-    let temperature = crate::temperature::check(file, ds.temp_c.as_deref());
+    let temperature = crate::temperature::check(file, ds.temp_c.take().as_deref());
     let ci = gyrocal_stats::DEFAULT_CI_LEVEL;
     // a long log takes seconds per axis: say what is happening
     let long = ds
@@ -424,13 +424,14 @@ pub fn run(a: NoiseArgs) -> Result<()> {
         );
     }
     // one thread per axis: each fit is independent and takes about a second on a long log
+    let rate_hz = ds.rate_hz;
     let results: Vec<Result<FittedSeries>> = std::thread::scope(|sc| {
         let handles: Vec<_> = ds
             .series
-            .iter()
+            .into_iter()
             .enumerate()
             .map(|(k, s)| {
-                let (bootstrap, rate) = (a.bootstrap, ds.rate_hz);
+                let (bootstrap, rate) = (a.bootstrap, rate_hz);
                 sc.spawn(move || -> Result<FittedSeries> {
                     let missing = s.values.iter().filter(|v| !v.is_finite()).count();
                     if missing > 0 {
@@ -441,7 +442,8 @@ pub fn run(a: NoiseArgs) -> Result<()> {
                             s.values.len()
                         );
                     }
-                    let (rows, mut f) = characterize(&s.values, rate, ci).map_err(|e| {
+                    let samples = s.values.len();
+                    let (rows, mut f) = characterize_owned(s.values, rate, ci).map_err(|e| {
                         anyhow::anyhow!("{}: column '{}': {e}", file.display(), s.column)
                     })?;
                     if bootstrap > 0 {
@@ -451,7 +453,7 @@ pub fn run(a: NoiseArgs) -> Result<()> {
                         );
                         bootstrap_stderr(
                             &mut f,
-                            s.values.len(),
+                            samples,
                             rate,
                             bootstrap,
                             0xB007 + k as u64,
@@ -460,7 +462,7 @@ pub fn run(a: NoiseArgs) -> Result<()> {
                     if long {
                         crate::step("noise", &t0, &format!("{} done", s.column));
                     }
-                    Ok((s.column.clone(), s.values.len(), rows, f))
+                    Ok((s.column, samples, rows, f))
                 })
             })
             .collect();

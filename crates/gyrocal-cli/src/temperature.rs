@@ -2,7 +2,7 @@
 //! `allan`): a gyro's bias follows its temperature, so a log that warms or cools shows the
 //! thermal drift at long τ as rate random walk, rate ramp or a raised floor.
 
-use gyrocal_cal::{mean, CheckLimits};
+use gyrocal_cal::CheckLimits;
 use serde::Serialize;
 
 /// The log's temperature, °C.
@@ -21,17 +21,24 @@ pub struct TemperatureSummary {
 /// The summary of `temp_c`, with a warning beyond [`CheckLimits::max_drift_c`]; `None`
 /// without readings.
 pub fn summarize(temp_c: &[f64]) -> Option<TemperatureSummary> {
-    let finite: Vec<f64> = temp_c.iter().copied().filter(|t| t.is_finite()).collect();
-    if finite.len() < 2 {
+    // the finite readings, walked twice rather than copied (a long log's temperature
+    // column is as large as a rate column); sums in reading order
+    let finite = || temp_c.iter().copied().filter(|t| t.is_finite());
+    let (n, sum, lo, hi) = finite().fold(
+        (0usize, 0.0, f64::INFINITY, f64::NEG_INFINITY),
+        |(n, s, lo, hi), t| (n + 1, s + t, lo.min(t), hi.max(t)),
+    );
+    if n < 2 {
         return None;
     }
-    let tenth = (finite.len() / 10).max(1);
-    let drift_c = mean(&finite[finite.len() - tenth..]) - mean(&finite[..tenth]);
-    let (lo, hi) = finite
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
-            (a.min(t), b.max(t))
-        });
+    let tenth = (n / 10).max(1);
+    let (first, last) = finite().enumerate().fold((0.0, 0.0), |(f, l), (i, t)| {
+        (
+            if i < tenth { f + t } else { f },
+            if i >= n - tenth { l + t } else { l },
+        )
+    });
+    let drift_c = last / tenth as f64 - first / tenth as f64;
     let limit = CheckLimits::default().max_drift_c;
     let warning = (drift_c.abs() > limit).then(|| {
         format!(
@@ -40,7 +47,7 @@ pub fn summarize(temp_c: &[f64]) -> Option<TemperatureSummary> {
         )
     });
     Some(TemperatureSummary {
-        mean_c: mean(&finite),
+        mean_c: sum / n as f64,
         drift_c,
         range_c: hi - lo,
         warning,

@@ -1,32 +1,39 @@
 //! Session CSV: `time_s`, rate columns in deg/s, `temp_c` in °C, any order, extra columns
 //! ignored.
+//!
+//! The file is read in one streaming pass of [`BATCH_BYTES`] at a time, each batch cut at
+//! a line end and parsed in pieces on every core; only the columns asked for are kept, as
+//! f64 columns. The time column is not kept: its order is checked as it is read, its
+//! spacings are counted by value (the median spacing is exact from the counts), and the
+//! spacings that may be gaps are noted with their lines.
 
 use crate::{
-    check_rate, read_text_file, Dataset, Delimiter, InputError, RateUnit, ReadOptions, Series,
-    TimeUnit, DEFAULT_RATE_COLUMNS, GAP_FACTOR,
+    check_rate, Dataset, Delimiter, InputError, RateUnit, ReadOptions, Series, TimeUnit,
+    DEFAULT_RATE_COLUMNS, GAP_FACTOR,
 };
+use std::collections::HashMap;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
-struct Header {
-    names: Vec<String>,
-    line_no: usize,
-}
+/// Bytes read and parsed at a time.
+const BATCH_BYTES: usize = 8 << 20;
 
-impl Header {
-    fn index(&self, name: &str) -> Option<usize> {
-        self.names.iter().position(|n| n == name)
+/// Distinct time spacings counted before the median falls back to keeping every spacing.
+const MAX_DISTINCT_SPACINGS: usize = 1 << 20;
+
+/// [`parse_field`]'s value for a plain decimal without surrounding blanks, found without
+/// building an error: the common case of every field of a log.
+#[inline(always)]
+fn quick_field(s: &str) -> Option<f64> {
+    let b = s.as_bytes();
+    if b.first().is_some_and(u8::is_ascii_graphic) && b.last().is_some_and(u8::is_ascii_graphic) {
+        fast_decimal(b)
+    } else {
+        None
     }
 }
 
-/// A parsed data row: line number and the requested fields.
-struct Row {
-    line_no: usize,
-    /// NaN when the file has no time column.
-    time_s: f64,
-    values: Vec<f64>,
-    temp_c: Option<f64>,
-}
-
+#[inline(never)]
 fn parse_field(
     path: &Path,
     line_no: usize,
@@ -35,7 +42,14 @@ fn parse_field(
     s: &str,
     allow_nan: bool,
 ) -> Result<f64, InputError> {
-    let t = s.trim();
+    let b = s.as_bytes();
+    let t = if b.first().is_some_and(u8::is_ascii_graphic)
+        && b.last().is_some_and(u8::is_ascii_graphic)
+    {
+        s
+    } else {
+        s.trim()
+    };
     if t.is_empty() {
         return Err(InputError::cell(
             path,
@@ -45,7 +59,7 @@ fn parse_field(
             "empty value",
         ));
     }
-    match t.parse::<f64>() {
+    match fast_decimal(t.as_bytes()).map_or_else(|| t.parse::<f64>(), Ok) {
         Ok(v) if v.is_nan() => {
             if allow_nan {
                 Ok(v)
@@ -77,307 +91,1007 @@ fn parse_field(
     }
 }
 
-pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, InputError> {
-    let text = read_text_file(path)?;
-    if text.trim().is_empty() {
-        return Err(InputError::file(
-            path,
-            "is empty: expected a header row (time_s,gx_dps,gy_dps,gz_dps,temp_c) and data rows",
-        ));
+/// Powers of ten that are exact in f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// A plain decimal (`-12.0345`: sign, digits, at most one point, no exponent) whose digits
+/// fit in 2^53 and whose fraction has at most 22 digits, as the exact quotient of two exact
+/// f64 (`digits / 10^fraction`), which IEEE division rounds correctly: the same value as
+/// `str::parse`, found faster (Clinger's fast path). `None` for anything else.
+#[inline]
+fn fast_decimal(s: &[u8]) -> Option<f64> {
+    let (neg, d) = match s.first()? {
+        b'-' => (true, &s[1..]),
+        b'+' => (false, &s[1..]),
+        _ => (false, s),
+    };
+    // at most 19 digits: no u64 overflow
+    if d.is_empty() || d.len() > 20 {
+        return None;
     }
-    let ends_with_newline = text.ends_with('\n');
-    let lines: Vec<&str> = text
-        .split('\n')
-        .map(|l| l.strip_suffix('\r').unwrap_or(l))
-        .collect();
-    // the element after a final '\n' is an empty string, not a line
-    let n_lines = if ends_with_newline {
-        lines.len() - 1
-    } else {
-        lines.len()
-    };
+    let digit = |b: u8| b.wrapping_sub(b'0') < 10;
+    let mut mantissa: u64 = 0;
+    let mut i = 0;
+    while i < d.len() && digit(d[i]) {
+        mantissa = mantissa * 10 + (d[i] - b'0') as u64;
+        i += 1;
+    }
+    let mut fraction = 0;
+    let point = i < d.len() && d[i] == b'.';
+    if point {
+        i += 1;
+        let start = i;
+        while let Some(word) = d.get(i..i + 8).and_then(|w| <[u8; 8]>::try_from(w).ok()) {
+            let w = u64::from_le_bytes(word);
+            if !eight_digits(w) {
+                break;
+            }
+            mantissa = mantissa * 100_000_000 + parse_eight_digits(w);
+            i += 8;
+        }
+        while i < d.len() && digit(d[i]) {
+            mantissa = mantissa * 10 + (d[i] - b'0') as u64;
+            i += 1;
+        }
+        fraction = i - start;
+    }
+    let count = d.len() - usize::from(point);
+    if i != d.len() || count == 0 || mantissa > (1u64 << 53) || fraction >= POW10.len() {
+        return None;
+    }
+    let v = mantissa as f64 / POW10[fraction];
+    Some(if neg { -v } else { v })
+}
 
-    let mut header: Option<Header> = None;
-    let mut wanted: Vec<String> = if opts.columns.is_empty() {
-        DEFAULT_RATE_COLUMNS.iter().map(|s| s.to_string()).collect()
-    } else {
-        opts.columns.clone()
-    };
-    let mut time_name: String = opts.time_column.clone().unwrap_or("time_s".into());
-    let temp_name = opts.temp_column.as_deref().unwrap_or("temp_c");
-    let mut delim = opts.delimiter.unwrap_or(Delimiter::Comma);
-    let mut decimal_comma = opts.decimal_comma.unwrap_or(false);
-    let mut decimal_checked = opts.decimal_comma.is_some();
-    let mut rate_unit = opts.rate_unit;
-    let mut time_unit = opts.time_unit.unwrap_or(TimeUnit::S);
-    let mut idx_time: Option<usize> = None;
-    let mut idx_vals: Vec<usize> = Vec::new();
-    let mut idx_temp: Option<usize> = None;
-    let mut rows: Vec<Row> = Vec::new();
-    let mut warnings = Vec::new();
+/// Whether the eight bytes of `w` are ASCII digits.
+#[inline]
+fn eight_digits(w: u64) -> bool {
+    (w.wrapping_add(0x4646_4646_4646_4646) | w.wrapping_sub(0x3030_3030_3030_3030))
+        & 0x8080_8080_8080_8080
+        == 0
+}
 
-    for (i, raw) in lines.iter().take(n_lines).enumerate() {
-        let line_no = i + 1;
-        let line = raw.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        if header.is_none() && opts.delimiter.is_none() {
-            delim = Delimiter::detect(line);
-        }
-        let fields: Vec<&str> = line.split(delim.char()).collect();
-        let Some(h) = &header else {
-            let names: Vec<String> = fields
-                .iter()
-                .map(|f| f.trim().trim_matches('"').to_string())
-                .collect();
-            let h = Header { names, line_no };
-            let mut missing: Vec<String> = Vec::new();
-            // rates in other units by their suffix: gx_rad_s, gx_mrad_s
-            if opts.columns.is_empty() && h.index(&wanted[0]).is_none() {
-                for suffix in ["_rad_s", "_mrad_s", "_deg_s"] {
-                    let alt: Vec<String> = ["gx", "gy", "gz"]
-                        .iter()
-                        .map(|a| format!("{a}{suffix}"))
-                        .collect();
-                    if alt.iter().all(|c| h.index(c).is_some()) {
-                        wanted = alt;
-                        break;
-                    }
-                }
-            }
-            if rate_unit.is_none() {
-                rate_unit = RateUnit::from_suffix(&wanted[0]);
-            }
-            // a time column in other units by its suffix: time_ms, time_us, time_ns
-            if opts.time_column.is_none() && h.index(&time_name).is_none() {
-                if let Some(t) = ["time_ms", "time_us", "time_ns"]
-                    .iter()
-                    .find(|t| h.index(t).is_some())
-                {
-                    time_name = t.to_string();
-                }
-            }
-            if opts.time_unit.is_none() {
-                time_unit = TimeUnit::from_suffix(&time_name).unwrap_or(TimeUnit::S);
-            }
-            idx_time = h.index(&time_name);
-            if idx_time.is_none() && opts.rate_hz.is_none() {
-                missing.push(time_name.clone());
-            }
-            for w in &wanted {
-                match h.index(w) {
-                    Some(k) => idx_vals.push(k),
-                    None => missing.push(w.clone()),
-                }
-            }
-            if !missing.is_empty() {
-                let hint = if h.names.len() == 1 {
-                    format!(
-                        " (the header is one field when split at '{}': give --delimiter)",
-                        delim.char().escape_default()
-                    )
-                } else if idx_time.is_none() {
-                    " (a file without timestamps is read as equally spaced samples when the sample rate is given; other names: --time-column and --gyro-columns, or time_column and columns in a campaign manifest)".to_string()
-                } else {
-                    " (other names: --gyro-columns and --time-column, or columns and time_column in a campaign manifest)".to_string()
-                };
-                return Err(InputError::line(
-                    path,
-                    line_no,
-                    format!(
-                        "header lacks column(s) {}; it has: {}{hint}",
-                        missing.join(", "),
-                        h.names.join(", ")
-                    ),
-                ));
-            }
-            if opts.temp_column.is_some() && h.index(temp_name).is_none() {
-                return Err(InputError::line(
-                    path,
-                    line_no,
-                    format!(
-                        "header lacks the temperature column {temp_name}; it has: {}",
-                        h.names.join(", ")
-                    ),
-                ));
-            }
-            idx_temp = h.index(temp_name);
-            header = Some(h);
-            continue;
-        };
-        if !decimal_checked {
-            // a decimal comma shows in the first data row of a file not split at commas
-            decimal_comma = delim != Delimiter::Comma
-                && idx_vals.iter().chain(idx_time.iter()).any(|&k| {
-                    fields.get(k).is_some_and(|f| {
-                        let f = f.trim();
-                        f.contains(',')
-                            && !f.contains('.')
-                            && f.replace(',', ".").parse::<f64>().is_ok()
-                    })
-                });
-            decimal_checked = true;
-        }
-        let owned: Vec<String>;
-        let fields: Vec<&str> = if decimal_comma {
-            owned = fields.iter().map(|f| f.replace(',', ".")).collect();
-            owned.iter().map(String::as_str).collect()
+/// The number written by eight ASCII digits (the first in the lowest byte), combined in
+/// pairs, fours and eights with three multiplications.
+#[inline]
+fn parse_eight_digits(w: u64) -> u64 {
+    const MASK: u64 = 0x0000_00FF_0000_00FF;
+    const MUL1: u64 = 100 + (1_000_000 << 32);
+    const MUL2: u64 = 1 + (10_000 << 32);
+    let v = w.wrapping_sub(0x3030_3030_3030_3030);
+    let v = v.wrapping_mul(10).wrapping_add(v >> 8);
+    (v & MASK)
+        .wrapping_mul(MUL1)
+        .wrapping_add(((v >> 16) & MASK).wrapping_mul(MUL2))
+        >> 32
+}
+
+/// What a data line is read for: the header's names and the fields kept.
+struct Layout {
+    names: Vec<String>,
+    header_line: usize,
+    delim: Delimiter,
+    decimal_comma: bool,
+    time: Option<usize>,
+    time_name: String,
+    time_scale: f64,
+    /// The rate columns asked for: their names and field indices.
+    wanted: Vec<String>,
+    values: Vec<usize>,
+    temp: Option<usize>,
+    temp_name: String,
+    rate_unit: Option<RateUnit>,
+    allow_nan: bool,
+}
+
+impl Layout {
+    /// The layout from the header row `fields` (line `line_no`), or the error that the
+    /// header lacks a column asked for.
+    fn from_header(
+        path: &Path,
+        opts: &ReadOptions,
+        fields: &[&str],
+        line_no: usize,
+        delim: Delimiter,
+    ) -> Result<Layout, InputError> {
+        let names: Vec<String> = fields
+            .iter()
+            .map(|f| f.trim().trim_matches('"').to_string())
+            .collect();
+        let index = |name: &str| names.iter().position(|n| n == name);
+        let mut wanted: Vec<String> = if opts.columns.is_empty() {
+            DEFAULT_RATE_COLUMNS.iter().map(|s| s.to_string()).collect()
         } else {
-            fields
+            opts.columns.clone()
         };
-        let is_last = line_no == n_lines;
-        let partial_ok = is_last && !ends_with_newline;
-        if fields.len() != h.names.len() {
+        // rates in other units by their suffix: gx_rad_s, gx_mrad_s
+        if opts.columns.is_empty() && index(&wanted[0]).is_none() {
+            for suffix in ["_rad_s", "_mrad_s", "_deg_s"] {
+                let alt: Vec<String> = ["gx", "gy", "gz"]
+                    .iter()
+                    .map(|a| format!("{a}{suffix}"))
+                    .collect();
+                if alt.iter().all(|c| index(c).is_some()) {
+                    wanted = alt;
+                    break;
+                }
+            }
+        }
+        let rate_unit = opts.rate_unit.or_else(|| RateUnit::from_suffix(&wanted[0]));
+        // a time column in other units by its suffix: time_ms, time_us, time_ns
+        let mut time_name: String = opts.time_column.clone().unwrap_or("time_s".into());
+        if opts.time_column.is_none() && index(&time_name).is_none() {
+            if let Some(t) = ["time_ms", "time_us", "time_ns"]
+                .iter()
+                .find(|t| index(t).is_some())
+            {
+                time_name = t.to_string();
+            }
+        }
+        let time_unit = opts
+            .time_unit
+            .unwrap_or_else(|| TimeUnit::from_suffix(&time_name).unwrap_or(TimeUnit::S));
+        let time = index(&time_name);
+        let mut missing: Vec<String> = Vec::new();
+        if time.is_none() && opts.rate_hz.is_none() {
+            missing.push(time_name.clone());
+        }
+        let mut values = Vec::new();
+        for w in &wanted {
+            match index(w) {
+                Some(k) => values.push(k),
+                None => missing.push(w.clone()),
+            }
+        }
+        if !missing.is_empty() {
+            let hint = if names.len() == 1 {
+                format!(
+                    " (the header is one field when split at '{}': give --delimiter)",
+                    delim.char().escape_default()
+                )
+            } else if time.is_none() {
+                " (a file without timestamps is read as equally spaced samples when the sample rate is given; other names: --time-column and --gyro-columns, or time_column and columns in a campaign manifest)".to_string()
+            } else {
+                " (other names: --gyro-columns and --time-column, or columns and time_column in a campaign manifest)".to_string()
+            };
+            return Err(InputError::line(
+                path,
+                line_no,
+                format!(
+                    "header lacks column(s) {}; it has: {}{hint}",
+                    missing.join(", "),
+                    names.join(", ")
+                ),
+            ));
+        }
+        let temp_name = opts.temp_column.clone().unwrap_or("temp_c".into());
+        if opts.temp_column.is_some() && index(&temp_name).is_none() {
+            return Err(InputError::line(
+                path,
+                line_no,
+                format!(
+                    "header lacks the temperature column {temp_name}; it has: {}",
+                    names.join(", ")
+                ),
+            ));
+        }
+        let temp = index(&temp_name);
+        Ok(Layout {
+            header_line: line_no,
+            delim,
+            decimal_comma: opts.decimal_comma.unwrap_or(false),
+            time,
+            time_name,
+            time_scale: time_unit.seconds(),
+            wanted,
+            values,
+            temp,
+            temp_name,
+            rate_unit,
+            allow_nan: opts.allow_gaps,
+            names,
+        })
+    }
+
+    /// Whether the first data row's `fields` show a decimal comma: in a file not split at
+    /// commas, a time or rate field like `0,25`.
+    fn shows_decimal_comma(&self, fields: &[&str]) -> bool {
+        self.delim != Delimiter::Comma
+            && self.values.iter().chain(self.time.iter()).any(|&k| {
+                fields.get(k).is_some_and(|f| {
+                    let f = f.trim();
+                    f.contains(',')
+                        && !f.contains('.')
+                        && f.replace(',', ".").parse::<f64>().is_ok()
+                })
+            })
+    }
+}
+
+/// A spacing of the time column that may be a gap: the row after it (its index in the
+/// file's rows and its line), the time before it and the line of that row.
+#[derive(Clone, Copy, Debug)]
+struct Spacing {
+    row: usize,
+    line: usize,
+    dt: f64,
+    prev_time: f64,
+    prev_line: usize,
+}
+
+/// A row whose time does not increase: its line and time, the time and line before it.
+#[derive(Clone, Copy, Debug)]
+struct Disorder {
+    line: usize,
+    time: f64,
+    prev_time: f64,
+    prev_line: usize,
+}
+
+/// What one piece of a batch gives: its columns, the time at its ends, the counts of its
+/// spacings, the spacings that may be gaps, and its first error.
+#[derive(Default)]
+struct Piece {
+    values: Vec<Vec<f64>>,
+    temp: Vec<f64>,
+    rows: usize,
+    /// (time, line) of the first and last rows.
+    first: Option<(f64, usize)>,
+    last: Option<(f64, usize)>,
+    spacings: HashMap<u64, u32, FastHash>,
+    /// Spacings over [`GAP_FACTOR`] times this piece's own 1st percentile, in order
+    /// (`row` counted within the piece).
+    wide: Vec<Spacing>,
+    /// The spacing `wide` is measured from.
+    reference_dt: f64,
+    order: Option<Disorder>,
+    field_error: Option<InputError>,
+    /// Lines skipped as a partial last line.
+    skipped: Vec<usize>,
+    /// Lines read (newlines).
+    lines: usize,
+}
+
+impl Piece {
+    /// Counts the piece's lines from `base` (they were counted from 0).
+    fn rebase(&mut self, base: usize) {
+        for l in [&mut self.first, &mut self.last].into_iter().flatten() {
+            l.1 += base;
+        }
+        for s in &mut self.wide {
+            s.line += base;
+            s.prev_line += base;
+        }
+        if let Some(o) = &mut self.order {
+            o.line += base;
+            o.prev_line += base;
+        }
+        if let Some(l) = self.field_error.as_mut().and_then(|e| e.at.line.as_mut()) {
+            *l += base;
+        }
+        for l in &mut self.skipped {
+            *l += base;
+        }
+    }
+}
+
+/// A multiply-shift hash for f64 bit patterns (the std SipHash is several times slower,
+/// and these keys are not chosen by an attacker who could profit from collisions).
+#[derive(Clone, Copy, Default)]
+struct FastHash;
+
+impl std::hash::BuildHasher for FastHash {
+    type Hasher = FastHasher;
+    fn build_hasher(&self) -> FastHasher {
+        FastHasher(0)
+    }
+}
+
+#[derive(Clone, Copy)]
+struct FastHasher(u64);
+
+impl std::hash::Hasher for FastHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ b as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (v ^ (v >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (v >> 32);
+    }
+}
+
+/// Parses the complete lines of `text`, the first of them line `first_line`. With
+/// `partial_ok` (the file's last line, without a final newline) a line that does not parse
+/// is skipped with a warning instead of being an error.
+fn parse_piece(
+    path: &Path,
+    lay: &Layout,
+    text: &str,
+    first_line: usize,
+    partial_ok: bool,
+) -> Piece {
+    let mut out = Piece {
+        values: vec![Vec::new(); lay.values.len()],
+        ..Piece::default()
+    };
+    let mut split: Vec<&str> = Vec::with_capacity(lay.names.len());
+    let mut row_values: Vec<f64> = Vec::with_capacity(lay.values.len());
+    let mut times: Vec<f64> = Vec::new();
+    let mut lines_of: Vec<usize> = Vec::new();
+    for (k, raw) in text.split_terminator('\n').enumerate() {
+        let line_no = first_line + k;
+        out.lines = k + 1;
+        let line = trim_line(raw);
+        if line.is_empty() || line.as_bytes()[0] == b'#' {
+            continue;
+        }
+        split_fields(line, lay.delim, &mut split);
+        let owned: Vec<String>;
+        let dotted: Vec<&str>;
+        let fields: &[&str] = if lay.decimal_comma {
+            owned = split.iter().map(|f| f.replace(',', ".")).collect();
+            dotted = owned.iter().map(String::as_str).collect();
+            &dotted
+        } else {
+            &split
+        };
+        let skip = |out: &mut Piece| out.skipped.push(line_no);
+        if fields.len() != lay.names.len() {
             if partial_ok {
-                warnings.push(format!(
-                    "{}:{line_no}: skipped a partial last line (file cut short?)",
-                    path.display()
-                ));
+                skip(&mut out);
                 continue;
             }
-            return Err(InputError::line(
+            out.field_error = Some(InputError::line(
                 path,
                 line_no,
                 format!(
                     "has {} fields but the header (line {}) has {}",
                     fields.len(),
-                    h.line_no,
-                    h.names.len()
+                    lay.header_line,
+                    lay.names.len()
                 ),
             ));
+            break;
         }
-        let parsed = (|| -> Result<Row, InputError> {
-            let time_s = match idx_time {
-                Some(k) => {
-                    parse_field(path, line_no, k, &time_name, fields[k], false)?
-                        * time_unit.seconds()
+        match parse_row(path, lay, fields, line_no, &mut row_values) {
+            Ok((time, temp)) => {
+                if let Some(t) = time {
+                    times.push(t);
+                    lines_of.push(line_no);
                 }
-                None => f64::NAN,
-            };
-            let mut values = Vec::with_capacity(idx_vals.len());
-            for &k in &idx_vals {
-                values.push(parse_field(
-                    path,
-                    line_no,
-                    k,
-                    &h.names[k],
-                    fields[k],
-                    opts.allow_gaps,
-                )?);
+                if let Some(t) = temp {
+                    out.temp.push(t);
+                }
+                for (col, &v) in out.values.iter_mut().zip(&row_values) {
+                    col.push(v);
+                }
+                out.rows += 1;
             }
-            let temp_c = match idx_temp {
-                Some(k) => Some(parse_field(path, line_no, k, temp_name, fields[k], true)?),
-                None => None,
+            Err(_) if partial_ok => skip(&mut out),
+            Err(e) => {
+                out.field_error = Some(e);
+                break;
+            }
+        }
+    }
+    if lay.time.is_some() {
+        note_spacings(&times, &lines_of, &mut out);
+    }
+    out
+}
+
+/// Parses one data row: its time and temperature, and its rates into `values`.
+fn parse_row(
+    path: &Path,
+    lay: &Layout,
+    fields: &[&str],
+    line_no: usize,
+    values: &mut Vec<f64>,
+) -> Result<(Option<f64>, Option<f64>), InputError> {
+    let field = |k: usize, name: &str, allow_nan: bool| match quick_field(fields[k]) {
+        Some(v) => Ok(v),
+        None => parse_field(path, line_no, k, name, fields[k], allow_nan),
+    };
+    let time = match lay.time {
+        Some(k) => Some(field(k, &lay.time_name, false)? * lay.time_scale),
+        None => None,
+    };
+    values.clear();
+    for &k in &lay.values {
+        values.push(field(k, &lay.names[k], lay.allow_nan)?);
+    }
+    let temp = match lay.temp {
+        Some(k) => Some(field(k, &lay.temp_name, true)?),
+        None => None,
+    };
+    Ok((time, temp))
+}
+
+/// The order check, spacing counts and wide spacings of one piece's times.
+fn note_spacings(times: &[f64], lines: &[usize], out: &mut Piece) {
+    out.first = times.first().map(|&t| (t, lines[0]));
+    out.last = times.last().map(|&t| (t, lines[times.len() - 1]));
+    let mut dts: Vec<f64> = Vec::with_capacity(times.len().saturating_sub(1));
+    for (k, w) in times.windows(2).enumerate() {
+        let dt = w[1] - w[0];
+        if dt <= 0.0 && out.order.is_none() {
+            out.order = Some(Disorder {
+                line: lines[k + 1],
+                time: w[1],
+                prev_time: w[0],
+                prev_line: lines[k],
+            });
+        }
+        dts.push(dt);
+        *out.spacings.entry(dt.to_bits()).or_insert(0) += 1;
+    }
+    out.reference_dt = percentile_1(&dts);
+    let limit = GAP_FACTOR * out.reference_dt;
+    for (k, &dt) in dts.iter().enumerate() {
+        if dt > limit || limit.is_nan() {
+            out.wide.push(Spacing {
+                row: k + 1,
+                line: lines[k + 1],
+                dt,
+                prev_time: times[k],
+                prev_line: lines[k],
+            });
+        }
+    }
+}
+
+/// The 1st percentile of `dts` (0 when there are none).
+fn percentile_1(dts: &[f64]) -> f64 {
+    if dts.is_empty() {
+        return 0.0;
+    }
+    let mut v = dts.to_vec();
+    let k = v.len() / 100;
+    *v.select_nth_unstable_by(k, f64::total_cmp).1
+}
+
+/// The error for a time that does not increase.
+fn order_error(path: &Path, lay: &Layout, d: Disorder) -> InputError {
+    let name = &lay.time_name;
+    let (t, prev, prev_line) = (d.time, d.prev_time, d.prev_line);
+    let what = if t == prev {
+        format!("{name} {t} repeats the previous row (line {prev_line})")
+    } else {
+        format!("{name} goes backwards: {t} after {prev} (line {prev_line})")
+    };
+    InputError::cell(path, d.line, lay.time.unwrap_or(0) + 1, Some(name), what)
+}
+
+/// A line without its CR and surrounding blanks (`str::trim`, quicker where the line starts
+/// and ends with a visible ASCII character).
+#[inline]
+fn trim_line(raw: &str) -> &str {
+    let line = raw.strip_suffix('\r').unwrap_or(raw);
+    let b = line.as_bytes();
+    if b.first().is_some_and(u8::is_ascii_graphic) && b.last().is_some_and(u8::is_ascii_graphic) {
+        line
+    } else {
+        line.trim()
+    }
+}
+
+/// `line` split at the delimiter (an ASCII byte) into `out`, eight bytes at a time.
+#[inline]
+fn split_fields<'a>(line: &'a str, delim: Delimiter, out: &mut Vec<&'a str>) {
+    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
+    out.clear();
+    let bytes = line.as_bytes();
+    let d = delim.char() as u8;
+    let pattern = u64::from_ne_bytes([d; 8]);
+    let mut start = 0;
+    let (words, tail) = bytes.as_chunks::<8>();
+    for (w, word) in words.iter().enumerate() {
+        // the high bit of each byte that equals the delimiter (exact: no carry between bytes)
+        let v = u64::from_le_bytes(*word) ^ pattern;
+        let mut hits = !(((v & LOW7) + LOW7) | v | LOW7);
+        while hits != 0 {
+            let i = w * 8 + (hits.trailing_zeros() / 8) as usize;
+            out.push(&line[start..i]);
+            start = i + 1;
+            hits &= hits - 1;
+        }
+    }
+    let base = words.len() * 8;
+    for (j, &b) in tail.iter().enumerate() {
+        if b == d {
+            out.push(&line[start..base + j]);
+            start = base + j + 1;
+        }
+    }
+    out.push(&line[start..]);
+}
+
+/// The file's columns as they are gathered, batch by batch.
+struct Gathered {
+    values: Vec<Vec<f64>>,
+    temp: Vec<f64>,
+    rows: usize,
+    last: Option<(f64, usize)>,
+    spacings: HashMap<u64, u64, FastHash>,
+    /// Every spacing, once the counts hold too many distinct values.
+    all_spacings: Option<Vec<f64>>,
+    wide: Vec<Spacing>,
+    /// Pieces whose wide spacings were measured from a spacing over the one given, to be
+    /// read again when the rate is known: (file offset, length, first line, first row).
+    pieces: Vec<(u64, usize, usize, usize, f64)>,
+    order: Option<Disorder>,
+    warnings: Vec<String>,
+    /// Distinct spacings counted before they are all kept instead.
+    max_distinct: usize,
+}
+
+impl Gathered {
+    fn new(lay: &Layout, max_distinct: usize) -> Gathered {
+        Gathered {
+            values: vec![Vec::new(); lay.values.len()],
+            temp: Vec::new(),
+            rows: 0,
+            last: None,
+            spacings: HashMap::with_hasher(FastHash),
+            all_spacings: None,
+            wide: Vec::new(),
+            pieces: Vec::new(),
+            order: None,
+            warnings: Vec::new(),
+            max_distinct,
+        }
+    }
+
+    /// Room for `rows` rows in every column (and one more, for a phase made in place).
+    fn reserve(&mut self, rows: usize) {
+        for c in self
+            .values
+            .iter_mut()
+            .chain(std::iter::once(&mut self.temp))
+        {
+            if !c.is_empty() {
+                c.reserve_exact((rows + 1).saturating_sub(c.len()));
+            }
+        }
+    }
+
+    fn count_spacing(&mut self, bits: u64, n: u64) {
+        match &mut self.all_spacings {
+            Some(all) => all.extend(std::iter::repeat_n(f64::from_bits(bits), n as usize)),
+            None => *self.spacings.entry(bits).or_insert(0) += n,
+        }
+        if self.all_spacings.is_none() && self.spacings.len() > self.max_distinct {
+            let mut all = Vec::new();
+            for (&b, &c) in &self.spacings {
+                all.extend(std::iter::repeat_n(f64::from_bits(b), c as usize));
+            }
+            self.spacings.clear();
+            self.all_spacings = Some(all);
+        }
+    }
+
+    /// Appends one piece (in file order), read from `offset` (`len` bytes).
+    fn add(&mut self, p: Piece, at: (u64, usize, usize)) -> Result<(), InputError> {
+        if let Some(e) = p.field_error {
+            return Err(e);
+        }
+        if let (Some((t, line)), Some((prev, prev_line))) = (p.first, self.last) {
+            let dt = t - prev;
+            if dt <= 0.0 && self.order.is_none() {
+                self.order = Some(Disorder {
+                    line,
+                    time: t,
+                    prev_time: prev,
+                    prev_line,
+                });
+            }
+            self.count_spacing(dt.to_bits(), 1);
+            self.wide.push(Spacing {
+                row: self.rows,
+                line,
+                dt,
+                prev_time: prev,
+                prev_line,
+            });
+        }
+        if self.order.is_none() {
+            self.order = p.order;
+        }
+        for (&b, &c) in &p.spacings {
+            self.count_spacing(b, c as u64);
+        }
+        let first_row = self.rows;
+        self.wide.extend(p.wide.iter().map(|s| Spacing {
+            row: s.row + first_row,
+            ..*s
+        }));
+        if p.rows > 0 {
+            self.pieces
+                .push((at.0, at.1, at.2, first_row, p.reference_dt));
+        }
+        for (col, v) in self.values.iter_mut().zip(p.values) {
+            col.extend_from_slice(&v);
+        }
+        self.temp.extend_from_slice(&p.temp);
+        self.rows += p.rows;
+        if p.last.is_some() {
+            self.last = p.last;
+        }
+        Ok(())
+    }
+
+    /// The median spacing, `dts[len/2]` of the sorted spacings.
+    fn median_spacing(&mut self) -> f64 {
+        if let Some(all) = &mut self.all_spacings {
+            let k = all.len() / 2;
+            return *all.select_nth_unstable_by(k, f64::total_cmp).1;
+        }
+        let mut counts: Vec<(f64, u64)> = self
+            .spacings
+            .iter()
+            .map(|(&b, &c)| (f64::from_bits(b), c))
+            .collect();
+        counts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let total: u64 = counts.iter().map(|c| c.1).sum();
+        let k = total / 2;
+        let mut seen = 0;
+        for (dt, c) in counts {
+            seen += c;
+            if seen > k {
+                return dt;
+            }
+        }
+        f64::NAN
+    }
+}
+
+/// The number of CPUs, asked once.
+fn threads() -> usize {
+    static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *THREADS.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// Cuts `text` (whole lines) into up to `n` pieces of whole lines: (byte start, text).
+fn cut_lines(text: &str, n: usize) -> Vec<(usize, &str)> {
+    let mut out = Vec::with_capacity(n);
+    let mut start = 0;
+    for k in 1..n {
+        let target = text.len() * k / n;
+        if target <= start {
+            continue;
+        }
+        let end = match text.as_bytes()[target..].iter().position(|&b| b == b'\n') {
+            Some(p) => target + p + 1,
+            None => text.len(),
+        };
+        out.push((start, &text[start..end]));
+        start = end;
+    }
+    if start < text.len() || out.is_empty() {
+        out.push((start, &text[start..]));
+    }
+    out
+}
+
+/// The streaming reader's state between batches.
+struct Reader<'a> {
+    path: &'a Path,
+    opts: &'a ReadOptions,
+    layout: Option<Layout>,
+    decimal_checked: bool,
+    gathered: Option<Gathered>,
+    /// The file has a non-blank byte.
+    any_text: bool,
+    /// The file's length, from which the columns' final length is guessed once a batch
+    /// is read (so that they are not grown by doubling).
+    file_len: u64,
+    tuning: Tuning,
+}
+
+/// The reader's sizes: [`BATCH_BYTES`] and [`MAX_DISTINCT_SPACINGS`] (smaller in tests, so
+/// that small files cross every boundary).
+#[derive(Clone, Copy, Debug)]
+struct Tuning {
+    batch_bytes: usize,
+    max_distinct: usize,
+}
+
+impl Reader<'_> {
+    /// Reads the complete lines `text` (the first is line `first_line`, at file offset
+    /// `offset`); `partial_ok` for the file's last line without a newline.
+    fn batch(
+        &mut self,
+        text: &str,
+        first_line: usize,
+        offset: u64,
+        partial_ok: bool,
+    ) -> Result<usize, InputError> {
+        self.any_text |= !text.trim().is_empty();
+        let mut rest = text;
+        let mut line = first_line;
+        let mut at = offset;
+        // the header, and the first data row's decimal comma, line by line
+        while self.layout.is_none() || !self.decimal_checked {
+            let Some(end) = rest
+                .find('\n')
+                .map(|e| e + 1)
+                .or((!rest.is_empty()).then_some(rest.len()))
+            else {
+                return Ok(line - first_line);
             };
-            Ok(Row {
-                line_no,
-                time_s,
-                values,
-                temp_c,
-            })
-        })();
-        match parsed {
-            Ok(r) => rows.push(r),
-            Err(_) if partial_ok => {
-                warnings.push(format!(
-                    "{}:{line_no}: skipped a partial last line (file cut short?)",
+            let raw = &rest[..end];
+            let l = raw.trim_end_matches('\n');
+            let l = l.strip_suffix('\r').unwrap_or(l).trim();
+            if l.is_empty() || l.starts_with('#') {
+                rest = &rest[end..];
+                line += 1;
+                at += end as u64;
+                continue;
+            }
+            match &mut self.layout {
+                None => {
+                    let delim = self.opts.delimiter.unwrap_or_else(|| Delimiter::detect(l));
+                    let fields: Vec<&str> = l.split(delim.char()).collect();
+                    let lay = Layout::from_header(self.path, self.opts, &fields, line, delim)?;
+                    self.gathered = Some(Gathered::new(&lay, self.tuning.max_distinct));
+                    self.layout = Some(lay);
+                    self.decimal_checked = self.opts.decimal_comma.is_some();
+                    rest = &rest[end..];
+                    line += 1;
+                    at += end as u64;
+                }
+                Some(lay) => {
+                    let fields: Vec<&str> = l.split(lay.delim.char()).collect();
+                    lay.decimal_comma = lay.shows_decimal_comma(&fields);
+                    self.decimal_checked = true;
+                }
+            }
+        }
+        let (false, Some(lay), Some(g)) = (rest.is_empty(), &self.layout, &mut self.gathered)
+        else {
+            return Ok(line - first_line);
+        };
+        let pieces = cut_lines(rest, if partial_ok { 1 } else { threads() });
+        let path = self.path;
+        let parsed: Vec<Piece> = std::thread::scope(|s| {
+            let handles: Vec<_> = pieces[1..]
+                .iter()
+                .map(|&(_, p)| s.spawn(move || parse_piece(path, lay, p, 0, false)))
+                .collect();
+            let mut out = vec![parse_piece(path, lay, pieces[0].1, 0, partial_ok)];
+            out.extend(handles.into_iter().map(|h| h.join().unwrap_or_default()));
+            out
+        });
+        let reserve = g.rows == 0;
+        for (mut piece, &(start, p)) in parsed.into_iter().zip(&pieces) {
+            piece.rebase(line);
+            for l in &piece.skipped {
+                g.warnings.push(format!(
+                    "{}:{l}: skipped a partial last line (file cut short?)",
                     path.display()
                 ));
             }
-            Err(e) => return Err(e),
+            let lines = piece.lines;
+            g.add(piece, (at + start as u64, p.len(), line))?;
+            line += lines;
         }
+        if reserve && g.rows > 0 {
+            let read = at + rest.len() as u64;
+            let rows = (g.rows as f64 * self.file_len as f64 / read as f64 * 1.02) as usize;
+            g.reserve(rows + 1024);
+        }
+        Ok(line - first_line)
     }
-    let Some(h) = header else {
+}
+
+pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, InputError> {
+    let tuning = Tuning {
+        batch_bytes: BATCH_BYTES,
+        max_distinct: MAX_DISTINCT_SPACINGS,
+    };
+    read_session_in(path, opts, tuning)
+}
+
+/// One batch for [`Reader::batch`]: whole lines (or the file's last line, without a
+/// newline, when `tail`), from file offset `offset`.
+struct Batch {
+    text: String,
+    offset: u64,
+    tail: bool,
+}
+
+/// [`read_session`] in batches of `tuning.batch_bytes`: one thread reads and checks the
+/// text while the others parse the batch before.
+fn read_session_in(path: &Path, opts: &ReadOptions, tuning: Tuning) -> Result<Dataset, InputError> {
+    if path.is_dir() {
         return Err(InputError::file(
             path,
-            "contains only comments: expected a header row and data rows",
+            "is a directory, expected a data file",
         ));
+    }
+    let file = std::fs::File::open(path).map_err(|e| cannot_read(path, e))?;
+    let mut reader = Reader {
+        path,
+        opts,
+        layout: None,
+        decimal_checked: false,
+        gathered: None,
+        any_text: false,
+        file_len: file.metadata().map_or(0, |m| m.len()),
+        tuning,
     };
-    if rows.is_empty() {
+    std::thread::scope(|s| -> Result<(), InputError> {
+        let (batches, received) = std::sync::mpsc::sync_channel(1);
+        let (spare, spares) = std::sync::mpsc::channel::<Vec<u8>>();
+        s.spawn(move || read_batches(path, file, tuning.batch_bytes, batches, spares));
+        let mut line = 1;
+        for batch in received {
+            let b = batch?;
+            line += reader.batch(&b.text, line, b.offset, b.tail)?;
+            let _ = spare.send(b.text.into_bytes());
+        }
+        Ok(())
+    })?;
+    finish(path, opts, reader)
+}
+
+fn cannot_read(path: &Path, e: std::io::Error) -> InputError {
+    InputError::file(path, format!("cannot read: {e}"))
+}
+
+/// Reads `file` in batches of whole lines, checked as UTF-8, into `out`; the buffers
+/// come back through `spares`. Stops at the end, at an error (sent), or when the
+/// receiver is gone.
+fn read_batches(
+    path: &Path,
+    mut file: std::fs::File,
+    batch_bytes: usize,
+    out: std::sync::mpsc::SyncSender<Result<Batch, InputError>>,
+    spares: std::sync::mpsc::Receiver<Vec<u8>>,
+) {
+    let mut rest: Vec<u8> = Vec::new();
+    let mut offset = 0u64;
+    let mut first = true;
+    loop {
+        let mut buf = spares.try_recv().unwrap_or_default();
+        buf.clear();
+        buf.extend_from_slice(&rest);
+        let want = batch_bytes as u64;
+        let eof = match (&mut file).take(want).read_to_end(&mut buf) {
+            Ok(n) => (n as u64) < want,
+            Err(e) => {
+                let _ = out.send(Err(cannot_read(path, e)));
+                return;
+            }
+        };
+        if std::mem::take(&mut first) && buf.starts_with("\u{feff}".as_bytes()) {
+            buf.drain(..3);
+            offset = 3;
+        }
+        let cut = match buf.iter().rposition(|&b| b == b'\n') {
+            Some(p) => p + 1,
+            None if eof => 0,
+            None => {
+                rest = buf;
+                continue;
+            }
+        };
+        rest.clear();
+        rest.extend_from_slice(&buf[cut..]);
+        buf.truncate(cut);
+        let send = |bytes: Vec<u8>, offset: u64, tail: bool| {
+            let batch = String::from_utf8(bytes)
+                .map(|text| Batch { text, offset, tail })
+                .map_err(|e| utf8_error(path, offset, e.utf8_error()));
+            let failed = batch.is_err();
+            out.send(batch).is_err() || failed
+        };
+        if send(buf, offset, false) {
+            return;
+        }
+        offset += cut as u64;
+        if eof {
+            if !rest.is_empty() {
+                send(std::mem::take(&mut rest), offset, true);
+            }
+            return;
+        }
+    }
+}
+
+/// The error naming the first byte (counted from the file's start) that is not UTF-8.
+fn utf8_error(path: &Path, offset: u64, e: std::str::Utf8Error) -> InputError {
+    InputError::file(
+        path,
+        format!(
+            "is not UTF-8 text (byte {}); binary data must be a .npy file",
+            offset as usize + e.valid_up_to()
+        ),
+    )
+}
+
+/// `bytes` as text, or the error naming the first byte that is not UTF-8.
+fn utf8<'a>(path: &Path, bytes: &'a [u8], offset: u64) -> Result<&'a str, InputError> {
+    std::str::from_utf8(bytes).map_err(|e| utf8_error(path, offset, e))
+}
+
+/// The checks that need the whole file (order, rate, gaps) and the dataset.
+fn finish(path: &Path, opts: &ReadOptions, reader: Reader) -> Result<Dataset, InputError> {
+    let (Some(lay), Some(mut g)) = (reader.layout, reader.gathered) else {
+        return Err(if reader.any_text {
+            InputError::file(
+                path,
+                "contains only comments: expected a header row and data rows",
+            )
+        } else {
+            InputError::file(
+                path,
+                "is empty: expected a header row (time_s,gx_dps,gy_dps,gz_dps,temp_c) and data rows",
+            )
+        });
+    };
+    if g.rows == 0 {
         return Err(InputError::line(
             path,
-            h.line_no,
+            lay.header_line,
             "has a header but no data rows",
         ));
     }
-    // time must increase strictly
-    for w in rows.windows(2).filter(|_| idx_time.is_some()) {
-        let dt = w[1].time_s - w[0].time_s;
-        if dt <= 0.0 {
-            let what = if dt == 0.0 {
-                format!(
-                    "{time_name} {} repeats the previous row (line {})",
-                    w[1].time_s, w[0].line_no
-                )
-            } else {
-                format!(
-                    "{time_name} goes backwards: {} after {} (line {})",
-                    w[1].time_s, w[0].time_s, w[0].line_no
-                )
-            };
-            return Err(InputError::cell(
-                path,
-                w[1].line_no,
-                idx_time.unwrap_or(0) + 1,
-                Some(&time_name),
-                what,
-            ));
-        }
+    if let Some(d) = g.order.take() {
+        return Err(order_error(path, &lay, d));
     }
     let (rate_hz, rate_source) = match opts.rate_hz {
         Some(r) => (check_rate(path, r)?, "--rate"),
         None => {
-            if rows.len() < 2 {
+            if g.rows < 2 {
                 return Err(InputError::file(
                     path,
                     "has a single data row: cannot infer the sample rate (give --rate)",
                 ));
             }
-            let mut dts: Vec<f64> = rows.windows(2).map(|w| w[1].time_s - w[0].time_s).collect();
-            dts.sort_by(f64::total_cmp);
-            let median = dts[dts.len() / 2];
+            let median = g.median_spacing();
             (
                 check_rate(path, snap_rate(1.0 / median))?,
                 "median time_s spacing",
             )
         }
     };
-    let tau0 = 1.0 / rate_hz;
-    // gaps: fill with NaN when allowed
-    let n_series = wanted.len();
-    let mut series: Vec<Vec<f64>> = vec![Vec::with_capacity(rows.len()); n_series];
-    let mut temps: Vec<f64> = Vec::with_capacity(rows.len());
-    let mut gap_samples = 0usize;
-    for (k, r) in rows.iter().enumerate() {
-        if k > 0 && idx_time.is_some() {
-            let dt = r.time_s - rows[k - 1].time_s;
-            if dt > GAP_FACTOR * tau0 {
-                let lost = ((dt / tau0).round() as usize).saturating_sub(1);
-                if !(opts.allow_gaps || opts.allow_time_gaps) {
-                    return Err(InputError::cell(
-                        path,
-                        r.line_no,
-                        idx_time.unwrap_or(0) + 1,
-                        Some(&time_name),
-                        format!(
-                            "gap of {dt} s after time_s {} (line {}): about {lost} samples missing at {rate_hz} Hz (use --allow-gaps for a gap-tolerant estimate)",
-                            rows[k - 1].time_s,
-                            rows[k - 1].line_no
-                        ),
-                    ));
-                }
-                gap_samples += lost;
-                for s in series.iter_mut() {
-                    s.extend(std::iter::repeat_n(f64::NAN, lost));
-                }
-                temps.extend(std::iter::repeat_n(f64::NAN, lost));
-            }
+    let mut warnings = std::mem::take(&mut g.warnings);
+    let gaps = if lay.time.is_some() {
+        gaps(path, &lay, &mut g, rate_hz)?
+    } else {
+        Vec::new()
+    };
+    if !(gaps.is_empty() || opts.allow_gaps || opts.allow_time_gaps) {
+        let (s, lost) = gaps[0];
+        return Err(InputError::cell(
+            path,
+            s.line,
+            lay.time.unwrap_or(0) + 1,
+            Some(&lay.time_name),
+            format!(
+                "gap of {} s after time_s {} (line {}): about {lost} samples missing at {rate_hz} Hz (use --allow-gaps for a gap-tolerant estimate)",
+                s.dt, s.prev_time, s.prev_line
+            ),
+        ));
+    }
+    let gap_samples: usize = gaps.iter().map(|g| g.1).sum();
+    let mut series = std::mem::take(&mut g.values);
+    let mut temps = std::mem::take(&mut g.temp);
+    if gap_samples > 0 {
+        for s in &mut series {
+            *s = fill_gaps(s, &gaps);
         }
-        for (s, v) in series.iter_mut().zip(&r.values) {
-            s.push(*v);
+        if lay.temp.is_some() {
+            temps = fill_gaps(&temps, &gaps);
         }
-        temps.push(r.temp_c.unwrap_or(f64::NAN));
     }
     let missing = series.first().map_or(0, |s| crate::count_missing(s));
     if gap_samples > 0 {
@@ -386,37 +1100,137 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
             path.display()
         ));
     }
+    let time_name = &lay.time_name;
     if opts.rate_hz.is_none() && !(1.0..=100_000.0).contains(&rate_hz) {
         warnings.push(format!(
             "{}: {time_name} spacing gives {rate_hz} Hz, outside 1 Hz .. 100 kHz: if {time_name} is not in seconds, give --time-unit ms, us or ns (or --rate)",
             path.display()
         ));
     }
-    if decimal_comma && opts.decimal_comma.is_none() {
+    if lay.decimal_comma && opts.decimal_comma.is_none() {
         warnings.push(format!(
             "{}: read with '{}' between fields and a decimal comma (detected; --delimiter and --decimal-comma set them)",
             path.display(),
-            delim.char().escape_default()
+            lay.delim.char().escape_default()
         ));
     }
     Ok(Dataset {
         rate_hz,
         rate_source,
-        series: wanted
+        series: lay
+            .wanted
             .into_iter()
             .zip(series)
             .map(|(column, values)| Series {
                 column,
-                values: crate::to_dps(values, rate_unit),
+                values: crate::to_dps(values, lay.rate_unit),
             })
             .collect(),
-        temp_c: idx_temp.map(|_| temps),
+        temp_c: lay.temp.map(|_| temps),
         missing,
-        rate_unit,
+        rate_unit: lay.rate_unit,
         warnings,
     })
 }
 
+/// The time gaps at `rate_hz`: spacings over [`GAP_FACTOR`] sample intervals, with the
+/// samples each lost, in file order. Pieces whose wide spacings were measured from a
+/// spacing over the sample interval are read again for theirs.
+fn gaps(
+    path: &Path,
+    lay: &Layout,
+    g: &mut Gathered,
+    rate_hz: f64,
+) -> Result<Vec<(Spacing, usize)>, InputError> {
+    let tau0 = 1.0 / rate_hz;
+    let mut file: Option<std::fs::File> = None;
+    let limit = GAP_FACTOR * tau0;
+    let mut wide = std::mem::take(&mut g.wide);
+    for &(offset, len, first_line, first_row, reference) in &g.pieces {
+        if reference <= tau0 {
+            continue;
+        }
+        let mut bytes = vec![0; len];
+        let f = match &mut file {
+            Some(f) => f,
+            None => file.insert(std::fs::File::open(path).map_err(|e| cannot_read(path, e))?),
+        };
+        f.seek(SeekFrom::Start(offset))
+            .and_then(|_| f.read_exact(&mut bytes))
+            .map_err(|e| cannot_read(path, e))?;
+        let text = utf8(path, &bytes, offset)?;
+        let (mut again, rows) = parse_piece_times(path, lay, text, first_line);
+        wide.retain(|s| s.row <= first_row || s.row >= first_row + rows);
+        for s in &mut again {
+            s.row += first_row;
+        }
+        wide.extend(again);
+    }
+    wide.sort_by_key(|s| s.row);
+    Ok(wide
+        .into_iter()
+        .filter(|s| s.dt > limit)
+        .map(|s| (s, ((s.dt / tau0).round() as usize).saturating_sub(1)))
+        .collect())
+}
+
+/// Every spacing within one piece (rows counted within it) and its rows, for [`gaps`].
+fn parse_piece_times(
+    path: &Path,
+    lay: &Layout,
+    text: &str,
+    first_line: usize,
+) -> (Vec<Spacing>, usize) {
+    let mut fields: Vec<&str> = Vec::new();
+    let mut prev: Option<(f64, usize)> = None;
+    let mut out = Vec::new();
+    let mut row = 0;
+    for (k, raw) in text.split_terminator('\n').enumerate() {
+        let line_no = first_line + k;
+        let line = raw.strip_suffix('\r').unwrap_or(raw).trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        fields.clear();
+        fields.extend(line.split(lay.delim.char()));
+        let Some(k) = lay.time else { break };
+        let f = if lay.decimal_comma {
+            fields[k].replace(',', ".")
+        } else {
+            fields[k].to_string()
+        };
+        let Ok(t) = parse_field(path, line_no, k, &lay.time_name, &f, false) else {
+            break;
+        };
+        let t = t * lay.time_scale;
+        if let Some((pt, pl)) = prev {
+            out.push(Spacing {
+                row,
+                line: line_no,
+                dt: t - pt,
+                prev_time: pt,
+                prev_line: pl,
+            });
+        }
+        prev = Some((t, line_no));
+        row += 1;
+    }
+    (out, row)
+}
+
+/// `v` with `lost` NaN inserted before each gap's row.
+fn fill_gaps(v: &[f64], gaps: &[(Spacing, usize)]) -> Vec<f64> {
+    let lost: usize = gaps.iter().map(|g| g.1).sum();
+    let mut out = Vec::with_capacity(v.len() + lost);
+    let mut from = 0;
+    for (s, n) in gaps {
+        out.extend_from_slice(&v[from..s.row]);
+        out.extend(std::iter::repeat_n(f64::NAN, *n));
+        from = s.row;
+    }
+    out.extend_from_slice(&v[from..]);
+    out
+}
 /// The inverse of a spacing read from decimal text carries float noise (10 Hz comes out as
 /// 10.000000000000568); keep 9 significant digits, far beyond any lab clock's accuracy.
 fn snap_rate(rate_hz: f64) -> f64 {
@@ -426,4 +1240,249 @@ fn snap_rate(rate_hz: f64) -> f64 {
     let e = rate_hz.log10().floor() as i32;
     let scale = 10f64.powi(8 - e);
     (rate_hz * scale).round() / scale
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fast path gives `str::parse`'s bits wherever it answers, and answers for the
+    /// plain decimals of a log.
+    #[test]
+    fn fast_decimals_equal_the_standard_parse() {
+        let mut cases: Vec<String> = [
+            "0",
+            "-0",
+            "+0",
+            "0.0",
+            "-0.0",
+            ".5",
+            "5.",
+            "-.5",
+            ".",
+            "-",
+            "+",
+            "",
+            "1.2.3",
+            "1e3",
+            "12a",
+            " 1",
+            "0.35858154296875",
+            "-0.274658203125",
+            "24.9849",
+            "14399.999000",
+            "9007199254740992",
+            "9007199254740993",
+            "123456789.123456789",
+            "0.00000000000000000000001",
+            "99999999999999999999",
+            "1234567890123456789",
+            "00000000000000000001.5",
+            "٣",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        for _ in 0..20_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let digits = (state % 20) as usize + 1;
+            let point = (state >> 8) as usize % (digits + 2);
+            let mut t = String::new();
+            if state & (1 << 40) != 0 {
+                t.push('-');
+            }
+            for k in 0..digits {
+                if k == point {
+                    t.push('.');
+                }
+                t.push((b'0' + ((state >> (k % 60)) % 10) as u8) as char);
+            }
+            cases.push(t);
+        }
+        let mut answered = 0;
+        for c in &cases {
+            if let Some(v) = fast_decimal(c.as_bytes()) {
+                let want: f64 = c
+                    .parse()
+                    .unwrap_or_else(|_| panic!("{c:?} parsed fast only"));
+                assert_eq!(v.to_bits(), want.to_bits(), "{c:?}");
+                answered += 1;
+            }
+        }
+        assert!(answered > cases.len() / 2, "{answered} of {}", cases.len());
+        for plain in [
+            "0.35858154296875",
+            "-0.274658203125",
+            "24.9849",
+            "14399.999000",
+            "-0.0",
+        ] {
+            assert!(fast_decimal(plain.as_bytes()).is_some(), "{plain}");
+        }
+        for not in [
+            ".",
+            "-",
+            "",
+            "1e3",
+            "1.2.3",
+            " 1",
+            "12a",
+            "99999999999999999999",
+        ] {
+            assert!(fast_decimal(not.as_bytes()).is_none(), "{not:?}");
+        }
+    }
+
+    /// A session CSV in `dir` with `text`, read in batches of every size given and in one:
+    /// the same dataset or the same error each time.
+    fn read_every_way(name: &str, text: &str, opts: &ReadOptions) -> Result<Dataset, InputError> {
+        let path =
+            std::env::temp_dir().join(format!("gyrocal_io_{}_{name}.csv", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let whole = read_session(&path, opts);
+        for batch_bytes in [16, 64, 100, 257, 1000, 4096] {
+            for max_distinct in [1, 3, 1 << 20] {
+                let tuning = Tuning {
+                    batch_bytes,
+                    max_distinct,
+                };
+                let got = read_session_in(&path, opts, tuning);
+                // as text: NaN (a missing sample) is not equal to itself
+                let (a, b) = (format!("{got:?}"), format!("{whole:?}"));
+                if a != b {
+                    let at = a.bytes().zip(b.bytes()).take_while(|(x, y)| x == y).count();
+                    let near =
+                        |s: &str| s[at.saturating_sub(60)..(at + 60).min(s.len())].to_string();
+                    panic!(
+                        "{name}: batches of {batch_bytes} B, {max_distinct} spacings:\n{}\nvs\n{}",
+                        near(&a),
+                        near(&b)
+                    );
+                }
+            }
+        }
+        let _ = std::fs::remove_file(&path);
+        whole
+    }
+
+    /// A log of `rows` rows at 100 Hz with comments, blank and CRLF lines among them, the
+    /// rows in `slow` at 50 Hz instead (every spacing there a gap of one sample).
+    fn log(rows: usize, slow: std::ops::Range<usize>) -> String {
+        let mut t = 0.0;
+        let mut out = String::from("# a comment\n\ntime_s,gx_dps,gy_dps,gz_dps,temp_c\n");
+        for i in 0..rows {
+            if i % 37 == 5 {
+                out.push_str("# mid-file comment\n");
+            }
+            if i % 53 == 7 {
+                out.push('\n');
+            }
+            let end = if i % 11 == 0 { "\r\n" } else { "\n" };
+            out.push_str(&format!(
+                "{t:.2},{:.5},{},-0.0{},{:.3}{end}",
+                (i as f64 * 0.37).sin() * 0.01,
+                i % 7,
+                i % 3,
+                25.0 + i as f64 * 1e-3
+            ));
+            t += if slow.contains(&i) { 0.02 } else { 0.01 };
+        }
+        out
+    }
+
+    #[test]
+    fn batches_and_pieces_read_as_one() {
+        let opts = ReadOptions::default();
+        let ds = read_every_way("plain", &log(700, 0..0), &opts).unwrap();
+        assert_eq!(ds.rate_hz, 100.0);
+        assert_eq!(ds.series[0].values.len(), 700);
+        assert_eq!(ds.temp_c.as_ref().unwrap().len(), 700);
+        // a stretch at half the rate: gaps everywhere in it, also where a whole piece
+        // lies inside it (its own spacings all twice the sample interval)
+        let slow = log(900, 300..600);
+        let e = read_every_way("slow", &slow, &opts).unwrap_err();
+        assert!(e.message.starts_with("gap of 0.0"), "{e}");
+        let gappy = ReadOptions {
+            allow_time_gaps: true,
+            ..ReadOptions::default()
+        };
+        let ds = read_every_way("slow_allowed", &slow, &gappy).unwrap();
+        assert_eq!(ds.series[0].values.len(), 900 + 300);
+        assert!(
+            ds.warnings[0].contains("300 samples missing"),
+            "{:?}",
+            ds.warnings
+        );
+        // a partial last line (no final newline) is skipped, a cut number too
+        let mut cut = log(300, 0..0);
+        cut.push_str("3.00,0.1,2");
+        let ds = read_every_way("cut", &cut, &opts).unwrap();
+        assert_eq!(ds.series[0].values.len(), 300);
+        assert!(
+            ds.warnings[0].contains("partial last line"),
+            "{:?}",
+            ds.warnings
+        );
+    }
+
+    #[test]
+    fn errors_name_the_same_line_however_the_file_is_cut() {
+        let opts = ReadOptions::default();
+        let text = log(500, 0..0);
+        let lines: Vec<&str> = text.split_inclusive('\n').collect();
+        // a data row near line 400: a repeated time, a wrong field count, a bad number
+        let is_data = |l: &str| l.starts_with(|c: char| c.is_ascii_digit());
+        let row = (399..).find(|&k| is_data(lines[k])).unwrap();
+        let later = (450..).find(|&k| is_data(lines[k])).unwrap();
+        let with = |new: String| {
+            let mut l = lines.clone();
+            l[row] = &new;
+            l.concat()
+        };
+        let prev = lines[..row].iter().rev().find(|l| is_data(l)).unwrap();
+        let prev_time = prev.split(',').next().unwrap();
+        let repeat = with(format!("{prev_time},0.1,1,2,25\n"));
+        let e = read_every_way("repeat", &repeat, &opts).unwrap_err();
+        assert_eq!(
+            (e.at.line, e.at.column.clone()),
+            (Some(row + 1), Some((1, Some("time_s".into()))))
+        );
+        assert!(e.message.contains("repeats the previous row"), "{e}");
+        let short = with("4.00,0.1,1\n".into());
+        let e = read_every_way("short", &short, &opts).unwrap_err();
+        assert_eq!(e.at.line, Some(row + 1));
+        assert!(e.message.contains("has 3 fields"), "{e}");
+        let bad = with(format!("{prev_time}5,0.1,x,2,25\n"));
+        let e = read_every_way("bad", &bad, &opts).unwrap_err();
+        assert_eq!(e.at.line, Some(row + 1));
+        assert!(e.message.contains("'x' is not a number"), "{e}");
+        // a field error anywhere comes before a time out of order earlier in the file
+        let both = {
+            let mut l: Vec<String> = with(format!("{prev_time},0.1,1,2,25\n"))
+                .split_inclusive('\n')
+                .map(str::to_string)
+                .collect();
+            l[later] = "9999,0.1,y,2,25\n".into();
+            l.concat()
+        };
+        let e = read_every_way("both", &both, &opts).unwrap_err();
+        assert_eq!(e.at.line, Some(later + 1), "{e}");
+        // a byte that is not UTF-8 is named by its place in the file
+        let mut bytes = text.clone().into_bytes();
+        bytes[3000] = 0xFF;
+        let path = std::env::temp_dir().join(format!("gyrocal_io_{}_bin.csv", std::process::id()));
+        std::fs::write(&path, &bytes).unwrap();
+        for batch_bytes in [64, 1000, BATCH_BYTES] {
+            let tuning = Tuning {
+                batch_bytes,
+                max_distinct: 16,
+            };
+            let e = read_session_in(&path, &opts, tuning).unwrap_err();
+            assert!(e.message.contains("(byte 3000)"), "{e}");
+        }
+        let _ = std::fs::remove_file(&path);
+    }
 }

@@ -631,7 +631,30 @@ pub fn characterize(
     rate_hz: f64,
     ci_level: f64,
 ) -> Result<(Vec<Row>, NoiseFit), FitError> {
-    use gyrocal_stats::{analyze, averaging_factors, rate_to_phase, Stat, TauSpec};
+    if !usable(rate_dps)? {
+        return characterize_with_gaps(rate_dps, rate_hz, ci_level);
+    }
+    let phase = gyrocal_stats::rate_to_phase(rate_dps, rate_hz);
+    characterize_phase(&phase, rate_hz, ci_level)
+}
+
+/// [`characterize`] of a series it may take over: its values become the phase in place,
+/// so a long log is held once.
+pub fn characterize_owned(
+    rate_dps: Vec<f64>,
+    rate_hz: f64,
+    ci_level: f64,
+) -> Result<(Vec<Row>, NoiseFit), FitError> {
+    if !usable(&rate_dps)? {
+        return characterize_with_gaps(&rate_dps, rate_hz, ci_level);
+    }
+    let phase = gyrocal_stats::rate_into_phase(rate_dps, rate_hz);
+    characterize_phase(&phase, rate_hz, ci_level)
+}
+
+/// Whether `rate_dps` can be characterized without gaps (`false`: it has missing
+/// samples), or why it cannot be at all.
+fn usable(rate_dps: &[f64]) -> Result<bool, FitError> {
     if rate_dps.len() < 16 {
         return Err(FitError::TooFewSamples {
             samples: rate_dps.len(),
@@ -639,18 +662,27 @@ pub fn characterize(
         });
     }
     if rate_dps.iter().any(|v| !v.is_finite()) {
-        return characterize_with_gaps(rate_dps, rate_hz, ci_level);
+        return Ok(false);
     }
     if rate_dps.iter().all(|&v| v == rate_dps[0]) {
         return Err(FitError::ConstantSeries(rate_dps[0]));
     }
-    let phase = rate_to_phase(rate_dps, rate_hz);
+    Ok(true)
+}
+
+/// [`characterize`] from the phase (N + 1 points) of a gap-free rate series.
+fn characterize_phase(
+    phase: &[f64],
+    rate_hz: f64,
+    ci_level: f64,
+) -> Result<(Vec<Row>, NoiseFit), FitError> {
+    use gyrocal_stats::{analyze, averaging_factors, Stat, TauSpec};
     let ms = averaging_factors(Stat::Oadev, &TauSpec::Octave, phase.len(), rate_hz);
-    let rows = analyze(Stat::Oadev, &phase, rate_hz, &ms, ci_level);
-    let mut f = fit(&rows, rate_hz, rate_dps.len())?;
+    let rows = analyze(Stat::Oadev, phase, rate_hz, &ms, ci_level);
+    let mut f = fit(&rows, rate_hz, phase.len() - 1)?;
     let m = f.window.samples;
     if 2 * m < phase.len() {
-        if let Some(r) = analyze(Stat::Oadev, &phase, rate_hz, &[m], ci_level).first() {
+        if let Some(r) = analyze(Stat::Oadev, phase, rate_hz, &[m], ci_level).first() {
             f.window.measured_dps = Some(r.dev);
             f.window.measured_ci_low_dps = r.ci_low;
             f.window.measured_ci_high_dps = r.ci_high;
