@@ -1,10 +1,10 @@
 //! `gyrocal noise`: IEEE-952 noise terms per axis, the averaging window, Kalibr export.
 
 use crate::write_text;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use gyrocal_io::{read, ReadOptions};
-use gyrocal_noise::{characterize, characterize_owned, NoiseFit, Term, TERMS};
+use gyrocal_noise::{characterize_like, characterize_owned, NoiseFit, Term, TERMS};
 use gyrocal_plot::Figure;
 use gyrocal_stats::Row;
 use serde::Serialize;
@@ -92,6 +92,10 @@ pub struct NoiseArgs {
     /// correlation between τ that the fit's covariance leaves out (it matters for K).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub bootstrap: usize,
+    /// Read and fit one axis at a time (the file read once per axis), so that memory holds
+    /// one axis: automatic for session CSV files over 2 GB (a 24 h log at 1 kHz)
+    #[arg(long)]
+    pub one_axis_at_a_time: bool,
 }
 
 /// Replaces the fit's standard errors by the spread of `n` refits on logs simulated from
@@ -138,8 +142,9 @@ fn bootstrap_stderr(
             duration,
             rng.fork(k as u64),
         );
-        let y: Vec<f64> = (0..samples).map(|_| g.next_dps()).collect();
-        let (_, fb) = characterize(&y, rate_hz, gyrocal_stats::DEFAULT_CI_LEVEL)
+        let mut y = vec![0.0; samples];
+        g.fill_fast_dps(&mut y);
+        let (_, fb) = characterize_like(y, rate_hz, gyrocal_stats::DEFAULT_CI_LEVEL, f)
             .map_err(|e| anyhow::anyhow!("bootstrap: {e}"))?;
         draws.push(TERMS.map(|t| fb.get(t).value));
     }
@@ -384,99 +389,31 @@ pub fn run(a: NoiseArgs) -> Result<()> {
         );
     }
     let file = a.file.as_deref().unwrap_or(Path::new("-"));
-    let mut ds = read(
-        file,
-        &a.input.options(ReadOptions {
-            rate_hz: a.rate,
-            columns: a.columns.clone(),
-            allow_gaps: a.allow_gaps,
-            allow_time_gaps: true,
-            ..ReadOptions::default()
-        })?,
-    )?;
-    for w in &ds.warnings {
-        eprintln!("gyrocal: warning: {w}");
-    }
-    let temperature = crate::temperature::check(file, ds.temp_c.take().as_deref());
-    let ci = gyrocal_stats::DEFAULT_CI_LEVEL;
-    // a long log takes seconds per axis: say what is happening
-    let long = ds
-        .series
-        .first()
-        .is_some_and(|s| s.values.len() >= LONG_LOG_SAMPLES);
-    let t0 = std::time::Instant::now();
-    if long {
-        crate::step(
-            "noise",
-            &t0,
-            &format!(
-                "{} axes of {} samples at {} Hz read; Allan deviation and the noise fit",
-                ds.series.len(),
-                ds.series[0].values.len(),
-                ds.rate_hz
-            ),
-        );
-    }
     if a.bootstrap > 0 && a.bootstrap < 10 {
         bail!(
             "--bootstrap needs at least 10 replicates for a usable spread, got {}",
             a.bootstrap
         );
     }
-    // one thread per axis: each fit is independent and takes about a second on a long log
-    let rate_hz = ds.rate_hz;
-    let results: Vec<Result<FittedSeries>> = std::thread::scope(|sc| {
-        let handles: Vec<_> = ds
-            .series
-            .into_iter()
-            .enumerate()
-            .map(|(k, s)| {
-                let (bootstrap, rate) = (a.bootstrap, rate_hz);
-                sc.spawn(move || -> Result<FittedSeries> {
-                    let missing = s.values.iter().filter(|v| !v.is_finite()).count();
-                    if missing > 0 {
-                        eprintln!(
-                            "gyrocal: warning: {}: column '{}': {missing} of {} samples missing (lost frames or time gaps): gap-tolerant Allan deviation",
-                            file.display(),
-                            s.column,
-                            s.values.len()
-                        );
-                    }
-                    let samples = s.values.len();
-                    let (rows, mut f) = characterize_owned(s.values, rate, ci).map_err(|e| {
-                        anyhow::anyhow!("{}: column '{}': {e}", file.display(), s.column)
-                    })?;
-                    if bootstrap > 0 {
-                        eprintln!(
-                            "gyrocal: {}: bootstrap with {} simulated logs",
-                            s.column, bootstrap
-                        );
-                        bootstrap_stderr(
-                            &mut f,
-                            samples,
-                            rate,
-                            bootstrap,
-                            0xB007 + k as u64,
-                        )?;
-                    }
-                    if long {
-                        crate::step("noise", &t0, &format!("{} done", s.column));
-                    }
-                    Ok((s.column, samples, rows, f))
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a noise fit panicked")))
-            })
-            .collect()
-    });
-    let fits = results.into_iter().collect::<Result<Vec<_>>>()?;
+    let options = a.input.options(ReadOptions {
+        rate_hz: a.rate,
+        columns: a.columns.clone(),
+        allow_gaps: a.allow_gaps,
+        allow_time_gaps: true,
+        ..ReadOptions::default()
+    })?;
+    let t0 = std::time::Instant::now();
+    let size = std::fs::metadata(file).map_or(0, |m| m.len());
+    let (rate_hz, rate_unit, temperature, fits) = if gyrocal_io::Format::of(file)
+        == gyrocal_io::Format::SessionCsv
+        && (a.one_axis_at_a_time || size > AXIS_AT_A_TIME_BYTES)
+    {
+        axis_at_a_time(&a, file, &options, &t0)?
+    } else {
+        all_axes(&a, file, &options, &t0)?
+    };
     // rates in rad/s read as deg/s come out 57.3 times too small
-    if ds.rate_unit.is_none_or(|u| u == gyrocal_io::RateUnit::Dps) {
+    if rate_unit.is_none_or(|u| u == gyrocal_io::RateUnit::Dps) {
         for (column, _, _, f) in &fits {
             if let Some(n) = f
                 .get(Term::AngleRandomWalk)
@@ -495,7 +432,160 @@ pub fn run(a: NoiseArgs) -> Result<()> {
     } else {
         "fit covariance (sandwich; neighbouring tau correlated; model error included)".into()
     };
-    output(&a, file, ds.rate_hz, method, temperature, fits)
+    output(&a, file, rate_hz, method, temperature, fits)
+}
+
+/// Above this size a session CSV is read and fitted one axis at a time: a 24 h log at
+/// 1 kHz holds 691 MB of f64 per axis.
+const AXIS_AT_A_TIME_BYTES: u64 = 2_000_000_000;
+
+/// The rate, the rates' unit, the temperature summary and the fitted series.
+type Fitted = (
+    f64,
+    Option<gyrocal_io::RateUnit>,
+    Option<crate::temperature::TemperatureSummary>,
+    Vec<FittedSeries>,
+);
+
+/// Every axis read at once and fitted on its own thread.
+fn all_axes(
+    a: &NoiseArgs,
+    file: &Path,
+    options: &ReadOptions,
+    t0: &std::time::Instant,
+) -> Result<Fitted> {
+    let mut ds = read(file, options)?;
+    for w in &ds.warnings {
+        eprintln!("gyrocal: warning: {w}");
+    }
+    let temperature = crate::temperature::check(file, ds.temp_c.take().as_deref());
+    let long = say_read(&ds, t0);
+    let (rate_hz, rate_unit) = (ds.rate_hz, ds.rate_unit);
+    // one thread per axis: each fit is independent and takes about a second on a long log
+    let results: Vec<Result<FittedSeries>> = std::thread::scope(|sc| {
+        let handles: Vec<_> = ds
+            .series
+            .into_iter()
+            .enumerate()
+            .map(|(k, s)| sc.spawn(move || fit_series(a, file, s, rate_hz, k, long, t0)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a noise fit panicked")))
+            })
+            .collect()
+    });
+    let fits = results.into_iter().collect::<Result<Vec<_>>>()?;
+    Ok((rate_hz, rate_unit, temperature, fits))
+}
+
+/// Each axis read and fitted in turn (the file read once per axis), so that memory holds
+/// one axis.
+fn axis_at_a_time(
+    a: &NoiseArgs,
+    file: &Path,
+    options: &ReadOptions,
+    t0: &std::time::Instant,
+) -> Result<Fitted> {
+    let columns: Vec<String> = if options.columns.is_empty() {
+        gyrocal_io::DEFAULT_RATE_COLUMNS
+            .iter()
+            .map(|c| c.to_string())
+            .collect()
+    } else {
+        options.columns.clone()
+    };
+    let mut out: Option<Fitted> = None;
+    for (k, column) in columns.iter().enumerate() {
+        eprintln!(
+            "gyrocal: {}: reading {column} (one axis at a time)",
+            file.display()
+        );
+        let mut ds = read(
+            file,
+            &ReadOptions {
+                columns: vec![column.clone()],
+                ..options.clone()
+            },
+        )?;
+        let first = out.is_none();
+        if first {
+            for w in &ds.warnings {
+                eprintln!("gyrocal: warning: {w}");
+            }
+        }
+        let temp = ds.temp_c.take();
+        let fitted = out.get_or_insert_with(|| {
+            let t = crate::temperature::check(file, temp.as_deref());
+            (ds.rate_hz, ds.rate_unit, t, Vec::new())
+        });
+        drop(temp);
+        let long = say_read(&ds, t0);
+        let series = ds.series.into_iter().next().context("no series read")?;
+        fitted
+            .3
+            .push(fit_series(a, file, series, ds.rate_hz, k, long, t0)?);
+    }
+    out.context("no columns to fit")
+}
+
+/// Says how much was read when the log is long (it takes seconds per axis); whether it is.
+fn say_read(ds: &gyrocal_io::Dataset, t0: &std::time::Instant) -> bool {
+    let long = ds
+        .series
+        .first()
+        .is_some_and(|s| s.values.len() >= LONG_LOG_SAMPLES);
+    if long {
+        crate::step(
+            "noise",
+            t0,
+            &format!(
+                "{} axes of {} samples at {} Hz read; Allan deviation and the noise fit",
+                ds.series.len(),
+                ds.series[0].values.len(),
+                ds.rate_hz
+            ),
+        );
+    }
+    long
+}
+
+/// One axis characterized (its values become the phase), with the bootstrap if asked.
+fn fit_series(
+    a: &NoiseArgs,
+    file: &Path,
+    s: gyrocal_io::Series,
+    rate: f64,
+    k: usize,
+    long: bool,
+    t0: &std::time::Instant,
+) -> Result<FittedSeries> {
+    let ci = gyrocal_stats::DEFAULT_CI_LEVEL;
+    let missing = s.values.iter().filter(|v| !v.is_finite()).count();
+    if missing > 0 {
+        eprintln!(
+            "gyrocal: warning: {}: column '{}': {missing} of {} samples missing (lost frames or time gaps): gap-tolerant Allan deviation",
+            file.display(),
+            s.column,
+            s.values.len()
+        );
+    }
+    let samples = s.values.len();
+    let (rows, mut f) = characterize_owned(s.values, rate, ci)
+        .map_err(|e| anyhow::anyhow!("{}: column '{}': {e}", file.display(), s.column))?;
+    if a.bootstrap > 0 {
+        eprintln!(
+            "gyrocal: {}: bootstrap with {} simulated logs",
+            s.column, a.bootstrap
+        );
+        bootstrap_stderr(&mut f, samples, rate, a.bootstrap, 0xB007 + k as u64)?;
+    }
+    if long {
+        crate::step("noise", t0, &format!("{} done", s.column));
+    }
+    Ok((s.column, samples, rows, f))
 }
 
 /// Writes the JSON, Kalibr file, plot and table of fitted series.

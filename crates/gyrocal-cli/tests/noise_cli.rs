@@ -157,9 +157,52 @@ fn bootstrap_standard_errors() {
         s["arw_deg_per_sqrt_h_stderr"].as_f64().unwrap(),
     );
     assert!(se > 0.0 && se < 0.1 * n, "N {n} ± {se}");
+    // the replicates' spread agrees with the fit's own covariance (12 replicates give the
+    // spread to about 20 %)
+    let plain = d.0.join("plain.json");
+    let o = gyrocal(&["noise", p(&log), "--column", "gx_dps", "--json", p(&plain)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plain).unwrap()).unwrap();
+    let se_fit = v["series"][0]["arw_deg_per_sqrt_h_stderr"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (0.4..2.5).contains(&(se / se_fit)),
+        "bootstrap {se} vs covariance {se_fit}"
+    );
     assert_bad(
         &gyrocal(&["noise", p(&log), "--bootstrap", "3"]),
         &["at least 10"],
+    );
+}
+
+/// One axis at a time (automatic for files over 2 GB) gives the same results as all at
+/// once.
+#[test]
+fn one_axis_at_a_time_gives_the_same_fits() {
+    let d = TempDir::new("noise-axis");
+    let log = d.0.join("l.csv");
+    let o = gyrocal(&[
+        "simulate",
+        "session",
+        "--out",
+        p(&log),
+        "--duration-s",
+        "600",
+        "--rate-hz",
+        "50",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let (all, one) = (d.0.join("all.json"), d.0.join("one.json"));
+    let o = gyrocal(&["noise", p(&log), "--json", p(&all)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let o = gyrocal(&["noise", p(&log), "--one-axis-at-a-time", "--json", p(&one)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stderr.contains("one axis at a time"), "{}", o.stderr);
+    assert_eq!(
+        std::fs::read_to_string(&all).unwrap(),
+        std::fs::read_to_string(&one).unwrap()
     );
 }
 

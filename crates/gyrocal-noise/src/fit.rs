@@ -391,6 +391,31 @@ pub(crate) fn fit_range(pts: &[Point], tau0_s: f64) -> Option<(usize, Candidate,
     Some((lo, cand, count))
 }
 
+/// [`fit_range`] with the range's start `tau_lo_s` and the Gauss–Markov correlation times
+/// `gm_tau` given (each refined as [`select`] refines them): the same structure fitted
+/// again, and the fits it took.
+pub(crate) fn refit_range(
+    pts: &[Point],
+    tau0_s: f64,
+    tau_lo_s: f64,
+    gm_tau: &[f64],
+) -> Option<(usize, Candidate, usize)> {
+    let lo = pts
+        .iter()
+        .position(|p| p.tau >= tau_lo_s * (1.0 - 1e-9))
+        .unwrap_or(0)
+        .min(pts.len().saturating_sub(MIN_POINTS.min(pts.len())));
+    let terms = Terms {
+        quantization: pts[lo].tau <= QUANTIZATION_TAU0 * tau0_s * (1.0 + 1e-9),
+    };
+    let step = 0.5 * std::f64::consts::LN_2;
+    let mut cand = irls(&pts[lo..], gm_tau, terms)?;
+    for which in 0..gm_tau.len() {
+        cand = refine(&pts[lo..], cand, which, step, terms);
+    }
+    Some((lo, cand, 1 + 28 * gm_tau.len()))
+}
+
 /// Correlation between the ln-AVAR estimates of two octave-spaced overlapping Allan
 /// variances `lag` octaves apart, for power-law noise `S_y ∝ f^α`, α = 2, 1, 0, −1, −2
 /// (rows), lags 1–6 (columns). Measured by simulation (800 series of 2^15 samples each,

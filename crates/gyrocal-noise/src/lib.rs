@@ -306,6 +306,28 @@ fn white_region(model: &Model, lo: f64, hi: f64) -> Option<f64> {
 /// conservative `ν = N/m − 1`; with `n_samples = 0` (a curve without intervals) they get
 /// no statistical weight and the fit is a relative least squares.
 pub fn fit(rows: &[Row], rate_hz: f64, n_samples: usize) -> Result<NoiseFit, FitError> {
+    fit_as(rows, rate_hz, n_samples, None)
+}
+
+/// [`fit`] with the structure of an earlier fit `like`: its fit range and its
+/// Gauss–Markov terms (their correlation times refined from `like`'s), without the choice
+/// of model. A parametric bootstrap's replicates are fitted so: the spread of the terms
+/// of the model that was chosen, at a few dozen weighted fits instead of thousands.
+pub fn refit(
+    rows: &[Row],
+    rate_hz: f64,
+    n_samples: usize,
+    like: &NoiseFit,
+) -> Result<NoiseFit, FitError> {
+    fit_as(rows, rate_hz, n_samples, Some(like))
+}
+
+fn fit_as(
+    rows: &[Row],
+    rate_hz: f64,
+    n_samples: usize,
+    like: Option<&NoiseFit>,
+) -> Result<NoiseFit, FitError> {
     let usable = |r: &Row| r.dev.is_finite() && r.dev > 0.0 && r.tau_s > 0.0;
     let idx: Vec<usize> = (0..rows.len()).filter(|&i| usable(&rows[i])).collect();
     if idx.len() < 3 && !rows.is_empty() && rows.iter().all(|r| r.dev == 0.0) {
@@ -344,8 +366,14 @@ pub fn fit(rows: &[Row], rate_hz: f64, n_samples: usize) -> Result<NoiseFit, Fit
     } else {
         pts.len()
     };
-    let (lo, cand, candidates) =
-        fit_range(&pts[..fit_end], 1.0 / rate_hz).ok_or(FitError::Singular)?;
+    let (lo, cand, candidates) = match like {
+        None => fit_range(&pts[..fit_end], 1.0 / rate_hz),
+        Some(l) => {
+            let gm: Vec<f64> = l.model.gauss_markov.iter().map(|g| g.1).collect();
+            fit::refit_range(&pts[..fit_end], 1.0 / rate_hz, l.fit_tau_range_s[0], &gm)
+        }
+    }
+    .ok_or(FitError::Singular)?;
     let used = &pts[lo..fit_end];
     let model = cand.model();
     let (tau_lo, tau_hi) = (used[0].tau, used[used.len() - 1].tau);
@@ -635,7 +663,7 @@ pub fn characterize(
         return characterize_with_gaps(rate_dps, rate_hz, ci_level);
     }
     let phase = gyrocal_stats::rate_to_phase(rate_dps, rate_hz);
-    characterize_phase(&phase, rate_hz, ci_level)
+    characterize_phase(&phase, rate_hz, ci_level, None)
 }
 
 /// [`characterize`] of a series it may take over: its values become the phase in place,
@@ -649,7 +677,25 @@ pub fn characterize_owned(
         return characterize_with_gaps(&rate_dps, rate_hz, ci_level);
     }
     let phase = gyrocal_stats::rate_into_phase(rate_dps, rate_hz);
-    characterize_phase(&phase, rate_hz, ci_level)
+    characterize_phase(&phase, rate_hz, ci_level, None)
+}
+
+/// [`characterize_owned`] fitted with the structure of `like` ([`refit`]): a bootstrap
+/// replicate of the series `like` was fitted on.
+pub fn characterize_like(
+    rate_dps: Vec<f64>,
+    rate_hz: f64,
+    ci_level: f64,
+    like: &NoiseFit,
+) -> Result<(Vec<Row>, NoiseFit), FitError> {
+    if !usable(&rate_dps)? {
+        return Err(FitError::TooFewSamples {
+            samples: rate_dps.iter().filter(|v| v.is_finite()).count(),
+            with_gaps: true,
+        });
+    }
+    let phase = gyrocal_stats::rate_into_phase(rate_dps, rate_hz);
+    characterize_phase(&phase, rate_hz, ci_level, Some(like))
 }
 
 /// Whether `rate_dps` can be characterized without gaps (`false`: it has missing
@@ -670,16 +716,21 @@ fn usable(rate_dps: &[f64]) -> Result<bool, FitError> {
     Ok(true)
 }
 
-/// [`characterize`] from the phase (N + 1 points) of a gap-free rate series.
+/// [`characterize`] from the phase (N + 1 points) of a gap-free rate series, the model
+/// chosen, or with the structure of `like`.
 fn characterize_phase(
     phase: &[f64],
     rate_hz: f64,
     ci_level: f64,
+    like: Option<&NoiseFit>,
 ) -> Result<(Vec<Row>, NoiseFit), FitError> {
     use gyrocal_stats::{analyze, averaging_factors, Stat, TauSpec};
     let ms = averaging_factors(Stat::Oadev, &TauSpec::Octave, phase.len(), rate_hz);
     let rows = analyze(Stat::Oadev, phase, rate_hz, &ms, ci_level);
-    let mut f = fit(&rows, rate_hz, phase.len() - 1)?;
+    let mut f = fit_as(&rows, rate_hz, phase.len() - 1, like)?;
+    if like.is_some() {
+        return Ok((rows, f));
+    }
     let m = f.window.samples;
     if 2 * m < phase.len() {
         if let Some(r) = analyze(Stat::Oadev, phase, rate_hz, &[m], ci_level).first() {

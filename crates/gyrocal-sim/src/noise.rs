@@ -481,6 +481,57 @@ impl NoiseGen {
         y
     }
 
+    /// The next `out.len()` samples' noise rates, deg/s, with [`Rng::normal_ziggurat`]
+    /// normals drawn a block at a time: the same noise in distribution as
+    /// [`NoiseGen::next_dps`], several times faster, a different stream. A generator with a
+    /// signal path (filters, rounding) draws sample by sample.
+    pub fn fill_fast_dps(&mut self, out: &mut [f64]) {
+        if self.path.is_some() {
+            out.iter_mut().for_each(|y| *y = self.next_dps());
+            return;
+        }
+        const BLOCK: usize = 1024;
+        let markov: Vec<&mut Markov> = self
+            .flicker
+            .iter_mut()
+            .chain(&mut self.gauss_markov)
+            .collect();
+        let (mut phi, mut drive, mut state): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+            markov.iter().map(|m| m.phi).collect(),
+            markov.iter().map(|m| m.drive).collect(),
+            markov.iter().map(|m| m.state).collect(),
+        );
+        let per = 3 + phi.len();
+        let mut z = vec![0.0f64; BLOCK * per];
+        for chunk in out.chunks_mut(BLOCK) {
+            let z = &mut z[..chunk.len() * per];
+            self.rng.fill_normal_ziggurat(z);
+            for (y, w) in chunk.iter_mut().zip(z.chunks_exact(per)) {
+                let mut v = self.white_sigma_dps * w[0];
+                if self.q_deg > 0.0 {
+                    let a = self.q_deg * w[1];
+                    v += (a - self.prev_angle_noise_deg) / self.tau0_s;
+                    self.prev_angle_noise_deg = a;
+                }
+                for (((s, &p), &d), &g) in state.iter_mut().zip(&phi).zip(&drive).zip(&w[3..]) {
+                    *s = p * *s + d * g;
+                    v += *s;
+                }
+                if self.rrw_step_dps > 0.0 {
+                    self.rrw_bias_dps += self.rrw_step_dps * w[2];
+                    v += self.rrw_bias_dps;
+                }
+                *y = v + self.ramp_dps_per_s * self.k as f64 * self.tau0_s;
+                self.k += 1;
+            }
+        }
+        for (m, s) in markov.into_iter().zip(state.drain(..)) {
+            m.state = s;
+        }
+        phi.clear();
+        drive.clear();
+    }
+
     /// The correlation times (s) of the flicker components.
     pub fn flicker_times_s(&self) -> Vec<f64> {
         self.flicker.iter().map(|m| m.tc_s).collect()
