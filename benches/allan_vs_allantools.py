@@ -24,16 +24,23 @@ GYROCAL = os.path.join(ROOT, "target", "release", "gyrocal")
 QUICK = "--quick" in sys.argv
 MIN_RUNS, MAX_RUNS, BUDGET_S = 3, 30, 1.0
 
-# (stat, taus, N, run allantools?)
+# (stat, taus, N, run allantools?, goal: a ratio to allantools or a most seconds)
 CASES = [
-    ("oadev", "octave", 10**7, True),
-    ("mdev", "octave", 10**6, True),
-    ("totdev", "octave", 10**6, True),
-    ("mtotdev", "octave", 10**3, True),
-    ("theo1", "octave", 2 * 10**3, True),
-    ("oadev", "all", 10**5, True),
-    ("mtotdev", "octave", 10**4, False),
-    ("theo1", "octave", 10**4, False),
+    ("oadev", "octave", 10**7, True, "10x"),
+    ("mdev", "octave", 10**6, True, "10x"),
+    ("totdev", "octave", 10**6, True, "10x"),
+    ("mtotdev", "octave", 10**3, True, "100x"),
+    ("htotdev", "octave", 10**3, True, ""),
+    ("ttotdev", "octave", 10**3, True, ""),
+    ("theo1", "octave", 2 * 10**3, True, "100x"),
+    ("oadev", "all", 10**5, True, "10x"),
+    ("mtotdev", "octave", 10**4, False, "< 1 s"),
+    ("theo1", "octave", 10**4, False, "< 1 s"),
+    ("mtotdev", "octave", 10**5, False, ""),
+    ("mtotdev", "octave", 10**6, False, "1.5 s"),
+    ("htotdev", "octave", 10**6, False, "1.5 s"),
+    ("ttotdev", "octave", 10**6, False, "1.5 s"),
+    ("theo1", "octave", 10**5, False, ""),
 ]
 if QUICK:
     CASES = [c for c in CASES if c[2] <= 10**6]
@@ -49,9 +56,9 @@ def best(run):
 
 
 rng = np.random.default_rng(1)
-print(f"{'stat':8} {'taus':7} {'N':>9} {'gyrocal s':>10} {'allantools s':>13} {'ratio':>8}")
+print(f"{'stat':8} {'taus':7} {'N':>9} {'gyrocal s':>10} {'allantools s':>13} {'ratio':>8} {'goal':>7}")
 with tempfile.TemporaryDirectory() as d:
-    for stat, taus, n, run_at in CASES:
+    for stat, taus, n, run_at, goal in CASES:
         y = rng.standard_normal(n)
         path = os.path.join(d, f"y{n}.npy")
         np.save(path, y)
@@ -61,6 +68,6 @@ with tempfile.TemporaryDirectory() as d:
         if run_at:
             fn = getattr(at, stat)
             ta = best(lambda: fn(y, rate=1.0, data_type="freq", taus=taus))
-            print(f"{stat:8} {taus:7} {n:>9} {tg:>10.3f} {ta:>13.3f} {ta / tg:>7.1f}x")
+            print(f"{stat:8} {taus:7} {n:>9} {tg:>10.3f} {ta:>13.3f} {ta / tg:>7.1f}x {goal:>7}")
         else:
-            print(f"{stat:8} {taus:7} {n:>9} {tg:>10.3f} {'(skipped)':>13} {'':>8}")
+            print(f"{stat:8} {taus:7} {n:>9} {tg:>10.3f} {'(skipped)':>13} {'':>8} {goal:>7}")

@@ -7,7 +7,7 @@ use gyrocal_cal::export::{export, Format};
 use gyrocal_cal::{
     calibrate, lab_tables, load_sessions, CalFile, FitOptions, Manifest, Method, AXES,
 };
-use gyrocal_io::{read, read_raw, RawLine, ReadOptions};
+use gyrocal_io::ReadOptions;
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -273,57 +273,16 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
             a.input.gyro_columns.len()
         );
     }
-    // rows lost from the capture (time gaps) have nothing to calibrate: the file's own rows
-    // are calibrated one by one
-    let mut ds = read(
-        &a.file,
-        &a.input.options(ReadOptions {
-            allow_time_gaps: true,
-            rate_hz: a.rate,
-            ..ReadOptions::default()
-        })?,
-    )?;
-    let columns: Vec<String> = ds.series.iter().map(|s| s.column.clone()).collect();
-    ds.drop_gap_rows();
-    for w in &ds.warnings {
-        eprintln!("gyrocal: warning: {w}");
-    }
-    let n_rows = ds.series.first().map_or(0, |s| s.values.len());
-    let temp: Vec<f64> = match (&ds.temp_c, cal.temp_range_c) {
-        (Some(t), _) => t.clone(),
-        // a calibration at one temperature does not use it
-        (None, None) => vec![0.0; n_rows],
-        (None, Some(_)) => bail!(
-            "{}: no {} column: the calibration needs each sample's temperature",
-            a.file.display(),
-            a.input.temp_column.as_deref().unwrap_or("temp_c")
-        ),
-    };
-    let temp = &temp;
-    let rates: Vec<[f64; 3]> = (0..temp.len())
-        .map(|i| [0, 1, 2].map(|j| ds.series[j].values[i]))
-        .collect();
-    if let Some(k) = temp.iter().position(|t| t.is_nan()) {
-        bail!(
-            "{}: data row {}: temp_c is not a number",
-            a.file.display(),
-            k + 1
-        );
-    }
-    let mut raw = read_raw(&a.file)?;
-    let n = temp.len();
-    while raw.data_rows() > n {
-        raw.drop_last_data_row();
-    }
-    if raw.data_rows() != n {
-        bail!(
-            "{}: cannot line up {} data rows with {n} samples",
-            a.file.display(),
-            raw.data_rows()
-        );
-    }
-    let idx: Vec<usize> = columns.iter().filter_map(|c| raw.column(c)).collect();
-    let file = crate::create_file(&a.out)?;
+    let options = a.input.options(ReadOptions {
+        allow_time_gaps: true,
+        rate_hz: a.rate,
+        ..ReadOptions::default()
+    })?;
+    let (columns, rate_unit) = gyrocal_io::session_columns(&a.file, &options)?;
+    // written beside the output and renamed over it at the end: a refused row leaves no
+    // half-calibrated file
+    let partial = a.out.with_extension("partial");
+    let file = crate::create_file(&partial)?;
     let mut w = std::io::BufWriter::new(file);
     writeln!(
         w,
@@ -333,7 +292,7 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
         cal.title(),
         cal.temp_range_text()
     )?;
-    if let Some(unit) = ds.rate_unit.filter(|u| *u != gyrocal_cal::RateUnit::Dps) {
+    if let Some(unit) = rate_unit.filter(|u| *u != gyrocal_cal::RateUnit::Dps) {
         writeln!(
             w,
             "# {} were in {}; they are calibrated deg/s now",
@@ -341,33 +300,47 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
             unit.name()
         )?;
     }
-    let sep = raw.delimiter.char().to_string();
-    let mut k = 0;
+    let temp_name = a.input.temp_column.as_deref().unwrap_or("temp_c");
     let mut clamped = 0usize;
-    for line in &raw.lines {
-        match line {
-            RawLine::Other(t) => writeln!(w, "{t}")?,
-            RawLine::Header(h) => writeln!(w, "{}", h.join(sep.as_str()))?,
-            RawLine::Data(f) => {
-                let out = model.apply(rates[k], temp[k]);
-                clamped += usize::from(out.clamped);
-                let mut f = f.clone();
-                for (j, &i) in idx.iter().enumerate() {
-                    // a decimal comma stays one
-                    let v = format!("{}", out.rate_dps[j]);
-                    f[i] = if sep != "," && f[i].contains(',') {
-                        v.replace('.', ",")
-                    } else {
-                        v
-                    };
-                }
-                writeln!(w, "{}", f.join(sep.as_str()))?;
-                k += 1;
+    // rows lost from the capture (time gaps) have nothing to calibrate: the file's own rows
+    // are calibrated one by one, as they stream through
+    let done = gyrocal_io::rewrite_session(&a.file, &options, &mut w, &mut |rates, temp, _| {
+        let t = match (temp, cal.temp_range_c) {
+            (Some(t), _) if t.is_nan() => return Err(format!("{temp_name} is not a number")),
+            (Some(t), _) => t,
+            // a calibration at one temperature does not use it
+            (None, None) => 0.0,
+            (None, Some(_)) => {
+                return Err(format!(
+                    "no {temp_name} column: the calibration needs each sample's temperature"
+                ))
             }
+        };
+        let &[x, y, z] = rates else {
+            return Err(format!(
+                "{} rate columns, the calibration needs three",
+                rates.len()
+            ));
+        };
+        let out = model.apply([x, y, z], t);
+        clamped += usize::from(out.clamped);
+        Ok(out.rate_dps.to_vec())
+    });
+    let done = match done {
+        Ok(d) => d,
+        Err(e) => {
+            drop(w);
+            let _ = std::fs::remove_file(&partial);
+            return Err(e.into());
         }
+    };
+    drop(w);
+    for w in &done.warnings {
+        eprintln!("gyrocal: warning: {w}");
     }
-    w.flush()
+    std::fs::rename(&partial, &a.out)
         .with_context(|| format!("{}: cannot write", a.out.display()))?;
+    let n = done.rows;
     if clamped > 0 {
         eprintln!(
             "gyrocal: warning: {clamped} of {n} samples had temperatures outside the calibrated range {} and were clamped to it",

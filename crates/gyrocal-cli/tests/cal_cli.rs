@@ -387,6 +387,18 @@ fn apply_calibrates_the_rows_a_capture_kept() {
         .map(|(_, l)| l)
         .collect();
     assert_eq!(b.iter().collect::<Vec<_>>(), expect);
+    // a bad row late in the file: the error names it, and the output it would have
+    // replaced is left as it was (the file streams through a partial beside it)
+    let mut bad_lines = kept.clone();
+    let at = bad_lines.len() - 5;
+    let broken = bad_lines[at].replacen(',', ",x", 2);
+    bad_lines[at] = &broken;
+    let bad = d.file("bad.csv", (bad_lines.join("\n") + "\n").as_bytes());
+    let before = std::fs::read_to_string(&gap_out).unwrap();
+    let o = gyrocal(&["apply", "--cal", p(&cal), p(&bad), "--out", p(&gap_out)]);
+    assert_bad(&o, &[&format!("bad.csv:{}:", at + 1), "is not a number"]);
+    assert_eq!(std::fs::read_to_string(&gap_out).unwrap(), before);
+    assert!(!gap_out.with_extension("partial").exists());
 }
 
 #[test]

@@ -23,14 +23,13 @@ mod curve;
 mod error;
 mod npy;
 mod platform;
-mod table;
 mod text;
 mod units;
 
+pub use csv::{rewrite_session, session_columns, RateMap, RewriteError, Rewritten};
 pub use curve::{read_curve, CurvePoint};
 pub use error::{InputError, Location};
 pub use npy::{npy_rate_view, NpyArray, NpyCounts, NpyDtype};
-pub use table::{read_raw, RawLine, RawTable};
 pub use units::{Delimiter, RateUnit, TimeUnit};
 
 use std::path::Path;
