@@ -1656,8 +1656,10 @@ mod tests {
                 out.push('\n');
             }
             let end = if i % 11 == 0 { "\r\n" } else { "\n" };
+            // blanks around a row and its fields: trimmed as str::trim does
+            let (pre, post) = if i % 41 == 3 { ("  ", " \t") } else { ("", "") };
             out.push_str(&format!(
-                "{t:.2},{:.5},{},-0.0{},{:.3}{end}",
+                "{pre}{t:.2},{:.5}, {},-0.0{},{:.3}{post}{end}",
                 (i as f64 * 0.37).sin() * 0.01,
                 i % 7,
                 i % 3,
