@@ -88,6 +88,58 @@ impl std::fmt::Display for CaptureError {
 }
 impl std::error::Error for CaptureError {}
 
+/// Why the link to the board failed (opening it, or a request on it).
+#[derive(Debug)]
+pub enum LinkError {
+    /// The port would not open.
+    Open(std::io::Error),
+    /// Writing a command failed.
+    Write(std::io::Error),
+    /// Reading failed.
+    Read(std::io::Error),
+    /// The port closed (the cable was pulled, the board reset).
+    Closed,
+    /// No answer to a command after 3 tries of 1 s.
+    NoAnswer(Command),
+    /// An answer to Ping that is not a Pong.
+    NotPong(Message),
+    /// The board did not take the configuration.
+    Refused {
+        /// The configuration sent.
+        config: String,
+        /// The answer.
+        answer: Message,
+    },
+}
+
+impl std::fmt::Display for LinkError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LinkError::Open(e) => write!(f, "cannot open: {e}"),
+            LinkError::Write(e) => write!(f, "cannot write: {e}"),
+            LinkError::Read(e) => write!(f, "cannot read: {e}"),
+            LinkError::Closed => f.write_str("the port closed"),
+            LinkError::NoAnswer(c) => write!(
+                f,
+                "no answer from the board to {c:?} (3 tries, 1 s each): is it powered, flashed with the gyrocal firmware, and is this its port?"
+            ),
+            LinkError::NotPong(m) => write!(f, "unexpected answer to Ping: {m:?}"),
+            LinkError::Refused { config, answer } => {
+                write!(f, "the board refused the configuration {config}: {answer:?}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for LinkError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            LinkError::Open(e) | LinkError::Write(e) | LinkError::Read(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
 /// How a capture shows its progress on stderr.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Progress {
@@ -198,14 +250,18 @@ impl Link {
     }
 
     /// Sends `c` until `want` answers (3 tries, 1 s each).
-    fn request(&mut self, c: Command, want: impl Fn(&Message) -> bool) -> Result<Message, String> {
+    fn request(
+        &mut self,
+        c: Command,
+        want: impl Fn(&Message) -> bool,
+    ) -> Result<Message, LinkError> {
         for _ in 0..3 {
-            self.send(&c).map_err(|e| format!("cannot write: {e}"))?;
+            self.send(&c).map_err(LinkError::Write)?;
             let t = Instant::now();
             while t.elapsed() < Duration::from_secs(1) {
-                let (msgs, _, gone) = self.pump(100).map_err(|e| format!("cannot read: {e}"))?;
+                let (msgs, _, gone) = self.pump(100).map_err(LinkError::Read)?;
                 if gone {
-                    return Err("the port closed".into());
+                    return Err(LinkError::Closed);
                 }
                 if let Some(m) = msgs
                     .into_iter()
@@ -215,11 +271,11 @@ impl Link {
                 }
             }
         }
-        Err(format!("no answer from the board to {c:?} (3 tries, 1 s each): is it powered, flashed with the gyrocal firmware, and is this its port?"))
+        Err(LinkError::NoAnswer(c))
     }
 
-    fn open(path: &Path, opts: &CaptureOptions) -> Result<Link, String> {
-        let port = Port::open(path, opts.baud).map_err(|e| format!("cannot open: {e}"))?;
+    fn open(path: &Path, opts: &CaptureOptions) -> Result<Link, LinkError> {
+        let port = Port::open(path, opts.baud).map_err(LinkError::Open)?;
         let mut l = Link {
             port,
             decoder: Decoder::new(),
@@ -229,7 +285,7 @@ impl Link {
         };
         match l.request(Command::Ping, |m| matches!(m, Message::Pong { .. }))? {
             Message::Pong { firmware, .. } => l.firmware = firmware,
-            m => return Err(format!("unexpected answer to Ping: {m:?}")),
+            m => return Err(LinkError::NotPong(m)),
         }
         match l.request(
             Command::Configure(opts.config),
@@ -237,10 +293,10 @@ impl Link {
         )? {
             Message::Ack { .. } => {}
             m => {
-                return Err(format!(
-                    "the board refused the configuration {:?}: {m:?}",
-                    opts.config
-                ))
+                return Err(LinkError::Refused {
+                    config: format!("{:?}", opts.config),
+                    answer: m,
+                })
             }
         }
         // samples arriving with the Ack are the stream's first: they stay in `pending`

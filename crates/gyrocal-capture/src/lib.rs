@@ -11,6 +11,8 @@ pub mod capture;
 pub mod emulator;
 pub mod port;
 
-pub use capture::{capture, install_stop_signals, CaptureError, CaptureOptions, Progress, Summary};
+pub use capture::{
+    capture, install_stop_signals, CaptureError, CaptureOptions, LinkError, Progress, Summary,
+};
 #[cfg(unix)]
 pub use emulator::{counter_values, EmulatorOptions, Pattern};

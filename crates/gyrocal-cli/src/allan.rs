@@ -344,9 +344,11 @@ fn try_stream(a: &AllanArgs, spec: &TauSpec, rate_hz: Option<f64>) -> Result<Opt
         return Ok(None);
     }
     let counts = match gyrocal_io::NpyCounts::open(&a.file)? {
-        Ok(c) => c,
-        Err(why) if a.stream => bail!("{}: cannot stream {why}", a.file.display()),
-        Err(_) => return Ok(None),
+        gyrocal_io::Streamable::Counts(c) => c,
+        gyrocal_io::Streamable::Not(why) if a.stream => {
+            bail!("{}: cannot stream {why}", a.file.display())
+        }
+        gyrocal_io::Streamable::Not(_) => return Ok(None),
     };
     if !(a.stream || counts.len() >= STREAM_MIN_SAMPLES) {
         return Ok(None);

@@ -106,7 +106,7 @@ fn parse_gauss_markov(s: &str) -> Result<gyrocal_sim::GaussMarkovParams, String>
         sigma_dps: v[0],
         tau_c_s: v[1],
     };
-    g.validate()?;
+    g.validate().map_err(|e| e.to_string())?;
     Ok(g)
 }
 
@@ -133,7 +133,7 @@ fn parse_signal_path(s: &str) -> Result<gyrocal_sim::SignalPath, String> {
             }
         }
     };
-    p.validate()?;
+    p.validate().map_err(|e| e.to_string())?;
     Ok(p)
 }
 

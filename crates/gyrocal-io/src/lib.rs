@@ -29,7 +29,7 @@ mod units;
 pub use csv::{rewrite_session, session_columns, RateMap, RewriteError, Rewritten};
 pub use curve::{read_curve, CurvePoint};
 pub use error::{InputError, Location};
-pub use npy::{npy_rate_view, NpyArray, NpyCounts, NpyDtype};
+pub use npy::{npy_rate_view, NotStreamable, NpyArray, NpyCounts, NpyDtype, Streamable};
 pub use units::{Delimiter, RateUnit, TimeUnit};
 
 use std::path::Path;

@@ -364,23 +364,48 @@ pub struct NpyCounts {
     len: usize,
 }
 
+/// What [`NpyCounts::open`] found: the counts, or why the array cannot be streamed.
+pub enum Streamable {
+    /// A 1-D int16/int32 array, ready to stream.
+    Counts(NpyCounts),
+    /// Another array, which the ordinary reader takes.
+    Not(NotStreamable),
+}
+
+/// Why an array cannot be streamed as counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NotStreamable {
+    /// Its data are not int16 or int32.
+    Dtype(NpyDtype),
+    /// It has more than one dimension.
+    TwoDimensional,
+}
+
+impl std::fmt::Display for NotStreamable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            NotStreamable::Dtype(d) => {
+                write!(f, "{d:?} data (streaming needs int16 or int32 counts)")
+            }
+            NotStreamable::TwoDimensional => f.write_str("a 2-D array (streaming needs 1-D)"),
+        }
+    }
+}
+
 impl NpyCounts {
-    /// Opens a 1-D integer `.npy`; `None` (with the reason) for other arrays.
-    pub fn open(path: &Path) -> Result<Result<NpyCounts, String>, InputError> {
+    /// Opens a 1-D integer `.npy`, or says why the array is not one.
+    pub fn open(path: &Path) -> Result<Streamable, InputError> {
         // only the header is needed: no page of the data is read here
         let a = NpyArray::open_unread(path)?;
         if !matches!(a.dtype, NpyDtype::I16 | NpyDtype::I32) {
-            return Ok(Err(format!(
-                "{:?} data (streaming needs int16 or int32 counts)",
-                a.dtype
-            )));
+            return Ok(Streamable::Not(NotStreamable::Dtype(a.dtype)));
         }
         if a.shape.len() != 1 {
-            return Ok(Err("a 2-D array (streaming needs 1-D)".into()));
+            return Ok(Streamable::Not(NotStreamable::TwoDimensional));
         }
         let file = std::fs::File::open(path)
             .map_err(|e| InputError::file(path, format!("cannot open: {e}")))?;
-        Ok(Ok(NpyCounts {
+        Ok(Streamable::Counts(NpyCounts {
             file,
             offset: a.offset as u64,
             dtype: a.dtype,

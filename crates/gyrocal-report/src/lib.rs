@@ -47,9 +47,9 @@ impl Default for Requirements {
 }
 
 impl Requirements {
-    /// Parses a TOML file's text.
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        toml::from_str(text).map_err(|e| e.to_string())
+    /// Parses a TOML file's text (the parser's error names the line and column).
+    pub fn from_toml(text: &str) -> Result<Self, toml::de::Error> {
+        toml::from_str(text)
     }
 }
 

@@ -4,6 +4,58 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// Why a PNG figure was not made.
+#[derive(Debug)]
+pub enum PngError {
+    /// No headless Chromium on PATH (nor `GYROCAL_CHROMIUM`); the path asked for, if one.
+    NoChromium(Option<PathBuf>),
+    /// A file could not be read or written.
+    File(PathBuf, std::io::Error),
+    /// Chromium would not start.
+    Start(PathBuf, std::io::Error),
+    /// Chromium ran and made no PNG: the input and its last line of stderr.
+    Render {
+        /// The SVG or HTML.
+        input: PathBuf,
+        /// Chromium's last words.
+        stderr: String,
+    },
+    /// A figure extension other than `.svg` or `.png`.
+    Extension(PathBuf),
+    /// A worker thread panicked.
+    Panicked,
+}
+
+impl std::fmt::Display for PngError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        const HOW: &str = "apt-get install chromium, or set GYROCAL_CHROMIUM";
+        match self {
+            PngError::NoChromium(None) => write!(f, "no headless Chromium found ({HOW})"),
+            PngError::NoChromium(Some(p)) => write!(
+                f,
+                "{}: PNG needs a headless Chromium ({HOW}); use .svg",
+                p.display()
+            ),
+            PngError::File(p, e) => write!(f, "{}: {e}", p.display()),
+            PngError::Start(c, e) => write!(f, "cannot run {}: {e}", c.display()),
+            PngError::Render { input, stderr } => {
+                write!(f, "Chromium failed on {}: {stderr}", input.display())
+            }
+            PngError::Extension(p) => write!(f, "{}: the plot must be .svg or .png", p.display()),
+            PngError::Panicked => f.write_str("PNG worker panicked"),
+        }
+    }
+}
+
+impl std::error::Error for PngError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            PngError::File(_, e) | PngError::Start(_, e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
 /// A headless Chromium on PATH (`GYROCAL_CHROMIUM` overrides).
 pub fn find_chromium() -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("GYROCAL_CHROMIUM") {
@@ -33,8 +85,8 @@ pub fn screenshot(
     png: &Path,
     width: u32,
     height: u32,
-) -> Result<(), String> {
-    let abs = std::fs::canonicalize(input).map_err(|e| format!("{}: {e}", input.display()))?;
+) -> Result<(), PngError> {
+    let abs = std::fs::canonicalize(input).map_err(|e| PngError::File(input.into(), e))?;
     let out = Command::new(chromium)
         .args([
             "--headless",
@@ -48,27 +100,25 @@ pub fn screenshot(
         ])
         .arg(format!("file://{}", abs.display()))
         .output()
-        .map_err(|e| format!("cannot run {}: {e}", chromium.display()))?;
+        .map_err(|e| PngError::Start(chromium.into(), e))?;
     if !out.status.success() || !png.exists() {
-        return Err(format!(
-            "{} failed on {}: {}",
-            chromium.display(),
-            input.display(),
-            String::from_utf8_lossy(&out.stderr)
+        return Err(PngError::Render {
+            input: input.into(),
+            stderr: String::from_utf8_lossy(&out.stderr)
                 .lines()
                 .last()
                 .unwrap_or("")
-        ));
+                .to_string(),
+        });
     }
     Ok(())
 }
 
 /// PNG beside each SVG (900×600 px, the SVG's size), two at a time.
-pub fn convert_all(svgs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
-    let chromium = find_chromium()
-        .ok_or("no headless Chromium found (apt-get install chromium, or set GYROCAL_CHROMIUM)")?;
+pub fn convert_all(svgs: &[PathBuf]) -> Result<Vec<PathBuf>, PngError> {
+    let chromium = find_chromium().ok_or(PngError::NoChromium(None))?;
     let pngs: Vec<PathBuf> = svgs.iter().map(|s| s.with_extension("png")).collect();
-    let results: Vec<Result<(), String>> = std::thread::scope(|scope| {
+    let results: Vec<Result<(), PngError>> = std::thread::scope(|scope| {
         let chunks: Vec<Vec<(PathBuf, PathBuf)>> = (0..2)
             .map(|k| {
                 svgs.iter()
@@ -93,7 +143,7 @@ pub fn convert_all(svgs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
             .collect();
         handles
             .into_iter()
-            .map(|h| h.join().unwrap_or(Err("PNG worker panicked".into())))
+            .map(|h| h.join().unwrap_or(Err(PngError::Panicked)))
             .collect()
     });
     for r in results {
@@ -109,7 +159,7 @@ pub fn save_figure(
     fig: &gyrocal_plot::Figure,
     width: u32,
     height: u32,
-) -> Result<(), String> {
+) -> Result<(), PngError> {
     let svg = fig.to_svg(f64::from(width), f64::from(height));
     match path
         .extension()
@@ -117,20 +167,16 @@ pub fn save_figure(
         .map(str::to_ascii_lowercase)
         .as_deref()
     {
-        Some("svg") => {
-            std::fs::write(path, svg).map_err(|e| format!("cannot write {}: {e}", path.display()))
-        }
+        Some("svg") => std::fs::write(path, svg).map_err(|e| PngError::File(path.into(), e)),
         Some("png") => {
-            let chromium = find_chromium().ok_or_else(|| {
-                format!("{}: PNG needs a headless Chromium (apt-get install chromium, or set GYROCAL_CHROMIUM); use .svg", path.display())
-            })?;
+            let chromium =
+                find_chromium().ok_or_else(|| PngError::NoChromium(Some(path.into())))?;
             let tmp = path.with_extension("tmp.svg");
-            std::fs::write(&tmp, svg)
-                .map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+            std::fs::write(&tmp, svg).map_err(|e| PngError::File(tmp.clone(), e))?;
             let r = screenshot(&chromium, &tmp, path, width, height);
             let _ = std::fs::remove_file(&tmp);
             r
         }
-        _ => Err(format!("{}: the plot must be .svg or .png", path.display())),
+        _ => Err(PngError::Extension(path.into())),
     }
 }

@@ -25,6 +25,47 @@ use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
 
+/// Why a simulator configuration is refused.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConfigError {
+    /// The TOML does not parse or has an unknown key (the parser's message names the line
+    /// and column).
+    Toml(String),
+    /// A parameter outside its range (the message names it and the range).
+    Parameter(String),
+    /// A thermal-truth polynomial the calibration model refuses: which one, and why.
+    Polynomial {
+        /// Its key, e.g. `thermal.x.bias_dps`.
+        which: String,
+        /// What is wrong with it.
+        message: String,
+    },
+}
+
+impl ConfigError {
+    /// The same error, its key placed under `prefix` (`bias_dps` as `thermal.x.bias_dps`).
+    fn within(self, prefix: &str) -> ConfigError {
+        match self {
+            ConfigError::Polynomial { which, message } => ConfigError::Polynomial {
+                which: format!("{prefix}.{which}"),
+                message,
+            },
+            e => e,
+        }
+    }
+}
+
+impl std::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ConfigError::Toml(m) | ConfigError::Parameter(m) => f.write_str(m),
+            ConfigError::Polynomial { which, message } => write!(f, "{which}: {message}"),
+        }
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
 /// Gyro full scales of the IIM-42652 (GYRO_FS_SEL), deg/s.
 pub const FULL_SCALES_DPS: [f64; 8] = [2000.0, 1000.0, 500.0, 250.0, 125.0, 62.5, 31.25, 15.625];
 
@@ -46,10 +87,16 @@ pub struct AxisPolys {
 
 impl AxisPolys {
     /// As the shared model type.
-    pub fn to_model(&self) -> Result<AxisCal, String> {
+    pub fn to_model(&self) -> Result<AxisCal, ConfigError> {
+        let poly = |which: &str, c: &[f64]| {
+            Poly::new(c).map_err(|e| ConfigError::Polynomial {
+                which: which.into(),
+                message: e.to_string(),
+            })
+        };
         Ok(AxisCal {
-            sensitivity: Poly::new(&self.sensitivity).map_err(|e| format!("sensitivity: {e}"))?,
-            bias_dps: Poly::new(&self.bias_dps).map_err(|e| format!("bias_dps: {e}"))?,
+            sensitivity: poly("sensitivity", &self.sensitivity)?,
+            bias_dps: poly("bias_dps", &self.bias_dps)?,
             cross: [0.0; 3],
         })
     }
@@ -90,11 +137,11 @@ impl Default for Thermal {
 
 impl Thermal {
     /// x, y, z as model axes.
-    pub fn to_model(&self) -> Result<[AxisCal; 3], String> {
+    pub fn to_model(&self) -> Result<[AxisCal; 3], ConfigError> {
         Ok([
-            self.x.to_model().map_err(|e| format!("thermal.x.{e}"))?,
-            self.y.to_model().map_err(|e| format!("thermal.y.{e}"))?,
-            self.z.to_model().map_err(|e| format!("thermal.z.{e}"))?,
+            self.x.to_model().map_err(|e| e.within("thermal.x"))?,
+            self.y.to_model().map_err(|e| e.within("thermal.y"))?,
+            self.z.to_model().map_err(|e| e.within("thermal.z"))?,
         ])
     }
 }
@@ -143,18 +190,18 @@ impl Default for SensorConfig {
 
 impl SensorConfig {
     /// Checks every parameter; the message names the one at fault.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 32_000.0) {
-            return Err(format!(
+            return Err(ConfigError::Parameter(format!(
                 "rate_hz must be in (0, 32000] Hz, got {}",
                 self.rate_hz
-            ));
+            )));
         }
         if !FULL_SCALES_DPS.contains(&self.full_scale_dps) {
-            return Err(format!(
+            return Err(ConfigError::Parameter(format!(
                 "full_scale_dps must be one of {FULL_SCALES_DPS:?} (IIM-42652 GYRO_FS_SEL), got {}",
                 self.full_scale_dps
-            ));
+            )));
         }
         self.noise.validate()?;
         for g in &self.gauss_markov {
@@ -167,7 +214,9 @@ impl SensorConfig {
             ("temp_sensor_offset_c", self.temp_sensor_offset_c),
         ] {
             if !v.is_finite() {
-                return Err(format!("{name} must be finite, got {v}"));
+                return Err(ConfigError::Parameter(format!(
+                    "{name} must be finite, got {v}"
+                )));
             }
         }
         if self
@@ -176,10 +225,12 @@ impl SensorConfig {
             .flatten()
             .any(|v| !v.is_finite() || v.abs() > 0.2)
         {
-            return Err("cross_axis coefficients must be finite and within +/-0.2".into());
+            return Err(ConfigError::Parameter(
+                "cross_axis coefficients must be finite and within +/-0.2".into(),
+            ));
         }
         if self.temp_noise_c < 0.0 {
-            return Err("temp_noise_c must be >= 0".into());
+            return Err(ConfigError::Parameter("temp_noise_c must be >= 0".into()));
         }
         Ok(())
     }
@@ -190,8 +241,8 @@ impl SensorConfig {
     }
 
     /// Parses a TOML configuration (all keys optional; defaults as [`Default`]).
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        let c: SensorConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        let c: SensorConfig = toml::from_str(text).map_err(|e| ConfigError::Toml(e.to_string()))?;
         c.validate()?;
         Ok(c)
     }

@@ -8,6 +8,7 @@
 //! `σ²(τ) = 3Q²/τ² + N²/τ + (2 ln2/π) B² + K²τ/3 + R²τ²/2`.
 
 use crate::rng::Rng;
+use crate::ConfigError;
 use serde::{Deserialize, Serialize};
 
 /// Gaussian–Markov components per factor of 10 in correlation time used to synthesize
@@ -114,7 +115,7 @@ impl NoiseParams {
     }
 
     /// Whether every term is finite and non-negative.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         for (name, v) in [
             ("quantization_deg", self.quantization_deg),
             ("arw_deg_per_sqrt_h", self.arw_deg_per_sqrt_h),
@@ -126,9 +127,9 @@ impl NoiseParams {
             ("rate_ramp_deg_per_h2", self.rate_ramp_deg_per_h2),
         ] {
             if !v.is_finite() || v < 0.0 {
-                return Err(format!(
+                return Err(ConfigError::Parameter(format!(
                     "noise term {name} must be a finite number >= 0, got {v}"
-                ));
+                )));
             }
         }
         Ok(())
@@ -149,18 +150,18 @@ pub struct GaussMarkovParams {
 
 impl GaussMarkovParams {
     /// Whether σ is finite and ≥ 0 and T finite and > 0.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if !(self.sigma_dps.is_finite() && self.sigma_dps >= 0.0) {
-            return Err(format!(
+            return Err(ConfigError::Parameter(format!(
                 "gauss_markov sigma_dps must be a finite number >= 0, got {}",
                 self.sigma_dps
-            ));
+            )));
         }
         if !(self.tau_c_s.is_finite() && self.tau_c_s > 0.0) {
-            return Err(format!(
+            return Err(ConfigError::Parameter(format!(
                 "gauss_markov tau_c_s must be a finite number > 0 s, got {}",
                 self.tau_c_s
-            ));
+            )));
         }
         Ok(())
     }
@@ -213,24 +214,24 @@ impl SignalPath {
     }
 
     /// Checks the settings against the datasheet ranges.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.aaf_bandwidth_hz != 0.0 && !(42.0..=3979.0).contains(&self.aaf_bandwidth_hz) {
-            return Err(format!(
+            return Err(ConfigError::Parameter(format!(
                 "signal_path.aaf_bandwidth_hz must be 0 (off) or 42..3979 Hz (IIM-42652 AAF), got {}",
                 self.aaf_bandwidth_hz
-            ));
+            )));
         }
         if self.ui_filter_order > 3 {
-            return Err(format!(
+            return Err(ConfigError::Parameter(format!(
                 "signal_path.ui_filter_order must be 0 (off), 1, 2 or 3, got {}",
                 self.ui_filter_order
-            ));
+            )));
         }
         if !UI_FILTER_DIVISORS.contains(&self.ui_filter_divisor) {
-            return Err(format!(
+            return Err(ConfigError::Parameter(format!(
                 "signal_path.ui_filter_divisor must be one of {UI_FILTER_DIVISORS:?} (ODR/divisor), got {}",
                 self.ui_filter_divisor
-            ));
+            )));
         }
         Ok(())
     }
