@@ -17,18 +17,20 @@ use embedded_hal_nb::serial::Read as _;
 use gyrocal_board::{Board, DEFAULT_CONFIG};
 use gyrocal_proto::{Command, Decoder, Message, MAX_FRAME};
 use iim42652::{Address, GyroFs, GyroOdr, Iim42652};
-use panic_halt as _;
+use panic_rtt_target as _;
+use rtt_target::{rprintln, rtt_init_print};
 
 /// Firmware version reported in Pong (major << 8 | minor).
 const FIRMWARE: u16 = 0x0101;
 
 #[entry]
 fn main() -> ! {
+    rtt_init_print!();
     let p = embassy_stm32::init(Default::default());
     let mut uc = usart::Config::default();
     uc.baudrate = 115_200;
     let Ok(mut uart) = Uart::new_blocking(p.USART2, p.PA3, p.PA2, uc) else {
-        halt()
+        halt("USART2 (PA2/PA3) would not start at 115200 8N1")
     };
     let mut ic = i2c::Config::default();
     ic.frequency = Hertz::khz(400);
@@ -43,8 +45,14 @@ fn main() -> ! {
     let calibration = cfg!(feature = "calibrate").then_some(cal::CALIBRATION);
     let Some(mut board) = Board::new(DEFAULT_CONFIG, FIRMWARE, who_am_i, sensor_ok, calibration)
     else {
-        halt()
+        halt("the default configuration is outside the board's limits")
     };
+    rprintln!(
+        "gyrocal firmware {:#06x}: IIM-42652 {} (WHO_AM_I {:#04x})",
+        FIRMWARE,
+        if sensor_ok { "ready" } else { "not answering" },
+        who_am_i
+    );
     let mut decoder = Decoder::new();
     let mut next = Instant::now();
     let mut frame = [0u8; MAX_FRAME];
@@ -88,7 +96,9 @@ fn send(
     let _ = uart.blocking_write(&buf[..n]);
 }
 
-fn halt() -> ! {
+/// Stops with `why` on RTT (a debugger attached through the ST-LINK reads it).
+fn halt(why: &str) -> ! {
+    rprintln!("gyrocal firmware halted: {}", why);
     loop {
         cortex_m::asm::wfi();
     }
