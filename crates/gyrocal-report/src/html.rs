@@ -217,863 +217,40 @@ fn std_dev(v: &[f64]) -> f64 {
 }
 
 pub fn build(inp: &ReportInput) -> Built {
-    let mut d = Doc {
-        body: String::new(),
-        figures: Vec::new(),
-        tables: Vec::new(),
-    };
     let cal = inp.cal;
-    let model = cal.model().unwrap_or(Calibration {
-        temp_range_c: gyrocal_cal::UNBOUNDED_C,
-        axes: [gyrocal_model::AxisCal::IDENTITY; 3],
-    });
-    let sensor = inp
-        .manifest
-        .sensor
-        .clone()
-        .unwrap_or_else(|| "(sensor not named in the manifest)".into());
-    let mut anomalies: Vec<String> = Vec::new();
-    let mut verdicts: Vec<Verdict> = Vec::new();
-
-    // 1. description and set-up
-    d.h2("1. Test description and set-up");
-    d.p(&format!(
-        "Characterization and temperature calibration of the gyroscope <b>{}</b>, following the lab procedure (Allan variance characterization, then static and rotation sessions at several temperatures). Campaign manifest: <code>{}</code>. Calibration reported: method <b>{}</b>{}.",
-        esc(&sensor),
-        esc(&inp.manifest.path.display().to_string()),
-        esc(cal.title()),
-        if cal.method == "joint" { " (joint weighted least squares over all samples; the lab procedure's own steps are shown beside it)" } else { "" }
-    ));
-    for (k, v) in &inp.manifest.metadata {
-        d.p(&format!("<b>{}</b>: {}", esc(k), esc(v)));
-    }
-    d.p("Set-up: an STM32L476RG Nucleo acts as the on-board computer, reading the IIM-42652 over I2C (two 4.7 kΩ pull-ups) and streaming to the PC; static sessions at ambient, night, freezer and halogen-lamp temperatures; rotation sessions on a rotating platform at a known rate.");
-    let temps: Vec<f64> = inp.sessions.iter().map(Session::mean_temp_c).collect();
-    let rows: Vec<Vec<String>> = inp
-        .sessions
-        .iter()
-        .map(|s| {
-            vec![
-                s.name(),
-                kind(s),
-                s.len().to_string(),
-                format!("{}", s.rate_hz),
-                format!("{:.1}", s.len() as f64 / s.rate_hz),
-                if s.has_temp {
-                    format!("{:.2}", s.mean_temp_c())
-                } else {
-                    "-".into()
-                },
-                s.entry.ref_temp_c.map_or("-".into(), |t| format!("{t:.2}")),
-            ]
-        })
-        .collect();
-    d.table(
-        "sessions",
-        &[
-            "session",
-            "kind",
-            "samples",
-            "rate (Hz)",
-            "duration (s)",
-            "mean temp_c (°C)",
-            "reference thermometer (°C)",
-        ],
-        &rows,
-    );
-    match cal.temp_range_c {
-        Some([lo, hi]) => d.p(&format!(
-            "{} sessions from {:.1} °C to {:.1} °C. Calibrated temperature range (the samples' extremes; apply clamps outside it): {lo:.2} … {hi:.2} °C.",
-            inp.sessions.len(),
-            temps.iter().cloned().fold(f64::INFINITY, f64::min),
-            temps.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-        )),
-        None => d.p(&format!(
-            "{} sessions without a temperature column: a calibration at one temperature, constant S and B per axis, applied without temp_c.",
-            inp.sessions.len()
-        )),
-    }
-    if let Some(src) = &cal.sensitivity_source {
-        d.p(&format!(
-            "<b>Bias-only calibration.</b> No rotation measured the sensitivity: B(T) is fitted per axis with S(T) given, from {}.",
-            esc(src)
-        ));
-    }
-
-    // 2. Allan characterization
-    d.h2("2. Allan variance characterization");
-    if inp.noise.is_empty() {
-        d.p("No long static log was given (<code>--static LONG_LOG</code>): the noise terms and the averaging window are not characterized in this report.");
-        for (what, limit, unit) in [
-            (
-                "angle random walk",
-                inp.requirements.max_arw_deg_per_sqrt_h,
-                "deg/√h",
-            ),
-            (
-                "bias instability",
-                inp.requirements.max_bias_instability_deg_per_h,
-                "deg/h",
-            ),
-        ] {
-            verdicts.push(Verdict {
-                requirement: format!("{what} ≤ {limit} {unit}"),
-                measured: "not evaluated: no long static log (--static LONG_LOG)".into(),
-                pass: false,
-                evaluated: false,
-            });
-        }
-    } else {
-        d.p(&format!(
-            "Long static log <code>{}</code>: {} samples at {} Hz ({:.2} h). Overlapping Allan deviation at octave τ with 68.3 % chi-square intervals (noise type by lag-1 autocorrelation, EDF by Greenhall's algorithm). The IEEE Std 952 model σ²(τ) = 3Q²/τ² + N²/τ + (2 ln2/π)B² + K²τ/3 + R²τ²/2, with up to two first-order Gauss–Markov (exponentially correlated) terms beside it, is fitted by weighted non-negative least squares with a model-error variance, over a τ range chosen from the data (the sensor's bandwidth region at short τ is left out); a term the data cannot show is reported as not identifiable.",
-            esc(inp.noise_source.as_deref().unwrap_or("?")),
-            inp.noise[0].samples,
-            inp.noise[0].rate_hz,
-            inp.noise[0].samples as f64 / inp.noise[0].rate_hz / 3600.0
-        ));
-        for n in inp.noise {
-            let fig = allan_figure(
-                &format!(
-                    "Allan deviation of {} with the fitted noise terms",
-                    n.column
-                ),
-                &[(n.column.as_str(), &n.rows, &n.fit)],
-            );
-            d.figure(&format!("allan_{}", n.column), &fig, &format!("Overlapping Allan deviation of {} (deg/s) against averaging time, with 68 % intervals, the fitted model over its fit range and its terms.", n.column));
-        }
-        let mut rows = Vec::new();
-        for &t in &TERMS {
-            let mut r = vec![format!("{} ({})", t.name(), t.unit())];
-            for n in inp.noise {
-                let e = n.fit.get(t);
-                r.push(pm(e.value, e.stderr));
-            }
-            rows.push(r);
-        }
-        let mut r = vec!["Gauss–Markov terms: σ (deg/s), correlation time (s)".to_string()];
-        r.extend(inp.noise.iter().map(|n| {
-            let g: Vec<String> = n
-                .fit
-                .gauss_markov
-                .iter()
-                .map(|g| {
-                    format!(
-                        "{}, {} s{}",
-                        pm(Some(g.sigma_dps), g.sigma_dps_stderr),
-                        fmt_sig(g.tau_c_s),
-                        match g.counted_in {
-                            Some("arw_deg_per_sqrt_h") => " (band limit, in N)",
-                            Some(_) => " (in B)",
-                            None => "",
-                        }
-                    )
-                })
-                .collect();
-            if g.is_empty() {
-                "none".to_string()
-            } else {
-                g.join("; ")
-            }
-        }));
-        rows.push(r);
-        let mut r = vec!["fit range (s)".to_string()];
-        r.extend(inp.noise.iter().map(|n| {
-            format!(
-                "{} … {}",
-                fmt_sig(n.fit.fit_tau_range_s[0]),
-                fmt_sig(n.fit.fit_tau_range_s[1])
-            )
-        }));
-        rows.push(r);
-        let mut r = vec!["bias instability, classic read-off σ_min/0.664 (deg/h)".to_string()];
-        r.extend(inp.noise.iter().map(|n| {
-            format!(
-                "{} at τ = {} s",
-                fmt_sig(n.fit.slope.bias_instability_deg_per_h),
-                fmt_sig(n.fit.slope.bias_instability_tau_s)
-            )
-        }));
-        rows.push(r);
-        let mut r = vec!["recommended averaging window".to_string()];
-        r.extend(inp.noise.iter().map(|n| {
-            format!(
-                "{} s = {} samples at {} Hz",
-                fmt_sig(n.fit.window.tau_s),
-                n.fit.window.samples,
-                n.rate_hz
-            )
-        }));
-        rows.push(r);
-        let mut r = vec!["noise left after averaging (deg/s)".to_string()];
-        r.extend(inp.noise.iter().map(|n| fmt_sig(n.fit.window.residual_dps)));
-        rows.push(r);
-        let mut header = vec!["noise term".to_string()];
-        header.extend(inp.noise.iter().map(|n| n.column.clone()));
-        let hdr: Vec<&str> = header.iter().map(String::as_str).collect();
-        d.table("noise_terms", &hdr, &rows);
-        let win: Vec<f64> = inp.noise.iter().map(|n| n.fit.window.tau_s).collect();
-        let (wlo, whi) = (
-            win.iter().cloned().fold(f64::INFINITY, f64::min),
-            win.iter().cloned().fold(0.0, f64::max),
-        );
-        let campaign_rate = inp.sessions.first().map_or(10.0, |s| s.rate_hz);
-        let worst = inp
-            .noise
-            .iter()
-            .map(|n| n.fit.window.tau_s)
-            .fold(f64::INFINITY, f64::min);
-        d.p(&format!(
-            "<b>Averaging window.</b> The lab procedure chose 10 s (100 samples at 10 Hz) by eye, where the Allan curve bends. The data put the minimum of the fitted curve at τ = {} … {} s across the axes: averaging longer lets rate random walk and drift back in, shorter leaves white noise. At the campaign's {} Hz that is {} samples for the shortest axis{}. The noise left after a 10 s average is {} deg/s against {} deg/s at the recommended window.",
-            fmt_sig(wlo),
-            fmt_sig(whi),
-            campaign_rate,
-            (worst * campaign_rate).round(),
-            if inp.noise.iter().any(|n| n.fit.window.at_edge) { " (the curve is still falling at the longest τ measured: a longer log could justify a longer window)" } else { "" },
-            inp.noise.iter().map(|n| fmt_sig(n.fit.avar(10.0).sqrt())).collect::<Vec<_>>().join(" / "),
-            inp.noise.iter().map(|n| fmt_sig(n.fit.window.residual_dps)).collect::<Vec<_>>().join(" / "),
-        ));
-        for n in inp.noise {
-            for &t in &TERMS {
-                if let Some(note) = &n.fit.get(t).note {
-                    if matches!(t, Term::AngleRandomWalk | Term::BiasInstability) {
-                        anomalies.push(format!("{}: {note}", n.column));
-                    }
-                }
-            }
-            let arw = n.fit.get(Term::AngleRandomWalk).value;
-            verdicts.push(Verdict {
-                requirement: format!(
-                    "{} angle random walk ≤ {} deg/√h",
-                    n.column, inp.requirements.max_arw_deg_per_sqrt_h
-                ),
-                measured: arw.map_or("not identifiable".into(), |v| {
-                    format!("{} deg/√h", fmt_sig(v))
-                }),
-                pass: arw.is_some_and(|v| v <= inp.requirements.max_arw_deg_per_sqrt_h),
-                evaluated: true,
-            });
-            let bi = n.fit.get(Term::BiasInstability).value;
-            verdicts.push(Verdict {
-                requirement: format!(
-                    "{} bias instability ≤ {} deg/h",
-                    n.column, inp.requirements.max_bias_instability_deg_per_h
-                ),
-                measured: bi.map_or("not identifiable".into(), |v| {
-                    format!("{} deg/h", fmt_sig(v))
-                }),
-                pass: bi.is_none_or(|v| v <= inp.requirements.max_bias_instability_deg_per_h),
-                evaluated: true,
-            });
-        }
-    }
-
-    // 3. temperature characterization
-    d.h2("3. Temperature characterization");
-    d.p("For each axis, the real rate against the measured rate at each temperature (static and rotation sessions; the line is the calibration at that temperature), the slope (sensitivity) against temperature, and the static reading against temperature.");
-    // the sessions the fit used (verification sessions are shown in section 5)
-    let fit_sessions: Vec<Session> = inp
-        .sessions
-        .iter()
-        .filter(|s| !s.entry.verify)
-        .cloned()
-        .collect();
-    let groups = gyrocal_cal::temperature_groups(&fit_sessions);
-    for (axis, name) in AXES.iter().enumerate() {
-        let mut fig = Figure::new(
-            &format!("Real vs measured rate, axis {name}"),
-            Axis::linear(&format!("measured g{name} (deg/s)")),
-            Axis::linear("real rate (deg/s)"),
-        );
-        for (gi, g) in groups.iter().enumerate() {
-            let c = PALETTE[gi % PALETTE.len()];
-            let tg = mean(
-                &g.iter()
-                    .map(|&i| fit_sessions[i].mean_temp_c())
-                    .collect::<Vec<_>>(),
-            );
-            let pts: Vec<(f64, f64)> = g
-                .iter()
-                .map(|&i| {
-                    (
-                        mean(&fit_sessions[i].rate_dps[axis]),
-                        fit_sessions[i].true_rate_dps()[axis],
-                    )
-                })
-                .collect();
-            let (lo, hi) = pts
-                .iter()
-                .fold((0.0f64, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
-            let (lo, hi) = (lo - 1.0, hi + 1.0);
-            let ax = &model.axes[axis];
-            let t = tg.clamp(model.temp_range_c[0], model.temp_range_c[1]);
-            fig.series
-                .push(Series::markers(&format!("{tg:.1} °C sessions"), pts).with_color(c));
-            fig.series.push(
-                Series::line(
-                    &format!("{tg:.1} °C: real = S·measured − B"),
-                    vec![(lo, ax.apply(lo, t)), (hi, ax.apply(hi, t))],
-                )
-                .with_color(c),
-            );
-        }
-        let verify: Vec<(f64, f64)> = inp
-            .sessions
-            .iter()
-            .filter(|s| s.entry.verify)
-            .map(|s| (mean(&s.rate_dps[axis]), s.true_rate_dps()[axis]))
-            .collect();
-        if !verify.is_empty() {
-            fig.series.push(
-                Series::markers("verification sessions (not fitted)", verify)
-                    .with_color(PALETTE[6]),
-            );
-        }
-        d.figure(&format!("real_vs_measured_{name}"), &fig, &format!("Axis {name}: session mean of the measured rate against the platform's real rate, per temperature group, with the calibration line at that temperature; verification sessions, left out of the fit, in black."));
-    }
-    if let Some([t_lo, t_hi]) = cal.temp_range_c {
-        let grid: Vec<f64> = (0..=60)
-            .map(|k| t_lo + (t_hi - t_lo) * k as f64 / 60.0)
-            .collect();
-        let mut fig = Figure::new(
-            "Sensitivity (slope) against temperature",
-            Axis::linear("temperature (°C)"),
-            Axis::linear("sensitivity S (real/measured)"),
-        );
-        for (axis, name) in AXES.iter().enumerate() {
-            let c = PALETTE[axis];
-            let jf = &inp.joint.axes[axis];
-            let jm = jf.model();
-            if let Some(sl) = cal.lab_slopes.get(*name) {
-                fig.series.push(
-                    Series::markers(
-                        &format!("{name}: slope per temperature (the lab procedure)"),
-                        sl.iter().map(|p| (p[0], p[1])).collect(),
-                    )
-                    .with_color(c),
-                );
-            }
-            fig.series.push(
-                Series::line(
-                    &format!("{name}: S(T) joint"),
-                    grid.iter().map(|&t| (t, jm.sensitivity.eval(t))).collect(),
-                )
-                .with_color(c),
-            );
-            fig.series.push(
-                Series::dashed(
-                    &format!("{name}: ±2σ band"),
-                    grid.iter()
-                        .map(|&t| (t, jm.sensitivity.eval(t) + 2.0 * jf.sensitivity_se_at(t)))
-                        .collect(),
-                )
-                .with_color(c),
-            );
-            fig.series.push(
-                Series::dashed(
-                    "",
-                    grid.iter()
-                        .map(|&t| (t, jm.sensitivity.eval(t) - 2.0 * jf.sensitivity_se_at(t)))
-                        .collect(),
-                )
-                .with_color(c),
-            );
-        }
-        d.figure("sensitivity_vs_temperature", &fig, "Slope of real on measured rate at each temperature (the lab procedure, markers) and the joint fit's S(T) with its ±2 standard-error band.");
-        for (axis, name) in AXES.iter().enumerate() {
-            let jf = &inp.joint.axes[axis];
-            let jm = jf.model();
-            let mut fig = Figure::new(
-                &format!("Static reading against temperature, axis {name}"),
-                Axis::linear("temperature (°C)"),
-                Axis::linear(&format!("static g{name} (deg/s)")),
-            );
-            let static_means = |keep: &dyn Fn(&Session) -> bool| -> Vec<(f64, f64)> {
-                inp.sessions
-                    .iter()
-                    .filter(|s| s.is_static() && keep(s))
-                    .map(|s| (s.mean_temp_c(), mean(&s.rate_dps[axis])))
-                    .collect()
-            };
-            let pts = static_means(&|s| s.ramp.is_none());
-            if !pts.is_empty() {
-                fig.series
-                    .push(Series::markers("static sessions (mean)", pts).with_color(PALETTE[0]));
-            }
-            for (dir, label, c) in [
-                (1, "ramp bins, warming", 3),
-                (-1, "ramp bins, cooling", 4),
-                (0, "ramp bins, steady", 5),
-            ] {
-                let pts = static_means(&|s| s.ramp.is_some_and(|r| r.direction == dir));
-                if !pts.is_empty() {
-                    fig.series
-                        .push(Series::markers(label, pts).with_color(PALETTE[c % PALETTE.len()]));
-                }
-            }
-            fig.series.push(
-                Series::line(
-                    "joint: B(T)/S(T), the reading it predicts",
-                    grid.iter()
-                        .map(|&t| (t, jm.bias_dps.eval(t) / jm.sensitivity.eval(t)))
-                        .collect(),
-                )
-                .with_color(PALETTE[1]),
-            );
-            fig.series.push(
-                Series::dashed(
-                    "joint ±2σ on B",
-                    grid.iter()
-                        .map(|&t| {
-                            (
-                                t,
-                                (jm.bias_dps.eval(t) + 2.0 * jf.bias_se_at(t))
-                                    / jm.sensitivity.eval(t),
-                            )
-                        })
-                        .collect(),
-                )
-                .with_color(PALETTE[1]),
-            );
-            fig.series.push(
-                Series::dashed(
-                    "",
-                    grid.iter()
-                        .map(|&t| {
-                            (
-                                t,
-                                (jm.bias_dps.eval(t) - 2.0 * jf.bias_se_at(t))
-                                    / jm.sensitivity.eval(t),
-                            )
-                        })
-                        .collect(),
-                )
-                .with_color(PALETTE[1]),
-            );
-            if let Some(lab) = inp.lab {
-                let sm = lab.axes[axis].model();
-                fig.series.push(
-                    Series::dashed(
-                        "the lab procedure: Bias(T) line",
-                        grid.iter().map(|&t| (t, sm.bias_dps.eval(t))).collect(),
-                    )
-                    .with_color(PALETTE[2]),
-                );
-            }
-            d.figure(&format!("bias_vs_temperature_{name}"), &fig, &format!("Axis {name}: mean static reading against temperature (a temperature ramp as its bins, warming and cooling apart); the joint fit's prediction B(T)/S(T) with a ±2σ band, and the lab procedure's Bias(T) line."));
-        }
-        if let Some(lag) = &cal.thermal_lag {
-            d.p("<b>Thermal lag.</b> Over the temperatures a ramp covers both ways (or early and late), the bins' mean calibration error compared: a difference beyond 3 standard errors means the bias depends on the way the temperature goes (the temperature reading lags the die).");
-            let rows: Vec<Vec<String>> = AXES
-                .iter()
-                .filter_map(|n| lag.get(*n).map(|l| (n, l)))
-                .map(|(n, l)| {
-                    vec![
-                        n.to_uppercase(),
-                        l.compared.clone(),
-                        format!("{:.1} … {:.1}", l.overlap_c[0], l.overlap_c[1]),
-                        fmt_pm(l.difference_dps, l.stderr_dps),
-                        l.equivalent_lag_c
-                            .map_or("-".into(), |v| format!("{v:+.2}")),
-                        format!("{} / {}", l.bins[0], l.bins[1]),
-                        if l.significant {
-                            "thermal lag".into()
-                        } else {
-                            "within the noise".into()
-                        },
-                    ]
-                })
-                .collect();
-            d.table(
-                "thermal_lag",
-                &[
-                    "Axis",
-                    "compared",
-                    "temperatures (°C)",
-                    "bias difference (deg/s)",
-                    "as a temperature offset (°C)",
-                    "bins",
-                    "verdict",
-                ],
-                &rows,
-            );
-        }
-    } else {
-        d.p("The sessions have no temperature: S and B are constants, and there is no temperature dependence to show.");
-    }
-
-    // 4. calibration tables
-    d.h2("4. Calibration tables");
-    d.p("Model per axis: <b>calibrated = S(T) · measured − B(T)</b>, T the sensor temperature in °C, B in deg/s. Standard errors in brackets.");
-    let mut cals: Vec<(&str, &CalFile)> = vec![(cal.method.as_str(), cal)];
-    if let Some(lab) = inp.lab {
-        if cal.method != lab.file.method {
-            cals.push((lab.file.method.as_str(), &lab.file));
-        }
-    }
-    let slope_cols = cal.slope_temperatures();
-    let se_list = |v: &[Option<f64>]| {
-        v.iter()
-            .map(|x| x.map_or("-".into(), fmt_sig))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let mut sens_rows = Vec::new();
-    let mut bias_rows = Vec::new();
-    for (label, c) in &cals {
-        for name in AXES {
-            let a = &c.axes[name];
-            let mut r = vec![(*label).to_string(), name.to_uppercase()];
-            for &t in &slope_cols {
-                r.push(c.slope_at(name, t).map_or("-".into(), fmt_sig));
-            }
-            r.push(format!(
-                "{}_sens = {}",
-                name.to_uppercase(),
-                equation(&a.sensitivity)
-            ));
-            r.push(format!("[{}]", se_list(&a.sensitivity_stderr)));
-            sens_rows.push(r);
-            bias_rows.push(vec![
-                (*label).to_string(),
-                name.to_uppercase(),
-                format!("Bias = {}", equation(&a.bias_dps)),
-                format!("[{}]", se_list(&a.bias_stderr_dps)),
-            ]);
-        }
-    }
-    let mut hdr: Vec<String> = vec!["method".into(), "Axis".into()];
-    hdr.extend(slope_cols.iter().map(|t| format!("Slope ({t:.1} °C)")));
-    hdr.push("Sensitivity equation".into());
-    hdr.push("standard errors (ascending powers)".into());
-    let hdr_ref: Vec<&str> = hdr.iter().map(String::as_str).collect();
-    d.table("sensitivity", &hdr_ref, &sens_rows);
-    d.table(
-        "bias",
-        &[
-            "method",
-            "Axis",
-            "Bias equation (deg/s)",
-            "standard errors (ascending powers)",
-        ],
-        &bias_rows,
-    );
-    if let Some(cmp) = &cal.comparison {
-        let rows: Vec<Vec<String>> = AXES
-            .iter()
-            .filter_map(|n| {
-                cmp.get(*n).map(|v| {
-                    vec![
-                        n.to_uppercase(),
-                        fmt_sig(v.max_sensitivity_diff),
-                        fmt_sig(v.max_bias_diff_dps),
-                        fmt_sig(v.lab_rms_error_dps),
-                        fmt_sig(v.joint_rms_error_dps),
-                    ]
-                })
-            })
-            .collect();
-        d.p("The lab procedure's Bias(T) is the line through the static readings, i.e. B/S rather than B, so it is off by B·(1 − 1/S); the joint fit estimates S and B together from every sample, with per-sample temperature, and says how well it knows them.");
-        d.table(
-            "method_comparison",
-            &[
-                "Axis",
-                "max |S_joint − S_lab|",
-                "max |B_joint − B_lab| (deg/s)",
-                "RMS error, lab procedure (deg/s)",
-                "RMS error, joint (deg/s)",
-            ],
-            &rows,
-        );
-    }
-    if let Some(cv) = &cal.cross_validation_dps {
-        let rows: Vec<Vec<String>> = AXES
-            .iter()
-            .filter_map(|n| {
-                cv.get(*n).map(|v| {
-                    vec![
-                        n.to_uppercase(),
-                        v.sensitivity_order.to_string(),
-                        v.bias_order.to_string(),
-                        v.rms_dps.map_or("-".into(), fmt_sig),
-                        v.chosen_by.clone(),
-                    ]
-                })
-            })
-            .collect();
-        d.table(
-            "cross_validation",
-            &[
-                "Axis",
-                "S order",
-                "B order",
-                "held-out RMS error (deg/s)",
-                "how chosen",
-            ],
-            &rows,
-        );
-    }
-
-    // 5. verification
-    d.h2("5. Verification");
-    d.p("Every session before (raw) and after calibration: mean error and RMS error against the platform's real rate. Sessions marked \"verification\" were left out of the fit (<code>verify = true</code> in the manifest): they test the calibration on data it has not seen.");
-    let mut rows = Vec::new();
-    let mut worst_static = 0.0f64;
-    let mut worst_rate_pct = 0.0f64;
-    for r in &cal.sessions {
-        for (a, name) in AXES.iter().enumerate() {
-            rows.push(vec![
-                r.name(),
-                if r.verify {
-                    "verification".into()
-                } else {
-                    "fit".into()
-                },
-                name.to_uppercase(),
-                format!("{}", r.true_rate_dps[a]),
-                fmt_sig(r.before.mean_error_dps[a]),
-                fmt_sig(r.before.rms_error_dps[a]),
-                fmt_sig(r.after.mean_error_dps[a]),
-                fmt_sig(r.after.rms_error_dps[a]),
-            ]);
-            if r.true_angle_deg.is_some_and(|t| t[a] == 0.0) {
-                // a turn's other axes see its misalignment, not a static bias
-            } else if r.true_rate_dps[a] == 0.0 {
-                worst_static = worst_static.max(r.after.mean_error_dps[a].abs());
-            } else {
-                worst_rate_pct = worst_rate_pct
-                    .max(100.0 * (r.after.mean_error_dps[a] / r.true_rate_dps[a]).abs());
-            }
-        }
-    }
-    d.table(
-        "verification",
-        &[
-            "session",
-            "used for",
-            "axis",
-            "real rate (deg/s)",
-            "mean error before (deg/s)",
-            "RMS before (deg/s)",
-            "mean error after (deg/s)",
-            "RMS after (deg/s)",
-        ],
-        &rows,
-    );
-    let turns: Vec<Vec<String>> = cal
-        .sessions
-        .iter()
-        .filter_map(|r| {
-            Some((
-                r,
-                r.true_angle_deg?,
-                r.angle_before_deg?,
-                r.angle_after_deg?,
-            ))
-        })
-        .flat_map(|(r, t, b, a)| {
-            let name = r.name();
-            (0..3).filter(move |&k| t[k] != 0.0).map(move |k| {
-                vec![
-                    name.clone(),
-                    AXES[k].to_uppercase(),
-                    format!("{}", t[k]),
-                    format!("{:.2}", b[k]),
-                    format!("{:.2}", a[k]),
-                    format!("{:+.2}", a[k] - t[k]),
-                ]
-            })
-        })
-        .collect();
-    if !turns.is_empty() {
-        d.p("Turns by a known angle: the rate integrated over the turn (Σ rate / rate_hz) before and after calibration, against the true angle. A turn gives the sensitivity through its angle, with the bias of the static sessions removed.");
-        d.table(
-            "turns",
-            &[
-                "turn",
-                "axis",
-                "true angle (deg)",
-                "measured angle (deg)",
-                "calibrated angle (deg)",
-                "error after (deg)",
-            ],
-            &turns,
-        );
-    }
-    verdicts.push(Verdict {
-        requirement: format!(
-            "static bias after calibration ≤ {} deg/s (every session, every axis)",
-            inp.requirements.max_static_bias_dps
-        ),
-        measured: format!("worst {} deg/s", fmt_sig(worst_static)),
-        pass: worst_static <= inp.requirements.max_static_bias_dps,
-        evaluated: true,
-    });
-    verdicts.push(Verdict {
-        requirement: format!(
-            "rate error after calibration ≤ {} % (every rotation)",
-            inp.requirements.max_rate_error_pct
-        ),
-        measured: format!("worst {} %", fmt_sig(worst_rate_pct)),
-        pass: worst_rate_pct <= inp.requirements.max_rate_error_pct,
-        evaluated: true,
-    });
-    let window_s = inp
-        .noise
-        .iter()
-        .map(|n| n.fit.window.tau_s)
-        .fold(f64::INFINITY, f64::min);
-    let window_s = if window_s.is_finite() { window_s } else { 10.0 };
-    let rot: Vec<&Session> = inp.sessions.iter().filter(|s| !s.is_static()).collect();
-    let mut avg_rows = Vec::new();
-    for s in &rot {
-        let Some(axis) = (0..3).find(|&a| s.rotates_about(a)) else {
-            continue;
-        };
-        let truth = s.true_rate_dps()[axis];
-        let calv = calibrated(s, &model, axis);
-        let n10 = (10.0 * s.rate_hz).round() as usize;
-        let nrec = (window_s * s.rate_hz).round().max(1.0) as usize;
-        let a10 = moving_average(&calv, n10);
-        let arec = moving_average(&calv, nrec);
-        let mut fig = Figure::new(
-            &format!("{}: before and after calibration", s.entry.file),
-            Axis::linear("time (s)"),
-            Axis::linear(&format!("g{} (deg/s)", AXES[axis])),
-        );
-        fig.series.push(
-            Series::line(
-                "measured (raw)",
-                decimate(&s.rate_dps[axis], s.rate_hz, 600),
-            )
-            .with_color(PALETTE[1]),
-        );
-        fig.series.push(
-            Series::line("calibrated", decimate(&calv, s.rate_hz, 600)).with_color(PALETTE[0]),
-        );
-        fig.series.push(
-            Series::line(
-                &format!("calibrated, {} s moving average", fmt_sig(window_s)),
-                decimate(&arec, s.rate_hz, 600),
-            )
-            .with_color(PALETTE[2]),
-        );
-        fig.series.push(
-            Series::dashed(
-                "real rate",
-                vec![(0.0, truth), (s.len() as f64 / s.rate_hz, truth)],
-            )
-            .with_color(PALETTE[6]),
-        );
-        let stem = s
-            .entry
-            .file
-            .trim_end_matches(".csv")
-            .replace(|c: char| !c.is_ascii_alphanumeric(), "_");
-        d.figure(&format!("verify_{stem}"), &fig, &format!("{} at {:.1} °C: measured, calibrated and averaged rate about {} against the real {} deg/s.", s.entry.file, s.mean_temp_c(), AXES[axis], truth));
-        let skip = n10.max(nrec).min(s.len() / 2);
-        avg_rows.push(vec![
-            s.entry.file.clone(),
-            format!("{truth}"),
-            fmt_sig(mean(&calv) - truth),
-            fmt_sig(std_dev(&calv)),
-            fmt_sig(std_dev(&a10[skip..])),
-            fmt_sig(std_dev(&arec[skip..])),
-        ]);
-    }
-    if !avg_rows.is_empty() {
-        d.p(&format!("The averaging filter (the firmware's circular queue) on the calibrated rotations: scatter of the output sample by sample, after the lab procedure's 10 s window and after the recommended {} s window (after the queue has filled).", fmt_sig(window_s)));
-        d.table(
-            "averaging",
-            &[
-                "session",
-                "real rate (deg/s)",
-                "mean error (deg/s)",
-                "std, no averaging (deg/s)",
-                "std, 10 s average (deg/s)",
-                &format!("std, {} s average (deg/s)", fmt_sig(window_s)),
-            ],
-            &avg_rows,
-        );
-    }
-
-    // 6. anomalies
-    d.h2("6. Anomalies");
-    for r in &cal.sessions {
-        for f in &r.checks.findings {
-            anomalies.push(format!("{}: {f}", r.name()));
-        }
-    }
-    let [lo, hi] = inp.requirements.temp_range_c;
-    match cal.temp_range_c {
-        Some([c_lo, c_hi]) => {
-            if c_lo > lo || c_hi < hi {
-                anomalies.push(format!(
-                    "the calibrated range {c_lo:.1} … {c_hi:.1} °C does not cover the required {lo} … {hi} °C: samples outside are clamped"
-                ));
-            }
-            verdicts.push(Verdict {
-                requirement: format!("calibration covers {lo} … {hi} °C"),
-                measured: format!("{c_lo:.1} … {c_hi:.1} °C"),
-                pass: c_lo <= lo && c_hi >= hi,
-                evaluated: true,
-            });
-        }
-        None => verdicts.push(Verdict {
-            requirement: format!("calibration covers {lo} … {hi} °C"),
-            measured:
-                "not evaluated: the sessions have no temperature (a calibration at one temperature)"
-                    .into(),
-            pass: false,
-            evaluated: false,
+    let mut w = Writer {
+        inp,
+        d: Doc {
+            body: String::new(),
+            figures: Vec::new(),
+            tables: Vec::new(),
+        },
+        model: cal.model().unwrap_or(Calibration {
+            temp_range_c: gyrocal_cal::UNBOUNDED_C,
+            axes: [gyrocal_model::AxisCal::IDENTITY; 3],
         }),
-    }
-    if let Some(lag) = &cal.thermal_lag {
-        for (n, l) in lag.iter().filter(|(_, l)| l.significant) {
-            anomalies.push(format!("{n}: {}", l.summary()));
-        }
-    }
-    if anomalies.is_empty() {
-        d.p("None: every session's temperature was settled, agreed with the reference thermometer where one was given, and had enough samples without outliers.");
-    } else {
-        let _ = writeln!(d.body, "<ul class=\"anomalies\">");
-        for a in &anomalies {
-            let _ = writeln!(d.body, "<li>{}</li>", esc(a));
-        }
-        let _ = writeln!(d.body, "</ul>");
-    }
-
-    // 7. conclusions
-    d.h2("7. Conclusions");
-    let failed = verdicts.iter().filter(|v| v.evaluated && !v.pass).count();
-    let not_evaluated = verdicts.iter().filter(|v| !v.evaluated).count();
-    let rows: Vec<Vec<String>> = verdicts
-        .iter()
-        .map(|v| {
-            vec![
-                v.requirement.clone(),
-                v.measured.clone(),
-                match (v.evaluated, v.pass) {
-                    (false, _) => "NOT EVALUATED".into(),
-                    (true, true) => "PASS".into(),
-                    (true, false) => "FAIL".into(),
-                },
-            ]
-        })
-        .collect();
-    d.table("conclusions", &["requirement", "measured", "result"], &rows);
-    d.p(&match &inp.requirements_source {
-        Some(f) => format!("Thresholds from <code>{}</code>.", esc(f)),
-        None => "Thresholds: gyrocal's defaults (<code>--requirements FILE.toml</code> sets them)."
-            .into(),
-    });
-    d.p(&if failed > 0 {
-        format!("<b class=\"fail\">{failed} of {} requirements are not fulfilled</b>{}: see the table above and the anomalies.", verdicts.len(), if not_evaluated > 0 { format!(", {not_evaluated} not evaluated") } else { String::new() })
-    } else if not_evaluated > 0 {
-        format!("<b class=\"fail\">The test is incomplete: {not_evaluated} of {} requirements were not evaluated</b> (see the table); the others are fulfilled.", verdicts.len())
-    } else {
-        "<b class=\"pass\">All requirements are fulfilled: the test is completed.</b>".to_string()
-    });
-
+        sensor: inp
+            .manifest
+            .sensor
+            .clone()
+            .unwrap_or_else(|| "(sensor not named in the manifest)".into()),
+        anomalies: Vec::new(),
+        verdicts: Vec::new(),
+    };
+    w.describe();
+    w.allan();
+    w.temperature();
+    w.calibration_tables();
+    w.verification();
+    w.anomalies_found();
+    w.conclusions();
+    let Writer {
+        d,
+        sensor,
+        anomalies,
+        verdicts,
+        ..
+    } = w;
     let html = format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Gyroscope characterization and calibration — {}</title>\n<style>{}</style></head>\n<body>\n<h1>Gyroscope characterization and calibration</h1>\n<p class=\"meta\">{} · {} · generated by {}</p>\n{}\n</body></html>\n",
         esc(&sensor),
@@ -1089,6 +266,911 @@ pub fn build(inp: &ReportInput) -> Built {
         tables: d.tables,
         verdicts,
         anomalies,
+    }
+}
+
+/// The report as it is written, section by section: the document so far, the calibration
+/// model the sections evaluate, and the verdicts and anomalies they add.
+struct Writer<'a> {
+    inp: &'a ReportInput<'a>,
+    d: Doc,
+    model: Calibration,
+    sensor: String,
+    anomalies: Vec<String>,
+    verdicts: Vec<Verdict>,
+}
+
+impl Writer<'_> {
+    /// Section 1: the test description, the set-up and the sessions.
+    fn describe(&mut self) {
+        let inp = self.inp;
+        let cal = inp.cal;
+        let sensor = &self.sensor;
+        let d = &mut self.d;
+        // 1. description and set-up
+        d.h2("1. Test description and set-up");
+        d.p(&format!(
+            "Characterization and temperature calibration of the gyroscope <b>{}</b>, following the lab procedure (Allan variance characterization, then static and rotation sessions at several temperatures). Campaign manifest: <code>{}</code>. Calibration reported: method <b>{}</b>{}.",
+            esc(sensor),
+            esc(&inp.manifest.path.display().to_string()),
+            esc(cal.title()),
+            if cal.method == "joint" { " (joint weighted least squares over all samples; the lab procedure's own steps are shown beside it)" } else { "" }
+        ));
+        for (k, v) in &inp.manifest.metadata {
+            d.p(&format!("<b>{}</b>: {}", esc(k), esc(v)));
+        }
+        d.p("Set-up: an STM32L476RG Nucleo acts as the on-board computer, reading the IIM-42652 over I2C (two 4.7 kΩ pull-ups) and streaming to the PC; static sessions at ambient, night, freezer and halogen-lamp temperatures; rotation sessions on a rotating platform at a known rate.");
+        let temps: Vec<f64> = inp.sessions.iter().map(Session::mean_temp_c).collect();
+        let rows: Vec<Vec<String>> = inp
+            .sessions
+            .iter()
+            .map(|s| {
+                vec![
+                    s.name(),
+                    kind(s),
+                    s.len().to_string(),
+                    format!("{}", s.rate_hz),
+                    format!("{:.1}", s.len() as f64 / s.rate_hz),
+                    if s.has_temp {
+                        format!("{:.2}", s.mean_temp_c())
+                    } else {
+                        "-".into()
+                    },
+                    s.entry.ref_temp_c.map_or("-".into(), |t| format!("{t:.2}")),
+                ]
+            })
+            .collect();
+        d.table(
+            "sessions",
+            &[
+                "session",
+                "kind",
+                "samples",
+                "rate (Hz)",
+                "duration (s)",
+                "mean temp_c (°C)",
+                "reference thermometer (°C)",
+            ],
+            &rows,
+        );
+        match cal.temp_range_c {
+            Some([lo, hi]) => d.p(&format!(
+                "{} sessions from {:.1} °C to {:.1} °C. Calibrated temperature range (the samples' extremes; apply clamps outside it): {lo:.2} … {hi:.2} °C.",
+                inp.sessions.len(),
+                temps.iter().cloned().fold(f64::INFINITY, f64::min),
+                temps.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            )),
+            None => d.p(&format!(
+                "{} sessions without a temperature column: a calibration at one temperature, constant S and B per axis, applied without temp_c.",
+                inp.sessions.len()
+            )),
+        }
+        if let Some(src) = &cal.sensitivity_source {
+            d.p(&format!(
+                "<b>Bias-only calibration.</b> No rotation measured the sensitivity: B(T) is fitted per axis with S(T) given, from {}.",
+                esc(src)
+            ));
+        }
+    }
+
+    /// Section 2: the Allan variance characterization of the long static log (noise terms, fit, window).
+    fn allan(&mut self) {
+        let inp = self.inp;
+        let d = &mut self.d;
+        let anomalies = &mut self.anomalies;
+        let verdicts = &mut self.verdicts;
+        // 2. Allan characterization
+        d.h2("2. Allan variance characterization");
+        if inp.noise.is_empty() {
+            d.p("No long static log was given (<code>--static LONG_LOG</code>): the noise terms and the averaging window are not characterized in this report.");
+            for (what, limit, unit) in [
+                (
+                    "angle random walk",
+                    inp.requirements.max_arw_deg_per_sqrt_h,
+                    "deg/√h",
+                ),
+                (
+                    "bias instability",
+                    inp.requirements.max_bias_instability_deg_per_h,
+                    "deg/h",
+                ),
+            ] {
+                verdicts.push(Verdict {
+                    requirement: format!("{what} ≤ {limit} {unit}"),
+                    measured: "not evaluated: no long static log (--static LONG_LOG)".into(),
+                    pass: false,
+                    evaluated: false,
+                });
+            }
+        } else {
+            d.p(&format!(
+                "Long static log <code>{}</code>: {} samples at {} Hz ({:.2} h). Overlapping Allan deviation at octave τ with 68.3 % chi-square intervals (noise type by lag-1 autocorrelation, EDF by Greenhall's algorithm). The IEEE Std 952 model σ²(τ) = 3Q²/τ² + N²/τ + (2 ln2/π)B² + K²τ/3 + R²τ²/2, with up to two first-order Gauss–Markov (exponentially correlated) terms beside it, is fitted by weighted non-negative least squares with a model-error variance, over a τ range chosen from the data (the sensor's bandwidth region at short τ is left out); a term the data cannot show is reported as not identifiable.",
+                esc(inp.noise_source.as_deref().unwrap_or("?")),
+                inp.noise[0].samples,
+                inp.noise[0].rate_hz,
+                inp.noise[0].samples as f64 / inp.noise[0].rate_hz / 3600.0
+            ));
+            for n in inp.noise {
+                let fig = allan_figure(
+                    &format!(
+                        "Allan deviation of {} with the fitted noise terms",
+                        n.column
+                    ),
+                    &[(n.column.as_str(), &n.rows, &n.fit)],
+                );
+                d.figure(&format!("allan_{}", n.column), &fig, &format!("Overlapping Allan deviation of {} (deg/s) against averaging time, with 68 % intervals, the fitted model over its fit range and its terms.", n.column));
+            }
+            let mut rows = Vec::new();
+            for &t in &TERMS {
+                let mut r = vec![format!("{} ({})", t.name(), t.unit())];
+                for n in inp.noise {
+                    let e = n.fit.get(t);
+                    r.push(pm(e.value, e.stderr));
+                }
+                rows.push(r);
+            }
+            let mut r = vec!["Gauss–Markov terms: σ (deg/s), correlation time (s)".to_string()];
+            r.extend(inp.noise.iter().map(|n| {
+                let g: Vec<String> = n
+                    .fit
+                    .gauss_markov
+                    .iter()
+                    .map(|g| {
+                        format!(
+                            "{}, {} s{}",
+                            pm(Some(g.sigma_dps), g.sigma_dps_stderr),
+                            fmt_sig(g.tau_c_s),
+                            match g.counted_in {
+                                Some("arw_deg_per_sqrt_h") => " (band limit, in N)",
+                                Some(_) => " (in B)",
+                                None => "",
+                            }
+                        )
+                    })
+                    .collect();
+                if g.is_empty() {
+                    "none".to_string()
+                } else {
+                    g.join("; ")
+                }
+            }));
+            rows.push(r);
+            let mut r = vec!["fit range (s)".to_string()];
+            r.extend(inp.noise.iter().map(|n| {
+                format!(
+                    "{} … {}",
+                    fmt_sig(n.fit.fit_tau_range_s[0]),
+                    fmt_sig(n.fit.fit_tau_range_s[1])
+                )
+            }));
+            rows.push(r);
+            let mut r = vec!["bias instability, classic read-off σ_min/0.664 (deg/h)".to_string()];
+            r.extend(inp.noise.iter().map(|n| {
+                format!(
+                    "{} at τ = {} s",
+                    fmt_sig(n.fit.slope.bias_instability_deg_per_h),
+                    fmt_sig(n.fit.slope.bias_instability_tau_s)
+                )
+            }));
+            rows.push(r);
+            let mut r = vec!["recommended averaging window".to_string()];
+            r.extend(inp.noise.iter().map(|n| {
+                format!(
+                    "{} s = {} samples at {} Hz",
+                    fmt_sig(n.fit.window.tau_s),
+                    n.fit.window.samples,
+                    n.rate_hz
+                )
+            }));
+            rows.push(r);
+            let mut r = vec!["noise left after averaging (deg/s)".to_string()];
+            r.extend(inp.noise.iter().map(|n| fmt_sig(n.fit.window.residual_dps)));
+            rows.push(r);
+            let mut header = vec!["noise term".to_string()];
+            header.extend(inp.noise.iter().map(|n| n.column.clone()));
+            let hdr: Vec<&str> = header.iter().map(String::as_str).collect();
+            d.table("noise_terms", &hdr, &rows);
+            let win: Vec<f64> = inp.noise.iter().map(|n| n.fit.window.tau_s).collect();
+            let (wlo, whi) = (
+                win.iter().cloned().fold(f64::INFINITY, f64::min),
+                win.iter().cloned().fold(0.0, f64::max),
+            );
+            let campaign_rate = inp.sessions.first().map_or(10.0, |s| s.rate_hz);
+            let worst = inp
+                .noise
+                .iter()
+                .map(|n| n.fit.window.tau_s)
+                .fold(f64::INFINITY, f64::min);
+            d.p(&format!(
+                "<b>Averaging window.</b> The lab procedure chose 10 s (100 samples at 10 Hz) by eye, where the Allan curve bends. The data put the minimum of the fitted curve at τ = {} … {} s across the axes: averaging longer lets rate random walk and drift back in, shorter leaves white noise. At the campaign's {} Hz that is {} samples for the shortest axis{}. The noise left after a 10 s average is {} deg/s against {} deg/s at the recommended window.",
+                fmt_sig(wlo),
+                fmt_sig(whi),
+                campaign_rate,
+                (worst * campaign_rate).round(),
+                if inp.noise.iter().any(|n| n.fit.window.at_edge) { " (the curve is still falling at the longest τ measured: a longer log could justify a longer window)" } else { "" },
+                inp.noise.iter().map(|n| fmt_sig(n.fit.avar(10.0).sqrt())).collect::<Vec<_>>().join(" / "),
+                inp.noise.iter().map(|n| fmt_sig(n.fit.window.residual_dps)).collect::<Vec<_>>().join(" / "),
+            ));
+            for n in inp.noise {
+                for &t in &TERMS {
+                    if let Some(note) = &n.fit.get(t).note {
+                        if matches!(t, Term::AngleRandomWalk | Term::BiasInstability) {
+                            anomalies.push(format!("{}: {note}", n.column));
+                        }
+                    }
+                }
+                let arw = n.fit.get(Term::AngleRandomWalk).value;
+                verdicts.push(Verdict {
+                    requirement: format!(
+                        "{} angle random walk ≤ {} deg/√h",
+                        n.column, inp.requirements.max_arw_deg_per_sqrt_h
+                    ),
+                    measured: arw.map_or("not identifiable".into(), |v| {
+                        format!("{} deg/√h", fmt_sig(v))
+                    }),
+                    pass: arw.is_some_and(|v| v <= inp.requirements.max_arw_deg_per_sqrt_h),
+                    evaluated: true,
+                });
+                let bi = n.fit.get(Term::BiasInstability).value;
+                verdicts.push(Verdict {
+                    requirement: format!(
+                        "{} bias instability ≤ {} deg/h",
+                        n.column, inp.requirements.max_bias_instability_deg_per_h
+                    ),
+                    measured: bi.map_or("not identifiable".into(), |v| {
+                        format!("{} deg/h", fmt_sig(v))
+                    }),
+                    pass: bi.is_none_or(|v| v <= inp.requirements.max_bias_instability_deg_per_h),
+                    evaluated: true,
+                });
+            }
+        }
+    }
+
+    /// Section 3: the temperature characterization (bias and sensitivity against temperature, their fits).
+    fn temperature(&mut self) {
+        let inp = self.inp;
+        let cal = inp.cal;
+        let model = &self.model;
+        let d = &mut self.d;
+        // 3. temperature characterization
+        d.h2("3. Temperature characterization");
+        d.p("For each axis, the real rate against the measured rate at each temperature (static and rotation sessions; the line is the calibration at that temperature), the slope (sensitivity) against temperature, and the static reading against temperature.");
+        // the sessions the fit used (verification sessions are shown in section 5)
+        let fit_sessions: Vec<Session> = inp
+            .sessions
+            .iter()
+            .filter(|s| !s.entry.verify)
+            .cloned()
+            .collect();
+        let groups = gyrocal_cal::temperature_groups(&fit_sessions);
+        for (axis, name) in AXES.iter().enumerate() {
+            let mut fig = Figure::new(
+                &format!("Real vs measured rate, axis {name}"),
+                Axis::linear(&format!("measured g{name} (deg/s)")),
+                Axis::linear("real rate (deg/s)"),
+            );
+            for (gi, g) in groups.iter().enumerate() {
+                let c = PALETTE[gi % PALETTE.len()];
+                let tg = mean(
+                    &g.iter()
+                        .map(|&i| fit_sessions[i].mean_temp_c())
+                        .collect::<Vec<_>>(),
+                );
+                let pts: Vec<(f64, f64)> = g
+                    .iter()
+                    .map(|&i| {
+                        (
+                            mean(&fit_sessions[i].rate_dps[axis]),
+                            fit_sessions[i].true_rate_dps()[axis],
+                        )
+                    })
+                    .collect();
+                let (lo, hi) = pts
+                    .iter()
+                    .fold((0.0f64, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
+                let (lo, hi) = (lo - 1.0, hi + 1.0);
+                let ax = &model.axes[axis];
+                let t = tg.clamp(model.temp_range_c[0], model.temp_range_c[1]);
+                fig.series
+                    .push(Series::markers(&format!("{tg:.1} °C sessions"), pts).with_color(c));
+                fig.series.push(
+                    Series::line(
+                        &format!("{tg:.1} °C: real = S·measured − B"),
+                        vec![(lo, ax.apply(lo, t)), (hi, ax.apply(hi, t))],
+                    )
+                    .with_color(c),
+                );
+            }
+            let verify: Vec<(f64, f64)> = inp
+                .sessions
+                .iter()
+                .filter(|s| s.entry.verify)
+                .map(|s| (mean(&s.rate_dps[axis]), s.true_rate_dps()[axis]))
+                .collect();
+            if !verify.is_empty() {
+                fig.series.push(
+                    Series::markers("verification sessions (not fitted)", verify)
+                        .with_color(PALETTE[6]),
+                );
+            }
+            d.figure(&format!("real_vs_measured_{name}"), &fig, &format!("Axis {name}: session mean of the measured rate against the platform's real rate, per temperature group, with the calibration line at that temperature; verification sessions, left out of the fit, in black."));
+        }
+        if let Some([t_lo, t_hi]) = cal.temp_range_c {
+            let grid: Vec<f64> = (0..=60)
+                .map(|k| t_lo + (t_hi - t_lo) * k as f64 / 60.0)
+                .collect();
+            let mut fig = Figure::new(
+                "Sensitivity (slope) against temperature",
+                Axis::linear("temperature (°C)"),
+                Axis::linear("sensitivity S (real/measured)"),
+            );
+            for (axis, name) in AXES.iter().enumerate() {
+                let c = PALETTE[axis];
+                let jf = &inp.joint.axes[axis];
+                let jm = jf.model();
+                if let Some(sl) = cal.lab_slopes.get(*name) {
+                    fig.series.push(
+                        Series::markers(
+                            &format!("{name}: slope per temperature (the lab procedure)"),
+                            sl.iter().map(|p| (p[0], p[1])).collect(),
+                        )
+                        .with_color(c),
+                    );
+                }
+                fig.series.push(
+                    Series::line(
+                        &format!("{name}: S(T) joint"),
+                        grid.iter().map(|&t| (t, jm.sensitivity.eval(t))).collect(),
+                    )
+                    .with_color(c),
+                );
+                fig.series.push(
+                    Series::dashed(
+                        &format!("{name}: ±2σ band"),
+                        grid.iter()
+                            .map(|&t| (t, jm.sensitivity.eval(t) + 2.0 * jf.sensitivity_se_at(t)))
+                            .collect(),
+                    )
+                    .with_color(c),
+                );
+                fig.series.push(
+                    Series::dashed(
+                        "",
+                        grid.iter()
+                            .map(|&t| (t, jm.sensitivity.eval(t) - 2.0 * jf.sensitivity_se_at(t)))
+                            .collect(),
+                    )
+                    .with_color(c),
+                );
+            }
+            d.figure("sensitivity_vs_temperature", &fig, "Slope of real on measured rate at each temperature (the lab procedure, markers) and the joint fit's S(T) with its ±2 standard-error band.");
+            for (axis, name) in AXES.iter().enumerate() {
+                let jf = &inp.joint.axes[axis];
+                let jm = jf.model();
+                let mut fig = Figure::new(
+                    &format!("Static reading against temperature, axis {name}"),
+                    Axis::linear("temperature (°C)"),
+                    Axis::linear(&format!("static g{name} (deg/s)")),
+                );
+                let static_means = |keep: &dyn Fn(&Session) -> bool| -> Vec<(f64, f64)> {
+                    inp.sessions
+                        .iter()
+                        .filter(|s| s.is_static() && keep(s))
+                        .map(|s| (s.mean_temp_c(), mean(&s.rate_dps[axis])))
+                        .collect()
+                };
+                let pts = static_means(&|s| s.ramp.is_none());
+                if !pts.is_empty() {
+                    fig.series.push(
+                        Series::markers("static sessions (mean)", pts).with_color(PALETTE[0]),
+                    );
+                }
+                for (dir, label, c) in [
+                    (1, "ramp bins, warming", 3),
+                    (-1, "ramp bins, cooling", 4),
+                    (0, "ramp bins, steady", 5),
+                ] {
+                    let pts = static_means(&|s| s.ramp.is_some_and(|r| r.direction == dir));
+                    if !pts.is_empty() {
+                        fig.series.push(
+                            Series::markers(label, pts).with_color(PALETTE[c % PALETTE.len()]),
+                        );
+                    }
+                }
+                fig.series.push(
+                    Series::line(
+                        "joint: B(T)/S(T), the reading it predicts",
+                        grid.iter()
+                            .map(|&t| (t, jm.bias_dps.eval(t) / jm.sensitivity.eval(t)))
+                            .collect(),
+                    )
+                    .with_color(PALETTE[1]),
+                );
+                fig.series.push(
+                    Series::dashed(
+                        "joint ±2σ on B",
+                        grid.iter()
+                            .map(|&t| {
+                                (
+                                    t,
+                                    (jm.bias_dps.eval(t) + 2.0 * jf.bias_se_at(t))
+                                        / jm.sensitivity.eval(t),
+                                )
+                            })
+                            .collect(),
+                    )
+                    .with_color(PALETTE[1]),
+                );
+                fig.series.push(
+                    Series::dashed(
+                        "",
+                        grid.iter()
+                            .map(|&t| {
+                                (
+                                    t,
+                                    (jm.bias_dps.eval(t) - 2.0 * jf.bias_se_at(t))
+                                        / jm.sensitivity.eval(t),
+                                )
+                            })
+                            .collect(),
+                    )
+                    .with_color(PALETTE[1]),
+                );
+                if let Some(lab) = inp.lab {
+                    let sm = lab.axes[axis].model();
+                    fig.series.push(
+                        Series::dashed(
+                            "the lab procedure: Bias(T) line",
+                            grid.iter().map(|&t| (t, sm.bias_dps.eval(t))).collect(),
+                        )
+                        .with_color(PALETTE[2]),
+                    );
+                }
+                d.figure(&format!("bias_vs_temperature_{name}"), &fig, &format!("Axis {name}: mean static reading against temperature (a temperature ramp as its bins, warming and cooling apart); the joint fit's prediction B(T)/S(T) with a ±2σ band, and the lab procedure's Bias(T) line."));
+            }
+            if let Some(lag) = &cal.thermal_lag {
+                d.p("<b>Thermal lag.</b> Over the temperatures a ramp covers both ways (or early and late), the bins' mean calibration error compared: a difference beyond 3 standard errors means the bias depends on the way the temperature goes (the temperature reading lags the die).");
+                let rows: Vec<Vec<String>> = AXES
+                    .iter()
+                    .filter_map(|n| lag.get(*n).map(|l| (n, l)))
+                    .map(|(n, l)| {
+                        vec![
+                            n.to_uppercase(),
+                            l.compared.clone(),
+                            format!("{:.1} … {:.1}", l.overlap_c[0], l.overlap_c[1]),
+                            fmt_pm(l.difference_dps, l.stderr_dps),
+                            l.equivalent_lag_c
+                                .map_or("-".into(), |v| format!("{v:+.2}")),
+                            format!("{} / {}", l.bins[0], l.bins[1]),
+                            if l.significant {
+                                "thermal lag".into()
+                            } else {
+                                "within the noise".into()
+                            },
+                        ]
+                    })
+                    .collect();
+                d.table(
+                    "thermal_lag",
+                    &[
+                        "Axis",
+                        "compared",
+                        "temperatures (°C)",
+                        "bias difference (deg/s)",
+                        "as a temperature offset (°C)",
+                        "bins",
+                        "verdict",
+                    ],
+                    &rows,
+                );
+            }
+        } else {
+            d.p("The sessions have no temperature: S and B are constants, and there is no temperature dependence to show.");
+        }
+    }
+
+    /// Section 4: the calibration tables (coefficients with their standard errors).
+    fn calibration_tables(&mut self) {
+        let inp = self.inp;
+        let cal = inp.cal;
+        let d = &mut self.d;
+        // 4. calibration tables
+        d.h2("4. Calibration tables");
+        d.p("Model per axis: <b>calibrated = S(T) · measured − B(T)</b>, T the sensor temperature in °C, B in deg/s. Standard errors in brackets.");
+        let mut cals: Vec<(&str, &CalFile)> = vec![(cal.method.as_str(), cal)];
+        if let Some(lab) = inp.lab {
+            if cal.method != lab.file.method {
+                cals.push((lab.file.method.as_str(), &lab.file));
+            }
+        }
+        let slope_cols = cal.slope_temperatures();
+        let se_list = |v: &[Option<f64>]| {
+            v.iter()
+                .map(|x| x.map_or("-".into(), fmt_sig))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let mut sens_rows = Vec::new();
+        let mut bias_rows = Vec::new();
+        for (label, c) in &cals {
+            for name in AXES {
+                let a = &c.axes[name];
+                let mut r = vec![(*label).to_string(), name.to_uppercase()];
+                for &t in &slope_cols {
+                    r.push(c.slope_at(name, t).map_or("-".into(), fmt_sig));
+                }
+                r.push(format!(
+                    "{}_sens = {}",
+                    name.to_uppercase(),
+                    equation(&a.sensitivity)
+                ));
+                r.push(format!("[{}]", se_list(&a.sensitivity_stderr)));
+                sens_rows.push(r);
+                bias_rows.push(vec![
+                    (*label).to_string(),
+                    name.to_uppercase(),
+                    format!("Bias = {}", equation(&a.bias_dps)),
+                    format!("[{}]", se_list(&a.bias_stderr_dps)),
+                ]);
+            }
+        }
+        let mut hdr: Vec<String> = vec!["method".into(), "Axis".into()];
+        hdr.extend(slope_cols.iter().map(|t| format!("Slope ({t:.1} °C)")));
+        hdr.push("Sensitivity equation".into());
+        hdr.push("standard errors (ascending powers)".into());
+        let hdr_ref: Vec<&str> = hdr.iter().map(String::as_str).collect();
+        d.table("sensitivity", &hdr_ref, &sens_rows);
+        d.table(
+            "bias",
+            &[
+                "method",
+                "Axis",
+                "Bias equation (deg/s)",
+                "standard errors (ascending powers)",
+            ],
+            &bias_rows,
+        );
+        if let Some(cmp) = &cal.comparison {
+            let rows: Vec<Vec<String>> = AXES
+                .iter()
+                .filter_map(|n| {
+                    cmp.get(*n).map(|v| {
+                        vec![
+                            n.to_uppercase(),
+                            fmt_sig(v.max_sensitivity_diff),
+                            fmt_sig(v.max_bias_diff_dps),
+                            fmt_sig(v.lab_rms_error_dps),
+                            fmt_sig(v.joint_rms_error_dps),
+                        ]
+                    })
+                })
+                .collect();
+            d.p("The lab procedure's Bias(T) is the line through the static readings, i.e. B/S rather than B, so it is off by B·(1 − 1/S); the joint fit estimates S and B together from every sample, with per-sample temperature, and says how well it knows them.");
+            d.table(
+                "method_comparison",
+                &[
+                    "Axis",
+                    "max |S_joint − S_lab|",
+                    "max |B_joint − B_lab| (deg/s)",
+                    "RMS error, lab procedure (deg/s)",
+                    "RMS error, joint (deg/s)",
+                ],
+                &rows,
+            );
+        }
+        if let Some(cv) = &cal.cross_validation_dps {
+            let rows: Vec<Vec<String>> = AXES
+                .iter()
+                .filter_map(|n| {
+                    cv.get(*n).map(|v| {
+                        vec![
+                            n.to_uppercase(),
+                            v.sensitivity_order.to_string(),
+                            v.bias_order.to_string(),
+                            v.rms_dps.map_or("-".into(), fmt_sig),
+                            v.chosen_by.clone(),
+                        ]
+                    })
+                })
+                .collect();
+            d.table(
+                "cross_validation",
+                &[
+                    "Axis",
+                    "S order",
+                    "B order",
+                    "held-out RMS error (deg/s)",
+                    "how chosen",
+                ],
+                &rows,
+            );
+        }
+    }
+
+    /// Section 5: the verification (before and after calibration, the requirements).
+    fn verification(&mut self) {
+        let inp = self.inp;
+        let cal = inp.cal;
+        let model = &self.model;
+        let d = &mut self.d;
+        let verdicts = &mut self.verdicts;
+        // 5. verification
+        d.h2("5. Verification");
+        d.p("Every session before (raw) and after calibration: mean error and RMS error against the platform's real rate. Sessions marked \"verification\" were left out of the fit (<code>verify = true</code> in the manifest): they test the calibration on data it has not seen.");
+        let mut rows = Vec::new();
+        let mut worst_static = 0.0f64;
+        let mut worst_rate_pct = 0.0f64;
+        for r in &cal.sessions {
+            for (a, name) in AXES.iter().enumerate() {
+                rows.push(vec![
+                    r.name(),
+                    if r.verify {
+                        "verification".into()
+                    } else {
+                        "fit".into()
+                    },
+                    name.to_uppercase(),
+                    format!("{}", r.true_rate_dps[a]),
+                    fmt_sig(r.before.mean_error_dps[a]),
+                    fmt_sig(r.before.rms_error_dps[a]),
+                    fmt_sig(r.after.mean_error_dps[a]),
+                    fmt_sig(r.after.rms_error_dps[a]),
+                ]);
+                if r.true_angle_deg.is_some_and(|t| t[a] == 0.0) {
+                    // a turn's other axes see its misalignment, not a static bias
+                } else if r.true_rate_dps[a] == 0.0 {
+                    worst_static = worst_static.max(r.after.mean_error_dps[a].abs());
+                } else {
+                    worst_rate_pct = worst_rate_pct
+                        .max(100.0 * (r.after.mean_error_dps[a] / r.true_rate_dps[a]).abs());
+                }
+            }
+        }
+        d.table(
+            "verification",
+            &[
+                "session",
+                "used for",
+                "axis",
+                "real rate (deg/s)",
+                "mean error before (deg/s)",
+                "RMS before (deg/s)",
+                "mean error after (deg/s)",
+                "RMS after (deg/s)",
+            ],
+            &rows,
+        );
+        let turns: Vec<Vec<String>> = cal
+            .sessions
+            .iter()
+            .filter_map(|r| {
+                Some((
+                    r,
+                    r.true_angle_deg?,
+                    r.angle_before_deg?,
+                    r.angle_after_deg?,
+                ))
+            })
+            .flat_map(|(r, t, b, a)| {
+                let name = r.name();
+                (0..3).filter(move |&k| t[k] != 0.0).map(move |k| {
+                    vec![
+                        name.clone(),
+                        AXES[k].to_uppercase(),
+                        format!("{}", t[k]),
+                        format!("{:.2}", b[k]),
+                        format!("{:.2}", a[k]),
+                        format!("{:+.2}", a[k] - t[k]),
+                    ]
+                })
+            })
+            .collect();
+        if !turns.is_empty() {
+            d.p("Turns by a known angle: the rate integrated over the turn (Σ rate / rate_hz) before and after calibration, against the true angle. A turn gives the sensitivity through its angle, with the bias of the static sessions removed.");
+            d.table(
+                "turns",
+                &[
+                    "turn",
+                    "axis",
+                    "true angle (deg)",
+                    "measured angle (deg)",
+                    "calibrated angle (deg)",
+                    "error after (deg)",
+                ],
+                &turns,
+            );
+        }
+        verdicts.push(Verdict {
+            requirement: format!(
+                "static bias after calibration ≤ {} deg/s (every session, every axis)",
+                inp.requirements.max_static_bias_dps
+            ),
+            measured: format!("worst {} deg/s", fmt_sig(worst_static)),
+            pass: worst_static <= inp.requirements.max_static_bias_dps,
+            evaluated: true,
+        });
+        verdicts.push(Verdict {
+            requirement: format!(
+                "rate error after calibration ≤ {} % (every rotation)",
+                inp.requirements.max_rate_error_pct
+            ),
+            measured: format!("worst {} %", fmt_sig(worst_rate_pct)),
+            pass: worst_rate_pct <= inp.requirements.max_rate_error_pct,
+            evaluated: true,
+        });
+        let window_s = inp
+            .noise
+            .iter()
+            .map(|n| n.fit.window.tau_s)
+            .fold(f64::INFINITY, f64::min);
+        let window_s = if window_s.is_finite() { window_s } else { 10.0 };
+        let rot: Vec<&Session> = inp.sessions.iter().filter(|s| !s.is_static()).collect();
+        let mut avg_rows = Vec::new();
+        for s in &rot {
+            let Some(axis) = (0..3).find(|&a| s.rotates_about(a)) else {
+                continue;
+            };
+            let truth = s.true_rate_dps()[axis];
+            let calv = calibrated(s, model, axis);
+            let n10 = (10.0 * s.rate_hz).round() as usize;
+            let nrec = (window_s * s.rate_hz).round().max(1.0) as usize;
+            let a10 = moving_average(&calv, n10);
+            let arec = moving_average(&calv, nrec);
+            let mut fig = Figure::new(
+                &format!("{}: before and after calibration", s.entry.file),
+                Axis::linear("time (s)"),
+                Axis::linear(&format!("g{} (deg/s)", AXES[axis])),
+            );
+            fig.series.push(
+                Series::line(
+                    "measured (raw)",
+                    decimate(&s.rate_dps[axis], s.rate_hz, 600),
+                )
+                .with_color(PALETTE[1]),
+            );
+            fig.series.push(
+                Series::line("calibrated", decimate(&calv, s.rate_hz, 600)).with_color(PALETTE[0]),
+            );
+            fig.series.push(
+                Series::line(
+                    &format!("calibrated, {} s moving average", fmt_sig(window_s)),
+                    decimate(&arec, s.rate_hz, 600),
+                )
+                .with_color(PALETTE[2]),
+            );
+            fig.series.push(
+                Series::dashed(
+                    "real rate",
+                    vec![(0.0, truth), (s.len() as f64 / s.rate_hz, truth)],
+                )
+                .with_color(PALETTE[6]),
+            );
+            let stem = s
+                .entry
+                .file
+                .trim_end_matches(".csv")
+                .replace(|c: char| !c.is_ascii_alphanumeric(), "_");
+            d.figure(&format!("verify_{stem}"), &fig, &format!("{} at {:.1} °C: measured, calibrated and averaged rate about {} against the real {} deg/s.", s.entry.file, s.mean_temp_c(), AXES[axis], truth));
+            let skip = n10.max(nrec).min(s.len() / 2);
+            avg_rows.push(vec![
+                s.entry.file.clone(),
+                format!("{truth}"),
+                fmt_sig(mean(&calv) - truth),
+                fmt_sig(std_dev(&calv)),
+                fmt_sig(std_dev(&a10[skip..])),
+                fmt_sig(std_dev(&arec[skip..])),
+            ]);
+        }
+        if !avg_rows.is_empty() {
+            d.p(&format!("The averaging filter (the firmware's circular queue) on the calibrated rotations: scatter of the output sample by sample, after the lab procedure's 10 s window and after the recommended {} s window (after the queue has filled).", fmt_sig(window_s)));
+            d.table(
+                "averaging",
+                &[
+                    "session",
+                    "real rate (deg/s)",
+                    "mean error (deg/s)",
+                    "std, no averaging (deg/s)",
+                    "std, 10 s average (deg/s)",
+                    &format!("std, {} s average (deg/s)", fmt_sig(window_s)),
+                ],
+                &avg_rows,
+            );
+        }
+    }
+
+    /// Section 6: the anomalies found.
+    fn anomalies_found(&mut self) {
+        let inp = self.inp;
+        let cal = inp.cal;
+        let d = &mut self.d;
+        let anomalies = &mut self.anomalies;
+        let verdicts = &mut self.verdicts;
+        // 6. anomalies
+        d.h2("6. Anomalies");
+        for r in &cal.sessions {
+            for f in &r.checks.findings {
+                anomalies.push(format!("{}: {f}", r.name()));
+            }
+        }
+        let [lo, hi] = inp.requirements.temp_range_c;
+        match cal.temp_range_c {
+            Some([c_lo, c_hi]) => {
+                if c_lo > lo || c_hi < hi {
+                    anomalies.push(format!(
+                        "the calibrated range {c_lo:.1} … {c_hi:.1} °C does not cover the required {lo} … {hi} °C: samples outside are clamped"
+                    ));
+                }
+                verdicts.push(Verdict {
+                    requirement: format!("calibration covers {lo} … {hi} °C"),
+                    measured: format!("{c_lo:.1} … {c_hi:.1} °C"),
+                    pass: c_lo <= lo && c_hi >= hi,
+                    evaluated: true,
+                });
+            }
+            None => verdicts.push(Verdict {
+                requirement: format!("calibration covers {lo} … {hi} °C"),
+                measured:
+                    "not evaluated: the sessions have no temperature (a calibration at one temperature)"
+                        .into(),
+                pass: false,
+                evaluated: false,
+            }),
+        }
+        if let Some(lag) = &cal.thermal_lag {
+            for (n, l) in lag.iter().filter(|(_, l)| l.significant) {
+                anomalies.push(format!("{n}: {}", l.summary()));
+            }
+        }
+        if anomalies.is_empty() {
+            d.p("None: every session's temperature was settled, agreed with the reference thermometer where one was given, and had enough samples without outliers.");
+        } else {
+            let _ = writeln!(d.body, "<ul class=\"anomalies\">");
+            for a in anomalies.iter() {
+                let _ = writeln!(d.body, "<li>{}</li>", esc(a));
+            }
+            let _ = writeln!(d.body, "</ul>");
+        }
+    }
+
+    /// Section 7: the conclusions.
+    fn conclusions(&mut self) {
+        let inp = self.inp;
+        let d = &mut self.d;
+        let verdicts = &mut self.verdicts;
+        // 7. conclusions
+        d.h2("7. Conclusions");
+        let failed = verdicts.iter().filter(|v| v.evaluated && !v.pass).count();
+        let not_evaluated = verdicts.iter().filter(|v| !v.evaluated).count();
+        let rows: Vec<Vec<String>> = verdicts
+            .iter()
+            .map(|v| {
+                vec![
+                    v.requirement.clone(),
+                    v.measured.clone(),
+                    match (v.evaluated, v.pass) {
+                        (false, _) => "NOT EVALUATED".into(),
+                        (true, true) => "PASS".into(),
+                        (true, false) => "FAIL".into(),
+                    },
+                ]
+            })
+            .collect();
+        d.table("conclusions", &["requirement", "measured", "result"], &rows);
+        d.p(&match &inp.requirements_source {
+            Some(f) => format!("Thresholds from <code>{}</code>.", esc(f)),
+            None => {
+                "Thresholds: gyrocal's defaults (<code>--requirements FILE.toml</code> sets them)."
+                    .into()
+            }
+        });
+        d.p(&if failed > 0 {
+            format!("<b class=\"fail\">{failed} of {} requirements are not fulfilled</b>{}: see the table above and the anomalies.", verdicts.len(), if not_evaluated > 0 { format!(", {not_evaluated} not evaluated") } else { String::new() })
+        } else if not_evaluated > 0 {
+            format!("<b class=\"fail\">The test is incomplete: {not_evaluated} of {} requirements were not evaluated</b> (see the table); the others are fulfilled.", verdicts.len())
+        } else {
+            "<b class=\"pass\">All requirements are fulfilled: the test is completed.</b>".to_string()
+        });
     }
 }
 
