@@ -161,25 +161,18 @@ impl Progress {
     }
 }
 
-static STOP: AtomicBool = AtomicBool::new(false);
-
-#[cfg(unix)]
-extern "C" fn on_signal(_: libc::c_int) {
-    STOP.store(true, Ordering::SeqCst);
-}
-
 /// Ctrl-C and SIGTERM set a flag the capture loop checks (it then stops the board, syncs
 /// and summarizes). Returns the flag. On Windows Ctrl-C ends the process; the file, synced
 /// every second, keeps every complete row.
-pub fn install_stop_signals() -> &'static AtomicBool {
-    // SAFETY: the handler only stores to an atomic.
+pub fn install_stop_signals() -> std::sync::Arc<AtomicBool> {
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
     #[cfg(unix)]
-    #[allow(unsafe_code)]
-    unsafe {
-        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
-        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        // a failed registration leaves that signal's default: it ends the process, and the
+        // file keeps every complete row
+        let _ = signal_hook::flag::register(signal, stop.clone());
     }
-    &STOP
+    stop
 }
 
 /// UTC date-time of a Unix time, ISO 8601 (civil-from-days, Howard Hinnant).

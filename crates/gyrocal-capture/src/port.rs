@@ -1,5 +1,6 @@
-//! A serial port as a raw byte pipe with read timeouts: termios on Linux and macOS (which
-//! also serves the emulator's pseudo-terminal), the serialport crate on Windows (COM ports).
+//! A serial port as a raw byte pipe with read timeouts: termios through rustix on Linux and
+//! macOS (which also serves the emulator's pseudo-terminal), the serialport crate on
+//! Windows (COM ports).
 
 /// What a read found.
 #[derive(Debug, PartialEq, Eq)]

@@ -236,7 +236,7 @@ pub fn run_capture(a: CaptureArgs) -> Result<()> {
         version: env!("CARGO_PKG_VERSION").to_string(),
     };
     let stop = install_stop_signals();
-    match capture(&opts, stop) {
+    match capture(&opts, &stop) {
         Ok(s) => {
             eprintln!("gyrocal: {}: {}", a.out.display(), s.line());
             Ok(())
