@@ -4,7 +4,7 @@ use crate::write_text;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use gyrocal_io::{read, ReadOptions};
-use gyrocal_noise::{characterize_like, characterize_owned, NoiseFit, Term, TERMS};
+use gyrocal_noise::{characterize_owned, NoiseFit, Term, TERMS};
 use gyrocal_plot::Figure;
 use gyrocal_stats::Row;
 use serde::Serialize;
@@ -96,68 +96,6 @@ pub struct NoiseArgs {
     /// one axis: automatic for session CSV files over 2 GB (a 24 h log at 1 kHz)
     #[arg(long)]
     pub one_axis_at_a_time: bool,
-}
-
-/// Replaces the fit's standard errors by the spread of `n` refits on logs simulated from
-/// the fitted terms (seeded, so reproducible).
-fn bootstrap_stderr(
-    f: &mut NoiseFit,
-    samples: usize,
-    rate_hz: f64,
-    n: usize,
-    seed: u64,
-) -> Result<()> {
-    use gyrocal_sim::{GaussMarkovParams, NoiseGen, NoiseParams, Rng, SignalPath};
-    // the fitted model itself: N_w without the band limits' tails, which are simulated as
-    // the Gauss-Markov terms they are
-    let c = |t: Term| {
-        let i = TERMS.iter().position(|&x| x == t).unwrap_or(0);
-        f.model.ieee[i].max(0.0).sqrt() * t.to_reported()
-    };
-    let params = NoiseParams {
-        quantization_deg: c(Term::Quantization),
-        arw_deg_per_sqrt_h: c(Term::AngleRandomWalk),
-        bias_instability_deg_per_h: c(Term::BiasInstability),
-        rrw_deg_per_h_per_sqrt_h: c(Term::RateRandomWalk),
-        rate_ramp_deg_per_h2: c(Term::RateRamp),
-    };
-    let gm: Vec<GaussMarkovParams> = f
-        .model
-        .gauss_markov
-        .iter()
-        .map(|&(s2, t)| GaussMarkovParams {
-            sigma_dps: s2.sqrt(),
-            tau_c_s: t,
-        })
-        .collect();
-    let duration = samples as f64 / rate_hz;
-    let mut rng = Rng::new(seed);
-    let mut draws: Vec<[Option<f64>; 5]> = Vec::with_capacity(n);
-    for k in 0..n {
-        let mut g = NoiseGen::with_sensor(
-            &params,
-            &gm,
-            &SignalPath::default(),
-            rate_hz,
-            duration,
-            rng.fork(k as u64),
-        );
-        let mut y = vec![0.0; samples];
-        g.fill_fast_dps(&mut y);
-        let (_, fb) = characterize_like(y, rate_hz, gyrocal_stats::DEFAULT_CI_LEVEL, f)
-            .map_err(|e| anyhow::anyhow!("bootstrap: {e}"))?;
-        draws.push(TERMS.map(|t| fb.get(t).value));
-    }
-    for (j, e) in f.terms.iter_mut().enumerate() {
-        let vals: Vec<f64> = draws.iter().filter_map(|d| d[j]).collect();
-        if e.value.is_some() && vals.len() >= 2 {
-            let m = vals.iter().sum::<f64>() / vals.len() as f64;
-            let sd = (vals.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (vals.len() - 1) as f64)
-                .sqrt();
-            e.stderr = Some(sd);
-        }
-    }
-    Ok(())
 }
 
 /// One fitted series: column, samples, Allan rows, fit.
@@ -580,7 +518,8 @@ fn fit_series(
             "gyrocal: {}: bootstrap with {} simulated logs",
             s.column, a.bootstrap
         );
-        bootstrap_stderr(&mut f, samples, rate, a.bootstrap, 0xB007 + k as u64)?;
+        gyrocal_noise::bootstrap_stderr(&mut f, samples, rate, a.bootstrap, 0xB007 + k as u64)
+            .map_err(|e| anyhow::anyhow!("bootstrap: {e}"))?;
     }
     if long {
         crate::step("noise", t0, &format!("{} done", s.column));

@@ -66,10 +66,12 @@
 // Index loops in the small solvers read like the textbook algorithms.
 #![allow(clippy::needless_range_loop)]
 
+mod bootstrap;
 mod fit;
 mod model;
 mod solve;
 
+pub use bootstrap::bootstrap_stderr;
 pub use model::{
     gauss_markov_avar, gauss_markov_avar_dln_tau_c, Model, Term, FLICKER_FLOOR, N_TERMS, TERMS,
 };
