@@ -81,7 +81,7 @@ pub struct AllanArgs {
     /// above 4e7 samples): memory stays small for logs of 1e9 samples.
     #[arg(long)]
     pub stream: bool,
-    /// Write a log-log plot (.svg, or .png through headless Chromium).
+    /// Write a log-log plot (.svg or .png)
     #[arg(long, value_name = "PATH")]
     pub plot: Option<PathBuf>,
 }

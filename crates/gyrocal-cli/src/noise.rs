@@ -84,7 +84,7 @@ pub struct NoiseArgs {
     /// Write a Kalibr imu.yaml (gyroscope part; worst axis).
     #[arg(long, value_name = "PATH")]
     pub kalibr: Option<PathBuf>,
-    /// Write the Allan deviation with the fitted terms (.svg, or .png through Chromium).
+    /// Write the Allan deviation with the fitted terms (.svg or .png)
     #[arg(long, value_name = "PATH.svg|.png")]
     pub plot: Option<PathBuf>,
     /// Standard errors by parametric bootstrap: simulate N logs of the fitted model (same

@@ -23,7 +23,7 @@ Examples:
   gyrocal report campaign.toml --cal cal.json --out report/ --requirements req.toml
 
 Writes DIR/report.html (one self-contained file: inline SVG and CSS, prints to PDF),
-DIR/figures/*.svg (and *.png when a headless Chromium is installed) and DIR/tables/*.csv.
+DIR/figures/*.svg (and *.png) and DIR/tables/*.csv.
 Sections follow the lab procedure: set-up, Allan characterization, temperature
 characterization, calibration tables (chosen method and the lab procedure's side by side),
 verification, anomalies, conclusions.

@@ -1,8 +1,9 @@
-//! # gyrocal-plot — self-contained SVG figures
+//! # gyrocal-plot — self-contained SVG figures, and their PNG
 //!
-//! A small, dependency-free plotter for the figures gyrocal writes: log-log deviation
-//! curves with interval bars, and linear x-y plots. Output is plain SVG text (no fonts to
-//! embed, no system libraries) that inlines into the HTML report and prints cleanly.
+//! A small plotter for the figures gyrocal writes: log-log deviation curves with interval
+//! bars, and linear x-y plots. Output is plain SVG text (no fonts to embed, no system
+//! libraries) that inlines into the HTML report and prints cleanly; [`png::svg_to_png`]
+//! renders it to PNG in pure Rust (resvg, the system's fonts for the text).
 //!
 //! ```
 //! use gyrocal_plot::{Axis, Figure, Series};
@@ -12,6 +13,8 @@
 //! assert!(svg.starts_with("<svg") && svg.contains("τ (s)"));
 //! ```
 #![deny(missing_docs)]
+
+pub mod png;
 
 use std::fmt::Write;
 

@@ -3,7 +3,7 @@
 //! One self-contained `report.html` (inline SVG and CSS, no network, prints to PDF) with
 //! the lab procedure's sections: set-up, Allan characterization, temperature characterization,
 //! calibration tables, verification, anomalies, conclusions. Beside it, `figures/*.svg`
-//! (and `*.png` when a headless Chromium is available) and `tables/*.csv`.
+//! (and `*.png`, rendered in pure Rust) and `tables/*.csv`.
 #![deny(missing_docs)]
 
 mod html;
@@ -150,8 +150,7 @@ fn remove_stale(
     Ok(removed)
 }
 
-/// Writes the report into `dir`; PNG copies of the figures if `png` and a headless
-/// Chromium is found.
+/// Writes the report into `dir`; PNG copies of the figures if `png`.
 pub fn write_report(input: &ReportInput, dir: &Path, png: bool) -> std::io::Result<ReportOutput> {
     std::fs::create_dir_all(dir.join("figures"))?;
     std::fs::create_dir_all(dir.join("tables"))?;
