@@ -560,6 +560,5 @@ fn write_plot(path: &Path, out: &AllanOut) -> Result<()> {
         };
         fig.series.push(PlotSeries::measured(&s.column, pts, bars));
     }
-    gyrocal_report::png::save_figure(path, &fig, 720, 480)
-        .map_err(|e| anyhow::anyhow!("--plot {e}"))
+    gyrocal_plot::png::save_figure(path, &fig, 720, 480).map_err(|e| anyhow::anyhow!("--plot {e}"))
 }

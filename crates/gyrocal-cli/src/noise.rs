@@ -572,7 +572,7 @@ fn output(
 }
 
 fn write_plot(p: &Path, fig: &Figure) -> Result<()> {
-    gyrocal_report::png::save_figure(p, fig, 900, 600).map_err(|e| anyhow::anyhow!("--plot {e}"))
+    gyrocal_plot::png::save_figure(p, fig, 900, 600).map_err(|e| anyhow::anyhow!("--plot {e}"))
 }
 
 fn fmt_term(v: Option<f64>) -> String {

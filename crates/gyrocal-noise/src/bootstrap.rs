@@ -40,7 +40,7 @@ pub fn bootstrap_stderr(
         .collect();
     let duration = samples as f64 / rate_hz;
     let mut rng = Rng::new(seed);
-    let mut draws: Vec<[Option<f64>; 5]> = Vec::with_capacity(n);
+    let mut draws: Vec<[Option<f64>; TERMS.len()]> = Vec::with_capacity(n);
     for k in 0..n {
         let mut g = NoiseGen::with_sensor(
             &params,

@@ -42,6 +42,58 @@ fn fonts() -> &'static std::sync::Arc<resvg::usvg::fontdb::Database> {
     })
 }
 
+/// Writes `fig` to `path` at `width`×`height` px: `.svg` as SVG, `.png` rendered from it.
+/// Any other extension is an error.
+pub fn save_figure(
+    path: &std::path::Path,
+    fig: &crate::Figure,
+    width: u32,
+    height: u32,
+) -> Result<(), SaveError> {
+    let svg = fig.to_svg(f64::from(width), f64::from(height));
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let bytes = match ext.as_deref() {
+        Some("svg") => svg.into_bytes(),
+        Some("png") => svg_to_png(&svg).map_err(|e| SaveError::Render(path.into(), e))?,
+        _ => return Err(SaveError::Extension(path.into())),
+    };
+    std::fs::write(path, bytes).map_err(|e| SaveError::File(path.into(), e))
+}
+
+/// Why a figure was not saved.
+#[derive(Debug)]
+pub enum SaveError {
+    /// The file could not be written.
+    File(std::path::PathBuf, std::io::Error),
+    /// The PNG could not be rendered (no fonts, for one).
+    Render(std::path::PathBuf, PngError),
+    /// An extension other than `.svg` or `.png`.
+    Extension(std::path::PathBuf),
+}
+
+impl std::fmt::Display for SaveError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SaveError::File(p, e) => write!(f, "{}: {e}", p.display()),
+            SaveError::Render(p, e) => write!(f, "{}: {e}", p.display()),
+            SaveError::Extension(p) => write!(f, "{}: the plot must be .svg or .png", p.display()),
+        }
+    }
+}
+
+impl std::error::Error for SaveError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SaveError::File(_, e) => Some(e),
+            SaveError::Render(_, e) => Some(e),
+            SaveError::Extension(_) => None,
+        }
+    }
+}
+
 /// The PNG bytes of `svg` (an SVG document with its own width and height).
 pub fn svg_to_png(svg: &str) -> Result<Vec<u8>, PngError> {
     let fonts = fonts();
