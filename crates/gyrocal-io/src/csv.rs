@@ -296,6 +296,29 @@ impl Layout {
         })
     }
 
+    /// The error for a data row of `n` fields where the header has another number.
+    fn field_count_error(&self, path: &Path, line_no: usize, n: usize) -> InputError {
+        InputError::line(
+            path,
+            line_no,
+            format!(
+                "has {n} fields but the header (line {}) has {}",
+                self.header_line,
+                self.names.len()
+            ),
+        )
+    }
+
+    /// Field `k` of a row as numbers read it: with a decimal comma made a point when the
+    /// file has them.
+    fn number_text<'f>(&self, fields: &[&'f str], k: usize) -> std::borrow::Cow<'f, str> {
+        if self.decimal_comma {
+            std::borrow::Cow::Owned(fields[k].replace(',', "."))
+        } else {
+            std::borrow::Cow::Borrowed(fields[k])
+        }
+    }
+
     /// Whether the first data row's `fields` show a decimal comma: in a file not split at
     /// commas, a time or rate field like `0,25`.
     fn shows_decimal_comma(&self, fields: &[&str]) -> bool {
@@ -433,31 +456,14 @@ fn parse_piece(
             continue;
         }
         split_fields(line, lay.delim, &mut split);
-        let owned: Vec<String>;
-        let dotted: Vec<&str>;
-        let fields: &[&str] = if lay.decimal_comma {
-            owned = split.iter().map(|f| f.replace(',', ".")).collect();
-            dotted = owned.iter().map(String::as_str).collect();
-            &dotted
-        } else {
-            &split
-        };
+        let fields: &[&str] = &split;
         let skip = |out: &mut Piece| out.skipped.push(line_no);
         if fields.len() != lay.names.len() {
             if partial_ok {
                 skip(&mut out);
                 continue;
             }
-            out.field_error = Some(InputError::line(
-                path,
-                line_no,
-                format!(
-                    "has {} fields but the header (line {}) has {}",
-                    fields.len(),
-                    lay.header_line,
-                    lay.names.len()
-                ),
-            ));
+            out.field_error = Some(lay.field_count_error(path, line_no, fields.len()));
             break;
         }
         match parse_row(path, lay, fields, line_no, &mut row_values) {
@@ -495,9 +501,12 @@ fn parse_row(
     line_no: usize,
     values: &mut Vec<f64>,
 ) -> Result<(Option<f64>, Option<f64>), InputError> {
-    let field = |k: usize, name: &str, allow_nan: bool| match quick_field(fields[k]) {
-        Some(v) => Ok(v),
-        None => parse_field(path, line_no, k, name, fields[k], allow_nan),
+    let field = |k: usize, name: &str, allow_nan: bool| {
+        let text = lay.number_text(fields, k);
+        match quick_field(&text) {
+            Some(v) => Ok(v),
+            None => parse_field(path, line_no, k, name, &text, allow_nan),
+        }
     };
     let time = match lay.time {
         Some(k) => Some(field(k, &lay.time_name, false)? * lay.time_scale),
@@ -1194,11 +1203,7 @@ fn parse_piece_times(
         fields.clear();
         fields.extend(line.split(lay.delim.char()));
         let Some(k) = lay.time else { break };
-        let f = if lay.decimal_comma {
-            fields[k].replace(',', ".")
-        } else {
-            fields[k].to_string()
-        };
+        let f = lay.number_text(&fields, k);
         let Ok(t) = parse_field(path, line_no, k, &lay.time_name, &f, false) else {
             break;
         };
@@ -1439,26 +1444,9 @@ impl Rewriter<'_> {
                 lay.decimal_comma = lay.shows_decimal_comma(&split);
                 self.decimal_checked = true;
             }
-            let owned: Vec<String>;
-            let dotted: Vec<&str>;
-            let fields: &[&str] = if lay.decimal_comma {
-                owned = split.iter().map(|f| f.replace(',', ".")).collect();
-                dotted = owned.iter().map(String::as_str).collect();
-                &dotted
-            } else {
-                &split
-            };
+            let fields: &[&str] = &split;
             let parsed = if fields.len() != lay.names.len() {
-                Err(InputError::line(
-                    self.path,
-                    line_no,
-                    format!(
-                        "has {} fields but the header (line {}) has {}",
-                        fields.len(),
-                        lay.header_line,
-                        lay.names.len()
-                    ),
-                ))
+                Err(lay.field_count_error(self.path, line_no, fields.len()))
             } else {
                 parse_row(self.path, lay, fields, line_no, &mut values)
             };
