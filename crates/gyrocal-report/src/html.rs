@@ -499,30 +499,35 @@ impl Writer<'_> {
                         }
                     }
                 }
-                let arw = n.fit.get(Term::AngleRandomWalk).value;
-                verdicts.push(Verdict {
-                    requirement: format!(
-                        "{} angle random walk ≤ {} deg/√h",
-                        n.column, inp.requirements.max_arw_deg_per_sqrt_h
+                // N must be measured to pass; a bias instability the data cannot show is
+                // below what they resolve
+                let req = &inp.requirements;
+                for (term, what, limit, unit, pass_unseen) in [
+                    (
+                        Term::AngleRandomWalk,
+                        "angle random walk",
+                        req.max_arw_deg_per_sqrt_h,
+                        "deg/√h",
+                        false,
                     ),
-                    measured: arw.map_or("not identifiable".into(), |v| {
-                        format!("{} deg/√h", fmt_sig(v))
-                    }),
-                    pass: arw.is_some_and(|v| v <= inp.requirements.max_arw_deg_per_sqrt_h),
-                    evaluated: true,
-                });
-                let bi = n.fit.get(Term::BiasInstability).value;
-                verdicts.push(Verdict {
-                    requirement: format!(
-                        "{} bias instability ≤ {} deg/h",
-                        n.column, inp.requirements.max_bias_instability_deg_per_h
+                    (
+                        Term::BiasInstability,
+                        "bias instability",
+                        req.max_bias_instability_deg_per_h,
+                        "deg/h",
+                        true,
                     ),
-                    measured: bi.map_or("not identifiable".into(), |v| {
-                        format!("{} deg/h", fmt_sig(v))
-                    }),
-                    pass: bi.is_none_or(|v| v <= inp.requirements.max_bias_instability_deg_per_h),
-                    evaluated: true,
-                });
+                ] {
+                    let value = n.fit.get(term).value;
+                    verdicts.push(Verdict {
+                        requirement: format!("{} {what} ≤ {limit} {unit}", n.column),
+                        measured: value.map_or("not identifiable".into(), |v| {
+                            format!("{} {unit}", fmt_sig(v))
+                        }),
+                        pass: value.map_or(pass_unseen, |v| v <= limit),
+                        evaluated: true,
+                    });
+                }
             }
         }
     }
