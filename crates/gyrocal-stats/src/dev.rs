@@ -82,6 +82,7 @@ fn one(stat: Stat, x: &[f64], freq: &[f64], mdev: &Mdev, tau0: f64, m: usize) ->
         Stat::Adev => allan(x, tau0, m, m),
         Stat::Oadev => allan(x, tau0, m, 1),
         Stat::Mdev => mdev.at(tau0, m),
+        Stat::Pdev => parabolic(x, tau0, m),
         Stat::Tdev => {
             let (d, n) = mdev.at(tau0, m);
             (tau * d / 3f64.sqrt(), n)
@@ -181,6 +182,56 @@ fn second_difference_sums(x: &[f64], ms: &[usize]) -> Vec<f64> {
     let shifted = SecondDiff::wants_shifted(x.len(), ms);
     blocked_sweep(x, ms, x.len(), shifted, oadev_blocks)
 }
+
+/// Parabolic deviation (Vernotte et al., IEEE UFFC 2015 and 2020; allantools 2024.6):
+/// `σ²_P(τ) = 72 Σ_{i=0}^{M−1} S_i² / (M m⁴ τ²)`, `S_i = Σ_{k=0}^{m−1} ((m−1)/2 − k)·(x[i+k] −
+/// x[i+k+m])`, M = N − 2m terms; at m = 1 the sum vanishes and PDEV is OADEV. `S_i` slides
+/// as `S_{i+1} = S_i − a·y_i + (a − m)·y_{i+m} + W_{i+1}` with `y_j = x[j] − x[j+m]`,
+/// `a = (m−1)/2` and the window sum `W_i = Σ_{k<m} y_{i+k}`, each stretch of
+/// [`PDEV_STRETCH`] terms started from direct sums, so rounding builds up over a bounded
+/// number of steps: O(N + N·m/1024) per τ.
+pub fn parabolic(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
+    if m == 1 {
+        return allan(x, tau0, 1, 1);
+    }
+    let n_pts = x.len();
+    if m == 0 || n_pts < 2 * m + 1 {
+        return (f64::NAN, 0);
+    }
+    let terms = n_pts - 2 * m;
+    let a = (m as f64 - 1.0) / 2.0;
+    let y = |j: usize| x[j] - x[j + m];
+    let starts: Vec<usize> = (0..terms).step_by(PDEV_STRETCH).collect();
+    let sums = par::map(&starts, |&i0| {
+        let i1 = (i0 + PDEV_STRETCH).min(terms);
+        let (mut s, mut w) = (0.0, 0.0);
+        for k in 0..m {
+            let v = y(i0 + k);
+            s += (a - k as f64) * v;
+            w += v;
+        }
+        let mut sum = 0.0;
+        for i in i0..i1 {
+            sum += s * s;
+            if i + 1 < i1 {
+                let (yi, yim) = (y(i), y(i + m));
+                w += yim - yi;
+                s += -a * yi + (a - m as f64) * yim + w;
+            }
+        }
+        sum
+    });
+    let mf = m as f64;
+    let tau = mf * tau0;
+    let total: f64 = sums.iter().sum();
+    (
+        (72.0 * total / (terms as f64 * mf.powi(4) * tau * tau)).sqrt(),
+        terms,
+    )
+}
+
+/// Terms per stretch of [`parabolic`]'s recursion.
+const PDEV_STRETCH: usize = 1024;
 
 /// Hadamard deviation with stride (m: HDEV, 1: OHDEV), SP 1065 eq. 17 and 18:
 /// `H σ²(τ) = Σ (x[i+3m] - 3x[i+2m] + 3x[i+m] - x[i])² / (6 n τ²)`.

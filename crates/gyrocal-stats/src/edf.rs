@@ -270,6 +270,7 @@ pub fn edf(stat: Stat, alpha: i32, m: usize, n_phase: usize) -> Option<f64> {
         Stat::Totdev => totdev(alpha, m, n_phase),
         Stat::Mtotdev | Stat::Ttotdev => mtotdev(alpha, m, n_phase),
         Stat::Theo1 => theo1(alpha, m, n_phase),
-        Stat::Mtie | Stat::Tierms => None,
+        // no EDF for PDEV in allantools 2024.6, and none implemented here yet
+        Stat::Pdev | Stat::Mtie | Stat::Tierms => None,
     }
 }

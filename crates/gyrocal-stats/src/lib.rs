@@ -39,8 +39,8 @@ pub fn start_threads() {
 }
 
 pub use dev::{
-    allan, allan_with_gaps_rate, deviations, hadamard, mtie, oadev_many, theo1, tie_rms, total,
-    DevPoint,
+    allan, allan_with_gaps_rate, deviations, hadamard, mtie, oadev_many, parabolic, theo1, tie_rms,
+    total, DevPoint,
 };
 pub use mdev::{mod_allan, Mdev};
 pub use noise_id::{identify, noise_name, NoiseId, NoiseIdMethod};

@@ -726,7 +726,7 @@ pub fn dev_slope(stat: crate::Stat, alpha: i32) -> Option<f64> {
     let modified = |a: i32| (-f64::from(a) - 1.0) / 2.0;
     match stat {
         Adev | Oadev | Totdev | Hdev | Ohdev | Htotdev => Some(allan(alpha)),
-        Mdev | Mtotdev => Some(modified(alpha)),
+        Mdev | Mtotdev | Pdev => Some(modified(alpha)),
         Tdev | Ttotdev => Some(modified(alpha) + 1.0),
         Theo1 | Mtie | Tierms => None,
     }

@@ -18,6 +18,8 @@ pub enum Stat {
     Mdev,
     /// Time deviation `τ·MDEV/√3` (SP 1065 eq. 15).
     Tdev,
+    /// Parabolic deviation (Vernotte et al. 2015, 2020; allantools 2024.6), OADEV at m = 1.
+    Pdev,
     /// Hadamard deviation, non-overlapping (SP 1065 eq. 17).
     Hdev,
     /// Overlapping Hadamard deviation (SP 1065 eq. 18).
@@ -40,11 +42,12 @@ pub enum Stat {
 
 impl Stat {
     /// Every statistic, in the order of the `--stat` help.
-    pub const ALL: [Stat; 13] = [
+    pub const ALL: [Stat; 14] = [
         Stat::Adev,
         Stat::Oadev,
         Stat::Mdev,
         Stat::Tdev,
+        Stat::Pdev,
         Stat::Hdev,
         Stat::Ohdev,
         Stat::Totdev,
@@ -136,7 +139,7 @@ const fn spec(
 }
 
 /// The specification of every statistic, in the order of [`Stat`] (and [`Stat::ALL`]).
-pub const SPECS: [StatSpec; 13] = [
+pub const SPECS: [StatSpec; 14] = [
     spec(
         "adev",
         "Allan deviation",
@@ -168,6 +171,14 @@ pub const SPECS: [StatSpec; 13] = [
         Some(2),
         (3, 2),
         "time deviation, tau*MDEV/sqrt(3) (SP 1065 eq. 15)",
+    ),
+    spec(
+        "pdev",
+        "Parabolic deviation",
+        false,
+        Some(2),
+        (2, 1),
+        "parabolic deviation (Vernotte et al. 2015), OADEV at m = 1; no interval",
     ),
     spec(
         "hdev",

@@ -298,6 +298,22 @@ fn htotdev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
     (total / (n - 3 * m + 1) as f64).sqrt()
 }
 
+/// PDEV straight from its definition (allantools 2024.6 `calc_pdev_phase`), m ≥ 2.
+fn pdev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
+    let terms = x.len() - 2 * m;
+    let a = (m as f64 - 1.0) / 2.0;
+    let s: f64 = (0..terms)
+        .map(|i| {
+            (0..m)
+                .map(|k| (a - k as f64) * (x[i + k] - x[i + k + m]))
+                .sum::<f64>()
+                .powi(2)
+        })
+        .sum();
+    let tau = m as f64 * tau0;
+    (72.0 * s / (terms as f64 * (m as f64).powi(4) * tau * tau)).sqrt()
+}
+
 fn mtie_naive(x: &[f64], m: usize) -> f64 {
     (0..x.len() - m)
         .map(|i| {
@@ -349,6 +365,9 @@ fn fast_estimators_equal_naive_formulas_on_random_data() {
                 }
                 if m >= 2 && 3 * m < n && m <= 40 {
                     check(Stat::Htotdev, htotdev_naive(&x, tau0, m));
+                }
+                if m >= 2 && 2 * m < n {
+                    check(Stat::Pdev, pdev_naive(&x, tau0, m));
                 }
                 check(Stat::Mtie, mtie_naive(&x, m));
                 check(Stat::Totdev, totdev_naive(&x, tau0, m));
@@ -444,6 +463,17 @@ fn long_series_fast_paths_equal_naive_formulas() {
             let single = deviations(stat, &x, 1.0 / tau0, &[m]);
             assert_eq!(single[0].dev.to_bits(), p.dev.to_bits(), "{stat} m {m}");
         }
+    }
+    // PDEV's sliding sums over many stretches (m from 2 to beyond the stretch length)
+    for m in [2usize, 5, 64, 1000, 2047] {
+        let got = deviations(Stat::Pdev, &x[..20_001], 1.0 / tau0, &[m]);
+        let want = pdev_naive(&x[..20_001], tau0, m);
+        assert!(
+            rel_err(got[0].dev, want) < 1e-9,
+            "pdev m {m}: {} vs {want} ({:e})",
+            got[0].dev,
+            rel_err(got[0].dev, want)
+        );
     }
     // TOTDEV beyond N/2, where the middle terms are reflected on both sides
     let big = [30_000usize, 30_001, 45_000, 59_999];

@@ -33,7 +33,7 @@ datasets = {
     "rw_fm": (np.cumsum(rng.standard_normal(N)) * 1e-4, "freq"),
 }
 
-STATS = ["adev", "oadev", "mdev", "tdev", "hdev", "ohdev", "totdev", "mtotdev",
+STATS = ["adev", "oadev", "mdev", "tdev", "pdev", "hdev", "ohdev", "totdev", "mtotdev",
          "ttotdev", "htotdev", "theo1", "mtie", "tierms"]
 CI_STATS = {"adev", "oadev", "mdev", "tdev", "hdev", "ohdev"}
 
