@@ -35,7 +35,7 @@ fn nbs14_published_values() {
         );
         let Ok(stat) = stat.parse::<Stat>() else {
             continue;
-        }; // stdev_sample, pdev: not gyrocal statistics
+        }; // stdev_sample: not a gyrocal statistic
            // published HTOTDEV values are bias-corrected; gyrocal's (as allantools') are not
         if stat == Stat::Htotdev && note.contains("bias") && tau > 1.0 {
             continue;
