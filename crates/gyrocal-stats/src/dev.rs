@@ -188,7 +188,7 @@ fn second_difference_sums(x: &[f64], ms: &[usize]) -> Vec<f64> {
 /// x[i+k+m])`, M = N − 2m terms; at m = 1 the sum vanishes and PDEV is OADEV. `S_i` slides
 /// as `S_{i+1} = S_i − a·y_i + (a − m)·y_{i+m} + W_{i+1}` with `y_j = x[j] − x[j+m]`,
 /// `a = (m−1)/2` and the window sum `W_i = Σ_{k<m} y_{i+k}`, each stretch of
-/// [`PDEV_STRETCH`] terms started from direct sums, so rounding builds up over a bounded
+/// 1024 terms started from direct sums, so rounding builds up over a bounded
 /// number of steps: O(N + N·m/1024) per τ.
 pub fn parabolic(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
     if m == 1 {
