@@ -25,11 +25,18 @@ const MAX_DISTINCT_SPACINGS: usize = 1 << 20;
 /// building an error: the common case of every field of a log.
 #[inline(always)]
 fn quick_field(s: &str) -> Option<f64> {
+    fast_decimal(trim_blanks(s).as_bytes())
+}
+
+/// `s` without surrounding blanks, as `str::trim`, quicker where it starts and ends with a
+/// visible ASCII character (every field and line of a plain log).
+#[inline(always)]
+fn trim_blanks(s: &str) -> &str {
     let b = s.as_bytes();
     if b.first().is_some_and(u8::is_ascii_graphic) && b.last().is_some_and(u8::is_ascii_graphic) {
-        fast_decimal(b)
+        s
     } else {
-        None
+        s.trim()
     }
 }
 
@@ -42,14 +49,7 @@ fn parse_field(
     s: &str,
     allow_nan: bool,
 ) -> Result<f64, InputError> {
-    let b = s.as_bytes();
-    let t = if b.first().is_some_and(u8::is_ascii_graphic)
-        && b.last().is_some_and(u8::is_ascii_graphic)
-    {
-        s
-    } else {
-        s.trim()
-    };
+    let t = trim_blanks(s);
     if t.is_empty() {
         return Err(InputError::cell(
             path,
@@ -188,6 +188,19 @@ struct Layout {
 }
 
 impl Layout {
+    /// The layout from the header line `line` (trimmed, line `line_no`), its delimiter
+    /// given or detected from it.
+    fn from_header_line(
+        path: &Path,
+        opts: &ReadOptions,
+        line: &str,
+        line_no: usize,
+    ) -> Result<Layout, InputError> {
+        let delim = opts.delimiter.unwrap_or_else(|| Delimiter::detect(line));
+        let fields: Vec<&str> = line.split(delim.char()).collect();
+        Layout::from_header(path, opts, &fields, line_no, delim)
+    }
+
     /// The layout from the header row `fields` (line `line_no`), or the error that the
     /// header lacks a column asked for.
     fn from_header(
@@ -352,6 +365,18 @@ struct Disorder {
     time: f64,
     prev_time: f64,
     prev_line: usize,
+}
+
+impl Disorder {
+    /// The row (time, line) `now` out of order after `prev`, if it is.
+    fn between(prev: (f64, usize), now: (f64, usize)) -> Option<Disorder> {
+        (now.0 <= prev.0).then_some(Disorder {
+            line: now.1,
+            time: now.0,
+            prev_time: prev.0,
+            prev_line: prev.1,
+        })
+    }
 }
 
 /// What one piece of a batch gives: its columns, the time at its ends, the counts of its
@@ -529,15 +554,10 @@ fn note_spacings(times: &[f64], lines: &[usize], out: &mut Piece) {
     out.last = times.last().map(|&t| (t, lines[times.len() - 1]));
     let mut dts: Vec<f64> = Vec::with_capacity(times.len().saturating_sub(1));
     for (k, w) in times.windows(2).enumerate() {
-        let dt = w[1] - w[0];
-        if dt <= 0.0 && out.order.is_none() {
-            out.order = Some(Disorder {
-                line: lines[k + 1],
-                time: w[1],
-                prev_time: w[0],
-                prev_line: lines[k],
-            });
+        if out.order.is_none() {
+            out.order = Disorder::between((w[0], lines[k]), (w[1], lines[k + 1]));
         }
+        let dt = w[1] - w[0];
         dts.push(dt);
         *out.spacings.entry(dt.to_bits()).or_insert(0) += 1;
     }
@@ -578,17 +598,10 @@ fn order_error(path: &Path, lay: &Layout, d: Disorder) -> InputError {
     InputError::cell(path, d.line, lay.time.unwrap_or(0) + 1, Some(name), what)
 }
 
-/// A line without its CR and surrounding blanks (`str::trim`, quicker where the line starts
-/// and ends with a visible ASCII character).
+/// A line without its CR and surrounding blanks.
 #[inline]
 fn trim_line(raw: &str) -> &str {
-    let line = raw.strip_suffix('\r').unwrap_or(raw);
-    let b = line.as_bytes();
-    if b.first().is_some_and(u8::is_ascii_graphic) && b.last().is_some_and(u8::is_ascii_graphic) {
-        line
-    } else {
-        line.trim()
-    }
+    trim_blanks(raw.strip_suffix('\r').unwrap_or(raw))
 }
 
 /// `line` split at the delimiter (an ASCII byte) into `out`, eight bytes at a time.
@@ -693,13 +706,8 @@ impl Gathered {
         }
         if let (Some((t, line)), Some((prev, prev_line))) = (p.first, self.last) {
             let dt = t - prev;
-            if dt <= 0.0 && self.order.is_none() {
-                self.order = Some(Disorder {
-                    line,
-                    time: t,
-                    prev_time: prev,
-                    prev_line,
-                });
+            if self.order.is_none() {
+                self.order = Disorder::between((prev, prev_line), (t, line));
             }
             self.count_spacing(dt.to_bits(), 1);
             self.wide.push(Spacing {
@@ -835,9 +843,7 @@ impl Reader<'_> {
             else {
                 return Ok(line - first_line);
             };
-            let raw = &rest[..end];
-            let l = raw.trim_end_matches('\n');
-            let l = l.strip_suffix('\r').unwrap_or(l).trim();
+            let l = trim_line(rest[..end].trim_end_matches('\n'));
             if l.is_empty() || l.starts_with('#') {
                 rest = &rest[end..];
                 line += 1;
@@ -846,9 +852,7 @@ impl Reader<'_> {
             }
             match &mut self.layout {
                 None => {
-                    let delim = self.opts.delimiter.unwrap_or_else(|| Delimiter::detect(l));
-                    let fields: Vec<&str> = l.split(delim.char()).collect();
-                    let lay = Layout::from_header(self.path, self.opts, &fields, line, delim)?;
+                    let lay = Layout::from_header_line(self.path, self.opts, l, line)?;
                     self.gathered = Some(Gathered::new(&lay, self.tuning.max_distinct));
                     self.layout = Some(lay);
                     self.decimal_checked = self.opts.decimal_comma.is_some();
@@ -875,7 +879,12 @@ impl Reader<'_> {
                 .map(|&(_, p)| s.spawn(move || parse_piece(path, lay, p, 0, false)))
                 .collect();
             let mut out = vec![parse_piece(path, lay, pieces[0].1, 0, partial_ok)];
-            out.extend(handles.into_iter().map(|h| h.join().unwrap_or_default()));
+            // a panicking piece must not pass for an empty one: its rows would be lost
+            out.extend(
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))),
+            );
             out
         });
         let reserve = g.rows == 0;
@@ -1031,27 +1040,31 @@ fn utf8<'a>(path: &Path, bytes: &'a [u8], offset: u64) -> Result<&'a str, InputE
     std::str::from_utf8(bytes).map_err(|e| utf8_error(path, offset, e))
 }
 
+/// The error for a file read to its end without a header row (`any_text`: it had
+/// comments).
+fn no_header(path: &Path, any_text: bool) -> InputError {
+    InputError::file(
+        path,
+        if any_text {
+            "contains only comments: expected a header row and data rows"
+        } else {
+            "is empty: expected a header row (time_s,gx_dps,gy_dps,gz_dps,temp_c) and data rows"
+        },
+    )
+}
+
+/// The error for a header without data rows.
+fn no_rows(path: &Path, lay: &Layout) -> InputError {
+    InputError::line(path, lay.header_line, "has a header but no data rows")
+}
+
 /// The checks that need the whole file (order, rate, gaps) and the dataset.
 fn finish(path: &Path, opts: &ReadOptions, reader: Reader) -> Result<Dataset, InputError> {
     let (Some(lay), Some(mut g)) = (reader.layout, reader.gathered) else {
-        return Err(if reader.any_text {
-            InputError::file(
-                path,
-                "contains only comments: expected a header row and data rows",
-            )
-        } else {
-            InputError::file(
-                path,
-                "is empty: expected a header row (time_s,gx_dps,gy_dps,gz_dps,temp_c) and data rows",
-            )
-        });
+        return Err(no_header(path, reader.any_text));
     };
     if g.rows == 0 {
-        return Err(InputError::line(
-            path,
-            lay.header_line,
-            "has a header but no data rows",
-        ));
+        return Err(no_rows(path, &lay));
     }
     if let Some(d) = g.order.take() {
         return Err(order_error(path, &lay, d));
@@ -1196,12 +1209,11 @@ fn parse_piece_times(
     let mut row = 0;
     for (k, raw) in text.split_terminator('\n').enumerate() {
         let line_no = first_line + k;
-        let line = raw.strip_suffix('\r').unwrap_or(raw).trim();
+        let line = trim_line(raw);
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        fields.clear();
-        fields.extend(line.split(lay.delim.char()));
+        split_fields(line, lay.delim, &mut fields);
         let Some(k) = lay.time else { break };
         let f = lay.number_text(&fields, k);
         let Ok(t) = parse_field(path, line_no, k, &lay.time_name, &f, false) else {
@@ -1337,20 +1349,10 @@ pub fn rewrite_session(
             let _ = spare.send(b.text.into_bytes());
         }
         let Some(lay) = rw.lay else {
-            return Err(InputError::file(
-                path,
-                if rw.any_text {
-                    "contains only comments: expected a header row and data rows"
-                } else {
-                    "is empty: expected a header row (time_s,gx_dps,gy_dps,gz_dps,temp_c) and data rows"
-                },
-            )
-            .into());
+            return Err(no_header(path, rw.any_text).into());
         };
         if rw.rows == 0 {
-            return Err(
-                InputError::line(path, lay.header_line, "has a header but no data rows").into(),
-            );
+            return Err(no_rows(path, &lay).into());
         }
         out.flush().map_err(RewriteError::Write)?;
         Ok(Rewritten {
@@ -1379,9 +1381,7 @@ pub fn session_columns(
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let delim = opts.delimiter.unwrap_or_else(|| Delimiter::detect(t));
-        let fields: Vec<&str> = t.split(delim.char()).collect();
-        let lay = Layout::from_header(path, opts, &fields, line_no, delim)?;
+        let lay = Layout::from_header_line(path, opts, t, line_no)?;
         return Ok((lay.wanted, lay.rate_unit));
     }
     Err(InputError::file(
@@ -1427,9 +1427,7 @@ impl Rewriter<'_> {
                 continue;
             }
             let Some(lay) = &mut self.lay else {
-                let delim = self.opts.delimiter.unwrap_or_else(|| Delimiter::detect(t));
-                let fields: Vec<&str> = t.split(delim.char()).collect();
-                let lay = Layout::from_header(self.path, self.opts, &fields, line_no, delim)?;
+                let lay = Layout::from_header_line(self.path, self.opts, t, line_no)?;
                 w(writeln!(
                     out,
                     "{}",
@@ -1461,27 +1459,15 @@ impl Rewriter<'_> {
                 }
                 Err(e) => return Err(e.into()),
             };
-            if let (Some(t), Some((prev, prev_line))) = (time, self.prev) {
-                if t <= prev {
-                    let d = Disorder {
-                        line: line_no,
-                        time: t,
-                        prev_time: prev,
-                        prev_line,
-                    };
+            if let (Some(t), Some(prev)) = (time, self.prev) {
+                if let Some(d) = Disorder::between(prev, (t, line_no)) {
                     return Err(order_error(self.path, lay, d).into());
                 }
             }
             if let Some(t) = time {
                 self.prev = Some((t, line_no));
             }
-            if let Some(k) = lay
-                .rate_unit
-                .filter(|u| *u != RateUnit::Dps)
-                .map(|u| u.dps_per_unit())
-            {
-                values.iter_mut().for_each(|v| *v *= k);
-            }
+            crate::scale_to_dps(&mut values, lay.rate_unit);
             let new = rates(&values, temp, line_no)
                 .map_err(|m| InputError::line(self.path, line_no, m))?;
             let mut written: Vec<String> = split.iter().map(|f| f.trim().to_string()).collect();

@@ -209,11 +209,16 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Dataset, InputError> {
 
 /// `values` in `unit`, as deg/s (unchanged for deg/s or an unknown unit).
 pub(crate) fn to_dps(mut values: Vec<f64>, unit: Option<RateUnit>) -> Vec<f64> {
+    scale_to_dps(&mut values, unit);
+    values
+}
+
+/// `values` in `unit` made deg/s in place (unchanged for deg/s or an unknown unit).
+pub(crate) fn scale_to_dps(values: &mut [f64], unit: Option<RateUnit>) {
     if let Some(u) = unit.filter(|u| *u != RateUnit::Dps) {
         let k = u.dps_per_unit();
         values.iter_mut().for_each(|v| *v *= k);
     }
-    values
 }
 
 /// Samples missing as NaN in `values`.

@@ -497,7 +497,7 @@ impl NoiseGen {
             .iter_mut()
             .chain(&mut self.gauss_markov)
             .collect();
-        let (mut phi, mut drive, mut state): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+        let (phi, drive, mut state): (Vec<f64>, Vec<f64>, Vec<f64>) = (
             markov.iter().map(|m| m.phi).collect(),
             markov.iter().map(|m| m.drive).collect(),
             markov.iter().map(|m| m.state).collect(),
@@ -526,11 +526,9 @@ impl NoiseGen {
                 self.k += 1;
             }
         }
-        for (m, s) in markov.into_iter().zip(state.drain(..)) {
+        for (m, s) in markov.into_iter().zip(state) {
             m.state = s;
         }
-        phi.clear();
-        drive.clear();
     }
 
     /// The correlation times (s) of the flicker components.
