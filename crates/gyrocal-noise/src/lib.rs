@@ -69,6 +69,7 @@
 mod bootstrap;
 mod fit;
 mod model;
+pub mod record;
 mod solve;
 
 pub use bootstrap::bootstrap_stderr;

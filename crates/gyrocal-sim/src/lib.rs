@@ -14,12 +14,14 @@
 #![deny(missing_docs)]
 
 pub mod noise;
+pub mod powerlaw;
 pub mod rng;
 
 use gyrocal_model::{AxisCal, Poly};
 pub use noise::{
     gauss_markov_avar, generator_avar, GaussMarkovParams, NoiseGen, NoiseParams, SignalPath,
 };
+pub use powerlaw::{kasdin_power_law, voss_pink};
 pub use rng::Rng;
 use serde::{Deserialize, Serialize};
 use std::io::Write;

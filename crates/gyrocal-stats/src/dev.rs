@@ -462,6 +462,26 @@ pub fn allan_with_gaps_rate(y: &[f64], m: usize, stride: usize) -> (f64, usize) 
     ((s / (2.0 * n as f64)).sqrt(), n)
 }
 
+/// Groslambert covariance deviation (GCODEV; Vernotte et al., "The Groslambert
+/// covariance", IEEE UFFC 2016; allantools 2024.6 `gcodev`): the overlapping Allan
+/// covariance of two phase series measured against a common reference,
+/// `Σ_i Δ²x₁[i]·Δ²x₂[i] / (2 n τ²)` with `Δ²x[i] = x[i+2m] − 2x[i+m] + x[i]`, `n = N − 2m`
+/// terms over the shorter series. The covariance can be negative: this returns
+/// `sqrt(|cov|)` (as allantools) and the covariance itself, whose sign says whether the
+/// reference dominates.
+pub fn groslambert(x1: &[f64], x2: &[f64], tau0: f64, m: usize) -> (f64, f64, usize) {
+    let n_pts = x1.len().min(x2.len());
+    if m == 0 || n_pts <= 2 * m {
+        return (f64::NAN, f64::NAN, 0);
+    }
+    let n = n_pts - 2 * m;
+    let d2 = |x: &[f64], i: usize| x[i + 2 * m] - 2.0 * x[i + m] + x[i];
+    let s: f64 = (0..n).map(|i| d2(x1, i) * d2(x2, i)).sum();
+    let tau = m as f64 * tau0;
+    let cov = s / (2.0 * n as f64 * tau * tau);
+    (cov.abs().sqrt(), cov, n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

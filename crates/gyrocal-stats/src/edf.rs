@@ -254,6 +254,41 @@ pub fn theo1(alpha: i32, m: usize, n_phase: usize) -> Option<f64> {
     positive(edf)
 }
 
+/// The "simple" EDF approximations of Stable32 for the overlapping Allan variance (Riley,
+/// "Confidence intervals and bias corrections for the Stable32 variance functions", 2000,
+/// Table 2; allantools `edf_simple`), N phase points, averaging factor m:
+///
+/// * α = 2: `(N+1)(N−2m) / (2(N−m))`
+/// * α = 1: `exp(sqrt(ln((N−1)/(2m)) · ln((2m+1)(N−1)/4)))`
+/// * α = 0: `(3(N−1)/(2m) − 2(N−2)/N) · 4m²/(4m²+5)`
+/// * α = −1: `2(N−2)/(2.3N−4.9)` at m = 1, else `5N²/(4m(N+3m))`
+/// * α = −2: `(N−2)/(m(N−3)²) · ((N−1)² − 3m(N−1) + 4m²)`
+///
+/// Any other α (or none): N − 1, as allantools.
+pub fn simple(alpha: Option<i32>, m: usize, n_phase: usize) -> f64 {
+    let n = n_phase as f64;
+    let m = m as f64;
+    match alpha {
+        Some(2) => (n + 1.0) * (n - 2.0 * m) / (2.0 * (n - m)),
+        Some(1) => {
+            let a = (n - 1.0) / (2.0 * m);
+            let b = (2.0 * m + 1.0) * (n - 1.0) / 4.0;
+            (a.ln() * b.ln()).sqrt().exp()
+        }
+        Some(0) => {
+            (3.0 * (n - 1.0) / (2.0 * m) - 2.0 * (n - 2.0) / n)
+                * (4.0 * m * m / (4.0 * m * m + 5.0))
+        }
+        Some(-1) if m == 1.0 => 2.0 * (n - 2.0) / (2.3 * n - 4.9),
+        Some(-1) => 5.0 * n * n / (4.0 * m * (n + 3.0 * m)),
+        Some(-2) => {
+            (n - 2.0) / (m * (n - 3.0).powi(2))
+                * ((n - 1.0).powi(2) - 3.0 * m * (n - 1.0) + 4.0 * m * m)
+        }
+        _ => n - 1.0,
+    }
+}
+
 fn positive(v: f64) -> Option<f64> {
     (v.is_finite() && v > 0.0).then_some(v)
 }

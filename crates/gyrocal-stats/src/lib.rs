@@ -20,11 +20,14 @@
 pub mod chi2;
 mod dev;
 pub mod edf;
+pub mod mask;
 mod mdev;
 pub mod mem;
 pub mod noise_id;
 mod par;
 mod phase;
+pub mod psd;
+pub mod realtime;
 mod simd;
 mod stat;
 pub mod stream;
@@ -39,14 +42,17 @@ pub fn start_threads() {
 }
 
 pub use dev::{
-    allan, allan_with_gaps_rate, deviations, hadamard, mtie, oadev_many, parabolic, theo1, tie_rms,
-    total, DevPoint,
+    allan, allan_with_gaps_rate, deviations, groslambert, hadamard, mtie, oadev_many, parabolic,
+    theo1, tie_rms, total, DevPoint,
 };
 pub use mdev::{mod_allan, Mdev};
 pub use noise_id::{identify, noise_name, NoiseId, NoiseIdMethod};
 pub use phase::{mean, phase_to_rate, rate_into_phase, rate_to_phase, rate_to_phase_finite};
 pub use stat::{Stat, UnknownStat};
-pub use tau::{averaging_factors, series_len, TauSpec, TauSpecError};
+pub use tau::{
+    averaging_factors, factors_of_taus, keyword_taus, reduce_factors, series_len,
+    stat_factors_of_taus, TauSpec, TauSpecError,
+};
 pub use total::{hadamard_total, mod_total};
 
 /// The default confidence level, Stable32's "Confidence Factor = 0.683" (one sigma).

@@ -818,6 +818,88 @@ pub(crate) fn identify_given(
         .or_else(|| b1_noise_id_given(phase, tau0, m, known, &Mdev::new(phase)))
 }
 
+/// Every number of the lag-1 ACF identification (Riley & Greenhall 2004), for callers that
+/// want more than the noise type: allantools' `autocorr_noise_id` returns all four.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AcfDetail {
+    /// The noise type, `round(α)`: `−round(2ρ) − 2d` (+2 on phase data).
+    pub alpha: i32,
+    /// The estimate `p = −2(ρ + d)` (+2 on phase data).
+    pub alpha_float: f64,
+    /// How many times the series was differenced.
+    pub d: u32,
+    /// `ρ = r1 / (1 + r1)` of the last series.
+    pub rho: f64,
+}
+
+/// Lag-1 ACF noise identification with every intermediate (allantools `autocorr_noise_id`,
+/// Riley & Greenhall 2004): phase data are decimated by `af` and a least-squares quadratic
+/// removed; rate data are averaged in blocks of `af` and a line removed. Then, from `d = 0`,
+/// `r1 = Σ(z_i−z̄)(z_{i+1}−z̄) / Σ(z_i−z̄)²` and `ρ = r1/(1+r1)` until `d ≥ dmin` and (`ρ <
+/// 0.25` or `d ≥ dmax`), differencing the series each time. `None` below 30 points.
+pub fn acf_detail(data: &[f64], af: usize, phase: bool, dmin: u32, dmax: u32) -> Option<AcfDetail> {
+    let af = af.max(1);
+    let mut z: Vec<f64> = if phase {
+        data.iter().step_by(af).copied().collect()
+    } else {
+        data.chunks_exact(af)
+            .map(|c| c.iter().sum::<f64>() / af as f64)
+            .collect()
+    };
+    if z.len() < 30 {
+        return None;
+    }
+    detrend_poly(&mut z, if phase { 2 } else { 1 });
+    let mut d = 0u32;
+    loop {
+        let mu = z.iter().sum::<f64>() / z.len() as f64;
+        let num: f64 = z.windows(2).map(|w| (w[0] - mu) * (w[1] - mu)).sum();
+        let den: f64 = z.iter().map(|v| (v - mu) * (v - mu)).sum();
+        let r1 = num / den;
+        let rho = r1 / (1.0 + r1);
+        if d >= dmin && (rho < 0.25 || d >= dmax) || z.len() < 3 {
+            let add = if phase { 2 } else { 0 };
+            return Some(AcfDetail {
+                alpha: (-(2.0 * rho).round_ties_even() - 2.0 * f64::from(d)) as i32 + add,
+                alpha_float: -2.0 * (rho + f64::from(d)) + f64::from(add),
+                d,
+                rho,
+            });
+        }
+        z = z.windows(2).map(|w| w[1] - w[0]).collect();
+        d += 1;
+    }
+}
+
+/// Removes the least-squares polynomial of degree `deg` (1 or 2) in the index, as
+/// `x − polyval(polyfit(t, x, deg), t)`; the index is centred and scaled to [−1, 1] first so
+/// that the normal equations stay well conditioned.
+fn detrend_poly(z: &mut [f64], deg: usize) {
+    let n = z.len();
+    let k = deg + 1;
+    let half = (n as f64 - 1.0) / 2.0;
+    let scale = if half > 0.0 { 1.0 / half } else { 1.0 };
+    let u = |i: usize| (i as f64 - half) * scale;
+    let mut a = [[0.0; 3]; 3];
+    let mut b = [0.0; 3];
+    for (i, &v) in z.iter().enumerate() {
+        let t = u(i);
+        let pw = [1.0, t, t * t];
+        for r in 0..k {
+            for c in 0..k {
+                a[r][c] += pw[r] * pw[c];
+            }
+            b[r] += pw[r] * v;
+        }
+    }
+    let coef = solve_small(a, b, k);
+    for (i, v) in z.iter_mut().enumerate() {
+        let t = u(i);
+        let pw = [1.0, t, t * t];
+        *v -= (0..k).map(|r| coef[r] * pw[r]).sum::<f64>();
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

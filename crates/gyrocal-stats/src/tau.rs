@@ -127,6 +127,106 @@ pub fn averaging_factors(stat: Stat, spec: &TauSpec, n_phase: usize, rate_hz: f6
     ms
 }
 
+/// The τ list (seconds) that allantools 2024.6's `tau_generator` makes of a keyword on a
+/// series of `len` points at `rate_hz`: "all" (every m), "octave" (2^k), "decade" ({1, 2, 4}
+/// × 10^k) and "log10" (about ten per decade, `logspace(0, log10(len), ⌊10·log10(len)⌋)`).
+/// `None` for an unknown keyword.
+pub fn keyword_taus(keyword: &str, len: usize, rate_hz: f64) -> Option<Vec<f64>> {
+    let tau0 = 1.0 / rate_hz;
+    let n = len as f64;
+    let logspace = |stop: f64, num: usize, base: f64| -> Vec<f64> {
+        (0..num)
+            .map(|k| {
+                let e = if num > 1 {
+                    stop * k as f64 / (num - 1) as f64
+                } else {
+                    0.0
+                };
+                tau0 * base.powf(e)
+            })
+            .collect()
+    };
+    match keyword {
+        "all" => Some((1..=len).map(|m| tau0 * m as f64).collect()),
+        "octave" if len > 0 => {
+            let maxn = n.log2().floor();
+            Some(logspace(maxn, maxn as usize + 1, 2.0))
+        }
+        "log10" if len > 0 => {
+            let maxn = n.log10();
+            Some(logspace(maxn, (10.0 * maxn) as usize, 10.0))
+        }
+        "decade" if len > 0 => {
+            let maxn = n.log10().floor() as i32;
+            Some(
+                (0..=maxn)
+                    .flat_map(|k| {
+                        let p = 10f64.powi(k);
+                        [tau0 * p, 2.0 * tau0 * p, 4.0 * tau0 * p]
+                    })
+                    .collect(),
+            )
+        }
+        "octave" | "log10" | "decade" => Some(Vec::new()),
+        _ => None,
+    }
+}
+
+/// allantools 2024.6's `tau_generator` on a τ list in seconds: `m = round(τ·rate)` (ties
+/// to even, as numpy), kept where `0 < m < len` and `m ≤ maximum_m`, sorted and unique, then
+/// (`even`) only the even ones.
+pub fn factors_of_taus(
+    taus_s: &[f64],
+    len: usize,
+    rate_hz: f64,
+    even: bool,
+    maximum_m: Option<f64>,
+) -> Vec<usize> {
+    let limit = maximum_m.unwrap_or(len as f64);
+    let mut ms: Vec<usize> = taus_s
+        .iter()
+        .map(|t| (t * rate_hz).round_ties_even())
+        .filter(|&m| m > 0.0 && m < len as f64 && m <= limit)
+        .map(|m| m as usize)
+        .collect();
+    ms.sort_unstable();
+    ms.dedup();
+    if even {
+        ms.retain(|m| m % 2 == 0);
+    }
+    ms
+}
+
+/// [`factors_of_taus`] with `stat`'s own rules: HTOTDEV draws from the rate series (one
+/// shorter), the total family stops at a third of the series, Theo1 keeps even factors.
+pub fn stat_factors_of_taus(
+    stat: Stat,
+    taus_s: &[f64],
+    n_phase: usize,
+    rate_hz: f64,
+) -> Vec<usize> {
+    let len = series_len(stat, n_phase);
+    let spec = stat.spec();
+    factors_of_taus(
+        taus_s,
+        len,
+        rate_hz,
+        spec.even_m_only,
+        spec.max_m_divisor.map(|d| len as f64 / d as f64),
+    )
+}
+
+/// allantools' `tau_reduction`: of a factor list ("all"), keeps at most `per_decade` per
+/// decade: factor `m_k` (all but the last) stays where `rint(n·log10 m_{k+1}) ≠ rint(n·log10
+/// m_k)`.
+pub fn reduce_factors(ms: &[usize], per_decade: f64) -> Vec<usize> {
+    let r = |m: usize| (per_decade * (m as f64).log10()).round_ties_even();
+    ms.windows(2)
+        .filter(|w| r(w[1]) != r(w[0]))
+        .map(|w| w[0])
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
