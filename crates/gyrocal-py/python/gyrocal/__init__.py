@@ -1,0 +1,184 @@
+"""gyrocal for Python: Allan-family statistics with confidence intervals, the IEEE-952 gyro
+noise terms with standard errors, session files and temperature calibration — the numbers
+of the ``gyrocal`` command line, from the same Rust code.
+
+    import numpy as np, gyrocal
+    rate_dps = np.load("gx.npy")                       # a static gyro log, deg/s
+    r = gyrocal.allan(rate_dps, rate=100.0)            # OADEV at octave τ, 68.3 % intervals
+    r.tau, r.dev, r.ci_low, r.ci_high, r.alpha, r.edf
+    terms = gyrocal.noise(rate_dps, rate=100.0)        # N, B, K, … with standard errors
+    terms["arw_deg_per_sqrt_h"]
+
+``gyrocal.allantools`` is a drop-in for allantools 2024.6. Bad input raises ``ValueError``
+with the message the command line prints.
+"""
+import json
+
+import numpy as np
+
+from . import _native
+
+__version__ = _native.__version__
+#: Stable32's default confidence level (one sigma).
+DEFAULT_CI = _native.DEFAULT_CI
+#: The statistics, in ``gyrocal allan --stat`` order.
+STATISTICS = tuple(name for name, _title, _time in _native.statistics())
+
+__all__ = ["allan", "noise", "read", "fit", "apply", "AllanResult", "Session", "STATISTICS",
+           "DEFAULT_CI", "allantools"]
+
+
+def _f64(data, what="data"):
+    a = np.asarray(data, dtype=np.float64)
+    if a.ndim != 1:
+        raise ValueError(f"{what}: expected a 1-D series, got shape {a.shape}")
+    return np.ascontiguousarray(a)
+
+
+def _taus(taus):
+    if isinstance(taus, str):
+        return taus
+    return _f64(taus, "taus")
+
+
+class AllanResult:
+    """One statistic at each τ: ``tau`` (s), ``dev`` (the input's units; time-domain
+    statistics in its phase units), ``ci_low``/``ci_high`` (NaN where no interval exists),
+    ``n`` (number of terms), ``alpha`` (noise type: 2 white PM … −4 RR FM; NaN where not
+    identified), ``edf`` (equivalent degrees of freedom), ``m`` (averaging factor)."""
+
+    _fields = ("tau", "dev", "ci_low", "ci_high", "n", "alpha", "edf", "m")
+
+    def __init__(self, stat, rate, ci, arrays):
+        self.stat = stat
+        self.rate = rate
+        self.ci = ci
+        for k in self._fields:
+            setattr(self, k, arrays[k])
+
+    def __len__(self):
+        return len(self.tau)
+
+    def __repr__(self):
+        return f"AllanResult(stat={self.stat!r}, points={len(self)}, ci={self.ci})"
+
+    def to_dict(self):
+        """The result as a dict of lists (JSON-ready; NaN where no value)."""
+        d = {"stat": self.stat, "rate_hz": self.rate, "ci_level": self.ci}
+        d.update({k: getattr(self, k).tolist() for k in self._fields})
+        return d
+
+    def plot(self, ax=None, label=None, **kwargs):
+        """A log-log plot with the interval as error bars (needs matplotlib). Returns the
+        axes."""
+        try:
+            import matplotlib.pyplot as plt
+        except ImportError as e:
+            raise RuntimeError("gyrocal.AllanResult.plot needs matplotlib "
+                               "(pip install matplotlib)") from e
+        if ax is None:
+            _fig, ax = plt.subplots()
+        has = ~np.isnan(self.ci_low) & ~np.isnan(self.ci_high)
+        lower = np.where(has, self.dev - np.where(has, self.ci_low, 0), 0)
+        upper = np.where(has, np.where(has, self.ci_high, 0) - self.dev, 0)
+        ax.errorbar(self.tau, self.dev, yerr=[lower, upper], fmt="o-", capsize=2,
+                    label=label or self.stat, **kwargs)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("τ (s)")
+        ax.set_ylabel(self.stat)
+        ax.grid(True, which="both", alpha=0.3)
+        return ax
+
+
+def allan(data, rate, stat="oadev", taus="octave", data_type="freq", ci=DEFAULT_CI):
+    """Computes ``stat`` (one of ``STATISTICS``) on ``data`` sampled at ``rate`` Hz.
+
+    ``data_type``: "freq" for rate samples (a gyro's deg/s; integrated to angle), "phase"
+    for angle (or clock phase) samples. ``taus``: "octave", "decade", "all", "log10" or a
+    list of τ in seconds. Noise is identified at each τ (lag-1 ACF, else B1/R(n)) and the
+    EDF (Greenhall; SP 1065 tables for the total family and Theo1) gives the chi-square
+    interval at confidence ``ci``. Theo1 is reported at τ = 0.75·m·τ0 (Stable32)."""
+    if stat not in STATISTICS:
+        raise ValueError(f"unknown statistic '{stat}' (expected one of: "
+                         + ", ".join(STATISTICS) + ")")
+    x = _f64(data)
+    if data_type == "freq":
+        phase = _native.frequency_to_phase(x, float(rate))
+    elif data_type == "phase":
+        phase = x
+    else:
+        raise ValueError(f"data_type: '{data_type}' is neither 'freq' nor 'phase'")
+    arrays = _native.analyze(stat, phase, float(rate), _taus(taus), float(ci))
+    return AllanResult(stat, float(rate), float(ci), arrays)
+
+
+def noise(data, rate, ci=DEFAULT_CI):
+    """The IEEE-952 noise terms of a static rate log in deg/s at ``rate`` Hz, as
+    ``gyrocal noise --json`` gives them for one series: quantization, angle random walk
+    (deg/√h), bias instability (deg/h), rate random walk, rate ramp, each with ``_stderr``,
+    the Gauss–Markov terms, the fit range and the recommended averaging window. The Allan
+    points come as NumPy arrays under ``"allan"``."""
+    rec = json.loads(_native.noise_terms(_f64(data), float(rate), float(ci)))
+    rec["allan"] = {k: np.array([np.nan if v is None else v for v in vals], dtype=float)
+                    for k, vals in rec["allan"].items()}
+    return rec
+
+
+class Session:
+    """A session file as ``gyrocal`` reads it: ``rate_hz``, ``columns`` (names),
+    ``values`` (rows × columns, deg/s), ``temp_c`` (°C per row, or None), ``warnings``."""
+
+    def __init__(self, rate_hz, columns, values, temp_c, warnings):
+        self.rate_hz = rate_hz
+        self.columns = columns
+        self.values = values
+        self.temp_c = temp_c
+        self.warnings = warnings
+
+    def __getitem__(self, column):
+        return self.values[:, self.columns.index(column)]
+
+    def __repr__(self):
+        return (f"Session(rate_hz={self.rate_hz}, columns={self.columns}, "
+                f"rows={self.values.shape[0]})")
+
+
+def read(path, columns=None, rate=None, allow_gaps=False):
+    """Reads a session CSV (``time_s, gx_dps, gy_dps, gz_dps[, temp_c]``), a plain text
+    column or an ``.npy`` (``rate`` needed) with the command line's readers and checks:
+    a malformed file raises ``ValueError`` naming file, line and column."""
+    return Session(*_native.read(str(path), columns, rate, bool(allow_gaps)))
+
+
+def fit(manifest, method="joint"):
+    """``gyrocal fit`` of a campaign manifest (TOML): the calibration as a dict (the
+    ``cal.json`` contract). ``method``: "joint" (default), "lab" (the lab procedure's
+    method) or "bias-only"."""
+    text, warnings = _native.fit(str(manifest), method)
+    cal = json.loads(text)
+    cal["_warnings"] = warnings
+    return cal
+
+
+def apply(cal, rate_dps, temp_c=None):
+    """Applies a calibration (a dict from :func:`fit`, a ``cal.json`` path or its text) to
+    rates (rows × 3, deg/s) at temperatures ``temp_c`` (°C per row): calibrated deg/s,
+    S(T)·measured − B(T), temperatures clamped to the calibrated range."""
+    if isinstance(cal, dict):
+        text = json.dumps({k: v for k, v in cal.items() if k != "_warnings"})
+        what = "calibration"
+    elif isinstance(cal, str) and cal.lstrip().startswith("{"):
+        text, what = cal, "calibration"
+    else:
+        with open(cal) as f:
+            text, what = f.read(), str(cal)
+    r = np.ascontiguousarray(np.asarray(rate_dps, dtype=np.float64))
+    if r.ndim != 2:
+        raise ValueError(f"rate_dps: expected rows × 3, got shape {r.shape}")
+    t = None if temp_c is None else _f64(temp_c, "temp_c")
+    out, _clamped = _native.apply(text, r, t, what)
+    return out
+
+
+from . import allantools  # noqa: E402,F401

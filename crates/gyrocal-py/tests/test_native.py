@@ -1,0 +1,122 @@
+"""gyrocal's own Python API: allan, noise, read, fit, apply."""
+import json
+import math
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import gyrocal
+
+rng = np.random.default_rng(7)
+
+
+def test_allan_returns_intervals_noise_types_and_edf():
+    y = rng.standard_normal(20000) * 0.01 + 0.2  # white rate noise, deg/s at 100 Hz
+    r = gyrocal.allan(y, rate=100.0)
+    assert r.stat == "oadev" and len(r) == len(r.tau) > 10
+    np.testing.assert_allclose(r.tau[:3], [0.01, 0.02, 0.04])
+    # white FM: ADEV = sigma/sqrt(m)
+    np.testing.assert_allclose(r.dev[:6], 0.01 / np.sqrt(r.m[:6]), rtol=0.05)
+    assert np.all(r.alpha[:8] == 0)
+    ok = ~np.isnan(r.ci_low)
+    assert ok.sum() >= len(r) - 1
+    assert np.all(r.ci_low[ok] < r.dev[ok]) and np.all(r.dev[ok] < r.ci_high[ok])
+    d = r.to_dict()
+    assert d["stat"] == "oadev" and len(d["tau"]) == len(r)
+    json.dumps(d)
+
+
+def test_allan_matches_the_drop_in_and_every_statistic_runs():
+    y = rng.standard_normal(3000)
+    for stat in gyrocal.STATISTICS:
+        r = gyrocal.allan(y, rate=2.0, stat=stat)
+        t, d, _e, n = getattr(gyrocal.allantools, stat)(y, rate=2.0, data_type="freq")
+        np.testing.assert_allclose(r.dev, d, rtol=1e-12)
+        np.testing.assert_array_equal(r.n, n)
+        factor = 0.75 if stat == "theo1" else 1.0  # Stable32's Theo1 τ
+        np.testing.assert_allclose(r.tau, factor * t, rtol=1e-12)
+
+
+def test_allan_phase_input_and_tau_list():
+    x = np.cumsum(rng.standard_normal(1000))
+    r = gyrocal.allan(x, rate=1.0, stat="mdev", data_type="phase", taus=[1, 2, 3, 10])
+    np.testing.assert_array_equal(r.m, [1, 2, 3, 10])
+
+
+def test_bad_input_raises_value_error_with_the_cli_message():
+    with pytest.raises(ValueError, match="unknown statistic 'xdev'"):
+        gyrocal.allan([1.0, 2.0, 3.0], rate=1.0, stat="xdev")
+    with pytest.raises(ValueError, match="not a positive, finite sample rate"):
+        gyrocal.allan(np.ones(100), rate=-1.0)
+    with pytest.raises(ValueError, match="unknown keyword 'weekly'"):
+        gyrocal.allan(np.ones(100), rate=1.0, taus="weekly")
+    with pytest.raises(ValueError, match="1-D"):
+        gyrocal.allan(np.ones((10, 2)), rate=1.0)
+
+
+def test_noise_recovers_the_angle_random_walk_of_white_noise():
+    # N = sigma / sqrt(rate) deg/sqrt(s) = 60 * that deg/sqrt(h)
+    sigma, rate = 0.05, 100.0
+    y = rng.standard_normal(360000) * sigma
+    rec = gyrocal.noise(y, rate)
+    arw = rec["arw_deg_per_sqrt_h"]
+    want = 60.0 * sigma / math.sqrt(rate)
+    assert abs(arw - want) < 0.05 * want
+    assert rec["arw_deg_per_sqrt_h_stderr"] > 0
+    assert rec["recommended_window_s"] > 0
+    assert isinstance(rec["allan"]["oadev_dps"], np.ndarray)
+
+
+def test_read_a_session_csv_and_its_errors(tmp_path):
+    p = tmp_path / "s.csv"
+    rows = ["time_s,gx_dps,gy_dps,gz_dps,temp_c"]
+    rows += [f"{i / 10:.1f},{0.1 * i:.3f},0.2,0.3,25.0" for i in range(50)]
+    p.write_text("\n".join(rows) + "\n")
+    s = gyrocal.read(p)
+    assert s.rate_hz == pytest.approx(10.0)
+    assert s.columns == ["gx_dps", "gy_dps", "gz_dps"]
+    assert s.values.shape == (50, 3)
+    np.testing.assert_allclose(s["gx_dps"][:3], [0.0, 0.1, 0.2])
+    np.testing.assert_allclose(s.temp_c, 25.0)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time_s,gx_dps,gy_dps,gz_dps\n0.0,1,2,3\n0.1,1,x,3\n")
+    with pytest.raises(ValueError, match=r"bad\.csv:3:.*gy_dps"):
+        gyrocal.read(bad)
+
+
+def gyrocal_binary():
+    here = os.path.dirname(__file__)
+    for p in (os.environ.get("GYROCAL_BIN", ""),
+              os.path.join(here, "..", "..", "..", "target", "release", "gyrocal")):
+        if p and os.path.exists(p):
+            return p
+    return None
+
+
+def test_fit_and_apply_a_simulated_campaign(tmp_path):
+    exe = gyrocal_binary()
+    if exe is None:
+        pytest.skip("no gyrocal binary (set GYROCAL_BIN or cargo build --release)")
+    subprocess.run([exe, "simulate", "campaign", "--out", str(tmp_path), "--seed", "3"],
+                   check=True, capture_output=True)
+    manifest = tmp_path / "campaign.toml"
+    cal = gyrocal.fit(manifest)
+    lab = gyrocal.fit(manifest, method="lab")
+    assert cal["method"] == "joint" and lab["method"] == "lab"
+    # the same file as the command line writes
+    out = tmp_path / "cal.json"
+    subprocess.run([exe, "fit", str(manifest), "--out", str(out)], check=True,
+                   capture_output=True)
+    cli = json.loads(out.read_text())
+    assert {k: v for k, v in cal.items() if k != "_warnings"} == cli
+    rates = np.array([[13.6, 0.1, -0.2], [0.0, 0.0, 0.0]])
+    got = gyrocal.apply(cal, rates, temp_c=[25.0, 40.0])
+    again = gyrocal.apply(str(out), rates, temp_c=[25.0, 40.0])
+    np.testing.assert_array_equal(got, again)
+    assert got.shape == (2, 3) and abs(got[0, 0] - 13.6) < 1.0
+    with pytest.raises(ValueError, match="temperature"):
+        gyrocal.apply(cal, rates)
+    with pytest.raises(ValueError):
+        gyrocal.fit(tmp_path / "missing.toml")
