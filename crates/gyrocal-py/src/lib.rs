@@ -651,6 +651,27 @@ fn kasdin<'py>(py: Python<'py>, nr: usize, qd: f64, b: f64, seed: u64) -> Array<
     arr(py, gyrocal_sim::kasdin_power_law(nr, qd, b, seed))
 }
 
+/// The closed forms of Kasdin & Walter noise (allantools `Noise`): `what` is one of
+/// phase_psd, frequency_psd, c_avar, c_mvar, adev_prefactor, mdev_prefactor,
+/// pdev_prefactor, adev, mdev; NaN where the exponent b has no closed form.
+#[pyfunction]
+fn kasdin_theory(what: &str, qd: f64, b: i32, tau0: f64, tau: f64) -> PyResult<f64> {
+    let t = gyrocal_sim::KasdinTheory { qd, b };
+    let v = match what {
+        "phase_psd" => Some(t.phase_psd(tau0)),
+        "frequency_psd" => Some(t.frequency_psd(tau0)),
+        "c_avar" => t.c_avar(),
+        "c_mvar" => t.c_mvar(),
+        "adev_prefactor" => t.adev_prefactor(tau0, tau),
+        "mdev_prefactor" => t.mdev_prefactor(tau0),
+        "pdev_prefactor" => t.pdev_prefactor(tau0),
+        "adev" => t.adev(tau0, tau),
+        "mdev" => t.mdev(tau0, tau),
+        _ => return Err(value_error(format!("unknown Kasdin quantity '{what}'"))),
+    };
+    Ok(v.unwrap_or(f64::NAN))
+}
+
 /// The IEEE-952 noise terms of a rate series (deg/s at `rate` Hz): the record of
 /// `gyrocal noise --json` for one series, as JSON text.
 #[pyfunction]
@@ -837,6 +858,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(tdev_to_mdev, m)?,
         wrap_pyfunction!(pink, m)?,
         wrap_pyfunction!(kasdin, m)?,
+        wrap_pyfunction!(kasdin_theory, m)?,
         wrap_pyfunction!(noise_terms, m)?,
         wrap_pyfunction!(read, m)?,
         wrap_pyfunction!(fit, m)?,

@@ -225,3 +225,19 @@ def test_dataset_and_remove_small_ns():
         ds.compute("calc_mtotdev_phase")
     with pytest.raises(AttributeError):
         ds.compute("nosuch")
+
+
+def test_kasdin_noise_closed_forms_and_series():
+    for b in (0, -1, -2, -3, -4):
+        ours, theirs = g.Noise(nr=1024, qd=2e-10, b=b), at.Noise(nr=1024, qd=2e-10, b=b)
+        for tau in (1.0, 3.0, 20.0):
+            assert ours.adev(0.5, tau) == pytest.approx(theirs.adev(0.5, tau), rel=1e-12)
+            assert ours.mdev(0.5, tau) == pytest.approx(theirs.mdev(0.5, tau), rel=1e-12)
+            assert ours.pdev_from_qd(0.5, tau) == pytest.approx(
+                theirs.pdev_from_qd(0.5, tau), rel=1e-12)
+        ours.generateNoise()
+        assert len(ours.time_series) == 1024
+    # b = -2 is a random walk of the white noise: its steps have variance qd
+    n = g.Noise(nr=2**14, qd=4.0, b=-2)
+    n.generateNoise()
+    assert np.var(np.diff(n.time_series)) == pytest.approx(4.0, rel=0.05)

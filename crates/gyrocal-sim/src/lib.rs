@@ -21,7 +21,7 @@ use gyrocal_model::{AxisCal, Poly};
 pub use noise::{
     gauss_markov_avar, generator_avar, GaussMarkovParams, NoiseGen, NoiseParams, SignalPath,
 };
-pub use powerlaw::{kasdin_power_law, voss_pink};
+pub use powerlaw::{kasdin_power_law, voss_pink, KasdinTheory};
 pub use rng::Rng;
 use serde::{Deserialize, Serialize};
 use std::io::Write;

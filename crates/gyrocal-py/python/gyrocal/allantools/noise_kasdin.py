@@ -7,7 +7,7 @@ from gyrocal import _native
 class Noise(object):
     """Power-law noise of phase PSD S_x ∝ f^b (b = 0 white PM, −1 flicker PM, −2 white FM,
     −3 flicker FM, −4 random-walk FM), ``nr`` samples from white noise of variance ``qd``
-    (Kasdin & Walter, IEEE FCS 1992)."""
+    (Kasdin & Walter, IEEE FCS 1992), and the closed-form deviations it should show."""
 
     def __init__(self, nr=2, qd=1, b=0):
         self.nr = nr
@@ -27,11 +27,38 @@ class Noise(object):
     def get_time_series(self):
         return self.time_series
 
-    def _theory(self, *args, **kwargs):
-        raise NotImplementedError(
-            "gyrocal.allantools.Noise generates the series; the closed-form expected "
-            "deviations of allantools' Noise class are not provided (use gyrocal.allan on "
-            "the series, or NIST SP 1065 Table 6)")
+    def _t(self, what, tau0=1.0, tau=1.0):
+        return _native.kasdin_theory(what, float(self.qd), int(self.b), float(tau0), float(tau))
 
-    phase_psd_from_qd = frequency_psd_from_qd = adev = mdev = _theory
-    adev_from_qd = mdev_from_qd = c_avar = c_mvar = _theory
+    def phase_psd_from_qd(self, tau0=1.0):
+        """Phase PSD level g_b = 2·qd·(2π)^b·τ0^(b+1)."""
+        return self._t("phase_psd", tau0)
+
+    def frequency_psd_from_qd(self, tau0=1.0):
+        """Frequency PSD level h_a = 2·qd·(2π)^a·τ0^(a−1), a = b + 2."""
+        return self._t("frequency_psd", tau0)
+
+    def adev(self, tau0, tau):
+        """Expected ADEV at τ (NIST SP 1065 Table 6)."""
+        return self._t("adev", tau0, tau)
+
+    def mdev(self, tau0, tau):
+        """Expected MDEV at τ (SP 1065; Benkler 2015 Table 1 for flicker FM)."""
+        return self._t("mdev", tau0, tau)
+
+    def c_avar(self):
+        """τ exponent of AVAR."""
+        return self._t("c_avar")
+
+    def c_mvar(self):
+        """τ exponent of MVAR."""
+        return self._t("c_mvar")
+
+    def adev_from_qd(self, tau0=1.0, tau=1.0):
+        return self._t("adev_prefactor", tau0, tau)
+
+    def mdev_from_qd(self, tau0=1.0, tau=1.0):
+        return self._t("mdev_prefactor", tau0, tau)
+
+    def pdev_from_qd(self, tau0=1.0, tau=1.0):
+        return self._t("pdev_prefactor", tau0, tau)
