@@ -120,3 +120,20 @@ def test_fit_and_apply_a_simulated_campaign(tmp_path):
         gyrocal.apply(cal, rates)
     with pytest.raises(ValueError):
         gyrocal.fit(tmp_path / "missing.toml")
+
+
+def test_plot_draws_the_curve_with_its_interval():
+    plt = pytest.importorskip("matplotlib.pyplot")
+    r = gyrocal.allan(rng.standard_normal(5000), rate=10.0)
+    ax = r.plot()
+    assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
+    line = ax.lines[0]
+    np.testing.assert_allclose(line.get_xdata(), r.tau)
+    np.testing.assert_allclose(line.get_ydata(), r.dev)
+    plt.close("all")
+
+
+def test_numpy_input_is_read_in_place():
+    # a float64 contiguous array goes to Rust as it is: no copy is made by the wrapper
+    y = rng.standard_normal(1000)
+    assert gyrocal._f64(y) is y or np.shares_memory(gyrocal._f64(y), y)
