@@ -2,12 +2,14 @@
 //! from the fitted model.
 
 use crate::{characterize_like, FitError, NoiseFit, Term, TERMS};
+use rayon::prelude::*;
 
 /// Replaces the fit's standard errors by the spread of `n` refits on logs simulated from
 /// the fitted terms (seeded, so reproducible): `samples` at `rate_hz` per replicate, its
 /// noise drawn a block at a time with ziggurat normals, each replicate fitted with the
 /// structure of `f` ([`crate::refit`]), the standard error of a term the sample standard
-/// deviation of its replicate values.
+/// deviation of its replicate values. Replicates are simulated and fitted in parallel (each
+/// replicate's own statistics share the pool); the result does not depend on the threads.
 pub fn bootstrap_stderr(
     f: &mut NoiseFit,
     samples: usize,
@@ -40,21 +42,27 @@ pub fn bootstrap_stderr(
         .collect();
     let duration = samples as f64 / rate_hz;
     let mut rng = Rng::new(seed);
-    let mut draws: Vec<[Option<f64>; TERMS.len()]> = Vec::with_capacity(n);
-    for k in 0..n {
-        let mut g = NoiseGen::with_sensor(
-            &params,
-            &gm,
-            &SignalPath::default(),
-            rate_hz,
-            duration,
-            rng.fork(k as u64),
-        );
-        let mut y = vec![0.0; samples];
-        g.fill_fast_dps(&mut y);
-        let (_, fb) = characterize_like(y, rate_hz, gyrocal_stats::DEFAULT_CI_LEVEL, f)?;
-        draws.push(TERMS.map(|t| fb.get(t).value));
-    }
+    // each replicate's stream is forked in order, so the draws do not depend on which
+    // thread simulates and fits which replicate
+    let streams: Vec<Rng> = (0..n).map(|k| rng.fork(k as u64)).collect();
+    let fitted = f.clone();
+    let draws: Vec<[Option<f64>; TERMS.len()]> = streams
+        .into_par_iter()
+        .map(|stream| {
+            let mut g = NoiseGen::with_sensor(
+                &params,
+                &gm,
+                &SignalPath::default(),
+                rate_hz,
+                duration,
+                stream,
+            );
+            let mut y = vec![0.0; samples];
+            g.fill_fast_dps(&mut y);
+            let (_, fb) = characterize_like(y, rate_hz, gyrocal_stats::DEFAULT_CI_LEVEL, &fitted)?;
+            Ok(TERMS.map(|t| fb.get(t).value))
+        })
+        .collect::<Result<_, FitError>>()?;
     for (j, e) in f.terms.iter_mut().enumerate() {
         let vals: Vec<f64> = draws.iter().filter_map(|d| d[j]).collect();
         if e.value.is_some() && vals.len() >= 2 {

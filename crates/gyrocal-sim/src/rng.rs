@@ -8,6 +8,20 @@ pub struct Rng {
     spare_normal: Option<f64>,
 }
 
+/// One step of xoshiro256**: the next 64 bits of state `s`.
+#[inline(always)]
+fn xoshiro_next(s: &mut [u64; 4]) -> u64 {
+    let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
+    let t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = s[3].rotate_left(45);
+    result
+}
+
 fn splitmix64(state: &mut u64) -> u64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
     let mut z = *state;
@@ -38,15 +52,7 @@ impl Rng {
 
     /// Next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        let result = self.s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = self.s[1] << 17;
-        self.s[2] ^= self.s[0];
-        self.s[3] ^= self.s[1];
-        self.s[1] ^= self.s[2];
-        self.s[0] ^= self.s[3];
-        self.s[2] ^= t;
-        self.s[3] = self.s[3].rotate_left(45);
-        result
+        xoshiro_next(&mut self.s)
     }
 
     /// Uniform in [0, 1).
@@ -61,8 +67,11 @@ impl Rng {
     /// where only the distribution matters (bootstrap replicates).
     pub fn fill_normal_ziggurat(&mut self, out: &mut [f64]) {
         let (x_tab, f_tab) = ziggurat_tables();
+        // the state in locals (registers) through the loop, written back around the rare
+        // edge draws: the same stream as drawing through `self`
+        let mut st = self.s;
         for v in out.iter_mut() {
-            let bits = self.next_u64();
+            let bits = xoshiro_next(&mut st);
             let i = (bits & 0xff) as usize;
             // 52 high bits as a uniform in (-1, 1)
             let u = 2.0 * (((bits >> 12) as f64 + 0.5) * (1.0 / (1u64 << 52) as f64)) - 1.0;
@@ -70,9 +79,13 @@ impl Rng {
             *v = if x.abs() < x_tab[i + 1] {
                 x
             } else {
-                self.ziggurat_edge(i, u, x, x_tab, f_tab)
+                self.s = st;
+                let e = self.ziggurat_edge(i, u, x, x_tab, f_tab);
+                st = self.s;
+                e
             };
         }
+        self.s = st;
     }
 
     /// One ziggurat normal, [`Rng::fill_normal_ziggurat`]'s draw.
