@@ -137,3 +137,28 @@ def test_numpy_input_is_read_in_place():
     # a float64 contiguous array goes to Rust as it is: no copy is made by the wrapper
     y = rng.standard_normal(1000)
     assert gyrocal._f64(y) is y or np.shares_memory(gyrocal._f64(y), y)
+
+
+def test_noise_on_a_real_sensor_is_the_command_line_result(tmp_path):
+    # the ADIS16405 recording of ../shared/realdata (int16 counts at 100 Hz)
+    here = os.path.dirname(os.path.abspath(__file__))
+    npz = os.path.join(here, "..", "..", "..", "..", "shared", "realdata", "adis16405_run1.npz")
+    exe = gyrocal_binary()
+    if not os.path.exists(npz) or exe is None:
+        pytest.skip("no ../shared/realdata or no gyrocal binary")
+    z = np.load(npz)
+    rate = float(z["rate_hz"])
+    y = z["gyro_counts"][:, 0].astype(float) * float(z["lsb_dps"])
+    p = tmp_path / "gx.npy"
+    np.save(p, y)
+    out = tmp_path / "n.json"
+    subprocess.run([exe, "noise", str(p), "--rate", str(rate), "--json", str(out)], check=True,
+                   capture_output=True)
+    cli = json.loads(out.read_text())["series"][0]
+    rec = gyrocal.noise(y, rate)
+    for k in ("arw_deg_per_sqrt_h", "arw_deg_per_sqrt_h_stderr", "bias_instability_deg_per_h",
+              "recommended_window_s", "fit_tau_range_s"):
+        assert rec[k] == cli[k], k
+    np.testing.assert_array_equal(rec["allan"]["oadev_dps"], cli["allan"]["oadev_dps"])
+    r = gyrocal.allan(y, rate)
+    np.testing.assert_array_equal(r.dev, cli["allan"]["oadev_dps"])
