@@ -50,6 +50,19 @@ fn rate_ok(rate_hz: f64) -> PyResult<()> {
     }
 }
 
+/// (m, τ = m/rate) as float arrays, allantools' pair.
+fn factors_and_taus<'py>(py: Python<'py>, ms: &[usize], rate: f64) -> (Array<'py>, Array<'py>) {
+    (
+        arr(py, ms.iter().map(|&m| m as f64).collect()),
+        arr(py, ms.iter().map(|&m| m as f64 / rate).collect()),
+    )
+}
+
+/// Rows of K values as K column arrays.
+fn columns<'py, const K: usize>(py: Python<'py>, rows: &[[f64; K]]) -> [Array<'py>; K] {
+    std::array::from_fn(|k| arr(py, rows.iter().map(|r| r[k]).collect()))
+}
+
 /// A τ request: a keyword ("all", "octave", "decade", "log10") or seconds.
 #[derive(FromPyObject)]
 enum Taus<'py> {
@@ -84,11 +97,7 @@ fn tau_generator<'py>(
 ) -> PyResult<(Array<'py>, Array<'py>)> {
     rate_ok(rate)?;
     let ms = gyrocal_stats::factors_of_taus(&taus.seconds(len, rate)?, len, rate, even, maximum_m);
-    let taus_s = ms.iter().map(|&m| m as f64 / rate).collect();
-    Ok((
-        arr(py, ms.iter().map(|&m| m as f64).collect()),
-        arr(py, taus_s),
-    ))
+    Ok(factors_and_taus(py, &ms, rate))
 }
 
 /// allantools' `tau_reduction`: at most `per_decade` factors per decade.
@@ -101,11 +110,7 @@ fn tau_reduction<'py>(
 ) -> PyResult<(Array<'py>, Array<'py>)> {
     rate_ok(rate)?;
     let kept = gyrocal_stats::reduce_factors(&ms, per_decade);
-    let taus_s = kept.iter().map(|&m| m as f64 / rate).collect();
-    Ok((
-        arr(py, kept.iter().map(|&m| m as f64).collect()),
-        arr(py, taus_s),
-    ))
+    Ok(factors_and_taus(py, &kept, rate))
 }
 
 /// Rate to phase: `[0, cumsum(y − mean y)·τ0]` (allantools `frequency2phase`).
@@ -158,11 +163,15 @@ fn deviation<'py>(
     let len = gyrocal_stats::series_len(stat, x.len());
     let ms = gyrocal_stats::stat_factors_of_taus(stat, &taus.seconds(len, rate)?, x.len(), rate);
     let pts = py.detach(|| gyrocal_stats::deviations(stat, x, rate, &ms));
-    let taus_s = pts.iter().map(|p| p.m as f64 / rate).collect();
-    let devs = pts.iter().map(|p| p.dev).collect();
-    let errs = pts.iter().map(|p| simple_error(stat, p, x.len())).collect();
-    let ns = pts.iter().map(|p| p.n as f64).collect();
-    Ok((arr(py, taus_s), arr(py, devs), arr(py, errs), arr(py, ns)))
+    let rows: Vec<[f64; 4]> = pts
+        .iter()
+        .map(|p| {
+            let err = simple_error(stat, p, x.len());
+            [p.m as f64 / rate, p.dev, err, p.n as f64]
+        })
+        .collect();
+    let [t, d, e, n] = columns(py, &rows);
+    Ok((t, d, e, n))
 }
 
 /// A full analysis (gyrocal's own conventions): τ, dev, n, noise α, EDF and the interval.
@@ -257,21 +266,15 @@ fn gcodev<'py>(
     let (x1, x2) = (slice(&phase_1, "data_1")?, slice(&phase_2, "data_2")?);
     let len = x1.len().min(x2.len());
     let ms = gyrocal_stats::factors_of_taus(&taus.seconds(len, rate)?, len, rate, false, None);
-    let mut out: [Vec<f64>; 5] = Default::default();
-    for m in ms {
-        let (dev, cov, n) = gyrocal_stats::groslambert(x1, x2, 1.0 / rate, m);
-        if n < 2 {
-            continue;
-        }
-        for (v, x) in
-            out.iter_mut()
-                .zip([m as f64 / rate, dev, dev / (n as f64).sqrt(), n as f64, cov])
-        {
-            v.push(x);
-        }
-    }
-    let [a, b, c, d, e] = out;
-    Ok((arr(py, a), arr(py, b), arr(py, c), arr(py, d), arr(py, e)))
+    let rows: Vec<[f64; 5]> = ms
+        .into_iter()
+        .filter_map(|m| {
+            let (dev, cov, n) = gyrocal_stats::groslambert(x1, x2, 1.0 / rate, m);
+            (n >= 2).then(|| [m as f64 / rate, dev, dev / (n as f64).sqrt(), n as f64, cov])
+        })
+        .collect();
+    let [a, b, c, d, e] = columns(py, &rows);
+    Ok((a, b, c, d, e))
 }
 
 /// Gap-resistant OADEV (allantools `gradev`): NaN phase points are skipped; the interval is
@@ -293,20 +296,19 @@ fn gradev<'py>(
     let ms =
         gyrocal_stats::factors_of_taus(&taus.seconds(x.len(), rate)?, x.len(), rate, false, None);
     let valid = x.iter().filter(|v| !v.is_nan()).count();
-    let mut out: [Vec<f64>; 5] = Default::default();
-    for m in ms {
-        let (dev, n) = gyrocal_stats::allan(x, 1.0 / rate, m, 1);
-        if n < 2 {
-            continue;
-        }
-        let e = edf::simple(alpha, m, valid);
-        let (lo, hi) = gyrocal_stats::confidence_interval(dev, e, ci);
-        for (v, x) in out.iter_mut().zip([m as f64 / rate, dev, lo, hi, n as f64]) {
-            v.push(x);
-        }
-    }
-    let [a, b, c, d, e] = out;
-    Ok((arr(py, a), arr(py, b), arr(py, c), arr(py, d), arr(py, e)))
+    let rows: Vec<[f64; 5]> = ms
+        .into_iter()
+        .filter_map(|m| {
+            let (dev, n) = gyrocal_stats::allan(x, 1.0 / rate, m, 1);
+            (n >= 2).then(|| {
+                let e = edf::simple(alpha, m, valid);
+                let (lo, hi) = gyrocal_stats::confidence_interval(dev, e, ci);
+                [m as f64 / rate, dev, lo, hi, n as f64]
+            })
+        })
+        .collect();
+    let [a, b, c, d, e] = columns(py, &rows);
+    Ok((a, b, c, d, e))
 }
 
 /// ADEV or MDEV from a one-sided rate PSD at frequencies k·df: (τ, dev).
