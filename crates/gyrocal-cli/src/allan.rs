@@ -6,10 +6,7 @@ use clap::Args;
 use gyrocal_io::{read, Dataset, ReadOptions};
 use gyrocal_plot::{Axis, Figure, Series as PlotSeries};
 use gyrocal_stats::mem::F64Buf;
-use gyrocal_stats::{
-    allan_with_gaps_rate, analyze, averaging_factors, deviations, noise_name, rate_into_phase,
-    with_interval, DevPoint, Row, Stat, TauSpec,
-};
+use gyrocal_stats::{analyze, averaging_factors, noise_name, rate_into_phase, Row, Stat, TauSpec};
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -245,29 +242,9 @@ fn compute(
             std::mem::forget(phase);
             rows
         } else {
-            // Gap-tolerant ADEV/OADEV: `allan` skips terms that touch a missing phase
-            // sample; rate data need the rate-domain form. No noise ID, so no interval.
-            let points: Vec<DevPoint> = if a.phase {
-                deviations(a.stat, &s.values, ds.rate_hz, &ms)
-            } else {
-                let stride_of = |m: usize| if a.stat == Stat::Adev { m } else { 1 };
-                ms.iter()
-                    .map(|&m| {
-                        let (dev, n) = allan_with_gaps_rate(&s.values, m, stride_of(m));
-                        DevPoint {
-                            m,
-                            tau_s: m as f64 / ds.rate_hz,
-                            dev,
-                            n,
-                        }
-                    })
-                    .filter(|p| p.n >= 2 && p.dev.is_finite())
-                    .collect()
-            };
-            points
-                .iter()
-                .map(|p| with_interval(a.stat, p, None, n_phase, a.ci_level))
-                .collect()
+            gyrocal_stats::analyze_with_gaps(
+                a.stat, &s.values, a.phase, ds.rate_hz, &ms, a.ci_level,
+            )
         };
         check_taus(a, spec, rate_hz, n_phase, &ms, &rows)?;
         if missing > 0 {

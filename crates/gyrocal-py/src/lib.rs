@@ -174,15 +174,22 @@ fn deviation<'py>(
     Ok((t, d, e, n))
 }
 
-/// A full analysis (gyrocal's own conventions): τ, dev, n, noise α, EDF and the interval.
+/// A full analysis (gyrocal's own conventions) of rate (`is_phase` false) or phase data:
+/// τ, dev, n, noise α, EDF and the interval. A NaN or infinity is refused, naming the
+/// sample, unless `allow_gaps`: then NaN marks missing samples and ADEV/OADEV are the
+/// gap-tolerant estimates, without intervals (as `gyrocal allan --allow-gaps`).
 #[pyfunction]
+#[pyo3(signature = (stat, data, rate, taus, ci, is_phase, allow_gaps=false))]
+#[allow(clippy::too_many_arguments)]
 fn analyze<'py>(
     py: Python<'py>,
     stat: &str,
-    phase: PyReadonlyArray1<'py, f64>,
+    data: PyReadonlyArray1<'py, f64>,
     rate: f64,
     taus: Taus<'py>,
     ci: f64,
+    is_phase: bool,
+    allow_gaps: bool,
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
     rate_ok(rate)?;
     if !(ci > 0.0 && ci < 1.0) {
@@ -191,10 +198,42 @@ fn analyze<'py>(
         )));
     }
     let stat = stat_of(stat)?;
-    let x = slice(&phase, "data")?;
-    let len = gyrocal_stats::series_len(stat, x.len());
-    let ms = gyrocal_stats::stat_factors_of_taus(stat, &taus.seconds(len, rate)?, x.len(), rate);
-    let rows = py.detach(|| gyrocal_stats::analyze(stat, x, rate, &ms, ci));
+    let x = slice(&data, "data")?;
+    let bad = x.iter().position(|v| !v.is_finite());
+    if let Some(i) = bad {
+        if !allow_gaps {
+            return Err(value_error(format!(
+                "data: sample {i} is {}; pass allow_gaps=True for the gap-tolerant ADEV/OADEV (NaN = missing sample)",
+                x[i]
+            )));
+        }
+        if !matches!(stat, Stat::Adev | Stat::Oadev) {
+            return Err(value_error(
+                "allow_gaps supports stat adev and oadev only (the gap-tolerant estimator of allantools' gradev)",
+            ));
+        }
+        if let Some(j) = x.iter().position(|v| v.is_infinite()) {
+            return Err(value_error(format!("data: sample {j} is {}", x[j])));
+        }
+    }
+    let min = if is_phase { 3 } else { 2 };
+    if x.len() < min {
+        return Err(value_error(format!(
+            "data: {} sample(s); at least {min} are needed",
+            x.len()
+        )));
+    }
+    let n_phase = if is_phase { x.len() } else { x.len() + 1 };
+    let len = gyrocal_stats::series_len(stat, n_phase);
+    let ms = gyrocal_stats::stat_factors_of_taus(stat, &taus.seconds(len, rate)?, n_phase, rate);
+    let rows = py.detach(|| match (bad, is_phase) {
+        (Some(_), _) => gyrocal_stats::analyze_with_gaps(stat, x, is_phase, rate, &ms, ci),
+        (None, true) => gyrocal_stats::analyze(stat, x, rate, &ms, ci),
+        (None, false) => {
+            let phase = gyrocal_stats::rate_to_phase(x, rate);
+            gyrocal_stats::analyze(stat, &phase, rate, &ms, ci)
+        }
+    });
     let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
     let d = pyo3::types::PyDict::new(py);
     d.set_item("m", arr(py, rows.iter().map(|r| r.m as f64).collect()))?;

@@ -162,3 +162,21 @@ def test_noise_on_a_real_sensor_is_the_command_line_result(tmp_path):
     np.testing.assert_array_equal(rec["allan"]["oadev_dps"], cli["allan"]["oadev_dps"])
     r = gyrocal.allan(y, rate)
     np.testing.assert_array_equal(r.dev, cli["allan"]["oadev_dps"])
+
+
+def test_gaps_are_refused_by_default_and_tolerated_on_request():
+    y = rng.standard_normal(4000)
+    y[1234] = np.nan
+    with pytest.raises(ValueError, match="sample 1234 is NaN"):
+        gyrocal.allan(y, rate=10.0)
+    with pytest.raises(ValueError, match="adev and oadev only"):
+        gyrocal.allan(y, rate=10.0, stat="mdev", allow_gaps=True)
+    r = gyrocal.allan(y, rate=10.0, allow_gaps=True)
+    assert np.all(np.isnan(r.ci_low)) and np.all(np.isfinite(r.dev))
+    # one missing sample in 4000 barely moves white-noise OADEV
+    full = gyrocal.allan(np.nan_to_num(y), rate=10.0)
+    np.testing.assert_allclose(r.dev[:5], full.dev[:5], rtol=0.02)
+    yi = y.copy()
+    yi[10] = np.inf
+    with pytest.raises(ValueError, match="sample 10 is inf"):
+        gyrocal.allan(yi, rate=10.0, allow_gaps=True)

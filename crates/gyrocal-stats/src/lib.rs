@@ -143,6 +143,50 @@ pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: 
     })
 }
 
+/// Gap-tolerant ADEV or OADEV (as allantools' `gradev`) of `values` holding NaN for missing
+/// samples: phase data (`is_phase`) through [`deviations`], whose estimator skips the
+/// terms that touch a missing point; rate data through [`allan_with_gaps_rate`] (pairs of
+/// adjacent m-sample means without a missing sample). No noise identification, so the rows
+/// have no EDF and no interval. Other statistics have no gap-tolerant form: an empty result.
+pub fn analyze_with_gaps(
+    stat: Stat,
+    values: &[f64],
+    is_phase: bool,
+    rate_hz: f64,
+    ms: &[usize],
+    ci_level: f64,
+) -> Vec<Row> {
+    if !matches!(stat, Stat::Adev | Stat::Oadev) {
+        return Vec::new();
+    }
+    let n_phase = if is_phase {
+        values.len()
+    } else {
+        values.len() + 1
+    };
+    let points: Vec<DevPoint> = if is_phase {
+        deviations(stat, values, rate_hz, ms)
+    } else {
+        let stride_of = |m: usize| if stat == Stat::Adev { m } else { 1 };
+        ms.iter()
+            .map(|&m| {
+                let (dev, n) = allan_with_gaps_rate(values, m, stride_of(m));
+                DevPoint {
+                    m,
+                    tau_s: m as f64 / rate_hz,
+                    dev,
+                    n,
+                }
+            })
+            .filter(|p| p.n >= 2 && p.dev.is_finite())
+            .collect()
+    };
+    points
+        .iter()
+        .map(|p| with_interval(stat, p, None, n_phase, ci_level))
+        .collect()
+}
+
 /// Attaches the EDF and interval for a given noise type (e.g. one taken from a Stable32
 /// table, or identified by [`identify`]).
 pub fn with_interval(

@@ -91,25 +91,26 @@ class AllanResult:
         return ax
 
 
-def allan(data, rate, stat="oadev", taus="octave", data_type="freq", ci=DEFAULT_CI):
+def allan(data, rate, stat="oadev", taus="octave", data_type="freq", ci=DEFAULT_CI,
+          allow_gaps=False):
     """Computes ``stat`` (one of ``STATISTICS``) on ``data`` sampled at ``rate`` Hz.
 
     ``data_type``: "freq" for rate samples (a gyro's deg/s; integrated to angle), "phase"
     for angle (or clock phase) samples. ``taus``: "octave", "decade", "all", "log10" or a
     list of τ in seconds. Noise is identified at each τ (lag-1 ACF, else B1/R(n)) and the
     EDF (Greenhall; SP 1065 tables for the total family and Theo1) gives the chi-square
-    interval at confidence ``ci``. Theo1 is reported at τ = 0.75·m·τ0 (Stable32)."""
+    interval at confidence ``ci``. Theo1 is reported at τ = 0.75·m·τ0 (Stable32).
+
+    A NaN or infinity raises ValueError naming the sample; with ``allow_gaps=True`` NaN
+    marks a missing sample and ADEV/OADEV are the gap-tolerant estimates (allantools'
+    gradev), without intervals."""
     if stat not in STATISTICS:
         raise ValueError(f"unknown statistic '{stat}' (expected one of: "
                          + ", ".join(STATISTICS) + ")")
-    x = _f64(data)
-    if data_type == "freq":
-        phase = _native.frequency_to_phase(x, float(rate))
-    elif data_type == "phase":
-        phase = x
-    else:
+    if data_type not in ("freq", "phase"):
         raise ValueError(f"data_type: '{data_type}' is neither 'freq' nor 'phase'")
-    arrays = _native.analyze(stat, phase, float(rate), _taus(taus), float(ci))
+    arrays = _native.analyze(stat, _f64(data), float(rate), _taus(taus), float(ci),
+                             data_type == "phase", bool(allow_gaps))
     return AllanResult(stat, float(rate), float(ci), arrays)
 
 
