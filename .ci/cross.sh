@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Windows and macOS: the workspace checks for x86_64-apple-darwin and aarch64-unknown-linux-gnu;
+# the Python wheel for Windows (abi3, cross-built with maturin, checked to link python3.dll);
 # the Windows binary (x86_64-pc-windows-gnu, Debian's mingw-w64) runs under Wine on the demo and
 # on allan, noise, fit, apply and export of the demo's files, and its outputs must equal the
 # Linux binary's (text equal, numbers to 1e-12: the platforms' exp and log differ by an ulp). Run from the repository root after a Linux release build: bash .ci/cross.sh
@@ -59,3 +60,23 @@ run_both fit fit campaign/campaign.toml --out cal.json
 echo -n "apply's calibrated CSV: "
 python3 "$same" lin_apply.csv win_apply.csv
 run_both export export --cal cal.json --format c --out -
+
+echo "== the Python wheel for Windows (abi3, cross-built; it must link the stable-ABI python3.dll)"
+maturin="target/python/build-venv/bin/maturin"
+if [ ! -x "$maturin" ]; then
+  python3 -m venv target/python/build-venv
+  target/python/build-venv/bin/pip install --quiet --disable-pip-version-check "maturin>=1.5,<2"
+fi
+rm -rf target/python/wheels-windows
+"$maturin" build --release --quiet -m crates/gyrocal-py/Cargo.toml --target x86_64-pc-windows-gnu \
+  --out target/python/wheels-windows
+whl=$(ls target/python/wheels-windows/gyrocal-*-cp39-abi3-win_amd64.whl)
+pyd_dir=$(mktemp -d)
+python3 -m zipfile -e "$whl" "$pyd_dir"
+imports=$(x86_64-w64-mingw32-objdump -p "$pyd_dir/gyrocal/_native.pyd")
+grep -q "DLL Name: python3.dll" <<<"$imports" \
+  || { echo "error: $whl does not link python3.dll (not an abi3 module)" >&2; exit 1; }
+for f in __init__.py allantools/__init__.py allantools/ci.py allantools/realtime.py; do
+  [ -f "$pyd_dir/gyrocal/$f" ] || { echo "error: $whl lacks gyrocal/$f" >&2; exit 1; }
+done
+echo "built $(basename "$whl"): abi3, links python3.dll, with the Python package"
