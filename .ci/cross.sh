@@ -6,6 +6,7 @@
 # Linux binary's (text equal, numbers to 1e-12: the platforms' exp and log differ by an ulp). Run from the repository root after a Linux release build: bash .ci/cross.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
+repo="$PWD"
 
 SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
 need=()
@@ -62,6 +63,7 @@ python3 "$same" lin_apply.csv win_apply.csv
 run_both export export --cal cal.json --format c --out -
 
 echo "== the Python wheel for Windows (abi3, cross-built; it must link the stable-ABI python3.dll)"
+cd "$repo"
 maturin="target/python/build-venv/bin/maturin"
 if [ ! -x "$maturin" ]; then
   python3 -m venv target/python/build-venv
