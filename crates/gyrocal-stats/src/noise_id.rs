@@ -904,74 +904,6 @@ fn detrend_poly(z: &mut [f64], deg: usize) {
 mod tests {
     use super::*;
 
-    /// Lag-1 autocorrelation `r1 = Σ (z_i - z̄)(z_{i+1} - z̄) / Σ (z_i - z̄)²` (Riley 2004 eq. 2).
-    fn lag1_acf(z: &[f64]) -> f64 {
-        let mu = z.iter().sum::<f64>() / z.len() as f64;
-        let num: f64 = z.windows(2).map(|w| (w[0] - mu) * (w[1] - mu)).sum();
-        let den: f64 = z.iter().map(|v| (v - mu) * (v - mu)).sum();
-        num / den
-    }
-
-    /// Least-squares polynomial detrend of degree `deg` (≤ 2) against the index.
-    fn detrend(z: &[f64], deg: usize) -> Vec<f64> {
-        let n = z.len();
-        if n <= deg {
-            return vec![0.0; n];
-        }
-        // centred, scaled abscissa for conditioning (computed on the fly: no n-sized buffer)
-        let c = (n as f64 - 1.0) / 2.0;
-        let s = if n > 1 { c.max(1.0) } else { 1.0 };
-        let t = (0..n).map(|i| (i as f64 - c) / s);
-        let k = deg + 1;
-        let mut ata = [[0.0f64; 3]; 3];
-        let mut atb = [0.0f64; 3];
-        for (ti, zi) in t.clone().zip(z) {
-            let mut p = [1.0, 0.0, 0.0];
-            for j in 1..k {
-                p[j] = p[j - 1] * ti;
-            }
-            for r in 0..k {
-                atb[r] += p[r] * zi;
-                for col in 0..k {
-                    ata[r][col] += p[r] * p[col];
-                }
-            }
-        }
-        let coef = solve_small(ata, atb, k);
-        t.zip(z)
-            .map(|(ti, zi)| {
-                let mut v = 0.0;
-                let mut p = 1.0;
-                for c in coef.iter().take(k) {
-                    v += c * p;
-                    p *= ti;
-                }
-                zi - v
-            })
-            .collect()
-    }
-
-    /// The textbook procedure: decimate, detrend, lag-1 ACF, difference, repeat (the
-    /// reference the two-pass `acf_noise_id` is tested against).
-    fn reference(phase: &[f64], m: usize, dmax: u32) -> Option<(i32, f64)> {
-        let dec: Vec<f64> = phase.iter().step_by(m).copied().collect();
-        if dec.len() < 30 {
-            return None;
-        }
-        let mut z = detrend(&dec, 2);
-        let mut d = 0;
-        loop {
-            let r1 = lag1_acf(&z);
-            let rho = r1 / (1.0 + r1);
-            if rho < 0.25 || d >= dmax {
-                let alpha = 2 - (2.0 * rho).round_ties_even() as i32 - 2 * d as i32;
-                return Some((alpha, 2.0 - 2.0 * (rho + f64::from(d))));
-            }
-            z = z.windows(2).map(|w| w[1] - w[0]).collect();
-            d += 1;
-        }
-    }
-
     #[test]
     fn shared_sweeps_give_the_bits_of_one_factor_at_a_time() {
         let mut u = crate::test_uniform(41);
@@ -1018,7 +950,9 @@ mod tests {
             for m in [1usize, 2, 3, 7, 50, 166] {
                 for dmax in [2u32, 3] {
                     let got = acf_noise_id(series, m, dmax).map(|n| (n.alpha, n.alpha_float));
-                    let want = reference(series, m, dmax);
+                    // the textbook procedure, point by point
+                    let want =
+                        acf_detail(series, m, true, 0, dmax).map(|a| (a.alpha, a.alpha_float));
                     match (got, want) {
                         (Some(g), Some(w)) => {
                             assert_eq!(g.0, w.0, "m {m} dmax {dmax}");
