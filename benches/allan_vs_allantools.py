@@ -41,6 +41,7 @@ CASES = [
     ("htotdev", "octave", 10**6, False, "1.5 s"),
     ("ttotdev", "octave", 10**6, False, "1.5 s"),
     ("theo1", "octave", 10**5, False, ""),
+    ("theo1", "octave", 10**6, False, "3 s"),
 ]
 if QUICK:
     CASES = [c for c in CASES if c[2] <= 10**6]

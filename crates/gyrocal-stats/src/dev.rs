@@ -350,24 +350,16 @@ fn reflected_sumsq(c: &[f64], o: &[f64], mirror: &[f64], e: f64) -> f64 {
 
 /// Theo1 deviation, SP 1065 eq. 30, m even:
 /// `Theo1 σ²(0.75τ) = Σ_{i=0}^{N-m-1} Σ_{δ=0}^{m/2-1} (x[i] - x[i-δ+m/2] + x[i+m] - x[i+δ+m/2])²
-/// / (m/2 - δ) / (0.75 (N - m) τ²)`; n = (N - m)·m/2 terms. No bias correction.
+/// / (m/2 - δ) / (0.75 (N - m) τ²)`; n = (N - m)·m/2 terms. No bias correction. The double
+/// sum costs O(N log N) per τ: lagged products by FFT over detrended stretches (module
+/// `theo`), the sum as written for m ≤ 56.
 pub fn theo1(x: &[f64], tau0: f64, m: usize) -> (f64, usize) {
     let n_pts = x.len();
     if m == 0 || !m.is_multiple_of(2) || n_pts <= m {
         return (f64::NAN, 0);
     }
     let h = m / 2;
-    let weights: Vec<f64> = (0..h).map(|d| 1.0 / (h - d) as f64).collect();
-    let mut s = 0.0;
-    for i in 0..n_pts - m {
-        let a = x[i] + x[i + m];
-        let mut inner = 0.0;
-        for (d, w) in weights.iter().enumerate() {
-            let v = a - x[i + h - d] - x[i + h + d];
-            inner += w * v * v;
-        }
-        s += inner;
-    }
+    let s = crate::theo::theo1_sum(x, m);
     let tau = m as f64 * tau0;
     let n = (n_pts - m) * h;
     ((s / (0.75 * (n_pts - m) as f64 * tau * tau)).sqrt(), n)

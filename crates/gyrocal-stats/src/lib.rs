@@ -33,6 +33,7 @@ mod stat;
 pub mod stream;
 mod sweep;
 mod tau;
+mod theo;
 mod total;
 
 /// Starts the worker threads of the parallel computations now (else they start on first

@@ -340,6 +340,21 @@ fn totdev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
     (s / (2.0 * tau * tau * (n - 2) as f64)).sqrt()
 }
 
+/// Theo1 straight from SP 1065 eq. 30 (m even).
+fn theo1_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
+    let n = x.len();
+    let h = m / 2;
+    let mut s = 0.0;
+    for i in 0..n - m {
+        for d in 0..h {
+            let v = x[i] - x[i + h - d] + x[i + m] - x[i + h + d];
+            s += v * v / (h - d) as f64;
+        }
+    }
+    let tau = m as f64 * tau0;
+    (s / (0.75 * (n - m) as f64 * tau * tau)).sqrt()
+}
+
 #[test]
 fn fast_estimators_equal_naive_formulas_on_random_data() {
     for seed in 1..=6u64 {
@@ -368,6 +383,9 @@ fn fast_estimators_equal_naive_formulas_on_random_data() {
                 }
                 if m >= 2 && 2 * m < n {
                     check(Stat::Pdev, pdev_naive(&x, tau0, m));
+                }
+                if m % 2 == 0 && 2 * m <= n {
+                    check(Stat::Theo1, theo1_naive(&x, tau0, m));
                 }
                 check(Stat::Mtie, mtie_naive(&x, m));
                 check(Stat::Totdev, totdev_naive(&x, tau0, m));
@@ -473,6 +491,19 @@ fn long_series_fast_paths_equal_naive_formulas() {
             "pdev m {m}: {} vs {want} ({:e})",
             got[0].dev,
             rel_err(got[0].dev, want)
+        );
+    }
+    // Theo1 from the direct sum to the FFT products over one and many stretches
+    let even = [2usize, 16, 56, 58, 130, 1000, 4096, 20_000, 30_000];
+    let got = deviations(Stat::Theo1, &x, 1.0 / tau0, &even);
+    assert_eq!(got.len(), even.len());
+    for (p, &m) in got.iter().zip(&even) {
+        let want = theo1_naive(&x, tau0, m);
+        assert!(
+            rel_err(p.dev, want) < 1e-9,
+            "theo1 m {m}: {} vs {want} ({:e})",
+            p.dev,
+            rel_err(p.dev, want)
         );
     }
     // TOTDEV beyond N/2, where the middle terms are reflected on both sides
