@@ -21,8 +21,59 @@ pub struct TemperatureSummary {
 /// The summary of `temp_c`, with a warning beyond [`CheckLimits::max_drift_c`]; `None`
 /// without readings.
 pub fn summarize(temp_c: &[f64]) -> Option<TemperatureSummary> {
-    // the finite readings, walked twice rather than copied (a long log's temperature
-    // column is as large as a rate column); sums in reading order
+    let (n, sum, lo, hi, first, last, tenth) = if temp_c.iter().all(|t| t.is_finite()) {
+        every_reading(temp_c)?
+    } else {
+        finite_readings(temp_c)?
+    };
+    let drift_c = last / tenth as f64 - first / tenth as f64;
+    let limit = CheckLimits::default().max_drift_c;
+    let warning = (drift_c.abs() > limit).then(|| {
+        format!(
+            "temp_c drifts by {drift_c:+.2} degC over the log (mean of the last tenth minus the first; range {:.2} degC; the calibration's limit is {limit} degC): the bias follows temperature, so at long tau the rate random walk, rate ramp and floor show this thermal drift, not noise; record the noise log at a settled temperature, or calibrate B(T) and apply it first",
+            hi - lo
+        )
+    });
+    Some(TemperatureSummary {
+        mean_c: sum / n as f64,
+        drift_c,
+        range_c: hi - lo,
+        warning,
+    })
+}
+
+/// (count, sum, smallest, largest, sum of the first tenth, sum of the last tenth, a tenth's
+/// count) of readings that are all finite; sums in reading order, as
+/// [`finite_readings`] gives them.
+fn every_reading(temp_c: &[f64]) -> Option<(usize, f64, f64, f64, f64, f64, usize)> {
+    const L: usize = 8;
+    let n = temp_c.len();
+    if n < 2 {
+        return None;
+    }
+    let add = |s: &[f64]| s.iter().fold(0.0, |a, t| a + t);
+    // the extremes in independent lanes (exact in any order)
+    let (mut lo, mut hi) = ([f64::INFINITY; L], [f64::NEG_INFINITY; L]);
+    let (chunks, rest) = temp_c.as_chunks::<L>();
+    for c in chunks {
+        for l in 0..L {
+            lo[l] = if c[l] < lo[l] { c[l] } else { lo[l] };
+            hi[l] = if c[l] > hi[l] { c[l] } else { hi[l] };
+        }
+    }
+    let lo = rest.iter().chain(&lo).fold(f64::INFINITY, |a, &t| a.min(t));
+    let hi = rest
+        .iter()
+        .chain(&hi)
+        .fold(f64::NEG_INFINITY, |a, &t| a.max(t));
+    let tenth = (n / 10).max(1);
+    let (first, last) = (add(&temp_c[..tenth]), add(&temp_c[n - tenth..]));
+    Some((n, add(temp_c), lo, hi, first, last, tenth))
+}
+
+/// [`every_reading`] of the finite readings among others, walked rather than copied (a
+/// long log's temperature column is as large as a rate column).
+fn finite_readings(temp_c: &[f64]) -> Option<(usize, f64, f64, f64, f64, f64, usize)> {
     let finite = || temp_c.iter().copied().filter(|t| t.is_finite());
     let (n, sum, lo, hi) = finite().fold(
         (0usize, 0.0, f64::INFINITY, f64::NEG_INFINITY),
@@ -38,20 +89,7 @@ pub fn summarize(temp_c: &[f64]) -> Option<TemperatureSummary> {
             if i >= n - tenth { l + t } else { l },
         )
     });
-    let drift_c = last / tenth as f64 - first / tenth as f64;
-    let limit = CheckLimits::default().max_drift_c;
-    let warning = (drift_c.abs() > limit).then(|| {
-        format!(
-            "temp_c drifts by {drift_c:+.2} degC over the log (mean of the last tenth minus the first; range {:.2} degC; the calibration's limit is {limit} degC): the bias follows temperature, so at long tau the rate random walk, rate ramp and floor show this thermal drift, not noise; record the noise log at a settled temperature, or calibrate B(T) and apply it first",
-            hi - lo
-        )
-    });
-    Some(TemperatureSummary {
-        mean_c: sum / n as f64,
-        drift_c,
-        range_c: hi - lo,
-        warning,
-    })
+    Some((n, sum, lo, hi, first, last, tenth))
 }
 
 /// [`summarize`], with its warning printed on stderr for `path`.
@@ -76,5 +114,10 @@ mod tests {
         assert!((s.drift_c - 4.5).abs() < 0.01, "{s:?}");
         assert!(s.warning.unwrap().contains("+4.50 degC"));
         assert!(summarize(&[]).is_none());
+        // with a missing reading the same summary, of the others
+        let mut gappy = warming.clone();
+        gappy.insert(500, f64::NAN);
+        assert_eq!(summarize(&gappy), summarize(&warming));
+        assert_eq!(every_reading(&warming), finite_readings(&warming));
     }
 }

@@ -2,8 +2,10 @@
 //! ignored.
 //!
 //! The file is read in one streaming pass of [`BATCH_BYTES`] at a time, each batch cut at
-//! a line end and parsed in pieces on every core; only the columns asked for are kept, as
-//! f64 columns. The time column is not kept: its order is checked as it is read, its
+//! a line end and parsed in pieces on every core while the batch before is gathered; only
+//! the columns asked for are kept, as f64 columns. A plain line (ASCII, no blanks, plain
+//! decimals) is read straight from its bytes; any other line by the general path, which
+//! gives every error. The time column is not kept: its order is checked as it is read, its
 //! spacings are counted by value (the median spacing is exact from the counts), and the
 //! spacings that may be gaps are noted with their lines.
 
@@ -14,9 +16,10 @@ use crate::{
 use std::collections::HashMap;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
+use std::sync::Arc;
 
 /// Bytes read and parsed at a time.
-const BATCH_BYTES: usize = 8 << 20;
+const BATCH_BYTES: usize = 4 << 20;
 
 /// Distinct time spacings counted before the median falls back to keeping every spacing.
 const MAX_DISTINCT_SPACINGS: usize = 1 << 20;
@@ -170,6 +173,7 @@ fn parse_eight_digits(w: u64) -> u64 {
 }
 
 /// What a data line is read for: the header's names and the fields kept.
+#[derive(Clone)]
 struct Layout {
     names: Vec<String>,
     header_line: usize,
@@ -401,9 +405,76 @@ struct Piece {
     skipped: Vec<usize>,
     /// Lines read (newlines).
     lines: usize,
+    /// Scratch: the rows' times and lines, their spacings, and a copy to select from.
+    times: Vec<f64>,
+    lines_of: Vec<usize>,
+    dts: Vec<f64>,
+    select: Vec<f64>,
 }
 
 impl Piece {
+    /// An empty piece of `n_values` columns that reuses the buffers of `old` (a piece
+    /// already gathered), so that a long file does not fault in fresh pages for every
+    /// piece.
+    fn reuse(old: Piece, n_values: usize) -> Piece {
+        let Piece {
+            mut values,
+            mut temp,
+            mut spacings,
+            mut wide,
+            mut skipped,
+            mut times,
+            mut lines_of,
+            mut dts,
+            mut select,
+            ..
+        } = old;
+        values.resize_with(n_values, Vec::new);
+        for v in values
+            .iter_mut()
+            .chain([&mut temp, &mut times, &mut dts, &mut select])
+        {
+            v.clear();
+        }
+        spacings.clear();
+        wide.clear();
+        skipped.clear();
+        lines_of.clear();
+        Piece {
+            values,
+            temp,
+            spacings,
+            wide,
+            skipped,
+            times,
+            lines_of,
+            dts,
+            select,
+            ..Piece::default()
+        }
+    }
+
+    /// Appends one data row, line `line_no`: its (time, temperature) and rates.
+    #[inline]
+    fn push_row(
+        &mut self,
+        line_no: usize,
+        (time, temp): (Option<f64>, Option<f64>),
+        values: &[f64],
+    ) {
+        if let Some(t) = time {
+            self.times.push(t);
+            self.lines_of.push(line_no);
+        }
+        if let Some(t) = temp {
+            self.temp.push(t);
+        }
+        for (col, &v) in self.values.iter_mut().zip(values) {
+            col.push(v);
+        }
+        self.rows += 1;
+    }
+
     /// Counts the piece's lines from `base` (they were counted from 0).
     fn rebase(&mut self, base: usize) {
         for l in [&mut self.first, &mut self.last].into_iter().flatten() {
@@ -455,27 +526,61 @@ impl std::hash::Hasher for FastHasher {
     }
 }
 
-/// Parses the complete lines of `text`, the first of them line `first_line`. With
-/// `partial_ok` (the file's last line, without a final newline) a line that does not parse
-/// is skipped with a warning instead of being an error.
+/// Parses the complete lines of `text`, the first of them line `first_line`, at file
+/// offset `offset`. With `partial_ok` (the file's last line, without a final newline) a
+/// line that does not parse is skipped with a warning instead of being an error.
+///
+/// A plain line (ASCII, no blanks around it or its fields, plain decimals) is read by
+/// [`plain_row`]; any other line, and any line that fails there, by the general path,
+/// which gives the same values and every error.
 fn parse_piece(
     path: &Path,
     lay: &Layout,
-    text: &str,
-    first_line: usize,
+    text: &[u8],
+    at: (usize, u64),
     partial_ok: bool,
+    out: Piece,
 ) -> Piece {
-    let mut out = Piece {
-        values: vec![Vec::new(); lay.values.len()],
-        ..Piece::default()
-    };
+    parse_piece_with(path, lay, text, at, partial_ok, true, out)
+}
+
+/// [`parse_piece`], with the plain-line path or (`plain` false, for the tests) without.
+/// `at` is the first line's number and file offset; `out` an empty piece to fill.
+fn parse_piece_with(
+    path: &Path,
+    lay: &Layout,
+    text: &[u8],
+    (first_line, offset): (usize, u64),
+    partial_ok: bool,
+    plain: bool,
+    mut out: Piece,
+) -> Piece {
+    let plain = plain.then(|| PlainLayout::new(lay)).flatten();
     let mut split: Vec<&str> = Vec::with_capacity(lay.names.len());
     let mut row_values: Vec<f64> = Vec::with_capacity(lay.values.len());
-    let mut times: Vec<f64> = Vec::new();
-    let mut lines_of: Vec<usize> = Vec::new();
-    for (k, raw) in text.split_terminator('\n').enumerate() {
+    let mut pos = 0;
+    let mut k = 0;
+    while pos < text.len() {
+        let end = memchr_newline(&text[pos..]).map_or(text.len(), |e| pos + e);
+        let raw = &text[pos..end];
         let line_no = first_line + k;
-        out.lines = k + 1;
+        let line_offset = offset + pos as u64;
+        pos = end + 1;
+        k += 1;
+        out.lines = k;
+        if let Some(pl) = &plain {
+            if let Some(row) = plain_row(pl, raw, &mut row_values) {
+                out.push_row(line_no, row, &row_values);
+                continue;
+            }
+        }
+        let raw = match std::str::from_utf8(raw) {
+            Ok(r) => r,
+            Err(e) => {
+                out.field_error = Some(utf8_error(path, line_offset, e));
+                break;
+            }
+        };
         let line = trim_line(raw);
         if line.is_empty() || line.as_bytes()[0] == b'#' {
             continue;
@@ -492,19 +597,7 @@ fn parse_piece(
             break;
         }
         match parse_row(path, lay, fields, line_no, &mut row_values) {
-            Ok((time, temp)) => {
-                if let Some(t) = time {
-                    times.push(t);
-                    lines_of.push(line_no);
-                }
-                if let Some(t) = temp {
-                    out.temp.push(t);
-                }
-                for (col, &v) in out.values.iter_mut().zip(&row_values) {
-                    col.push(v);
-                }
-                out.rows += 1;
-            }
+            Ok(row) => out.push_row(line_no, row, &row_values),
             Err(_) if partial_ok => skip(&mut out),
             Err(e) => {
                 out.field_error = Some(e);
@@ -513,9 +606,133 @@ fn parse_piece(
         }
     }
     if lay.time.is_some() {
+        let (times, lines_of) = (
+            std::mem::take(&mut out.times),
+            std::mem::take(&mut out.lines_of),
+        );
         note_spacings(&times, &lines_of, &mut out);
+        (out.times, out.lines_of) = (times, lines_of);
     }
     out
+}
+
+/// The position of the first newline in `bytes`.
+#[inline]
+fn memchr_newline(bytes: &[u8]) -> Option<usize> {
+    memchr::memchr(b'\n', bytes)
+}
+
+/// What [`plain_row`] does with a field.
+#[derive(Clone, Copy, PartialEq)]
+enum Role {
+    Skip,
+    Time,
+    Temp,
+    /// The rate column at this index of [`Layout::values`].
+    Value(usize),
+}
+
+/// A [`Layout`] as [`plain_row`] reads it: what each field is for.
+struct PlainLayout {
+    delim: u8,
+    roles: Vec<Role>,
+    time_scale: f64,
+    values: usize,
+}
+
+impl PlainLayout {
+    /// `None` where every line needs the general path (a decimal comma).
+    fn new(lay: &Layout) -> Option<PlainLayout> {
+        let mut roles = vec![Role::Skip; lay.names.len()];
+        for (j, &k) in lay.values.iter().enumerate() {
+            roles[k] = Role::Value(j);
+        }
+        // a column that is both wins as the general path reads it: time, then rates
+        if let Some(k) = lay.temp.filter(|&k| roles[k] == Role::Skip) {
+            roles[k] = Role::Temp;
+        }
+        if let Some(k) = lay.time {
+            roles[k] = Role::Time;
+        }
+        let aliased = lay.temp.is_some_and(|k| roles[k] != Role::Temp)
+            || lay
+                .values
+                .iter()
+                .enumerate()
+                .any(|(j, &k)| roles[k] != Role::Value(j));
+        (!lay.decimal_comma && !aliased).then(|| PlainLayout {
+            delim: lay.delim.char() as u8,
+            roles,
+            time_scale: lay.time_scale,
+            values: lay.values.len(),
+        })
+    }
+}
+
+/// One plain data line read straight from its bytes: `raw` (without its newline, with or
+/// without a CR) is ASCII, starts and ends with a visible character other than `#`, has
+/// the header's number of fields, and every field read is a plain decimal
+/// ([`fast_decimal`]). Then the general path would trim nothing and read the same values.
+/// Fills `values`; returns (time, temperature), or `None` for the general path.
+#[inline]
+fn plain_row(
+    pl: &PlainLayout,
+    raw: &[u8],
+    values: &mut Vec<f64>,
+) -> Option<(Option<f64>, Option<f64>)> {
+    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    let line = raw.strip_suffix(b"\r").unwrap_or(raw);
+    let (&first, &last) = (line.first()?, line.last()?);
+    if !first.is_ascii_graphic() || first == b'#' || !last.is_ascii_graphic() {
+        return None;
+    }
+    values.clear();
+    values.resize(pl.values, 0.0);
+    let (mut time, mut temp) = (None, None);
+    let mut field = 0;
+    let mut start = 0;
+    // the field ending at byte `end`: read if it is wanted
+    let mut take = |end: usize, field: usize, start: usize| -> Option<()> {
+        match *pl.roles.get(field)? {
+            Role::Skip => {}
+            Role::Time => time = Some(fast_decimal(&line[start..end])? * pl.time_scale),
+            Role::Temp => temp = Some(fast_decimal(&line[start..end])?),
+            Role::Value(j) => values[j] = fast_decimal(&line[start..end])?,
+        }
+        Some(())
+    };
+    let pattern = u64::from_ne_bytes([pl.delim; 8]);
+    let (words, tail) = line.as_chunks::<8>();
+    for (w, word) in words.iter().enumerate() {
+        let x = u64::from_le_bytes(*word);
+        if x & HIGH != 0 {
+            return None;
+        }
+        // the high bit of each byte that equals the delimiter (exact: no carry between bytes)
+        let v = x ^ pattern;
+        let mut hits = !(((v & LOW7) + LOW7) | v | LOW7);
+        while hits != 0 {
+            let end = w * 8 + (hits.trailing_zeros() / 8) as usize;
+            take(end, field, start)?;
+            field += 1;
+            start = end + 1;
+            hits &= hits - 1;
+        }
+    }
+    let base = words.len() * 8;
+    for (j, &b) in tail.iter().enumerate() {
+        if !b.is_ascii() {
+            return None;
+        }
+        if b == pl.delim {
+            take(base + j, field, start)?;
+            field += 1;
+            start = base + j + 1;
+        }
+    }
+    take(line.len(), field, start)?;
+    (field + 1 == pl.roles.len()).then_some((time, temp))
 }
 
 /// Parses one data row: its time and temperature, and its rates into `values`.
@@ -552,7 +769,8 @@ fn parse_row(
 fn note_spacings(times: &[f64], lines: &[usize], out: &mut Piece) {
     out.first = times.first().map(|&t| (t, lines[0]));
     out.last = times.last().map(|&t| (t, lines[times.len() - 1]));
-    let mut dts: Vec<f64> = Vec::with_capacity(times.len().saturating_sub(1));
+    let mut dts = std::mem::take(&mut out.dts);
+    dts.clear();
     for (k, w) in times.windows(2).enumerate() {
         if out.order.is_none() {
             out.order = Disorder::between((w[0], lines[k]), (w[1], lines[k + 1]));
@@ -561,7 +779,7 @@ fn note_spacings(times: &[f64], lines: &[usize], out: &mut Piece) {
         dts.push(dt);
         *out.spacings.entry(dt.to_bits()).or_insert(0) += 1;
     }
-    out.reference_dt = percentile_1(&dts);
+    out.reference_dt = percentile_1(&dts, &mut out.select);
     let limit = GAP_FACTOR * out.reference_dt;
     for (k, &dt) in dts.iter().enumerate() {
         if dt > limit || limit.is_nan() {
@@ -574,16 +792,18 @@ fn note_spacings(times: &[f64], lines: &[usize], out: &mut Piece) {
             });
         }
     }
+    out.dts = dts;
 }
 
-/// The 1st percentile of `dts` (0 when there are none).
-fn percentile_1(dts: &[f64]) -> f64 {
+/// The 1st percentile of `dts` (0 when there are none), selected in `scratch`.
+fn percentile_1(dts: &[f64], scratch: &mut Vec<f64>) -> f64 {
     if dts.is_empty() {
         return 0.0;
     }
-    let mut v = dts.to_vec();
-    let k = v.len() / 100;
-    *v.select_nth_unstable_by(k, f64::total_cmp).1
+    scratch.clear();
+    scratch.extend_from_slice(dts);
+    let k = scratch.len() / 100;
+    *scratch.select_nth_unstable_by(k, f64::total_cmp).1
 }
 
 /// The error for a time that does not increase.
@@ -700,8 +920,8 @@ impl Gathered {
     }
 
     /// Appends one piece (in file order), read from `offset` (`len` bytes).
-    fn add(&mut self, p: Piece, at: (u64, usize, usize)) -> Result<(), InputError> {
-        if let Some(e) = p.field_error {
+    fn add(&mut self, p: &mut Piece, at: (u64, usize, usize)) -> Result<(), InputError> {
+        if let Some(e) = p.field_error.take() {
             return Err(e);
         }
         if let (Some((t, line)), Some((prev, prev_line))) = (p.first, self.last) {
@@ -733,8 +953,8 @@ impl Gathered {
             self.pieces
                 .push((at.0, at.1, at.2, first_row, p.reference_dt));
         }
-        for (col, v) in self.values.iter_mut().zip(p.values) {
-            col.extend_from_slice(&v);
+        for (col, v) in self.values.iter_mut().zip(&p.values) {
+            col.extend_from_slice(v);
         }
         self.temp.extend_from_slice(&p.temp);
         self.rows += p.rows;
@@ -776,7 +996,7 @@ fn threads() -> usize {
 }
 
 /// Cuts `text` (whole lines) into up to `n` pieces of whole lines: (byte start, text).
-fn cut_lines(text: &str, n: usize) -> Vec<(usize, &str)> {
+fn cut_lines(text: &[u8], n: usize) -> Vec<(usize, &[u8])> {
     let mut out = Vec::with_capacity(n);
     let mut start = 0;
     for k in 1..n {
@@ -784,7 +1004,7 @@ fn cut_lines(text: &str, n: usize) -> Vec<(usize, &str)> {
         if target <= start {
             continue;
         }
-        let end = match text.as_bytes()[target..].iter().position(|&b| b == b'\n') {
+        let end = match memchr_newline(&text[target..]) {
             Some(p) => target + p + 1,
             None => text.len(),
         };
@@ -802,7 +1022,6 @@ struct Reader<'a> {
     path: &'a Path,
     opts: &'a ReadOptions,
     layout: Option<Layout>,
-    decimal_checked: bool,
     gathered: Option<Gathered>,
     /// The file has a non-blank byte.
     any_text: bool,
@@ -810,6 +1029,10 @@ struct Reader<'a> {
     /// is read (so that they are not grown by doubling).
     file_len: u64,
     tuning: Tuning,
+    /// Pieces gathered already, whose buffers the next batch's pieces reuse.
+    spare: Vec<Piece>,
+    /// The layout once the header and decimal separator are known, for the threads.
+    shared: Option<Arc<Layout>>,
 }
 
 /// The reader's sizes: [`BATCH_BYTES`] and [`MAX_DISTINCT_SPACINGS`] (smaller in tests, so
@@ -820,32 +1043,58 @@ struct Tuning {
     max_distinct: usize,
 }
 
-impl Reader<'_> {
-    /// Reads the complete lines `text` (the first is line `first_line`, at file offset
-    /// `offset`); `partial_ok` for the file's last line without a newline.
-    fn batch(
+/// A batch whose data lines are being parsed, in pieces, on threads of a scope.
+struct InFlight<'scope> {
+    /// The batch's text, returned for reuse once its pieces are parsed.
+    text: Arc<Vec<u8>>,
+    /// Lines read before the data lines (the header, comments), already handled.
+    head_lines: usize,
+    /// The file offset where the data lines start, and their length.
+    at: u64,
+    len: usize,
+    /// (start within the data lines, length) of each piece, with its thread.
+    pieces: Vec<(usize, usize)>,
+    handles: Vec<std::thread::ScopedJoinHandle<'scope, Piece>>,
+}
+
+impl<'a> Reader<'a> {
+    /// Whether the header and the decimal separator are known, so that a batch's lines
+    /// are all data (or comments).
+    fn ready(&self) -> bool {
+        self.shared.is_some()
+    }
+
+    /// Starts on a batch of complete lines `text` (its first line is `line`, at file
+    /// offset `offset`; `partial_ok` for the file's last line without a newline). Until
+    /// [`Reader::ready`], its header and comment lines are read here, line by line, and
+    /// `line` must count every line before (no batch in flight). Its data lines are cut
+    /// into pieces, one per core, parsed on threads of `s`.
+    fn start<'scope>(
         &mut self,
-        text: &str,
-        first_line: usize,
-        offset: u64,
+        s: &'scope std::thread::Scope<'scope, '_>,
+        text: Vec<u8>,
+        (mut line, offset): (usize, u64),
         partial_ok: bool,
-    ) -> Result<usize, InputError> {
-        self.any_text |= !text.trim().is_empty();
-        let mut rest = text;
-        let mut line = first_line;
+    ) -> Result<InFlight<'scope>, InputError>
+    where
+        'a: 'scope,
+    {
+        let first_line = line;
+        self.any_text |= !text.trim_ascii().is_empty();
+        let mut from = 0;
         let mut at = offset;
         // the header, and the first data row's decimal comma, line by line
-        while self.layout.is_none() || !self.decimal_checked {
-            let Some(end) = rest
-                .find('\n')
+        while !self.ready() {
+            let rest = &text[from..];
+            let Some(end) = memchr_newline(rest)
                 .map(|e| e + 1)
                 .or((!rest.is_empty()).then_some(rest.len()))
             else {
-                return Ok(line - first_line);
+                break;
             };
-            let l = trim_line(rest[..end].trim_end_matches('\n'));
+            let l = trim_line(utf8(self.path, &rest[..end], at)?.trim_end_matches('\n'));
             if l.is_empty() || l.starts_with('#') {
-                rest = &rest[end..];
+                from += end;
                 line += 1;
                 at += end as u64;
                 continue;
@@ -854,58 +1103,91 @@ impl Reader<'_> {
                 None => {
                     let lay = Layout::from_header_line(self.path, self.opts, l, line)?;
                     self.gathered = Some(Gathered::new(&lay, self.tuning.max_distinct));
+                    if self.opts.decimal_comma.is_some() {
+                        self.shared = Some(Arc::new(lay.clone()));
+                    }
                     self.layout = Some(lay);
-                    self.decimal_checked = self.opts.decimal_comma.is_some();
-                    rest = &rest[end..];
+                    from += end;
                     line += 1;
                     at += end as u64;
                 }
                 Some(lay) => {
+                    // the first data row (read again as data below)
                     let fields: Vec<&str> = l.split(lay.delim.char()).collect();
                     lay.decimal_comma = lay.shows_decimal_comma(&fields);
-                    self.decimal_checked = true;
+                    self.shared = Some(Arc::new(lay.clone()));
                 }
             }
         }
-        let (false, Some(lay), Some(g)) = (rest.is_empty(), &self.layout, &mut self.gathered)
-        else {
-            return Ok(line - first_line);
+        let mut flight = InFlight {
+            text: Arc::new(Vec::new()),
+            head_lines: line - first_line,
+            at,
+            len: text.len() - from,
+            pieces: Vec::new(),
+            handles: Vec::new(),
         };
-        let pieces = cut_lines(rest, if partial_ok { 1 } else { threads() });
+        let Some(lay) = self.shared.as_ref().filter(|_| from < text.len()) else {
+            flight.text = Arc::new(text);
+            return Ok(flight);
+        };
+        flight.pieces = cut_lines(&text[from..], if partial_ok { 1 } else { threads() })
+            .iter()
+            .map(|&(start, p)| (start, p.len()))
+            .collect();
+        let text = Arc::new(text);
+        let n_values = lay.values.len();
         let path = self.path;
-        let parsed: Vec<Piece> = std::thread::scope(|s| {
-            let handles: Vec<_> = pieces[1..]
-                .iter()
-                .map(|&(_, p)| s.spawn(move || parse_piece(path, lay, p, 0, false)))
-                .collect();
-            let mut out = vec![parse_piece(path, lay, pieces[0].1, 0, partial_ok)];
-            // a panicking piece must not pass for an empty one: its rows would be lost
-            out.extend(
-                handles
-                    .into_iter()
-                    .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))),
+        for &(start, len) in &flight.pieces {
+            let (text, lay) = (Arc::clone(&text), Arc::clone(lay));
+            let empty = Piece::reuse(self.spare.pop().unwrap_or_default(), n_values);
+            let span = from + start..from + start + len;
+            let at = at + start as u64;
+            flight.handles.push(
+                s.spawn(move || parse_piece(path, &lay, &text[span], (0, at), partial_ok, empty)),
             );
-            out
-        });
-        let reserve = g.rows == 0;
-        for (mut piece, &(start, p)) in parsed.into_iter().zip(&pieces) {
-            piece.rebase(line);
-            for l in &piece.skipped {
-                g.warnings.push(format!(
-                    "{}:{l}: skipped a partial last line (file cut short?)",
-                    path.display()
-                ));
+        }
+        flight.text = text;
+        Ok(flight)
+    }
+
+    /// Gathers a started batch's pieces in file order (its lines counted from `*line`,
+    /// which it advances), and hands its text back through `spare`.
+    fn finish_batch(
+        &mut self,
+        flight: InFlight<'_>,
+        line: &mut usize,
+        spare: &std::sync::mpsc::Sender<Vec<u8>>,
+    ) -> Result<(), InputError> {
+        *line += flight.head_lines;
+        let path = self.path;
+        if let Some(g) = &mut self.gathered {
+            let reserve = g.rows == 0;
+            for (h, &(start, len)) in flight.handles.into_iter().zip(&flight.pieces) {
+                // a panicking piece must not pass for an empty one: its rows would be lost
+                let mut piece = h.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+                piece.rebase(*line);
+                for l in &piece.skipped {
+                    g.warnings.push(format!(
+                        "{}:{l}: skipped a partial last line (file cut short?)",
+                        path.display()
+                    ));
+                }
+                let lines = piece.lines;
+                g.add(&mut piece, (flight.at + start as u64, len, *line))?;
+                *line += lines;
+                self.spare.push(piece);
             }
-            let lines = piece.lines;
-            g.add(piece, (at + start as u64, p.len(), line))?;
-            line += lines;
+            if reserve && g.rows > 0 {
+                let read = flight.at + flight.len as u64;
+                let rows = (g.rows as f64 * self.file_len as f64 / read as f64 * 1.02) as usize;
+                g.reserve(rows + 1024);
+            }
         }
-        if reserve && g.rows > 0 {
-            let read = at + rest.len() as u64;
-            let rows = (g.rows as f64 * self.file_len as f64 / read as f64 * 1.02) as usize;
-            g.reserve(rows + 1024);
+        if let Ok(text) = Arc::try_unwrap(flight.text) {
+            let _ = spare.send(text);
         }
-        Ok(line - first_line)
+        Ok(())
     }
 }
 
@@ -920,7 +1202,7 @@ pub(crate) fn read_session(path: &Path, opts: &ReadOptions) -> Result<Dataset, I
 /// One batch for [`Reader::batch`]: whole lines (or the file's last line, without a
 /// newline, when `tail`), from file offset `offset`.
 struct Batch {
-    text: String,
+    text: Vec<u8>,
     offset: u64,
     tail: bool,
 }
@@ -939,21 +1221,34 @@ fn read_session_in(path: &Path, opts: &ReadOptions, tuning: Tuning) -> Result<Da
         path,
         opts,
         layout: None,
-        decimal_checked: false,
         gathered: None,
         any_text: false,
         file_len: file.metadata().map_or(0, |m| m.len()),
         tuning,
+        spare: Vec::new(),
+        shared: None,
     };
     std::thread::scope(|s| -> Result<(), InputError> {
         let (batches, received) = std::sync::mpsc::sync_channel(1);
         let (spare, spares) = std::sync::mpsc::channel::<Vec<u8>>();
         s.spawn(move || read_batches(path, file, tuning.batch_bytes, batches, spares));
         let mut line = 1;
+        // one batch parses while the one before is gathered
+        let mut pending: Option<InFlight> = None;
         for batch in received {
             let b = batch?;
-            line += reader.batch(&b.text, line, b.offset, b.tail)?;
-            let _ = spare.send(b.text.into_bytes());
+            if !reader.ready() {
+                if let Some(p) = pending.take() {
+                    reader.finish_batch(p, &mut line, &spare)?;
+                }
+            }
+            let next = reader.start(s, b.text, (line, b.offset), b.tail)?;
+            if let Some(p) = pending.replace(next) {
+                reader.finish_batch(p, &mut line, &spare)?;
+            }
+        }
+        if let Some(p) = pending.take() {
+            reader.finish_batch(p, &mut line, &spare)?;
         }
         Ok(())
     })?;
@@ -964,7 +1259,8 @@ fn cannot_read(path: &Path, e: std::io::Error) -> InputError {
     InputError::file(path, format!("cannot read: {e}"))
 }
 
-/// Reads `file` in batches of whole lines, checked as UTF-8, into `out`; the buffers
+/// Reads `file` in batches of whole lines (their text is checked as UTF-8 as it is
+/// parsed) into `out`; the buffers
 /// come back through `spares`. Stops at the end, at an error (sent), or when the
 /// receiver is gone.
 fn read_batches(
@@ -1004,12 +1300,8 @@ fn read_batches(
         rest.clear();
         rest.extend_from_slice(&buf[cut..]);
         buf.truncate(cut);
-        let send = |bytes: Vec<u8>, offset: u64, tail: bool| {
-            let batch = String::from_utf8(bytes)
-                .map(|text| Batch { text, offset, tail })
-                .map_err(|e| utf8_error(path, offset, e.utf8_error()));
-            let failed = batch.is_err();
-            out.send(batch).is_err() || failed
+        let send = |text: Vec<u8>, offset: u64, tail: bool| {
+            out.send(Ok(Batch { text, offset, tail })).is_err()
         };
         if send(buf, offset, false) {
             return;
@@ -1345,8 +1637,8 @@ pub fn rewrite_session(
         };
         for batch in received {
             let b = batch?;
-            rw.batch(&b.text, b.tail, out, rates)?;
-            let _ = spare.send(b.text.into_bytes());
+            rw.batch(utf8(path, &b.text, b.offset)?, b.tail, out, rates)?;
+            let _ = spare.send(b.text);
         }
         let Some(lay) = rw.lay else {
             return Err(no_header(path, rw.any_text).into());
@@ -1735,5 +2027,84 @@ mod tests {
             assert!(e.message.contains("(byte 3000)"), "{e}");
         }
         let _ = std::fs::remove_file(&path);
+    }
+}
+
+#[cfg(test)]
+mod plain_tests {
+    use super::*;
+
+    /// Every line the plain path reads gives what the general path gives, and every line
+    /// it declines the general path reads (or refuses) as before.
+    #[test]
+    fn plain_lines_read_as_the_general_path() {
+        let path = Path::new("plain.csv");
+        let opts = ReadOptions {
+            columns: vec!["gz_dps".into(), "gx_dps".into()],
+            ..ReadOptions::default()
+        };
+        let lay =
+            Layout::from_header_line(path, &opts, "seq,time_ms,gx_dps,gy_dps,gz_dps,temp_c", 1)
+                .unwrap();
+        let lines = [
+            "0,0.000000,0.35858154296875,-0.274658203125,0.1068115234375,24.9849",
+            "1,1.000000,+0.5,-0.0,-.25,25",
+            "2,2,1e-3,0,2.5E2,25.1",
+            "3,3.0, 0.1,0,0.2,25.2",
+            "4,4.0,0.1 ,0,0.2,25.2\r",
+            "5,5.0,0.1,0,0.2,25.3\r",
+            "  6,6.0,0.1,0,0.2,25.3",
+            "7,7.0,0.1,0,0.2,25.3\t",
+            "8,8.0,0.1,0,0.2",
+            "9,9.0,0.1,0,0.2,25.4,",
+            "10,10.0,,0,0.2,25.4",
+            "11,11.0,nan,0,0.2,25.4",
+            "12,12.0,0.1,x,0.2,25.4",
+            "13,13.0,0.1,0,0.2,NaN",
+            "# a comment, with commas,,,",
+            "",
+            "14,14.0,0.100000000000000000001,0,0.2,25.5",
+            "15,15.0,0.1,0,0.2,25.5 # note",
+            "16,16.0,99999999999999999999,0,0.2,25.5",
+            "17,17.0,0.1,0,0.2,25.5",
+        ];
+        for line in lines {
+            let text = format!("{line}\n");
+            let read = |plain: bool| {
+                let p = parse_piece_with(
+                    path,
+                    &lay,
+                    text.as_bytes(),
+                    (7, 100),
+                    false,
+                    plain,
+                    Piece::default(),
+                );
+                let values: Vec<Vec<u64>> = p
+                    .values
+                    .iter()
+                    .map(|c| c.iter().map(|v| v.to_bits()).collect())
+                    .collect();
+                let temp: Vec<u64> = p.temp.iter().map(|v| v.to_bits()).collect();
+                let first = p.first.map(|(t, l)| (t.to_bits(), l));
+                let error = p.field_error.map(|e| e.to_string());
+                (values, temp, first, p.rows, p.lines, error)
+            };
+            assert_eq!(read(true), read(false), "{line:?}");
+        }
+        // the plain path does read the plain lines (its values are those of str::parse)
+        let p = plain_row(
+            &PlainLayout::new(&lay).unwrap(),
+            lines[0].as_bytes(),
+            &mut Vec::new(),
+        );
+        assert_eq!(p, Some((Some(0.0), Some(24.9849))));
+        let mut v = Vec::new();
+        let p = plain_row(
+            &PlainLayout::new(&lay).unwrap(),
+            b"5,5.0,0.1,0,0.2,25.3\r",
+            &mut v,
+        );
+        assert_eq!((p, v), (Some((Some(5e-3), Some(25.3))), vec![0.2, 0.1]));
     }
 }
