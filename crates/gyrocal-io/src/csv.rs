@@ -112,7 +112,7 @@ fn fast_decimal(s: &[u8]) -> Option<f64> {
         _ => (false, s),
     };
     // at most 19 digits: no u64 overflow
-    if d.is_empty() || d.len() > 20 {
+    if d.is_empty() || d.len() > 20 || (d.len() == 20 && !d.contains(&b'.')) {
         return None;
     }
     let digit = |b: u8| b.wrapping_sub(b'0') < 10;
@@ -394,10 +394,11 @@ struct Piece {
     first: Option<(f64, usize)>,
     last: Option<(f64, usize)>,
     spacings: HashMap<u64, u32, FastHash>,
-    /// Spacings over [`GAP_FACTOR`] times this piece's own 1st percentile, in order
+    /// Spacings over [`GAP_FACTOR`] times `reference_dt`, in order
     /// (`row` counted within the piece).
     wide: Vec<Spacing>,
-    /// The spacing `wide` is measured from.
+    /// The spacing `wide` is measured from: the 1st percentile, or the smallest where no
+    /// spacing exceeds it by [`GAP_FACTOR`].
     reference_dt: f64,
     order: Option<Disorder>,
     field_error: Option<InputError>,
@@ -562,14 +563,14 @@ fn parse_piece_with(
     let mut k = 0;
     while pos < text.len() {
         let end = memchr_newline(&text[pos..]).map_or(text.len(), |e| pos + e);
-        let raw = &text[pos..end];
+        let (line_start, raw) = (pos, &text[pos..end]);
         let line_no = first_line + k;
         let line_offset = offset + pos as u64;
         pos = end + 1;
         k += 1;
         out.lines = k;
         if let Some(pl) = &plain {
-            if let Some(row) = plain_row(pl, raw, &mut row_values) {
+            if let Some(row) = plain_row(pl, text, line_start, end, &mut row_values) {
                 out.push_row(line_no, row, &row_values);
                 continue;
             }
@@ -669,70 +670,189 @@ impl PlainLayout {
     }
 }
 
-/// One plain data line read straight from its bytes: `raw` (without its newline, with or
-/// without a CR) is ASCII, starts and ends with a visible character other than `#`, has
-/// the header's number of fields, and every field read is a plain decimal
-/// ([`fast_decimal`]). Then the general path would trim nothing and read the same values.
-/// Fills `values`; returns (time, temperature), or `None` for the general path.
+/// One plain data line read straight from its bytes: the line `text[start..end]` (without
+/// its newline, with or without a CR) is ASCII, starts and ends with a visible character
+/// other than `#`, has the header's number of fields, and every field read is a plain
+/// decimal (as [`fast_decimal`] reads it). Then the general path would trim nothing and
+/// read the same values. The bytes after the line, up to `text.len()`, may be loaded but
+/// are not read. Fills `values`; returns (time, temperature), or `None` for the general
+/// path.
 #[inline]
 fn plain_row(
     pl: &PlainLayout,
-    raw: &[u8],
+    text: &[u8],
+    start: usize,
+    end: usize,
     values: &mut Vec<f64>,
 ) -> Option<(Option<f64>, Option<f64>)> {
-    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
-    const HIGH: u64 = 0x8080_8080_8080_8080;
-    let line = raw.strip_suffix(b"\r").unwrap_or(raw);
-    let (&first, &last) = (line.first()?, line.last()?);
+    let end = if end > start && text[end - 1] == b'\r' {
+        end - 1
+    } else {
+        end
+    };
+    if end <= start {
+        return None;
+    }
+    let (first, last) = (text[start], text[end - 1]);
     if !first.is_ascii_graphic() || first == b'#' || !last.is_ascii_graphic() {
         return None;
     }
     values.clear();
     values.resize(pl.values, 0.0);
     let (mut time, mut temp) = (None, None);
-    let mut field = 0;
-    let mut start = 0;
-    // the field ending at byte `end`: read if it is wanted
-    let mut take = |end: usize, field: usize, start: usize| -> Option<()> {
-        match *pl.roles.get(field)? {
-            Role::Skip => {}
-            Role::Time => time = Some(fast_decimal(&line[start..end])? * pl.time_scale),
-            Role::Temp => temp = Some(fast_decimal(&line[start..end])?),
-            Role::Value(j) => values[j] = fast_decimal(&line[start..end])?,
+    let mut at = start;
+    let fields = pl.roles.len();
+    for (k, role) in pl.roles.iter().enumerate() {
+        let stop = if *role == Role::Skip {
+            next_delimiter(text, at, end, pl.delim)?
+        } else {
+            let (v, stop) = decimal_prefix(text, at)?;
+            match *role {
+                Role::Time => time = Some(v * pl.time_scale),
+                Role::Temp => temp = Some(v),
+                Role::Value(j) => values[j] = v,
+                Role::Skip => {}
+            }
+            stop
+        };
+        if k + 1 == fields {
+            return (stop == end).then_some((time, temp));
         }
-        Some(())
-    };
-    let pattern = u64::from_ne_bytes([pl.delim; 8]);
-    let (words, tail) = line.as_chunks::<8>();
-    for (w, word) in words.iter().enumerate() {
-        let x = u64::from_le_bytes(*word);
-        if x & HIGH != 0 {
+        if stop >= end || text[stop] != pl.delim {
             return None;
         }
+        at = stop + 1;
+    }
+    None
+}
+
+/// The first delimiter at or after `at` and before `end`, else `end`; `None` if a byte
+/// before it is not ASCII. Eight bytes at a time where `text` has them.
+#[inline]
+fn next_delimiter(text: &[u8], mut at: usize, end: usize, delim: u8) -> Option<usize> {
+    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    let pattern = u64::from_ne_bytes([delim; 8]);
+    while at < end {
+        let Some(word) = text.get(at..at + 8) else {
+            break;
+        };
+        let x = u64::from_le_bytes(word.try_into().ok()?);
+        // the bytes of this line only
+        let keep = match end - at {
+            n if n >= 8 => u64::MAX,
+            n => (1u64 << (8 * n)) - 1,
+        };
         // the high bit of each byte that equals the delimiter (exact: no carry between bytes)
         let v = x ^ pattern;
-        let mut hits = !(((v & LOW7) + LOW7) | v | LOW7);
-        while hits != 0 {
-            let end = w * 8 + (hits.trailing_zeros() / 8) as usize;
-            take(end, field, start)?;
-            field += 1;
-            start = end + 1;
-            hits &= hits - 1;
+        let hits = !(((v & LOW7) + LOW7) | v | LOW7) & keep;
+        let high = x & HIGH & keep;
+        if hits | high != 0 {
+            let (d, h) = (hits.trailing_zeros(), high.trailing_zeros());
+            // a byte that is not ASCII before the delimiter (or with no delimiter)
+            return (d < h).then_some(at + (d / 8) as usize);
         }
+        at += 8;
     }
-    let base = words.len() * 8;
-    for (j, &b) in tail.iter().enumerate() {
+    while at < end {
+        let b = text[at];
+        if b == delim {
+            return Some(at);
+        }
         if !b.is_ascii() {
             return None;
         }
-        if b == pl.delim {
-            take(base + j, field, start)?;
-            field += 1;
-            start = base + j + 1;
-        }
+        at += 1;
     }
-    take(line.len(), field, start)?;
-    (field + 1 == pl.roles.len()).then_some((time, temp))
+    Some(end)
+}
+
+/// The plain decimal that starts at `text[at]`: an optional sign, digits, at most one
+/// point, at most 19 digits in all, read up to the first other byte, whose position comes
+/// with the value. The value is [`fast_decimal`]'s of the same bytes (Clinger's fast
+/// path); `None` where that gives `None`. Digits are read eight at a time where `text`
+/// has eight bytes left.
+#[inline]
+fn decimal_prefix(text: &[u8], mut at: usize) -> Option<(f64, usize)> {
+    let neg = match text.get(at)? {
+        b'-' => {
+            at += 1;
+            true
+        }
+        b'+' => {
+            at += 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mantissa = 0u64;
+    let mut digits = 0usize;
+    at = digit_run(text, at, &mut mantissa, &mut digits)?;
+    let mut fraction = 0;
+    if text.get(at) == Some(&b'.') {
+        let before = digits;
+        at = digit_run(text, at + 1, &mut mantissa, &mut digits)?;
+        fraction = digits - before;
+    }
+    if digits == 0 || mantissa > (1u64 << 53) {
+        return None;
+    }
+    let v = mantissa as f64 / POW10[fraction];
+    Some((if neg { -v } else { v }, at))
+}
+
+/// Adds the run of ASCII digits at `text[at..]` to `mantissa` (and their count to
+/// `digits`, `None` beyond 19 in all); returns where the run stops.
+#[inline(always)]
+fn digit_run(text: &[u8], mut at: usize, mantissa: &mut u64, digits: &mut usize) -> Option<usize> {
+    const POW10_U64: [u64; 9] = [
+        1,
+        10,
+        100,
+        1_000,
+        10_000,
+        100_000,
+        1_000_000,
+        10_000_000,
+        100_000_000,
+    ];
+    while let Some(word) = text.get(at..at + 8) {
+        let w = u64::from_le_bytes(word.try_into().ok()?);
+        // the high bit of every byte that is not a digit (a borrow or carry only moves
+        // upwards, past the first such byte)
+        let not_digit = (w.wrapping_add(0x4646_4646_4646_4646)
+            | w.wrapping_sub(0x3030_3030_3030_3030))
+            & 0x8080_8080_8080_8080;
+        let k = (not_digit.trailing_zeros() / 8) as usize;
+        if *digits + k > 19 {
+            return None;
+        }
+        if k == 8 {
+            *mantissa = *mantissa * 100_000_000 + parse_eight_digits(w);
+            *digits += 8;
+            at += 8;
+            continue;
+        }
+        if k > 0 {
+            // the k digits as the last of eight, after leading zeros
+            let padded = (w << (8 * (8 - k))) | (0x3030_3030_3030_3030 >> (8 * k));
+            *mantissa = *mantissa * POW10_U64[k] + parse_eight_digits(padded);
+            *digits += k;
+        }
+        return Some(at + k);
+    }
+    while let Some(&b) = text.get(at) {
+        if !b.is_ascii_digit() {
+            break;
+        }
+        if *digits == 19 {
+            return None;
+        }
+        *mantissa = *mantissa * 10 + (b - b'0') as u64;
+        *digits += 1;
+        at += 1;
+    }
+    Some(at)
 }
 
 /// Parses one data row: its time and temperature, and its rates into `values`.
@@ -779,7 +899,18 @@ fn note_spacings(times: &[f64], lines: &[usize], out: &mut Piece) {
         dts.push(dt);
         *out.spacings.entry(dt.to_bits()).or_insert(0) += 1;
     }
-    out.reference_dt = percentile_1(&dts, &mut out.select);
+    // where no spacing exceeds the smallest by GAP_FACTOR, none is wide from the smallest,
+    // and the 1st percentile need not be selected
+    let (lo, hi) = dts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &d| {
+            (lo.min(d), hi.max(d))
+        });
+    out.reference_dt = if hi <= GAP_FACTOR * lo {
+        lo
+    } else {
+        percentile_1(&dts, &mut out.select)
+    };
     let limit = GAP_FACTOR * out.reference_dt;
     for (k, &dt) in dts.iter().enumerate() {
         if dt > limit || limit.is_nan() {
@@ -2034,6 +2165,29 @@ mod tests {
 mod plain_tests {
     use super::*;
 
+    /// What a parsed piece gives, bit for bit: values, temperatures, first row, rows, lines
+    /// and error.
+    type Outcome = (
+        Vec<Vec<u64>>,
+        Vec<u64>,
+        Option<(u64, usize)>,
+        usize,
+        usize,
+        Option<String>,
+    );
+
+    fn outcome(p: Piece) -> Outcome {
+        let bits = |c: &[f64]| c.iter().map(|v| v.to_bits()).collect();
+        (
+            p.values.iter().map(|c| bits(c)).collect(),
+            bits(&p.temp),
+            p.first.map(|(t, l)| (t.to_bits(), l)),
+            p.rows,
+            p.lines,
+            p.field_error.map(|e| e.to_string()),
+        )
+    }
+
     /// Every line the plain path reads gives what the general path gives, and every line
     /// it declines the general path reads (or refuses) as before.
     #[test]
@@ -2080,31 +2234,124 @@ mod plain_tests {
                     plain,
                     Piece::default(),
                 );
-                let values: Vec<Vec<u64>> = p
-                    .values
-                    .iter()
-                    .map(|c| c.iter().map(|v| v.to_bits()).collect())
-                    .collect();
-                let temp: Vec<u64> = p.temp.iter().map(|v| v.to_bits()).collect();
-                let first = p.first.map(|(t, l)| (t.to_bits(), l));
-                let error = p.field_error.map(|e| e.to_string());
-                (values, temp, first, p.rows, p.lines, error)
+                outcome(p)
             };
             assert_eq!(read(true), read(false), "{line:?}");
         }
         // the plain path does read the plain lines (its values are those of str::parse)
+        let plain = PlainLayout::new(&lay).unwrap();
         let p = plain_row(
-            &PlainLayout::new(&lay).unwrap(),
+            &plain,
             lines[0].as_bytes(),
+            0,
+            lines[0].len(),
             &mut Vec::new(),
         );
         assert_eq!(p, Some((Some(0.0), Some(24.9849))));
         let mut v = Vec::new();
-        let p = plain_row(
-            &PlainLayout::new(&lay).unwrap(),
-            b"5,5.0,0.1,0,0.2,25.3\r",
-            &mut v,
-        );
+        let p = plain_row(&plain, b"5,5.0,0.1,0,0.2,25.3\r", 0, 21, &mut v);
         assert_eq!((p, v), (Some((Some(5e-3), Some(25.3))), vec![0.2, 0.1]));
+    }
+
+    /// A random field: mostly plain decimals of 0 to 22 digits, sometimes with a sign, an
+    /// exponent, blanks, letters, a byte that is not ASCII or nothing at all.
+    fn random_field(next: &mut impl FnMut() -> u64) -> Vec<u8> {
+        let mut f = Vec::new();
+        match next() % 8 {
+            0 => f.push(b'-'),
+            1 => f.push(b'+'),
+            _ => {}
+        }
+        let (int, frac) = ((next() % 12) as usize, (next() % 23) as usize);
+        f.extend((0..int).map(|_| b'0' + (next() % 10) as u8));
+        if !next().is_multiple_of(4) {
+            f.push(b'.');
+            f.extend((0..frac).map(|_| b'0' + (next() % 10) as u8));
+        }
+        match next() % 40 {
+            0 => f.extend_from_slice(b"e-3"),
+            1 => f.insert(0, b' '),
+            2 => f.push(b' '),
+            3 => f.push(b'x'),
+            4 => f.extend_from_slice("\u{b0}".as_bytes()),
+            5 => f.clear(),
+            6 => f.push(b'.'),
+            _ => {}
+        }
+        f
+    }
+
+    /// Random lines, read as one piece: the plain path and the general path give the same
+    /// values, rows and error, and a plain decimal followed by any byte reads as the field
+    /// alone does.
+    #[test]
+    fn random_lines_read_as_the_general_path() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            state >> 33
+        };
+        let path = Path::new("random.csv");
+        let opts = ReadOptions {
+            allow_gaps: true,
+            ..ReadOptions::default()
+        };
+        let lay = Layout::from_header_line(path, &opts, "time_s,gx_dps,gy_dps,gz_dps,temp_c,x", 1)
+            .unwrap();
+        for _ in 0..300 {
+            let mut text = Vec::new();
+            for row in 0..40 {
+                let fields = if next().is_multiple_of(50) { 5 } else { 6 };
+                for k in 0..fields {
+                    if k > 0 {
+                        text.push(b',');
+                    }
+                    if k == 0 {
+                        text.extend_from_slice(format!("{row}.5").as_bytes());
+                    } else {
+                        text.extend(random_field(&mut next));
+                    }
+                }
+                text.extend_from_slice(if next().is_multiple_of(5) {
+                    b"\r\n"
+                } else {
+                    b"\n"
+                });
+            }
+            let read = |plain: bool| {
+                let p = parse_piece_with(path, &lay, &text, (2, 0), false, plain, Piece::default());
+                outcome(p)
+            };
+            assert_eq!(
+                read(true),
+                read(false),
+                "{}",
+                String::from_utf8_lossy(&text)
+            );
+        }
+        let mut plain = 0;
+        for _ in 0..20_000 {
+            let field = random_field(&mut next);
+            let mut text = field.clone();
+            text.push(b',');
+            text.extend((0..next() % 12).map(|_| (next() % 256) as u8));
+            let prefix = decimal_prefix(&text, 0).filter(|&(_, end)| end == field.len());
+            let want = fast_decimal(&field);
+            plain += usize::from(want.is_some());
+            assert_eq!(
+                prefix.map(|p| p.0.to_bits()),
+                want.map(f64::to_bits),
+                "{:?}",
+                String::from_utf8_lossy(&field)
+            );
+        }
+        assert!(plain > 10_000, "{plain}");
+        // 20 digits overflow a u64 (18446744073709551617 would wrap to 1)
+        for big in ["18446744073709551617", "-18446744073709551617"] {
+            assert_eq!(fast_decimal(big.as_bytes()), None);
+            assert_eq!(decimal_prefix(big.as_bytes(), 0), None);
+        }
     }
 }
