@@ -107,3 +107,30 @@ pub fn imucal_parts(csv: &std::path::Path) -> Vec<(String, [usize; 2])> {
     }
     parts
 }
+
+/// The three rate series of ADIS16405 run `run` (1 or 2), deg/s (counts · lsb_dps), and
+/// their rate in Hz; `None` where the recordings are not on this machine.
+pub fn adis16405(run: u32) -> Option<([Vec<f64>; 3], f64)> {
+    let zip = std::fs::read(realdata(&format!("adis16405_run{run}.npz"))?).unwrap();
+    let scalar = |name: &str| {
+        let m = npz_member(&zip, name);
+        let (h, d) = npy(&m);
+        assert!(h.contains("'<f8'"), "{h}");
+        f64::from_le_bytes(d[..8].try_into().unwrap())
+    };
+    let (lsb, rate) = (scalar("lsb_dps.npy"), scalar("rate_hz.npy"));
+    let m = npz_member(&zip, "gyro_counts.npy");
+    let (h, d) = npy(&m);
+    assert!(h.contains("'<i2'") && h.contains(", 3)"), "{h}");
+    let fortran = h.contains("'fortran_order': True");
+    let counts: Vec<i16> = d
+        .chunks_exact(2)
+        .map(|c| i16::from_le_bytes([c[0], c[1]]))
+        .collect();
+    let n = counts.len() / 3;
+    let axis = |a: usize| -> Vec<f64> {
+        let at = |i: usize| if fortran { a * n + i } else { 3 * i + a };
+        (0..n).map(|i| counts[at(i)] as f64 * lsb).collect()
+    };
+    Some(([axis(0), axis(1), axis(2)], rate))
+}
