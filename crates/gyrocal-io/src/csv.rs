@@ -891,13 +891,28 @@ fn note_spacings(times: &[f64], lines: &[usize], out: &mut Piece) {
     out.last = times.last().map(|&t| (t, lines[times.len() - 1]));
     let mut dts = std::mem::take(&mut out.dts);
     dts.clear();
-    for (k, w) in times.windows(2).enumerate() {
-        if out.order.is_none() {
-            out.order = Disorder::between((w[0], lines[k]), (w[1], lines[k + 1]));
+    dts.extend(times.windows(2).map(|w| w[1] - w[0]));
+    // the first time at or before the one before it (`t <= prev`, as a comparison of the
+    // times: a difference of two large times may round to zero)
+    out.order = times
+        .windows(2)
+        .position(|w| w[1] <= w[0])
+        .and_then(|k| Disorder::between((times[k], lines[k]), (times[k + 1], lines[k + 1])));
+    // the counts by value, a run of equal spacings at a time
+    let mut run: Option<(u64, u32)> = None;
+    for &dt in &dts {
+        let bits = dt.to_bits();
+        match &mut run {
+            Some((b, n)) if *b == bits => *n += 1,
+            _ => {
+                if let Some((b, n)) = run.replace((bits, 1)) {
+                    *out.spacings.entry(b).or_insert(0) += n;
+                }
+            }
         }
-        let dt = w[1] - w[0];
-        dts.push(dt);
-        *out.spacings.entry(dt.to_bits()).or_insert(0) += 1;
+    }
+    if let Some((b, n)) = run {
+        *out.spacings.entry(b).or_insert(0) += n;
     }
     // where no spacing exceeds the smallest by GAP_FACTOR, none is wide from the smallest,
     // and the 1st percentile need not be selected
