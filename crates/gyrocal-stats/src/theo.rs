@@ -121,17 +121,29 @@ fn detrended(x: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// One planner for every thread, so that each FFT length's twiddles are held once.
-static PLANNER: Mutex<Option<FftPlanner<f64>>> = Mutex::new(None);
+/// One planner for every thread, so that each FFT length's twiddles are held once, with
+/// the lengths it holds plans for.
+static PLANNER: Mutex<Option<(FftPlanner<f64>, Vec<usize>)>> = Mutex::new(None);
+
+/// The most FFT points whose plans are kept (16 bytes of twiddles each): a long-lived
+/// process (the Python module) does not keep a long series' plans for ever.
+const KEPT_PLAN_POINTS: usize = 1 << 23;
 
 /// Forward FFT of `buf` in place, or the unscaled inverse (`conj ∘ FFT ∘ conj`, so that one
 /// plan per length serves both).
 fn fft(buf: &mut [Complex64], inverse: bool) {
+    let len = buf.len();
     let plan = {
         let mut guard = PLANNER.lock().unwrap_or_else(|e| e.into_inner());
-        guard
-            .get_or_insert_with(FftPlanner::new)
-            .plan_fft_forward(buf.len())
+        let (planner, lengths) = guard.get_or_insert_with(|| (FftPlanner::new(), Vec::new()));
+        if !lengths.contains(&len) {
+            if lengths.iter().sum::<usize>() + len > KEPT_PLAN_POINTS {
+                *planner = FftPlanner::new();
+                lengths.clear();
+            }
+            lengths.push(len);
+        }
+        planner.plan_fft_forward(len)
     };
     if inverse {
         buf.iter_mut().for_each(|c| *c = c.conj());
