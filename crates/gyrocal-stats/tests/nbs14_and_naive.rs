@@ -428,6 +428,24 @@ fn total_family_equals_naive_formulas_at_long_tau() {
     }
 }
 
+/// `stat` of `x` at every m of `ms` within `tol` (relative) of `naive(m)`.
+fn assert_naive(
+    stat: Stat,
+    x: &[f64],
+    tau0: f64,
+    ms: &[usize],
+    tol: f64,
+    naive: impl Fn(usize) -> f64,
+) {
+    let got = deviations(stat, x, 1.0 / tau0, ms);
+    assert_eq!(got.len(), ms.len(), "{stat}");
+    for (p, &m) in got.iter().zip(ms) {
+        let want = naive(m);
+        let rel = rel_err(p.dev, want);
+        assert!(rel < tol, "{stat} m {m}: {} vs {want} ({rel:e})", p.dev);
+    }
+}
+
 /// OADEV straight from SP 1065 eq. 11.
 fn oadev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
     let terms = x.len() - 2 * m;
@@ -495,27 +513,12 @@ fn long_series_fast_paths_equal_naive_formulas() {
     }
     // Theo1 from the direct sum to the FFT products over one and many stretches
     let even = [2usize, 16, 56, 58, 130, 1000, 4096, 20_000, 30_000];
-    let got = deviations(Stat::Theo1, &x, 1.0 / tau0, &even);
-    assert_eq!(got.len(), even.len());
-    for (p, &m) in got.iter().zip(&even) {
-        let want = theo1_naive(&x, tau0, m);
-        assert!(
-            rel_err(p.dev, want) < 1e-9,
-            "theo1 m {m}: {} vs {want} ({:e})",
-            p.dev,
-            rel_err(p.dev, want)
-        );
-    }
+    assert_naive(Stat::Theo1, &x, tau0, &even, 1e-9, |m| {
+        theo1_naive(&x, tau0, m)
+    });
     // TOTDEV beyond N/2, where the middle terms are reflected on both sides
     let big = [30_000usize, 30_001, 45_000, 59_999];
-    let got = deviations(Stat::Totdev, &x, 1.0 / tau0, &big);
-    assert_eq!(got.len(), big.len());
-    for (p, &m) in got.iter().zip(&big) {
-        let want = totdev_naive(&x, tau0, m);
-        assert!(
-            rel_err(p.dev, want) < 1e-11,
-            "totdev m {m}: {} vs {want}",
-            p.dev
-        );
-    }
+    assert_naive(Stat::Totdev, &x, tau0, &big, 1e-11, |m| {
+        totdev_naive(&x, tau0, m)
+    });
 }
