@@ -100,61 +100,16 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
-/// A plain decimal (`-12.0345`: sign, digits, at most one point, no exponent) whose digits
-/// fit in 2^53 and whose fraction has at most 22 digits, as the exact quotient of two exact
-/// f64 (`digits / 10^fraction`), which IEEE division rounds correctly: the same value as
-/// `str::parse`, found faster (Clinger's fast path). `None` for anything else.
+/// A plain decimal (`-12.0345`: sign, digits, at most one point, no exponent, at most 19
+/// digits) whose digits fit in 2^53, as the exact quotient of two exact f64
+/// (`digits / 10^fraction`), which IEEE division rounds correctly: the same value as
+/// `str::parse`, found faster (Clinger's fast path). `None` for anything else. The whole of
+/// `s` read by [`decimal_prefix`].
 #[inline]
 fn fast_decimal(s: &[u8]) -> Option<f64> {
-    let (neg, d) = match s.first()? {
-        b'-' => (true, &s[1..]),
-        b'+' => (false, &s[1..]),
-        _ => (false, s),
-    };
-    // at most 19 digits: no u64 overflow
-    if d.is_empty() || d.len() > 20 || (d.len() == 20 && !d.contains(&b'.')) {
-        return None;
-    }
-    let digit = |b: u8| b.wrapping_sub(b'0') < 10;
-    let mut mantissa: u64 = 0;
-    let mut i = 0;
-    while i < d.len() && digit(d[i]) {
-        mantissa = mantissa * 10 + (d[i] - b'0') as u64;
-        i += 1;
-    }
-    let mut fraction = 0;
-    let point = i < d.len() && d[i] == b'.';
-    if point {
-        i += 1;
-        let start = i;
-        while let Some(word) = d.get(i..i + 8).and_then(|w| <[u8; 8]>::try_from(w).ok()) {
-            let w = u64::from_le_bytes(word);
-            if !eight_digits(w) {
-                break;
-            }
-            mantissa = mantissa * 100_000_000 + parse_eight_digits(w);
-            i += 8;
-        }
-        while i < d.len() && digit(d[i]) {
-            mantissa = mantissa * 10 + (d[i] - b'0') as u64;
-            i += 1;
-        }
-        fraction = i - start;
-    }
-    let count = d.len() - usize::from(point);
-    if i != d.len() || count == 0 || mantissa > (1u64 << 53) || fraction >= POW10.len() {
-        return None;
-    }
-    let v = mantissa as f64 / POW10[fraction];
-    Some(if neg { -v } else { v })
-}
-
-/// Whether the eight bytes of `w` are ASCII digits.
-#[inline]
-fn eight_digits(w: u64) -> bool {
-    (w.wrapping_add(0x4646_4646_4646_4646) | w.wrapping_sub(0x3030_3030_3030_3030))
-        & 0x8080_8080_8080_8080
-        == 0
+    decimal_prefix(s, 0)
+        .filter(|&(_, end)| end == s.len())
+        .map(|(v, _)| v)
 }
 
 /// The number written by eight ASCII digits (the first in the lowest byte), combined in
@@ -768,10 +723,10 @@ fn next_delimiter(text: &[u8], mut at: usize, end: usize, delim: u8) -> Option<u
 }
 
 /// The plain decimal that starts at `text[at]`: an optional sign, digits, at most one
-/// point, at most 19 digits in all, read up to the first other byte, whose position comes
-/// with the value. The value is [`fast_decimal`]'s of the same bytes (Clinger's fast
-/// path); `None` where that gives `None`. Digits are read eight at a time where `text`
-/// has eight bytes left.
+/// point, at most 19 digits in all (no u64 overflow), read up to the first other byte,
+/// whose position comes with the value: `digits / 10^fraction` as [`fast_decimal`]
+/// describes, `None` without a digit or beyond 2^53. Digits are read eight at a time where
+/// `text` has eight bytes left.
 #[inline]
 fn decimal_prefix(text: &[u8], mut at: usize) -> Option<(f64, usize)> {
     let neg = match text.get(at)? {
@@ -2353,6 +2308,7 @@ mod plain_tests {
             text.push(b',');
             text.extend((0..next() % 12).map(|_| (next() % 256) as u8));
             let prefix = decimal_prefix(&text, 0).filter(|&(_, end)| end == field.len());
+            // the bytes after the field change nothing, and the value is str::parse's
             let want = fast_decimal(&field);
             plain += usize::from(want.is_some());
             assert_eq!(
@@ -2361,6 +2317,10 @@ mod plain_tests {
                 "{:?}",
                 String::from_utf8_lossy(&field)
             );
+            if let Some(v) = want {
+                let parsed: f64 = std::str::from_utf8(&field).unwrap().parse().unwrap();
+                assert_eq!(v.to_bits(), parsed.to_bits(), "{parsed}");
+            }
         }
         assert!(plain > 10_000, "{plain}");
         // 20 digits overflow a u64 (18446744073709551617 would wrap to 1)
