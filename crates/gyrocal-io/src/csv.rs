@@ -1122,7 +1122,7 @@ fn cut_lines(text: &[u8], n: usize) -> Vec<(usize, &[u8])> {
 struct Reader<'a> {
     path: &'a Path,
     opts: &'a ReadOptions,
-    layout: Option<Layout>,
+    layout: Option<Arc<Layout>>,
     gathered: Option<Gathered>,
     /// The file has a non-blank byte.
     any_text: bool,
@@ -1132,8 +1132,9 @@ struct Reader<'a> {
     tuning: Tuning,
     /// Pieces gathered already, whose buffers the next batch's pieces reuse.
     spare: Vec<Piece>,
-    /// The layout once the header and decimal separator are known, for the threads.
-    shared: Option<Arc<Layout>>,
+    /// The header and the decimal separator are known (the layout is then shared with the
+    /// threads, no longer changed).
+    ready: bool,
 }
 
 /// The reader's sizes: [`BATCH_BYTES`] and [`MAX_DISTINCT_SPACINGS`] (smaller in tests, so
@@ -1162,7 +1163,7 @@ impl<'a> Reader<'a> {
     /// Whether the header and the decimal separator are known, so that a batch's lines
     /// are all data (or comments).
     fn ready(&self) -> bool {
-        self.shared.is_some()
+        self.ready
     }
 
     /// Starts on a batch of complete lines `text` (its first line is `line`, at file
@@ -1204,19 +1205,19 @@ impl<'a> Reader<'a> {
                 None => {
                     let lay = Layout::from_header_line(self.path, self.opts, l, line)?;
                     self.gathered = Some(Gathered::new(&lay, self.tuning.max_distinct));
-                    if self.opts.decimal_comma.is_some() {
-                        self.shared = Some(Arc::new(lay.clone()));
-                    }
-                    self.layout = Some(lay);
+                    self.ready = self.opts.decimal_comma.is_some();
+                    self.layout = Some(Arc::new(lay));
                     from += end;
                     line += 1;
                     at += end as u64;
                 }
                 Some(lay) => {
-                    // the first data row (read again as data below)
+                    // the first data row (read again as data below); no thread holds the
+                    // layout yet, so this changes it in place
+                    let lay = Arc::make_mut(lay);
                     let fields: Vec<&str> = l.split(lay.delim.char()).collect();
                     lay.decimal_comma = lay.shows_decimal_comma(&fields);
-                    self.shared = Some(Arc::new(lay.clone()));
+                    self.ready = true;
                 }
             }
         }
@@ -1228,7 +1229,11 @@ impl<'a> Reader<'a> {
             pieces: Vec::new(),
             handles: Vec::new(),
         };
-        let Some(lay) = self.shared.as_ref().filter(|_| from < text.len()) else {
+        let Some(lay) = self
+            .layout
+            .as_ref()
+            .filter(|_| self.ready && from < text.len())
+        else {
             flight.text = Arc::new(text);
             return Ok(flight);
         };
@@ -1327,7 +1332,7 @@ fn read_session_in(path: &Path, opts: &ReadOptions, tuning: Tuning) -> Result<Da
         file_len: file.metadata().map_or(0, |m| m.len()),
         tuning,
         spare: Vec::new(),
-        shared: None,
+        ready: false,
     };
     std::thread::scope(|s| -> Result<(), InputError> {
         let (batches, received) = std::sync::mpsc::sync_channel(1);
@@ -1456,6 +1461,8 @@ fn finish(path: &Path, opts: &ReadOptions, reader: Reader) -> Result<Dataset, In
     let (Some(lay), Some(mut g)) = (reader.layout, reader.gathered) else {
         return Err(no_header(path, reader.any_text));
     };
+    // every piece's thread has ended: this is the one holder left
+    let lay = Arc::unwrap_or_clone(lay);
     if g.rows == 0 {
         return Err(no_rows(path, &lay));
     }
