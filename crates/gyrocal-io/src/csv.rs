@@ -685,9 +685,7 @@ fn plain_row(
 /// before it is not ASCII. Eight bytes at a time where `text` has them.
 #[inline]
 fn next_delimiter(text: &[u8], mut at: usize, end: usize, delim: u8) -> Option<usize> {
-    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
     const HIGH: u64 = 0x8080_8080_8080_8080;
-    let pattern = u64::from_ne_bytes([delim; 8]);
     while at < end {
         let Some(word) = text.get(at..at + 8) else {
             break;
@@ -698,9 +696,7 @@ fn next_delimiter(text: &[u8], mut at: usize, end: usize, delim: u8) -> Option<u
             n if n >= 8 => u64::MAX,
             n => (1u64 << (8 * n)) - 1,
         };
-        // the high bit of each byte that equals the delimiter (exact: no carry between bytes)
-        let v = x ^ pattern;
-        let hits = !(((v & LOW7) + LOW7) | v | LOW7) & keep;
+        let hits = byte_hits(x, delim) & keep;
         let high = x & HIGH & keep;
         if hits | high != 0 {
             let (d, h) = (hits.trailing_zeros(), high.trailing_zeros());
@@ -925,20 +921,24 @@ fn trim_line(raw: &str) -> &str {
     trim_blanks(raw.strip_suffix('\r').unwrap_or(raw))
 }
 
+/// The high bit of each byte of `x` that equals `b` (exact: no carry between bytes).
+#[inline(always)]
+fn byte_hits(x: u64, b: u8) -> u64 {
+    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
+    let v = x ^ u64::from_ne_bytes([b; 8]);
+    !(((v & LOW7) + LOW7) | v | LOW7)
+}
+
 /// `line` split at the delimiter (an ASCII byte) into `out`, eight bytes at a time.
 #[inline]
 fn split_fields<'a>(line: &'a str, delim: Delimiter, out: &mut Vec<&'a str>) {
-    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
     out.clear();
     let bytes = line.as_bytes();
     let d = delim.char() as u8;
-    let pattern = u64::from_ne_bytes([d; 8]);
     let mut start = 0;
     let (words, tail) = bytes.as_chunks::<8>();
     for (w, word) in words.iter().enumerate() {
-        // the high bit of each byte that equals the delimiter (exact: no carry between bytes)
-        let v = u64::from_le_bytes(*word) ^ pattern;
-        let mut hits = !(((v & LOW7) + LOW7) | v | LOW7);
+        let mut hits = byte_hits(u64::from_le_bytes(*word), d);
         while hits != 0 {
             let i = w * 8 + (hits.trailing_zeros() / 8) as usize;
             out.push(&line[start..i]);
