@@ -340,21 +340,6 @@ fn totdev_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
     (s / (2.0 * tau * tau * (n - 2) as f64)).sqrt()
 }
 
-/// Theo1 straight from SP 1065 eq. 30 (m even).
-fn theo1_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
-    let n = x.len();
-    let h = m / 2;
-    let mut s = 0.0;
-    for i in 0..n - m {
-        for d in 0..h {
-            let v = x[i] - x[i + h - d] + x[i + m] - x[i + h + d];
-            s += v * v / (h - d) as f64;
-        }
-    }
-    let tau = m as f64 * tau0;
-    (s / (0.75 * (n - m) as f64 * tau * tau)).sqrt()
-}
-
 #[test]
 fn fast_estimators_equal_naive_formulas_on_random_data() {
     for seed in 1..=6u64 {

@@ -3,25 +3,13 @@
 //! on a filtered, quantized ADIS16405 axis and on a CATS tag warming by 11 degC (a bias
 //! ramp under the noise), at every octave m from the direct range to N/2.
 
+mod common;
 #[path = "../../../tests-support/realdata.rs"]
 mod support;
 
+use common::{rel_err, theo1_naive};
 use gyrocal_stats::{averaging_factors, deviations, rate_to_phase, Stat, TauSpec};
 use support::{adis16405, npz_f64, realdata};
-
-/// Theo1 straight from SP 1065 eq. 30 (m even).
-fn theo1_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
-    let h = m / 2;
-    let mut s = 0.0;
-    for i in 0..x.len() - m {
-        for d in 0..h {
-            let v = x[i] - x[i + h - d] + x[i + m] - x[i + h + d];
-            s += v * v / (h - d) as f64;
-        }
-    }
-    let tau = m as f64 * tau0;
-    (s / (0.75 * (x.len() - m) as f64 * tau * tau)).sqrt()
-}
 
 fn check(name: &str, rate_dps: &[f64], rate_hz: f64) {
     let x = rate_to_phase(rate_dps, rate_hz);
@@ -34,7 +22,7 @@ fn check(name: &str, rate_dps: &[f64], rate_hz: f64) {
     );
     for p in &got {
         let want = theo1_naive(&x, 1.0 / rate_hz, p.m);
-        let rel = ((p.dev - want) / want).abs();
+        let rel = rel_err(p.dev, want);
         assert!(
             rel < 1e-9,
             "{name} m {}: {} vs {want} ({rel:e})",

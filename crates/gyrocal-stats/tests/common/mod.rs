@@ -1,5 +1,6 @@
 //! Readers for the reference data shipped in `refdata/` (copied from allantools' tests:
-//! Stable32 result tables and the data sets behind them).
+//! Stable32 result tables and the data sets behind them), and the naive formulas more
+//! than one test compares against.
 #![allow(dead_code)]
 
 use std::io::Read;
@@ -85,4 +86,19 @@ pub fn read_table(rel: &str) -> Vec<S32Row> {
 
 pub fn rel_err(got: f64, want: f64) -> f64 {
     ((got - want) / want).abs()
+}
+
+/// Theo1 straight from SP 1065 eq. 30 (m even).
+pub fn theo1_naive(x: &[f64], tau0: f64, m: usize) -> f64 {
+    let n = x.len();
+    let h = m / 2;
+    let mut s = 0.0;
+    for i in 0..n - m {
+        for d in 0..h {
+            let v = x[i] - x[i + h - d] + x[i + m] - x[i + h + d];
+            s += v * v / (h - d) as f64;
+        }
+    }
+    let tau = m as f64 * tau0;
+    (s / (0.75 * (n - m) as f64 * tau * tau)).sqrt()
 }
