@@ -354,24 +354,75 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
     Ok(())
 }
 
-/// Export a calibration as a C header (STM32CubeIDE), Rust const (gyrocal-model) or JSON.
+/// Export a calibration as a C header (STM32CubeIDE), Rust const (gyrocal-model) or JSON,
+/// or the noise terms as attitude-filter parameters.
 #[derive(Args, Debug)]
 #[command(
-    after_help = "Examples:\n  gyrocal export --cal cal.json --format c --out Core/Inc/gyro_cal.h\n  gyrocal export --cal cal.json --format rust --out firmware/nucleo-l476rg/src/cal.rs\n\nThe C header defines static inline void gyro_cal_apply(const float measured_dps[3],\nfloat temp_c, float calibrated_dps[3]) with clamping and Horner evaluation (C99)."
+    after_help = "Examples:\n  gyrocal export --cal cal.json --format c --out Core/Inc/gyro_cal.h\n  gyrocal export --cal cal.json --format rust --out firmware/nucleo-l476rg/src/cal.rs\n  gyrocal export --noise noise.json --format filter-json --filter-rate-hz 10 --out filter.json\n  gyrocal export --noise noise.json --format filter-c --filter-rate-hz 10 --board-window 100 --out Core/Inc/gyro_noise.h\n\nThe C header of a calibration defines static inline void gyro_cal_apply(const float measured_dps[3],\nfloat temp_c, float calibrated_dps[3]) with clamping and Horner evaluation (C99).\nThe filter formats give, per axis, the Farrenkopf model's continuous sigma_v (rad/sqrt(s)) and\nsigma_u (rad/s/sqrt(s)), Gauss-Markov states, the discrete process noise at 1/filter-rate-hz,\nand an overbound covering the measured curve's upper 68 % bounds (SI units, units in every name)."
 )]
 pub struct ExportArgs {
-    /// Calibration file from `gyrocal fit`.
-    #[arg(long, value_name = "cal.json")]
-    pub cal: PathBuf,
-    /// c, rust or json.
-    #[arg(long)]
-    pub format: Format,
+    /// Calibration file from `gyrocal fit` (formats c, rust, json).
+    #[arg(
+        long,
+        value_name = "cal.json",
+        required_unless_present = "noise",
+        conflicts_with = "noise"
+    )]
+    pub cal: Option<PathBuf>,
+    /// Noise file from `gyrocal noise --json` (formats filter-json, filter-c, filter-yaml).
+    #[arg(long, value_name = "noise.json")]
+    pub noise: Option<PathBuf>,
+    /// c, rust or json (a calibration); filter-json, filter-c or filter-yaml (noise terms).
+    #[arg(long, value_parser = ["c", "rust", "json", "filter-json", "filter-c", "filter-yaml"])]
+    pub format: String,
+    /// The rate the attitude filter reads the gyro, Hz (filter formats; default the log's).
+    #[arg(long, value_name = "F", allow_hyphen_values = true, value_parser = crate::units::parse_rate_hz)]
+    pub filter_rate_hz: Option<f64>,
+    /// The board averages W samples (the lab procedure's moving average) before the filter
+    /// reads them: say what that does to the stream (filter formats).
+    #[arg(long, value_name = "W", value_parser = clap::value_parser!(u32).range(1..))]
+    pub board_window: Option<u32>,
     /// Output file ("-" for stdout).
     #[arg(long, value_name = "PATH")]
     pub out: PathBuf,
 }
 
 pub fn run_export(a: ExportArgs) -> Result<()> {
-    let cal = load_cal(&a.cal)?;
-    write_text(&a.out, &export(&cal, a.format))
+    let filter = a.format.starts_with("filter-");
+    match (&a.cal, &a.noise) {
+        (Some(cal), None) => {
+            if filter {
+                bail!(
+                    "--format {} exports noise terms: give --noise noise.json, not --cal",
+                    a.format
+                );
+            }
+            let format: Format = a.format.parse().map_err(|e: String| anyhow::anyhow!(e))?;
+            let cal = load_cal(cal)?;
+            write_text(&a.out, &export(&cal, format))
+        }
+        (None, Some(noise)) => {
+            if !filter {
+                bail!("--format {} exports a calibration: give --cal cal.json, or a filter format (filter-json, filter-c, filter-yaml) for --noise", a.format);
+            }
+            let text = std::fs::read_to_string(noise)
+                .with_context(|| format!("{}: cannot read", noise.display()))?;
+            let file = gyrocal_noise::record::parse_noise_file(&text)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", noise.display()))?;
+            let rate = a.filter_rate_hz.unwrap_or(file.rate_hz);
+            let p = gyrocal_noise::filter::filter_params(
+                &file.series,
+                rate,
+                a.board_window.map(|w| w as usize),
+            )
+            .map_err(|e| anyhow::anyhow!("{}: {e}", noise.display()))?;
+            let text = match a.format.as_str() {
+                "filter-json" => serde_json::to_string_pretty(&p)? + "\n",
+                "filter-c" => gyrocal_noise::filter::to_c(&p, &noise.display().to_string()),
+                _ => gyrocal_noise::filter::to_yaml(&p),
+            };
+            write_text(&a.out, &text)
+        }
+        _ => bail!("give --cal cal.json or --noise noise.json"),
+    }
 }

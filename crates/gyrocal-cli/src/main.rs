@@ -9,6 +9,7 @@ mod cal;
 mod capture;
 mod input;
 mod noise;
+mod plan;
 mod report;
 mod simulate;
 mod temperature;
@@ -30,6 +31,7 @@ enum Command {
     Allan(allan::AllanArgs),
     Average(average::AverageArgs),
     Noise(noise::NoiseArgs),
+    Plan(plan::PlanArgs),
     Fit(cal::FitArgs),
     Apply(cal::ApplyArgs),
     Export(cal::ExportArgs),
@@ -46,6 +48,7 @@ fn main() -> ExitCode {
         Command::Allan(a) => allan::run(a),
         Command::Average(a) => average::run(a),
         Command::Noise(a) => noise::run(a),
+        Command::Plan(a) => plan::run(a),
         Command::Fit(a) => cal::run_fit(a),
         Command::Apply(a) => cal::run_apply(a),
         Command::Export(a) => cal::run_export(a),

@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use gyrocal_io::{read, ReadOptions};
 use gyrocal_noise::record::{series_out, NoiseSeriesOut};
-use gyrocal_noise::{characterize_owned, NoiseFit, Term, TERMS};
+use gyrocal_noise::{characterize_with, NoiseFit, Settings, Term, TERMS};
 use gyrocal_plot::Figure;
 use gyrocal_stats::Row;
 use serde::Serialize;
@@ -92,6 +92,10 @@ pub struct NoiseArgs {
     /// correlation between τ that the fit's covariance leaves out (it matters for K).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub bootstrap: usize,
+    /// Dead reckoning's bias window: the bias is the mean of this many seconds before the
+    /// rate is integrated (default: the recommended averaging window).
+    #[arg(long, value_name = "S", value_parser = crate::units::parse_positive_s)]
+    pub bias_window_s: Option<f64>,
     /// Read and fit one axis at a time (the file read once per axis), so that memory holds
     /// one axis: automatic for session CSV files over 2 GB (a 24 h log at 1 kHz)
     #[arg(long)]
@@ -103,6 +107,10 @@ type FittedSeries = (String, usize, Vec<Row>, NoiseFit);
 
 #[derive(Serialize, Debug)]
 pub struct NoiseOut {
+    /// `"gyrocal-noise"`: what the planner and the filter export check.
+    pub format: &'static str,
+    /// The file's format version.
+    pub format_version: u32,
     pub input: String,
     pub rate_hz: f64,
     pub ci_level: f64,
@@ -197,6 +205,10 @@ pub fn run(a: NoiseArgs) -> Result<()> {
                     c.map_or(String::new(), |c| format!("column '{c}': "))
                 )
             })?;
+            let mut f = f;
+            if let Some(tb) = a.bias_window_s {
+                f.dead_reckoning = Some(f.dead_reckoning(r, None, tb));
+            }
             fits.push((c.unwrap_or("curve").to_string(), 0, rows, f));
         }
         return output(
@@ -393,7 +405,11 @@ fn fit_series(
         );
     }
     let samples = s.values.len();
-    let (rows, mut f) = characterize_owned(s.values, rate, ci)
+    let settings = Settings {
+        ci_level: ci,
+        bias_window_s: a.bias_window_s,
+    };
+    let (rows, mut f) = characterize_with(s.values, rate, &settings)
         .map_err(|e| anyhow::anyhow!("{}: column '{}': {e}", file.display(), s.column))?;
     if a.bootstrap > 0 {
         eprintln!(
@@ -420,6 +436,8 @@ fn output(
 ) -> Result<()> {
     let ci = gyrocal_stats::DEFAULT_CI_LEVEL;
     let out = NoiseOut {
+        format: gyrocal_noise::record::NOISE_FORMAT,
+        format_version: gyrocal_noise::record::NOISE_FORMAT_VERSION,
         input: file.display().to_string(),
         rate_hz,
         ci_level: ci,
@@ -428,7 +446,7 @@ fn output(
         temperature,
         series: fits
             .iter()
-            .map(|(c, n, rows, f)| series_out(c, *n, rows, f))
+            .map(|(c, n, rows, f)| series_out(c, *n, rate_hz, rows, f))
             .collect(),
     };
     if let Some(p) = &a.json {
@@ -571,6 +589,32 @@ pub fn table(out: &NoiseOut, fits: &[FittedSeries]) -> String {
             o.recommended_window_residual_dps,
             if o.recommended_window_at_edge { " — at the longest tau measured: a longer log may justify a longer window" } else { "" }
         );
+        if let Some(dr) = &f.dead_reckoning {
+            let _ = write!(
+                s,
+                "dead reckoning (1-sigma angle error, bias the mean of the {} s before):",
+                fmt_sig(dr.bias_window_s)
+            );
+            for t in gyrocal_noise::dead_reckoning::MARKS_S {
+                let (v, band) = f.dead_reckoning_at(t, dr.bias_window_s);
+                let _ = write!(
+                    s,
+                    " {}: {} deg{}{};",
+                    crate::plan::human_duration(t),
+                    fmt_sig(v),
+                    match band {
+                        [Some(lo), Some(hi)] => format!(" [{} .. {}]", fmt_sig(lo), fmt_sig(hi)),
+                        _ => String::new(),
+                    },
+                    if t > f.fit_tau_range_s[1] {
+                        " (extrapolated)"
+                    } else {
+                        ""
+                    }
+                );
+            }
+            let _ = writeln!(s);
+        }
         let _ = writeln!(
             s,
             "fit over tau {} .. {} s: chi2/dof {:.3}, model error {:.3}, rms log residual {:.3}; {}\n",

@@ -59,3 +59,59 @@ pub fn parse_seconds(s: &str) -> Result<f64, String> {
         _ => Err(format!("must be a positive number of seconds, got '{s}'")),
     }
 }
+
+/// A positive number of seconds (`--bias-window-s`, `--duration-s`).
+pub fn parse_positive_s(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(_) => Err(format!("must be a positive number of seconds, got {s}")),
+        Err(_) => Err(format!("'{s}' is not a number of seconds")),
+    }
+}
+
+/// A non-negative number (datasheet noise terms).
+pub fn parse_non_negative(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("must be a number at or above 0, got {s}")),
+    }
+}
+
+/// `--target TERM=PCT`: a term letter (Q, N, B, K, R) and a relative standard error in
+/// percent (`B=20%`, `B=20`).
+pub fn parse_target(s: &str) -> Result<(gyrocal_noise::Term, f64), String> {
+    use gyrocal_noise::Term;
+    let (t, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("'{s}' is not TERM=PCT (e.g. B=20%)"))?;
+    let term = match t.trim().to_ascii_uppercase().as_str() {
+        "Q" => Term::Quantization,
+        "N" => Term::AngleRandomWalk,
+        "B" => Term::BiasInstability,
+        "K" => Term::RateRandomWalk,
+        "R" => Term::RateRamp,
+        other => return Err(format!("unknown term '{other}': one of Q, N, B, K, R")),
+    };
+    let pct: f64 = v
+        .trim()
+        .trim_end_matches('%')
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{v}' is not a percentage"))?;
+    if !(pct > 0.0 && pct < 100.0) {
+        return Err(format!(
+            "the target must be above 0 % and below 100 %, got {v}"
+        ));
+    }
+    Ok((term, pct / 100.0))
+}
+
+/// `--gauss-markov SIGMA_DPS,TAU_S`.
+pub fn parse_gauss_markov(s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = s
+        .split_once(',')
+        .ok_or_else(|| format!("'{s}' is not SIGMA_DPS,TAU_S"))?;
+    let sigma = parse_non_negative(a)?;
+    let tau = parse_positive_s(b)?;
+    Ok((sigma, tau))
+}

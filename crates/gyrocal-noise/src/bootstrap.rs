@@ -17,29 +17,7 @@ pub fn bootstrap_stderr(
     n: usize,
     seed: u64,
 ) -> Result<(), FitError> {
-    use gyrocal_sim::{GaussMarkovParams, NoiseGen, NoiseParams, Rng, SignalPath};
-    // the fitted model itself: N_w without the band limits' tails, which are simulated as
-    // the Gauss-Markov terms they are
-    let c = |t: Term| {
-        let i = TERMS.iter().position(|&x| x == t).unwrap_or(0);
-        f.model.ieee[i].max(0.0).sqrt() * t.to_reported()
-    };
-    let params = NoiseParams {
-        quantization_deg: c(Term::Quantization),
-        arw_deg_per_sqrt_h: c(Term::AngleRandomWalk),
-        bias_instability_deg_per_h: c(Term::BiasInstability),
-        rrw_deg_per_h_per_sqrt_h: c(Term::RateRandomWalk),
-        rate_ramp_deg_per_h2: c(Term::RateRamp),
-    };
-    let gm: Vec<GaussMarkovParams> = f
-        .model
-        .gauss_markov
-        .iter()
-        .map(|&(s2, t)| GaussMarkovParams {
-            sigma_dps: s2.sqrt(),
-            tau_c_s: t,
-        })
-        .collect();
+    use gyrocal_sim::Rng;
     let duration = samples as f64 / rate_hz;
     let mut rng = Rng::new(seed);
     // each replicate's stream is forked in order, so the draws do not depend on which
@@ -49,14 +27,7 @@ pub fn bootstrap_stderr(
     let draws: Vec<[Option<f64>; TERMS.len()]> = streams
         .into_par_iter()
         .map(|stream| {
-            let mut g = NoiseGen::with_sensor(
-                &params,
-                &gm,
-                &SignalPath::default(),
-                rate_hz,
-                duration,
-                stream,
-            );
+            let mut g = generator(&fitted.model, rate_hz, duration, stream);
             let mut y = vec![0.0; samples];
             g.fill_fast_dps(&mut y);
             let (_, fb) = characterize_like(y, rate_hz, gyrocal_stats::DEFAULT_CI_LEVEL, &fitted)?;
@@ -73,4 +44,42 @@ pub fn bootstrap_stderr(
         }
     }
     Ok(())
+}
+
+/// The simulator of `model` (its IEEE terms as fitted, the band limits' tails as the
+/// Gauss–Markov terms they are) for `duration_s` at `rate_hz`.
+pub(crate) fn generator(
+    model: &crate::Model,
+    rate_hz: f64,
+    duration_s: f64,
+    stream: gyrocal_sim::Rng,
+) -> gyrocal_sim::NoiseGen {
+    use gyrocal_sim::{GaussMarkovParams, NoiseGen, NoiseParams, SignalPath};
+    let c = |t: Term| {
+        let i = TERMS.iter().position(|&x| x == t).unwrap_or(0);
+        model.ieee[i].max(0.0).sqrt() * t.to_reported()
+    };
+    let params = NoiseParams {
+        quantization_deg: c(Term::Quantization),
+        arw_deg_per_sqrt_h: c(Term::AngleRandomWalk),
+        bias_instability_deg_per_h: c(Term::BiasInstability),
+        rrw_deg_per_h_per_sqrt_h: c(Term::RateRandomWalk),
+        rate_ramp_deg_per_h2: c(Term::RateRamp),
+    };
+    let gm: Vec<GaussMarkovParams> = model
+        .gauss_markov
+        .iter()
+        .map(|&(s2, t)| GaussMarkovParams {
+            sigma_dps: s2.sqrt(),
+            tau_c_s: t,
+        })
+        .collect();
+    NoiseGen::with_sensor(
+        &params,
+        &gm,
+        &SignalPath::default(),
+        rate_hz,
+        duration_s,
+        stream,
+    )
 }

@@ -431,7 +431,7 @@ const OCTAVE_CORRELATION: [[f64; 6]; 5] = [
 /// Power-law exponent α of the rate noise that a local AVAR slope μ = d ln σ²/d ln τ
 /// implies: μ = −α − 1 for −2 ≤ α ≤ 0 (white, flicker and random-walk rate noise);
 /// slopes steeper than −1 are white or flicker angle noise, α between 0 and 2.
-fn alpha_of_slope(mu: f64) -> f64 {
+pub(crate) fn alpha_of_slope(mu: f64) -> f64 {
     if mu < -1.0 {
         (-2.0 * (mu + 1.0)).min(2.0)
     } else {

@@ -67,12 +67,17 @@
 #![allow(clippy::needless_range_loop)]
 
 mod bootstrap;
+pub mod dead_reckoning;
+pub mod filter;
 mod fit;
 mod model;
+pub mod plan;
+
 pub mod record;
 mod solve;
 
 pub use bootstrap::bootstrap_stderr;
+pub use dead_reckoning::DeadReckoning;
 pub use model::{
     gauss_markov_avar, gauss_markov_avar_dln_tau_c, Model, Term, FLICKER_FLOOR, N_TERMS, TERMS,
 };
@@ -202,6 +207,25 @@ pub struct NoiseFit {
     pub slope: SlopeReadoff,
     /// The recommended window.
     pub window: Window,
+    /// The angle error of gyro-only propagation with this noise (set by [`characterize`]
+    /// and [`fit`]; [`NoiseFit::dead_reckoning`] for another bias window).
+    pub dead_reckoning: Option<DeadReckoning>,
+    /// The fit's coefficients and their covariance, for quantities derived from the model.
+    #[serde(skip)]
+    pub(crate) cov: Option<FitCov>,
+}
+
+/// The fitted candidate's coefficients and the covariance of its free parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct FitCov {
+    /// Coefficients: five IEEE terms, then one σ² per Gauss–Markov column.
+    pub c: Vec<f64>,
+    /// The Gauss–Markov columns' correlation times, s.
+    pub gm_tau: Vec<f64>,
+    /// The free parameters.
+    pub params: Vec<fit::Param>,
+    /// Their covariance.
+    pub cov: Vec<Vec<f64>>,
 }
 
 impl NoiseFit {
@@ -221,6 +245,62 @@ impl NoiseFit {
         let e = self.get(term);
         let v = e.value.unwrap_or(0.0) / term.to_reported();
         v * v * term.basis(tau_s)
+    }
+
+    /// The dead-reckoning table of this model ([`dead_reckoning`]): the 1σ angle error
+    /// after integrating the rate for octave `t` from 1 s to at least a tenth of the log
+    /// (`duration_s`; `None` for a curve) and one orbit, the bias the mean of the
+    /// `bias_window_s` before; a 68 % band from the fit's covariance (delta method on
+    /// ln E[e²]); `t` beyond the longest fitted τ marked extrapolated. The measured figure
+    /// is left empty (the log is not at hand here; [`characterize`] fills it in).
+    pub fn dead_reckoning(
+        &self,
+        rate_hz: f64,
+        duration_s: Option<f64>,
+        bias_window_s: f64,
+    ) -> DeadReckoning {
+        let t_s = dead_reckoning::times_s(rate_hz, duration_s.map_or(0.0, |d| d / 10.0));
+        let mut sigma_deg = Vec::with_capacity(t_s.len());
+        let mut sigma_deg_ci = Vec::with_capacity(t_s.len());
+        for &t in &t_s {
+            let (v, band) = self.dead_reckoning_at(t, bias_window_s);
+            sigma_deg.push(v);
+            sigma_deg_ci.push(band);
+        }
+        DeadReckoning {
+            bias_window_s,
+            extrapolated: t_s
+                .iter()
+                .map(|&t| t > self.fit_tau_range_s[1] * (1.0 + 1e-9))
+                .collect(),
+            sigma_deg_measured: vec![None; t_s.len()],
+            t_s,
+            sigma_deg,
+            sigma_deg_ci,
+        }
+    }
+
+    /// The 1σ angle error (deg) after `t_s` with the bias from the `bias_window_s` before,
+    /// and its 68 % band (see [`NoiseFit::dead_reckoning`]).
+    pub fn dead_reckoning_at(&self, t_s: f64, bias_window_s: f64) -> (f64, [Option<f64>; 2]) {
+        let v = dead_reckoning::model_variance(&self.model, t_s, bias_window_s);
+        let band = self.cov.as_ref().and_then(|fc| {
+            let g = dead_reckoning::variance_gradient(
+                &fc.c,
+                &fc.gm_tau,
+                &fc.params,
+                t_s,
+                bias_window_s,
+            );
+            let se_ln = fit::quadratic_form(&g, &fc.cov)?.sqrt() / v;
+            (v > 0.0 && se_ln.is_finite()).then(|| {
+                [
+                    Some(v.sqrt() * (-0.5 * se_ln).exp()),
+                    Some(v.sqrt() * (0.5 * se_ln).exp()),
+                ]
+            })
+        });
+        (v.sqrt(), band.unwrap_or([None, None]))
     }
 
     /// Gauss–Markov term `k`'s σ²(τ), (deg/s)².
@@ -256,6 +336,15 @@ pub enum FitError {
     TauNotIncreasing,
     /// The least-squares system is singular.
     Singular,
+    /// The bias window for dead reckoning is longer than the log.
+    BiasWindowTooLong {
+        /// The window asked for, s.
+        window_s: f64,
+        /// The log's duration, s.
+        duration_s: f64,
+    },
+    /// The bias window for dead reckoning is not a positive number of seconds.
+    BadBiasWindow(f64),
 }
 
 impl std::fmt::Display for FitError {
@@ -279,6 +368,14 @@ impl std::fmt::Display for FitError {
             ),
             FitError::TauNotIncreasing => f.write_str("tau must increase strictly from row to row"),
             FitError::Singular => f.write_str("the noise-term fit is singular"),
+            FitError::BiasWindowTooLong { window_s, duration_s } => write!(
+                f,
+                "the bias window of {window_s} s is longer than the log ({duration_s} s): the bias cannot be averaged over more than the log holds"
+            ),
+            FitError::BadBiasWindow(w) => write!(
+                f,
+                "the bias window must be a positive number of seconds, got {w}"
+            ),
         }
     }
 }
@@ -553,7 +650,13 @@ fn fit_as(
         }
     }
     let slope = slope_readoff(used);
-    Ok(NoiseFit {
+    let fit_cov = (!params.is_empty()).then(|| FitCov {
+        c: cand.c.clone(),
+        gm_tau: cand.gm_tau.clone(),
+        params: params.clone(),
+        cov: cov.clone(),
+    });
+    let mut out = NoiseFit {
         terms,
         gauss_markov,
         model,
@@ -572,7 +675,12 @@ fn fit_as(
         notes,
         slope,
         window,
-    })
+        dead_reckoning: None,
+        cov: fit_cov,
+    };
+    let duration = (n_samples > 0).then_some(duration_s);
+    out.dead_reckoning = Some(out.dead_reckoning(rate_hz, duration, out.window.tau_s));
+    Ok(out)
 }
 
 /// The graphical method on the measured points of the fit range (below it a filter's
@@ -653,6 +761,24 @@ fn recommended_window(model: &Model, lo: f64, hi: f64, rate_hz: f64) -> Window {
     }
 }
 
+/// What [`characterize_with`] is asked for besides the series.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Confidence level of the Allan intervals.
+    pub ci_level: f64,
+    /// Dead reckoning's bias window, s (`None`: the recommended averaging window).
+    pub bias_window_s: Option<f64>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            ci_level: gyrocal_stats::DEFAULT_CI_LEVEL,
+            bias_window_s: None,
+        }
+    }
+}
+
 /// Overlapping Allan deviation at octave τ (with intervals at `ci_level`) of a rate series
 /// in deg/s, the model fit on it, and the measured deviation at the recommended window:
 /// the whole of `gyrocal noise` for one axis. Missing samples (NaN: lost frames, time gaps)
@@ -662,11 +788,14 @@ pub fn characterize(
     rate_hz: f64,
     ci_level: f64,
 ) -> Result<(Vec<Row>, NoiseFit), FitError> {
-    if !usable(rate_dps)? {
-        return characterize_with_gaps(rate_dps, rate_hz, ci_level);
+    characterize_with(rate_dps.to_vec(), rate_hz, &settings_at(ci_level))
+}
+
+fn settings_at(ci_level: f64) -> Settings {
+    Settings {
+        ci_level,
+        ..Settings::default()
     }
-    let phase = gyrocal_stats::rate_to_phase(rate_dps, rate_hz);
-    characterize_phase(&phase, rate_hz, ci_level, None)
 }
 
 /// [`characterize`] of a series it may take over: its values become the phase in place,
@@ -676,11 +805,22 @@ pub fn characterize_owned(
     rate_hz: f64,
     ci_level: f64,
 ) -> Result<(Vec<Row>, NoiseFit), FitError> {
+    characterize_with(rate_dps, rate_hz, &settings_at(ci_level))
+}
+
+/// [`characterize_owned`] with every setting: the Allan curve, the fit, the measured
+/// deviation at the window, and the dead-reckoning table (model, band and the figure
+/// measured on the log itself) for the settings' bias window.
+pub fn characterize_with(
+    rate_dps: Vec<f64>,
+    rate_hz: f64,
+    settings: &Settings,
+) -> Result<(Vec<Row>, NoiseFit), FitError> {
     if !usable(&rate_dps)? {
-        return characterize_with_gaps(&rate_dps, rate_hz, ci_level);
+        return characterize_gaps_with(&rate_dps, rate_hz, settings);
     }
     let phase = gyrocal_stats::rate_into_phase(rate_dps, rate_hz);
-    characterize_phase(&phase, rate_hz, ci_level, None)
+    characterize_phase(&phase, rate_hz, settings, None)
 }
 
 /// [`characterize_owned`] fitted with the structure of `like` ([`refit`]): a bootstrap
@@ -698,7 +838,7 @@ pub fn characterize_like(
         });
     }
     let phase = gyrocal_stats::rate_into_phase(rate_dps, rate_hz);
-    characterize_phase(&phase, rate_hz, ci_level, Some(like))
+    characterize_phase(&phase, rate_hz, &settings_at(ci_level), Some(like))
 }
 
 /// Whether `rate_dps` can be characterized without gaps (`false`: it has missing
@@ -719,15 +859,53 @@ fn usable(rate_dps: &[f64]) -> Result<bool, FitError> {
     Ok(true)
 }
 
+/// The bias window the settings ask for (the recommended window by default), checked
+/// against the log's duration.
+fn bias_window(f: &NoiseFit, settings: &Settings, duration_s: f64) -> Result<f64, FitError> {
+    let tb = settings.bias_window_s.unwrap_or(f.window.tau_s);
+    if !(tb > 0.0 && tb.is_finite()) {
+        return Err(FitError::BadBiasWindow(tb));
+    }
+    if tb > duration_s {
+        return Err(FitError::BiasWindowTooLong {
+            window_s: tb,
+            duration_s,
+        });
+    }
+    Ok(tb)
+}
+
+/// The dead-reckoning table of `f` for the settings, with the figure measured on the phase
+/// `x` (deg; `gaps` as in [`dead_reckoning::measured_sigma_deg`]).
+fn dead_reckoning_of(
+    f: &NoiseFit,
+    x: &[f64],
+    gaps: Option<&[u32]>,
+    rate_hz: f64,
+    settings: &Settings,
+) -> Result<DeadReckoning, FitError> {
+    let n = x.len() - 1;
+    let duration_s = n as f64 / rate_hz;
+    let tb = bias_window(f, settings, duration_s)?;
+    let mut dr = f.dead_reckoning(rate_hz, Some(duration_s), tb);
+    let n_b = ((tb * rate_hz).round() as usize).max(1);
+    for (k, &t) in dr.t_s.iter().enumerate() {
+        let n_t = (t * rate_hz).round() as usize;
+        dr.sigma_deg_measured[k] = dead_reckoning::measured_sigma_deg(x, gaps, n_t, n_b);
+    }
+    Ok(dr)
+}
+
 /// [`characterize`] from the phase (N + 1 points) of a gap-free rate series, the model
 /// chosen, or with the structure of `like`.
 fn characterize_phase(
     phase: &[f64],
     rate_hz: f64,
-    ci_level: f64,
+    settings: &Settings,
     like: Option<&NoiseFit>,
 ) -> Result<(Vec<Row>, NoiseFit), FitError> {
     use gyrocal_stats::{analyze, averaging_factors, Stat, TauSpec};
+    let ci_level = settings.ci_level;
     let ms = averaging_factors(Stat::Oadev, &TauSpec::Octave, phase.len(), rate_hz);
     let rows = analyze(Stat::Oadev, phase, rate_hz, &ms, ci_level);
     let mut f = fit_as(&rows, rate_hz, phase.len() - 1, like)?;
@@ -742,6 +920,7 @@ fn characterize_phase(
             f.window.measured_ci_high_dps = r.ci_high;
         }
     }
+    f.dead_reckoning = Some(dead_reckoning_of(&f, phase, None, rate_hz, settings)?);
     Ok((rows, f))
 }
 
@@ -757,6 +936,16 @@ pub fn characterize_with_gaps(
     rate_hz: f64,
     ci_level: f64,
 ) -> Result<(Vec<Row>, NoiseFit), FitError> {
+    characterize_gaps_with(rate_dps, rate_hz, &settings_at(ci_level))
+}
+
+/// [`characterize_with_gaps`] with every setting ([`characterize_with`]).
+fn characterize_gaps_with(
+    rate_dps: &[f64],
+    rate_hz: f64,
+    settings: &Settings,
+) -> Result<(Vec<Row>, NoiseFit), FitError> {
+    let ci_level = settings.ci_level;
     use gyrocal_stats::{
         allan_with_gaps_rate, analyze, averaging_factors, confidence_interval, edf, rate_to_phase,
         Stat, TauSpec,
@@ -869,5 +1058,22 @@ pub fn characterize_with_gaps(
         rate_dps.len(),
         run.len()
     ));
+    // the phase with the missing samples as zero rate, and the gaps before each point
+    let mean = rate_dps.iter().filter(|v| v.is_finite()).sum::<f64>() / valid as f64;
+    let mut x = Vec::with_capacity(rate_dps.len() + 1);
+    let mut gaps = Vec::with_capacity(rate_dps.len() + 1);
+    let (mut acc, mut missing) = (0.0, 0u32);
+    x.push(0.0);
+    gaps.push(0);
+    for &v in rate_dps {
+        if v.is_finite() {
+            acc += (v - mean) / rate_hz;
+        } else {
+            missing += 1;
+        }
+        x.push(acc);
+        gaps.push(missing);
+    }
+    f.dead_reckoning = Some(dead_reckoning_of(&f, &x, Some(&gaps), rate_hz, settings)?);
     Ok((rows, f))
 }

@@ -80,6 +80,17 @@ impl Term {
         }
     }
 
+    /// The letter of IEEE Std 952 (Q, N, B, K, R): `gyrocal plan --target B=20%`.
+    pub fn letter(self) -> &'static str {
+        match self {
+            Term::Quantization => "Q",
+            Term::AngleRandomWalk => "N",
+            Term::BiasInstability => "B",
+            Term::RateRandomWalk => "K",
+            Term::RateRamp => "R",
+        }
+    }
+
     /// Human name.
     pub fn name(self) -> &'static str {
         match self {

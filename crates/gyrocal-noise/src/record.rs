@@ -13,6 +13,8 @@ pub struct NoiseSeriesOut {
     pub column: String,
     /// Samples in the series.
     pub samples: usize,
+    /// The series' sample rate, Hz.
+    pub rate_hz: f64,
     /// Samples missing (lost frames, time gaps, NaN): the gap-tolerant estimate was used.
     pub missing_samples: usize,
     /// Every term of the model as `<key>` and `<key>_stderr` ([`Term::key`]).
@@ -52,6 +54,12 @@ pub struct NoiseSeriesOut {
     pub notes: BTreeMap<&'static str, String>,
     /// The slope read-off values.
     pub slope_method: crate::SlopeReadoff,
+    /// The angle error of gyro-only propagation (null for a fit that has none).
+    pub dead_reckoning: Option<crate::DeadReckoning>,
+    /// The fitted model's own coefficients (N without the band limits' tails, B the flicker
+    /// floor alone, every Gauss–Markov term), from which the planner, the filter export and
+    /// the dead-reckoning figure are computed.
+    pub fitted_model: FittedModel,
     /// The Allan points.
     pub allan: AllanPoints,
 }
@@ -104,12 +112,19 @@ pub struct AllanPoints {
 }
 
 /// The JSON record of one fitted series.
-pub fn series_out(column: &str, samples: usize, rows: &[Row], f: &NoiseFit) -> NoiseSeriesOut {
+pub fn series_out(
+    column: &str,
+    samples: usize,
+    rate_hz: f64,
+    rows: &[Row],
+    f: &NoiseFit,
+) -> NoiseSeriesOut {
     let v = |t| f.get(t).value;
     let e = |t| f.get(t).stderr;
     NoiseSeriesOut {
         column: column.to_string(),
         samples,
+        rate_hz,
         missing_samples: f.missing_samples,
         terms: TermValues {
             values: TERMS.iter().map(|&t| (t, v(t), e(t))).collect(),
@@ -138,6 +153,8 @@ pub fn series_out(column: &str, samples: usize, rows: &[Row], f: &NoiseFit) -> N
             .filter_map(|&t| f.get(t).note.clone().map(|n| (t.key(), n)))
             .collect(),
         slope_method: f.slope.clone(),
+        dead_reckoning: f.dead_reckoning.clone(),
+        fitted_model: FittedModel::of(&f.model),
         allan: AllanPoints {
             tau_s: rows.iter().map(|r| r.tau_s).collect(),
             oadev_dps: rows.iter().map(|r| r.dev).collect(),
@@ -146,4 +163,254 @@ pub fn series_out(column: &str, samples: usize, rows: &[Row], f: &NoiseFit) -> N
             fit_dps: f.fitted_dps.clone(),
         },
     }
+}
+
+/// The fitted model's coefficients in reported units: the IEEE-952 terms as the model has
+/// them (white noise without the Gauss–Markov tails, the flicker floor without the bumps)
+/// and every Gauss–Markov term.
+#[derive(Serialize, serde::Deserialize, Debug, Clone, PartialEq)]
+pub struct FittedModel {
+    /// Q, deg.
+    pub quantization_deg: f64,
+    /// White-noise N, deg/√h.
+    pub white_arw_deg_per_sqrt_h: f64,
+    /// Flicker B, deg/h.
+    pub flicker_bias_instability_deg_per_h: f64,
+    /// K, deg/h/√h.
+    pub rrw_deg_per_h_per_sqrt_h: f64,
+    /// R, deg/h².
+    pub rate_ramp_deg_per_h2: f64,
+    /// Gauss–Markov terms.
+    pub gauss_markov: Vec<GaussMarkovTerm>,
+}
+
+/// One Gauss–Markov term of [`FittedModel`].
+#[derive(Serialize, serde::Deserialize, Debug, Clone, Copy, PartialEq)]
+pub struct GaussMarkovTerm {
+    /// σ, deg/s.
+    pub sigma_dps: f64,
+    /// Correlation time, s.
+    pub tau_c_s: f64,
+}
+
+impl FittedModel {
+    /// The record of `model`.
+    pub fn of(model: &crate::Model) -> Self {
+        let v = |t: Term| {
+            let i = TERMS.iter().position(|&x| x == t).unwrap_or(0);
+            model.ieee[i].max(0.0).sqrt() * t.to_reported()
+        };
+        FittedModel {
+            quantization_deg: v(Term::Quantization),
+            white_arw_deg_per_sqrt_h: v(Term::AngleRandomWalk),
+            flicker_bias_instability_deg_per_h: v(Term::BiasInstability),
+            rrw_deg_per_h_per_sqrt_h: v(Term::RateRandomWalk),
+            rate_ramp_deg_per_h2: v(Term::RateRamp),
+            gauss_markov: model
+                .gauss_markov
+                .iter()
+                .map(|&(s2, t)| GaussMarkovTerm {
+                    sigma_dps: s2.sqrt(),
+                    tau_c_s: t,
+                })
+                .collect(),
+        }
+    }
+
+    /// The model in deg/s units.
+    pub fn model(&self) -> crate::Model {
+        let vals = [
+            self.quantization_deg,
+            self.white_arw_deg_per_sqrt_h,
+            self.flicker_bias_instability_deg_per_h,
+            self.rrw_deg_per_h_per_sqrt_h,
+            self.rate_ramp_deg_per_h2,
+        ];
+        let mut ieee = [0.0; crate::N_TERMS];
+        for (k, (&t, v)) in TERMS.iter().zip(vals).enumerate() {
+            ieee[k] = (v / t.to_reported()).powi(2);
+        }
+        let mut gauss_markov: Vec<(f64, f64)> = self
+            .gauss_markov
+            .iter()
+            .map(|g| (g.sigma_dps * g.sigma_dps, g.tau_c_s))
+            .collect();
+        gauss_markov.sort_by(|a, b| a.1.total_cmp(&b.1));
+        crate::Model { ieee, gauss_markov }
+    }
+}
+
+/// The `format` key of a `gyrocal noise --json` file.
+pub const NOISE_FORMAT: &str = "gyrocal-noise";
+/// The `format_version` key of a `gyrocal noise --json` file this build writes and reads.
+pub const NOISE_FORMAT_VERSION: u32 = 1;
+
+/// What the planner and the filter export read of a series record.
+#[derive(serde::Deserialize, Debug, Clone)]
+pub struct SeriesIn {
+    /// The series' column name.
+    pub column: String,
+    /// The series' sample rate, Hz.
+    pub rate_hz: f64,
+    /// N, deg/√h (with the band limits' tails).
+    pub arw_deg_per_sqrt_h: Option<f64>,
+    /// Its standard error.
+    pub arw_deg_per_sqrt_h_stderr: Option<f64>,
+    /// B, deg/h.
+    pub bias_instability_deg_per_h: Option<f64>,
+    /// Its standard error.
+    pub bias_instability_deg_per_h_stderr: Option<f64>,
+    /// τ of the measured floor, s.
+    pub bias_instability_tau_s: f64,
+    /// K, deg/h/√h.
+    pub rrw_deg_per_h_per_sqrt_h: Option<f64>,
+    /// Its standard error.
+    pub rrw_deg_per_h_per_sqrt_h_stderr: Option<f64>,
+    /// Q, deg.
+    pub quantization_deg: Option<f64>,
+    /// Its standard error.
+    pub quantization_deg_stderr: Option<f64>,
+    /// R, deg/h².
+    pub rate_ramp_deg_per_h2: Option<f64>,
+    /// The Gauss–Markov terms as reported.
+    pub gauss_markov: Vec<GaussMarkovIn>,
+    /// The model's own coefficients.
+    pub fitted_model: FittedModel,
+    /// The fitted τ range, s.
+    pub fit_tau_range_s: [f64; 2],
+    /// The recommended averaging window, s.
+    pub recommended_window_s: f64,
+    /// Samples of the log (0 for a curve).
+    pub samples: usize,
+    /// The measured curve.
+    pub allan: AllanIn,
+}
+
+/// A reported Gauss–Markov term.
+#[derive(serde::Deserialize, Debug, Clone)]
+pub struct GaussMarkovIn {
+    /// σ, deg/s.
+    pub sigma_dps: f64,
+    /// Its standard error.
+    pub sigma_dps_stderr: Option<f64>,
+    /// Correlation time, s.
+    pub tau_c_s: f64,
+    /// The term it is counted in.
+    pub counted_in: Option<String>,
+}
+
+/// The measured curve of a record.
+#[derive(serde::Deserialize, Debug, Clone)]
+pub struct AllanIn {
+    /// τ, s.
+    pub tau_s: Vec<f64>,
+    /// OADEV, deg/s.
+    pub oadev_dps: Vec<f64>,
+    /// Upper bounds (68 %), deg/s.
+    pub ci_high_dps: Vec<Option<f64>>,
+}
+
+impl SeriesIn {
+    /// The measured curve as rows (upper bounds only).
+    pub fn rows(&self) -> Vec<Row> {
+        self.allan
+            .tau_s
+            .iter()
+            .zip(&self.allan.oadev_dps)
+            .zip(&self.allan.ci_high_dps)
+            .map(|((&tau_s, &dev), &ci_high)| Row {
+                m: (tau_s * self.rate_hz).round().max(1.0) as usize,
+                tau_s,
+                dev,
+                n: 0,
+                noise: None,
+                edf: None,
+                ci_low: None,
+                ci_high,
+            })
+            .collect()
+    }
+
+    /// Duration of the log, s (`None` for a curve).
+    pub fn duration_s(&self) -> Option<f64> {
+        (self.samples > 0).then(|| self.samples as f64 / self.rate_hz)
+    }
+}
+
+/// A `gyrocal noise --json` file as the planner and the filter export read it.
+#[derive(serde::Deserialize, Debug, Clone)]
+pub struct NoiseFileIn {
+    /// The series' sample rate, Hz.
+    pub rate_hz: f64,
+    /// Confidence level of the intervals.
+    pub ci_level: f64,
+    /// The series.
+    pub series: Vec<SeriesIn>,
+}
+
+/// Why a noise file cannot be read.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum RecordError {
+    /// Not JSON, or a key is missing or of the wrong type (serde's message, with line and
+    /// column).
+    Json(String),
+    /// Not a `gyrocal noise` file: no `format` key or another one.
+    NotNoiseFile(Option<String>),
+    /// A `gyrocal noise` file of another format version.
+    Version(Option<u64>),
+    /// The intervals are not at 68.3 %: the overbound needs the 1σ bounds.
+    CiLevel(f64),
+}
+
+impl std::fmt::Display for RecordError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RecordError::Json(e) => write!(f, "{e}"),
+            RecordError::NotNoiseFile(None) => {
+                f.write_str("not a gyrocal noise file: it has no \"format\" key (write it with gyrocal noise --json)")
+            }
+            RecordError::NotNoiseFile(Some(k)) => {
+                write!(f, "not a gyrocal noise file: \"format\" is \"{k}\", not \"{NOISE_FORMAT}\"")
+            }
+            RecordError::Version(v) => write!(
+                f,
+                "a gyrocal noise file of format version {}, this gyrocal reads version {NOISE_FORMAT_VERSION}: write it again with this gyrocal's noise --json",
+                v.map_or("(none)".to_string(), |v| v.to_string())
+            ),
+            RecordError::CiLevel(l) => write!(
+                f,
+                "the file's intervals are at {l}, not 0.683: the overbound needs the 1-sigma bounds"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for RecordError {}
+
+/// Reads a `gyrocal noise --json` file's text: its format and version checked first, then
+/// the keys.
+pub fn parse_noise_file(text: &str) -> Result<NoiseFileIn, RecordError> {
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| RecordError::Json(e.to_string()))?;
+    match v.get("format").and_then(|f| f.as_str()) {
+        Some(NOISE_FORMAT) => {}
+        other => return Err(RecordError::NotNoiseFile(other.map(str::to_string))),
+    }
+    let version = v.get("format_version").and_then(|f| f.as_u64());
+    if version != Some(u64::from(NOISE_FORMAT_VERSION)) {
+        return Err(RecordError::Version(version));
+    }
+    let file: NoiseFileIn =
+        serde_json::from_value(v).map_err(|e| RecordError::Json(e.to_string()))?;
+    if (file.ci_level - gyrocal_stats::DEFAULT_CI_LEVEL).abs() > 1e-9 {
+        return Err(RecordError::CiLevel(file.ci_level));
+    }
+    Ok(file)
+}
+
+/// Reads one series record (`gyrocal.noise()` in Python, or one element of a file's
+/// `series`).
+pub fn parse_series(text: &str) -> Result<SeriesIn, RecordError> {
+    serde_json::from_str(text).map_err(|e| RecordError::Json(e.to_string()))
 }

@@ -729,8 +729,30 @@ fn noise_terms(
     let (rows, fit) = py
         .detach(|| gyrocal_noise::characterize(y, rate, ci))
         .map_err(value_error)?;
-    let rec = gyrocal_noise::record::series_out(column, y.len(), &rows, &fit);
+    let rec = gyrocal_noise::record::series_out(column, y.len(), rate, &rows, &fit);
     serde_json::to_string(&rec).map_err(value_error)
+}
+
+/// Attitude-filter parameters (`gyrocal export --format filter-json`) of noise records
+/// given as JSON text: a whole `gyrocal noise --json` file or one series record.
+#[pyfunction]
+#[pyo3(signature = (record_json, rate_hz=None, board_window=None))]
+fn filter_params_json(
+    record_json: &str,
+    rate_hz: Option<f64>,
+    board_window: Option<usize>,
+) -> PyResult<String> {
+    let series = if record_json.contains("\"series\"") {
+        gyrocal_noise::record::parse_noise_file(record_json)
+            .map_err(value_error)?
+            .series
+    } else {
+        vec![gyrocal_noise::record::parse_series(record_json).map_err(value_error)?]
+    };
+    let rate = rate_hz.unwrap_or_else(|| series.first().map_or(f64::NAN, |s| s.rate_hz));
+    let p =
+        gyrocal_noise::filter::filter_params(&series, rate, board_window).map_err(value_error)?;
+    serde_json::to_string(&p).map_err(value_error)
 }
 
 /// A session file (CSV, text or .npy) read as `gyrocal` reads it: (rate in Hz, column
@@ -901,6 +923,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(kasdin, m)?,
         wrap_pyfunction!(kasdin_theory, m)?,
         wrap_pyfunction!(noise_terms, m)?,
+        wrap_pyfunction!(filter_params_json, m)?,
         wrap_pyfunction!(read, m)?,
         wrap_pyfunction!(fit, m)?,
         wrap_pyfunction!(apply, m)?,

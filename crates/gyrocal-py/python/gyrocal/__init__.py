@@ -126,6 +126,32 @@ def noise(data, rate, ci=DEFAULT_CI):
     return rec
 
 
+def _plain(v):
+    """A noise record with NumPy arrays turned back into JSON values (NaN as null)."""
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return [None if not np.isfinite(x) else float(x) for x in v.tolist()]
+    if isinstance(v, float) and not np.isfinite(v):
+        return None
+    return v
+
+
+def filter_params(noise_record, rate_hz=None, board_window=None):
+    """Attitude-filter parameters (the Farrenkopf model of an MEKF) of a noise record, as
+    ``gyrocal export --noise noise.json --format filter-json`` gives them: per axis the
+    continuous ``sigma_v_rad_per_sqrt_s`` and ``sigma_u_rad_per_s_per_sqrt_s``, the
+    Gauss–Markov states, the discrete process noise at ``1/rate_hz`` (the filter's rate;
+    default the log's) and the overbound. ``noise_record`` is what :func:`noise` returns,
+    or a whole ``gyrocal noise --json`` file loaded with ``json.load``."""
+    text = json.dumps(_plain(noise_record))
+    return json.loads(_native.filter_params_json(
+        text, None if rate_hz is None else float(rate_hz),
+        None if board_window is None else int(board_window)))
+
+
 class Session:
     """A session file as ``gyrocal`` reads it: ``rate_hz``, ``columns`` (names),
     ``values`` (rows × columns, deg/s), ``temp_c`` (°C per row, or None), ``warnings``."""

@@ -1,0 +1,348 @@
+//! How long to record: the log length at which the noise fit pins a term down to a wanted
+//! relative standard error.
+//!
+//! The expected Allan curve of a prior model on a log of duration `D` at `rate_hz` has, at
+//! each octave τ, the value `σ²(τ)` of the model and the EDF of Greenhall's algorithm for
+//! the noise type the model's slope gives there (integer α, [`gyrocal_stats::edf`]). That
+//! curve is fitted exactly as `gyrocal noise` fits a measured one ([`crate::fit`]: the same
+//! τ up to `D/5`, weights, model selection, identifiability rules and sandwich covariance
+//! with correlated octaves), so the standard error it states is the one `gyrocal noise`
+//! would state for a log of that length whose curve is the expected one. The shortest
+//! duration that reaches the target is found on a grid of quarter octaves in `D` and then
+//! by bisection; a term counts as reached only where the fit would report it at all
+//! (positive at two standard errors, at least [`crate::MIN_SHARE`] of the variance at some
+//! fitted τ) and stays reached over the next half octave of `D`, which skips the small
+//! steps a new octave of τ makes.
+
+use crate::{fit, FitError, Model, NoiseFit, Term, TERMS};
+use gyrocal_stats::{edf, Row, Stat};
+
+/// Shortest log the planner considers, s.
+pub const MIN_DURATION_S: f64 = 10.0;
+/// Longest log the planner considers, s (one year).
+pub const MAX_DURATION_S: f64 = 365.0 * 86_400.0;
+
+/// Why a plan cannot be made.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// The sample rate is not a positive number of Hz.
+    BadRate(f64),
+    /// A target is not a relative error between 0 and 1 (exclusive).
+    BadTarget {
+        /// The term.
+        term: Term,
+        /// The value given (a fraction).
+        relative_stderr: f64,
+    },
+    /// The prior does not have the term a target asks for.
+    TermNotInPrior(Term),
+    /// The prior has no noise at all.
+    EmptyPrior,
+    /// A duration is not a positive number of seconds.
+    BadDuration(f64),
+}
+
+impl std::fmt::Display for PlanError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlanError::BadRate(r) => write!(f, "the sample rate must be a positive number of Hz, got {r}"),
+            PlanError::BadTarget { term, relative_stderr } => write!(
+                f,
+                "the target for {} must be a relative standard error above 0 % and below 100 %, got {} %",
+                term.name(),
+                relative_stderr * 100.0
+            ),
+            PlanError::TermNotInPrior(t) => write!(
+                f,
+                "the prior has no {} (it is zero or not identifiable there): give its expected value to plan for it",
+                t.name()
+            ),
+            PlanError::EmptyPrior => f.write_str("the prior has no noise term: nothing to plan"),
+            PlanError::BadDuration(d) => write!(f, "the duration must be a positive number of seconds, got {d}"),
+        }
+    }
+}
+
+impl std::error::Error for PlanError {}
+
+/// The expected octave Allan curve (OADEV, deg/s) of `model` on a log of `duration_s` at
+/// `rate_hz`, with Greenhall's EDF for the noise type of the model's slope at each τ.
+pub fn expected_rows(model: &Model, rate_hz: f64, duration_s: f64) -> Vec<Row> {
+    let n = (duration_s * rate_hz).round().max(2.0) as usize;
+    let ms = gyrocal_stats::averaging_factors(
+        Stat::Oadev,
+        &gyrocal_stats::TauSpec::Octave,
+        n + 1,
+        rate_hz,
+    );
+    ms.iter()
+        .filter_map(|&m| {
+            let tau = m as f64 / rate_hz;
+            let avar = model.avar(tau);
+            let alpha = fit::alpha_of_slope(model.avar_slope(tau)).round() as i32;
+            let e = edf::edf(Stat::Oadev, alpha.clamp(-2, 2), m, n + 1)?;
+            (avar > 0.0 && avar.is_finite()).then(|| Row {
+                m,
+                tau_s: tau,
+                dev: avar.sqrt(),
+                n: (n + 1).saturating_sub(2 * m),
+                noise: None,
+                edf: Some(e),
+                ci_low: None,
+                ci_high: None,
+            })
+        })
+        .collect()
+}
+
+/// The fit `gyrocal noise` would make of the expected curve of `model` on a log of
+/// `duration_s` ([`expected_rows`]).
+pub fn expected_fit(model: &Model, rate_hz: f64, duration_s: f64) -> Result<NoiseFit, FitError> {
+    let n = (duration_s * rate_hz).round().max(2.0) as usize;
+    crate::fit(&expected_rows(model, rate_hz, duration_s), rate_hz, n)
+}
+
+/// The relative standard error (stderr / value) `f` states for `term`, or `None` where it
+/// does not report the term.
+pub fn relative_stderr(f: &NoiseFit, term: Term) -> Option<f64> {
+    let e = f.get(term);
+    e.value
+        .zip(e.stderr)
+        .filter(|(v, _)| *v > 0.0)
+        .map(|(v, s)| s / v)
+}
+
+/// Checks a prior and rate for planning.
+fn check(model: &Model, rate_hz: f64) -> Result<(), PlanError> {
+    if !(rate_hz > 0.0 && rate_hz.is_finite()) {
+        return Err(PlanError::BadRate(rate_hz));
+    }
+    if model.ieee.iter().all(|&c| c <= 0.0) && model.gauss_markov.iter().all(|g| g.0 <= 0.0) {
+        return Err(PlanError::EmptyPrior);
+    }
+    Ok(())
+}
+
+/// Whether the term has a non-zero coefficient in the prior.
+fn in_prior(model: &Model, term: Term) -> bool {
+    let i = TERMS.iter().position(|&t| t == term).unwrap_or(0);
+    model.ieee[i] > 0.0
+        || (term == Term::AngleRandomWalk && !model.gauss_markov.is_empty())
+        || (term == Term::BiasInstability && !model.gauss_markov.is_empty())
+}
+
+/// The shortest log (s) at `rate_hz` whose fit states `term` within `target` relative
+/// standard error, or `None` if no log up to [`MAX_DURATION_S`] does.
+pub fn duration_for(
+    model: &Model,
+    rate_hz: f64,
+    term: Term,
+    target: f64,
+) -> Result<Option<f64>, PlanError> {
+    check(model, rate_hz)?;
+    if !(target > 0.0 && target < 1.0) {
+        return Err(PlanError::BadTarget {
+            term,
+            relative_stderr: target,
+        });
+    }
+    if !in_prior(model, term) {
+        return Err(PlanError::TermNotInPrior(term));
+    }
+    let reached = |d: f64| {
+        expected_fit(model, rate_hz, d)
+            .ok()
+            .and_then(|f| relative_stderr(&f, term))
+            .is_some_and(|r| r <= target)
+    };
+    let start = MIN_DURATION_S.max(64.0 / rate_hz);
+    let step = 2f64.powf(0.25);
+    let grid: Vec<f64> = (0..)
+        .map(|k| start * step.powi(k))
+        .take_while(|&d| d <= MAX_DURATION_S * step)
+        .collect();
+    let ok: Vec<bool> = grid.iter().map(|&d| reached(d)).collect();
+    let Some(k) = (0..grid.len()).find(|&k| ok[k..(k + 3).min(grid.len())].iter().all(|&b| b))
+    else {
+        return Ok(None);
+    };
+    if k == 0 {
+        return Ok(Some(grid[0]));
+    }
+    let (mut lo, mut hi) = (grid[k - 1], grid[k]);
+    for _ in 0..10 {
+        let mid = (lo * hi).sqrt();
+        if reached(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok(Some(hi))
+}
+
+/// The relative standard error of every term the fit reports for a log of `duration_s`
+/// (in [`TERMS`] order; `None` for a term it would not report).
+pub fn at_duration(
+    model: &Model,
+    rate_hz: f64,
+    duration_s: f64,
+) -> Result<Vec<(Term, Option<f64>)>, PlanError> {
+    check(model, rate_hz)?;
+    if !(duration_s > 0.0 && duration_s.is_finite()) {
+        return Err(PlanError::BadDuration(duration_s));
+    }
+    let f = expected_fit(model, rate_hz, duration_s).ok();
+    Ok(TERMS
+        .iter()
+        .map(|&t| (t, f.as_ref().and_then(|f| relative_stderr(f, t))))
+        .collect())
+}
+
+/// The largest rate random walk K (deg/s/√s) the measured curve allows: the line
+/// `K²τ/3` under every upper bound of the curve, `min_τ ci_high(τ)·√(3/τ)` (or under the
+/// deviations themselves where there are no bounds). The classic +½-slope tangent, as an
+/// upper bound for a K the fit cannot see.
+pub fn rrw_upper_bound_dps(rows: &[Row]) -> Option<f64> {
+    rows.iter()
+        .filter_map(|r| {
+            let hi = r.ci_high.unwrap_or(r.dev);
+            (hi.is_finite() && hi > 0.0 && r.tau_s > 0.0).then(|| hi * (3.0 / r.tau_s).sqrt())
+        })
+        .reduce(f64::min)
+}
+
+/// A planned log length for one target.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Planned {
+    /// The term (its letter in JSON).
+    #[serde(serialize_with = "letter")]
+    pub term: Term,
+    /// The relative 1σ standard error wanted.
+    pub relative_stderr: f64,
+    /// The shortest log that reaches it, s (`None`: none up to [`MAX_DURATION_S`]).
+    pub duration_s: Option<f64>,
+    /// The length the expected curve's fit gives ([`duration_for`]), s.
+    pub expected_curve_duration_s: Option<f64>,
+    /// The spread of the term over logs of `duration_s` simulated from the prior and
+    /// characterized as `gyrocal noise` does (standard deviation over the true value).
+    pub simulated_relative_stderr: Option<f64>,
+    /// The share of those logs whose fit reports the term at all.
+    pub simulated_reported_share: Option<f64>,
+    /// Logs simulated.
+    pub replicates: usize,
+}
+
+/// The share of simulated logs that must report the term for their spread to count.
+pub const MIN_REPORTED_SHARE: f64 = 0.8;
+
+/// The spread of `term` over `replicates` logs of `duration_s` at `rate_hz` simulated from
+/// `model` (the bootstrap's generator: its IEEE terms and Gauss–Markov terms, seeded) and
+/// characterized as `gyrocal noise` does: (standard deviation of the reported values over
+/// the true value, share of logs that report the term).
+pub fn simulated_spread(
+    model: &Model,
+    rate_hz: f64,
+    duration_s: f64,
+    term: Term,
+    replicates: usize,
+    seed: u64,
+) -> (Option<f64>, f64) {
+    use rayon::prelude::*;
+    let truth = expected_fit(model, rate_hz, duration_s.max(MIN_DURATION_S) * 64.0)
+        .ok()
+        .and_then(|f| f.get(term).value)
+        .unwrap_or_else(|| {
+            let i = TERMS.iter().position(|&t| t == term).unwrap_or(0);
+            model.ieee[i].sqrt() * term.to_reported()
+        });
+    let n = (duration_s * rate_hz).round() as usize;
+    let mut rng = gyrocal_sim::Rng::new(seed);
+    let streams: Vec<gyrocal_sim::Rng> = (0..replicates).map(|k| rng.fork(k as u64)).collect();
+    let vals: Vec<Option<f64>> = streams
+        .into_par_iter()
+        .map(|stream| {
+            let mut y = vec![0.0; n];
+            crate::bootstrap::generator(model, rate_hz, duration_s, stream).fill_fast_dps(&mut y);
+            crate::characterize_owned(y, rate_hz, gyrocal_stats::DEFAULT_CI_LEVEL)
+                .ok()
+                .and_then(|(_, f)| f.get(term).value)
+        })
+        .collect();
+    let got: Vec<f64> = vals.iter().flatten().copied().collect();
+    let share = got.len() as f64 / replicates.max(1) as f64;
+    if got.len() < 3 || truth.is_nan() || truth <= 0.0 {
+        return (None, share);
+    }
+    let m = got.iter().sum::<f64>() / got.len() as f64;
+    let sd = (got.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (got.len() - 1) as f64).sqrt();
+    (Some(sd / truth), share)
+}
+
+/// The log length for a target: [`duration_for`] on the expected curve, then checked on
+/// `replicates` simulated logs ([`simulated_spread`]) and corrected up to three times,
+/// each time by the ratio of the simulated spread to the target raised to the power the
+/// expected curve's error falls with (`σ_rel ∝ D^−p`, p from its fit at `D` and `2D`), or
+/// by half an octave where fewer than [`MIN_REPORTED_SHARE`] of the logs report the term.
+/// With `replicates = 0` the expected curve's length alone.
+pub fn plan(
+    model: &Model,
+    rate_hz: f64,
+    term: Term,
+    target: f64,
+    replicates: usize,
+    seed: u64,
+) -> Result<Planned, PlanError> {
+    let expected = duration_for(model, rate_hz, term, target)?;
+    let mut out = Planned {
+        term,
+        relative_stderr: target,
+        duration_s: expected,
+        expected_curve_duration_s: expected,
+        simulated_relative_stderr: None,
+        simulated_reported_share: None,
+        replicates,
+    };
+    let Some(mut d) = expected else {
+        return Ok(out);
+    };
+    if replicates == 0 {
+        return Ok(out);
+    }
+    let rel = |d: f64| {
+        expected_fit(model, rate_hz, d)
+            .ok()
+            .and_then(|f| relative_stderr(&f, term))
+    };
+    for round in 0..4 {
+        let (spread, share) = simulated_spread(model, rate_hz, d, term, replicates, seed);
+        out.duration_s = Some(d);
+        out.simulated_relative_stderr = spread;
+        out.simulated_reported_share = Some(share);
+        let ok_share = share >= MIN_REPORTED_SHARE;
+        let ratio = spread.map_or(f64::INFINITY, |s| s / target);
+        if round == 3 || (ok_share && (0.85..=1.15).contains(&ratio)) {
+            break;
+        }
+        let p = match (rel(d), rel(2.0 * d)) {
+            (Some(a), Some(b)) if a > 0.0 && b > 0.0 => (a / b).log2().clamp(0.3, 2.0),
+            _ => 0.5,
+        };
+        let factor = if ok_share {
+            ratio.powf(1.0 / p).clamp(0.25, 8.0)
+        } else {
+            ratio.max(1.0).powf(1.0 / p).clamp(2f64.sqrt(), 8.0)
+        };
+        let next = (d * factor).clamp(MIN_DURATION_S.max(64.0 / rate_hz), MAX_DURATION_S);
+        if next == d {
+            break;
+        }
+        d = next;
+    }
+    Ok(out)
+}
+
+fn letter<S: serde::Serializer>(t: &Term, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(t.letter())
+}
