@@ -18,10 +18,10 @@ Examples:
   gyrocal plan --arw 0.228 --bias-instability 5 --rrw 40 --rate-hz 100 --target B=20% --duration-s 14400
 
 The answer is the shortest log whose fit (the one gyrocal noise runs: fit range, terms,
-model selection) states the term within the target relative 1-sigma standard error, found
-on the prior's expected Allan curve (Greenhall EDFs, the fit's sandwich covariance); with
---replicates N it is also checked on N logs simulated from the prior and characterized as
-gyrocal noise does, and corrected until their spread is the target. Units: --arw deg/sqrt(h),
+model selection) states the term within the target relative 1-sigma standard error: found
+on the prior's expected Allan curve (Greenhall EDFs, the fit's sandwich covariance), then
+checked on --replicates logs simulated from the prior and characterized as gyrocal noise
+does, and corrected until their spread is the target and most of them report the term. Units: --arw deg/sqrt(h),
 --bias-instability deg/h, --rrw deg/h/sqrt(h), --gauss-markov sigma deg/s and tau s.";
 
 /// The log length a target precision needs, from a noise file or datasheet values.
@@ -52,10 +52,11 @@ pub struct PlanArgs {
     /// Also give the expected relative standard error of every term for a log of D s.
     #[arg(long, value_name = "D", value_parser = crate::units::parse_positive_s)]
     pub duration_s: Option<f64>,
-    /// Also simulate N logs of each planned length from the prior, characterize them as
-    /// gyrocal noise does and correct the length until their spread is the target
-    /// (minutes for long logs; 0: the expected curve's length alone).
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    /// Simulate N logs of each planned length from the prior, characterize them as
+    /// gyrocal noise does and correct the length until their spread is the target (a
+    /// minute or more for logs of hours; 0: the expected curve's length alone, which can
+    /// be short where real fits often fail to report the term).
+    #[arg(long, value_name = "N", default_value_t = 24)]
     pub replicates: usize,
     /// Write the plan as JSON ("-" for stdout).
     #[arg(long, value_name = "PATH")]

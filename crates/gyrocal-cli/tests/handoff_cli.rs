@@ -1,0 +1,398 @@
+//! The hand-off to the attitude filter through the real binary: `noise`'s dead reckoning,
+//! `plan`, `export --noise` in its three formats, and their bad input.
+
+mod common;
+use common::*;
+
+/// A 1 h simulated log at 50 Hz and its noise.json.
+fn noise_json(d: &TempDir) -> std::path::PathBuf {
+    let log = d.0.join("long.csv");
+    let o = gyrocal(&[
+        "simulate",
+        "session",
+        "--out",
+        p(&log),
+        "--duration-s",
+        "3600",
+        "--rate-hz",
+        "50",
+        "--seed",
+        "9",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let json = d.0.join("noise.json");
+    let o = gyrocal(&[
+        "noise",
+        p(&log),
+        "--json",
+        p(&json),
+        "--bias-window-s",
+        "20",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stdout.contains("dead reckoning"), "{}", o.stdout);
+    json
+}
+
+fn num(v: &serde_json::Value, path: &[&str]) -> f64 {
+    let mut x = v;
+    for k in path {
+        x = if let Ok(i) = k.parse::<usize>() {
+            &x[i]
+        } else {
+            &x[*k]
+        };
+    }
+    x.as_f64()
+        .unwrap_or_else(|| panic!("{path:?} is not a number: {x}"))
+}
+
+#[test]
+fn dead_reckoning_plan_and_filter_exports() {
+    let d = TempDir::new("handoff");
+    let json = noise_json(&d);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["format"], "gyrocal-noise");
+    let s = &v["series"][0];
+    let dr = &s["dead_reckoning"];
+    assert_eq!(dr["bias_window_s"], 20.0);
+    let n = dr["t_s"].as_array().unwrap().len();
+    assert!(n >= 8 && dr["t_s"][0] == 1.0);
+    for key in [
+        "sigma_deg",
+        "sigma_deg_ci",
+        "sigma_deg_measured",
+        "extrapolated",
+    ] {
+        assert_eq!(dr[key].as_array().unwrap().len(), n, "{key}");
+    }
+    // the filter formats: every value of the JSON in the C header
+    let fj = d.0.join("filter.json");
+    let o = gyrocal(&[
+        "export",
+        "--noise",
+        p(&json),
+        "--format",
+        "filter-json",
+        "--filter-rate-hz",
+        "10",
+        "--out",
+        p(&fj),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&fj).unwrap()).unwrap();
+    let ax = &f["axes"][0];
+    let sv = num(ax, &["continuous", "sigma_v_rad_per_sqrt_s"]);
+    let n_dps = num(s, &["arw_deg_per_sqrt_h"]) / 60.0;
+    assert!((sv / n_dps.to_radians() - 1.0).abs() < 1e-12);
+    let su = num(ax, &["continuous", "sigma_u_rad_per_s_per_sqrt_s"]);
+    let dt = 0.1;
+    assert!(
+        (num(ax, &["discrete", "q_angle_rad2"]) - (sv * sv * dt + su * su * dt.powi(3) / 3.0))
+            .abs()
+            <= 1e-15 * sv * sv
+    );
+    assert!(num(ax, &["overbound", "continuous", "sigma_v_rad_per_sqrt_s"]) >= sv);
+    let fc = d.0.join("gyro_noise.h");
+    let o = gyrocal(&[
+        "export",
+        "--noise",
+        p(&json),
+        "--format",
+        "filter-c",
+        "--filter-rate-hz",
+        "10",
+        "--board-window",
+        "100",
+        "--out",
+        p(&fc),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let h = std::fs::read_to_string(&fc).unwrap();
+    let c_value = |name: &str| -> f64 {
+        let line = h
+            .lines()
+            .find(|l| l.contains(&format!(" {name} = ")))
+            .unwrap_or_else(|| panic!("{name} missing"));
+        line.split('=')
+            .nth(1)
+            .unwrap()
+            .trim()
+            .trim_end_matches(';')
+            .parse()
+            .unwrap()
+    };
+    for (c, path) in [
+        (
+            "GYRO_GX_NOMINAL_SIGMA_V_RAD_PER_SQRT_S",
+            vec!["continuous", "sigma_v_rad_per_sqrt_s"],
+        ),
+        (
+            "GYRO_GX_NOMINAL_Q_ANGLE_RAD2",
+            vec!["discrete", "q_angle_rad2"],
+        ),
+        (
+            "GYRO_GX_NOMINAL_Q_BIAS_RAD2_PER_S2",
+            vec!["discrete", "q_bias_rad2_per_s2"],
+        ),
+        (
+            "GYRO_GX_OVERBOUND_Q_ANGLE_RAD2",
+            vec!["overbound", "discrete", "q_angle_rad2"],
+        ),
+        (
+            "GYRO_GX_NOMINAL_GM0_PHI",
+            vec!["discrete", "gauss_markov", "0", "phi"],
+        ),
+    ] {
+        let want = num(ax, &path);
+        assert!(
+            (c_value(c) / want - 1.0).abs() < 1e-12,
+            "{c}: {} vs {want}",
+            c_value(c)
+        );
+    }
+    {
+        let src = d.0.join("t.c");
+        std::fs::write(&src, "#include \"gyro_noise.h\"\nint main(void) { return GYRO_GX_NOMINAL_Q_ANGLE_RAD2 > 0.0 ? 0 : 1; }\n").unwrap();
+        let st = std::process::Command::new("gcc")
+            .args([
+                "-std=c99",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-I",
+                p(&d.0),
+                p(&src),
+                "-o",
+                p(&d.0.join("t")),
+            ])
+            .status()
+            .unwrap();
+        assert!(st.success());
+    }
+    let fy = d.0.join("filter.yaml");
+    let o = gyrocal(&[
+        "export",
+        "--noise",
+        p(&json),
+        "--format",
+        "filter-yaml",
+        "--out",
+        p(&fy),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(std::fs::read_to_string(&fy)
+        .unwrap()
+        .contains("sigma_v_rad_per_sqrt_s: "));
+    // plan from the file and from datasheet values
+    let pj = d.0.join("plan.json");
+    let o = gyrocal(&[
+        "plan",
+        "--noise",
+        p(&json),
+        "--target",
+        "N=5%",
+        "--duration-s",
+        "3600",
+        "--replicates",
+        "0",
+        "--json",
+        p(&pj),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let pv: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&pj).unwrap()).unwrap();
+    assert_eq!(pv["axes"].as_array().unwrap().len(), 3);
+    assert_eq!(pv["axes"][0]["targets"][0]["term"], "N");
+    assert!(num(&pv, &["axes", "0", "duration_s"]) > 0.0);
+    assert!(num(&pv, &["axes", "0", "at_duration", "relative_stderr", "N"]) < 0.05);
+    let o = gyrocal(&[
+        "plan",
+        "--arw",
+        "0.228",
+        "--bias-instability",
+        "5",
+        "--rate-hz",
+        "10",
+        "--target",
+        "B=30%",
+        "--replicates",
+        "0",
+        "--json",
+        "-",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let pv: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+    assert!(pv["axes"][0]["column"].is_null());
+}
+
+#[test]
+fn bad_input_is_refused_and_nothing_written() {
+    let d = TempDir::new("handoff-bad");
+    let json = noise_json(&d);
+    let text = std::fs::read_to_string(&json).unwrap();
+    let out = d.0.join("never.json");
+    let other = d.0.join("v9.json");
+    std::fs::write(
+        &other,
+        text.replace("\"format_version\": 1", "\"format_version\": 9"),
+    )
+    .unwrap();
+    let nokeys = d.0.join("nokeys.json");
+    std::fs::write(
+        &nokeys,
+        "{\"format\": \"gyrocal-noise\", \"format_version\": 1, \"rate_hz\": 50}",
+    )
+    .unwrap();
+    let cases: Vec<(Vec<&str>, i32, &str)> = vec![
+        (
+            vec![
+                "export",
+                "--noise",
+                p(&other),
+                "--format",
+                "filter-json",
+                "--out",
+                p(&out),
+            ],
+            1,
+            "format version 9",
+        ),
+        (
+            vec![
+                "export",
+                "--noise",
+                p(&nokeys),
+                "--format",
+                "filter-json",
+                "--out",
+                p(&out),
+            ],
+            1,
+            "missing field",
+        ),
+        (
+            vec![
+                "export",
+                "--noise",
+                p(&json),
+                "--format",
+                "filter-json",
+                "--filter-rate-hz",
+                "0",
+                "--out",
+                p(&out),
+            ],
+            2,
+            "positive",
+        ),
+        (
+            vec![
+                "export",
+                "--noise",
+                p(&json),
+                "--format",
+                "filter-json",
+                "--filter-rate-hz",
+                "-5",
+                "--out",
+                p(&out),
+            ],
+            2,
+            "positive",
+        ),
+        (
+            vec![
+                "export",
+                "--noise",
+                p(&json),
+                "--format",
+                "c",
+                "--out",
+                p(&out),
+            ],
+            1,
+            "calibration",
+        ),
+        (
+            vec![
+                "plan",
+                "--noise",
+                p(&other),
+                "--target",
+                "B=20%",
+                "--json",
+                p(&out),
+            ],
+            1,
+            "format version 9",
+        ),
+        (
+            vec![
+                "plan",
+                "--arw",
+                "0.2",
+                "--rate-hz",
+                "10",
+                "--target",
+                "K=20%",
+                "--json",
+                p(&out),
+            ],
+            1,
+            "prior has no rate random walk",
+        ),
+        (
+            vec![
+                "plan",
+                "--arw",
+                "0.2",
+                "--rate-hz",
+                "0",
+                "--target",
+                "N=20%",
+            ],
+            2,
+            "positive",
+        ),
+        (
+            vec![
+                "plan",
+                "--arw",
+                "0.2",
+                "--rate-hz",
+                "10",
+                "--target",
+                "X=20%",
+            ],
+            2,
+            "unknown term",
+        ),
+        (
+            vec!["plan", "--arw", "0.2", "--target", "N=20%"],
+            1,
+            "--rate-hz",
+        ),
+    ];
+    for (args, code, msg) in cases {
+        let o = gyrocal(&args);
+        assert_eq!(o.code, code, "{args:?}: {}", o.stderr);
+        assert!(o.stderr.contains(msg), "{args:?}: {}", o.stderr);
+        assert!(!out.exists(), "{args:?} wrote a file");
+    }
+    // a bias window longer than the log
+    let log = d.0.join("long.csv");
+    let o = gyrocal(&[
+        "noise",
+        p(&log),
+        "--bias-window-s",
+        "7200",
+        "--json",
+        p(&out),
+    ]);
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(o.stderr.contains("longer than the log"), "{}", o.stderr);
+    assert!(!out.exists());
+}
