@@ -162,6 +162,18 @@ def test_noise_on_a_real_sensor_is_the_command_line_result(tmp_path):
     np.testing.assert_array_equal(rec["allan"]["oadev_dps"], cli["allan"]["oadev_dps"])
     r = gyrocal.allan(y, rate)
     np.testing.assert_array_equal(r.dev, cli["allan"]["oadev_dps"])
+    assert rec["dead_reckoning"] == cli["dead_reckoning"]
+    # the attitude-filter parameters: the same dict from the record as export gives
+    fj = tmp_path / "filter.json"
+    subprocess.run([exe, "export", "--noise", str(out), "--format", "filter-json",
+                    "--filter-rate-hz", "10", "--out", str(fj)], check=True, capture_output=True)
+    exported = json.loads(fj.read_text())
+    mine = gyrocal.filter_params(rec, rate_hz=10)["axes"][0]
+    theirs = dict(exported["axes"][0])
+    mine.pop("column")
+    theirs.pop("column")
+    assert mine == theirs
+    assert gyrocal.filter_params(json.loads(out.read_text()), rate_hz=10) == exported
 
 
 def test_gaps_are_refused_by_default_and_tolerated_on_request():
