@@ -600,7 +600,7 @@ pub fn table(out: &NoiseOut, fits: &[FittedSeries]) -> String {
                 let _ = write!(
                     s,
                     " {}: {} deg{}{};",
-                    crate::plan::human_duration(t),
+                    gyrocal_noise::plan::human_duration(t),
                     fmt_sig(v),
                     match band {
                         [Some(lo), Some(hi)] => format!(" [{} .. {}]", fmt_sig(lo), fmt_sig(hi)),

@@ -164,20 +164,6 @@ pub fn run(a: PlanArgs) -> Result<()> {
     Ok(())
 }
 
-/// A duration as hours and minutes (or seconds below a minute).
-pub fn human_duration(s: f64) -> String {
-    if s < 60.0 {
-        format!("{s:.0} s")
-    } else if s < 3600.0 {
-        format!("{:.0} min", s / 60.0)
-    } else if s < 86_400.0 * 2.0 {
-        let m = (s / 60.0).round() as u64;
-        format!("{} h {:02} min", m / 60, m % 60)
-    } else {
-        format!("{:.1} days", s / 86_400.0)
-    }
-}
-
 fn table(o: &PlanOut) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# log length for the targets at {} Hz", o.rate_hz);
@@ -196,7 +182,8 @@ fn table(o: &PlanOut) -> String {
                 "{:<24} {:>7.1}% {:>16} {:>14} {:>20}",
                 t.term.name(),
                 t.relative_stderr * 100.0,
-                t.duration_s.map_or("over a year".into(), human_duration),
+                t.duration_s
+                    .map_or("over a year".into(), gyrocal_noise::plan::human_duration),
                 t.duration_s.map_or("-".into(), |d| format!("{d:.0}")),
                 match (t.simulated_relative_stderr, t.simulated_reported_share) {
                     (Some(v), Some(sh)) => format!("{:.1}% ({:.0}% rep.)", v * 100.0, sh * 100.0),
@@ -205,13 +192,17 @@ fn table(o: &PlanOut) -> String {
             );
         }
         if let Some(d) = a.duration_s {
-            let _ = writeln!(s, "record at least {} ({d:.0} s)", human_duration(d));
+            let _ = writeln!(
+                s,
+                "record at least {} ({d:.0} s)",
+                gyrocal_noise::plan::human_duration(d)
+            );
         }
         if let Some(at) = &a.at_duration {
             let _ = writeln!(
                 s,
                 "expected relative standard errors for a log of {}:",
-                human_duration(at.duration_s)
+                gyrocal_noise::plan::human_duration(at.duration_s)
             );
             for (k, v) in &at.relative_stderr {
                 let _ = writeln!(

@@ -406,7 +406,9 @@ fn white_region(model: &Model, lo: f64, hi: f64) -> Option<f64> {
 /// conservative `ν = N/m − 1`; with `n_samples = 0` (a curve without intervals) they get
 /// no statistical weight and the fit is a relative least squares.
 pub fn fit(rows: &[Row], rate_hz: f64, n_samples: usize) -> Result<NoiseFit, FitError> {
-    fit_as(rows, rate_hz, n_samples, None)
+    let mut f = fit_as(rows, rate_hz, n_samples, None)?;
+    plan::note_missing_rrw(&mut f, rows, rate_hz);
+    Ok(f)
 }
 
 /// [`fit`] with the structure of an earlier fit `like`: its fit range and its
@@ -419,14 +421,33 @@ pub fn refit(
     n_samples: usize,
     like: &NoiseFit,
 ) -> Result<NoiseFit, FitError> {
-    fit_as(rows, rate_hz, n_samples, Some(like))
+    let gm: Vec<f64> = like.model.gauss_markov.iter().map(|g| g.1).collect();
+    fit_as(
+        rows,
+        rate_hz,
+        n_samples,
+        Some((like.fit_tau_range_s[0], gm.as_slice())),
+    )
+}
+
+/// [`fit`] with a given structure: the fit range from `tau_lo_s` and Gauss–Markov terms
+/// near `gm_tau_s` (each refined), without the choice of model (the planner's fit of an
+/// expected curve whose structure is the prior's).
+pub(crate) fn fit_structured(
+    rows: &[Row],
+    rate_hz: f64,
+    n_samples: usize,
+    tau_lo_s: f64,
+    gm_tau_s: &[f64],
+) -> Result<NoiseFit, FitError> {
+    fit_as(rows, rate_hz, n_samples, Some((tau_lo_s, gm_tau_s)))
 }
 
 fn fit_as(
     rows: &[Row],
     rate_hz: f64,
     n_samples: usize,
-    like: Option<&NoiseFit>,
+    like: Option<(f64, &[f64])>,
 ) -> Result<NoiseFit, FitError> {
     let usable = |r: &Row| r.dev.is_finite() && r.dev > 0.0 && r.tau_s > 0.0;
     let idx: Vec<usize> = (0..rows.len()).filter(|&i| usable(&rows[i])).collect();
@@ -468,10 +489,7 @@ fn fit_as(
     };
     let (lo, cand, candidates) = match like {
         None => fit_range(&pts[..fit_end], 1.0 / rate_hz),
-        Some(l) => {
-            let gm: Vec<f64> = l.model.gauss_markov.iter().map(|g| g.1).collect();
-            fit::refit_range(&pts[..fit_end], 1.0 / rate_hz, l.fit_tau_range_s[0], &gm)
-        }
+        Some((tau_lo, gm)) => fit::refit_range(&pts[..fit_end], 1.0 / rate_hz, tau_lo, gm),
     }
     .ok_or(FitError::Singular)?;
     let used = &pts[lo..fit_end];
@@ -908,10 +926,15 @@ fn characterize_phase(
     let ci_level = settings.ci_level;
     let ms = averaging_factors(Stat::Oadev, &TauSpec::Octave, phase.len(), rate_hz);
     let rows = analyze(Stat::Oadev, phase, rate_hz, &ms, ci_level);
-    let mut f = fit_as(&rows, rate_hz, phase.len() - 1, like)?;
+    let gm: Vec<f64> = like.map_or_else(Vec::new, |l| {
+        l.model.gauss_markov.iter().map(|g| g.1).collect()
+    });
+    let structure = like.map(|l| (l.fit_tau_range_s[0], gm.as_slice()));
+    let mut f = fit_as(&rows, rate_hz, phase.len() - 1, structure)?;
     if like.is_some() {
         return Ok((rows, f));
     }
+    plan::note_missing_rrw(&mut f, &rows, rate_hz);
     let m = f.window.samples;
     if 2 * m < phase.len() {
         if let Some(r) = analyze(Stat::Oadev, phase, rate_hz, &[m], ci_level).first() {

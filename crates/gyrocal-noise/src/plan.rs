@@ -98,9 +98,17 @@ pub fn expected_rows(model: &Model, rate_hz: f64, duration_s: f64) -> Vec<Row> {
 
 /// The fit `gyrocal noise` would make of the expected curve of `model` on a log of
 /// `duration_s` ([`expected_rows`]).
+///
+/// The curve is the prior's own, so the model selection of [`crate::fit`] would return
+/// the prior's structure; it is fitted with that structure given (its Gauss–Markov terms'
+/// correlation times refined, the range from the first τ), which is the same fit without
+/// the search over thousands of candidate models.
 pub fn expected_fit(model: &Model, rate_hz: f64, duration_s: f64) -> Result<NoiseFit, FitError> {
     let n = (duration_s * rate_hz).round().max(2.0) as usize;
-    crate::fit(&expected_rows(model, rate_hz, duration_s), rate_hz, n)
+    let rows = expected_rows(model, rate_hz, duration_s);
+    let gm: Vec<f64> = model.gauss_markov.iter().map(|g| g.1).collect();
+    let lo = rows.first().map_or(0.0, |r| r.tau_s);
+    crate::fit_structured(&rows, rate_hz, n, lo, &gm)
 }
 
 /// The relative standard error (stderr / value) `f` states for `term`, or `None` where it
@@ -345,4 +353,54 @@ pub fn plan(
 
 fn letter<S: serde::Serializer>(t: &Term, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(t.letter())
+}
+
+/// The relative standard error at which the fit reports K at all: K² positive at two
+/// standard errors is `σ(K)/K < 1/4`.
+pub const K_REPORTED_AT: f64 = 0.25;
+
+/// Adds to the note of an unidentified rate random walk how long a log would show it:
+/// the largest K the measured curve allows ([`rrw_upper_bound_dps`]) put into the fitted
+/// model, and the length at which the fit would report a K that large ([`duration_for`]
+/// at [`K_REPORTED_AT`]).
+pub fn note_missing_rrw(f: &mut NoiseFit, rows: &[Row], rate_hz: f64) {
+    let j = TERMS
+        .iter()
+        .position(|&t| t == Term::RateRandomWalk)
+        .unwrap_or(0);
+    if f.terms[j].value.is_some() {
+        return;
+    }
+    let Some(k_ub) = rrw_upper_bound_dps(rows) else {
+        return;
+    };
+    let mut prior = f.model.clone();
+    prior.ieee[j] = k_ub * k_ub;
+    let Ok(Some(d)) = duration_for(&prior, rate_hz, Term::RateRandomWalk, K_REPORTED_AT) else {
+        return;
+    };
+    let k = k_ub * Term::RateRandomWalk.to_reported();
+    let add = format!(
+        "; the curve allows K up to {k:.4} {} (its upper 68 % bounds): a log of about {} at this rate would show a K of {k:.4} {} or more",
+        Term::RateRandomWalk.unit(),
+        human_duration(d),
+        Term::RateRandomWalk.unit()
+    );
+    if let Some(n) = &mut f.terms[j].note {
+        n.push_str(&add);
+    }
+}
+
+/// A duration as seconds, minutes, hours and minutes, or days.
+pub fn human_duration(s: f64) -> String {
+    if s < 60.0 {
+        format!("{s:.0} s")
+    } else if s < 3600.0 {
+        format!("{:.0} min", s / 60.0)
+    } else if s < 86_400.0 * 2.0 {
+        let m = (s / 60.0).round() as u64;
+        format!("{} h {:02} min", m / 60, m % 60)
+    } else {
+        format!("{:.1} days", s / 86_400.0)
+    }
 }

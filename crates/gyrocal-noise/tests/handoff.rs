@@ -151,3 +151,18 @@ fn planned_length_gives_the_target_spread() {
         );
     }
 }
+
+/// A log too short for K says how long a log would show the K its curve still allows.
+#[test]
+fn an_unidentified_k_says_how_long_to_record() {
+    let (rate, dur) = (10.0, 600.0);
+    let (_, f) =
+        characterize_owned(log(&params(0.3, 5.0, 40.0), &[], rate, dur, 8), rate, 0.683).unwrap();
+    let k = f.get(Term::RateRandomWalk);
+    assert!(k.value.is_none());
+    let note = k.note.as_deref().unwrap();
+    assert!(
+        note.contains("a log of about") && note.contains("would show a K of"),
+        "{note}"
+    );
+}
