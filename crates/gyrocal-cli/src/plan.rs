@@ -21,7 +21,8 @@ The answer is the shortest log whose fit (the one gyrocal noise runs: fit range,
 model selection) states the term within the target relative 1-sigma standard error: found
 on the prior's expected Allan curve (Greenhall EDFs, the fit's sandwich covariance), then
 checked on --replicates logs simulated from the prior and characterized as gyrocal noise
-does, and corrected until their spread is the target and most of them report the term. Units: --arw deg/sqrt(h),
+does, lengthened by half octaves until their spread is at or below the target and at
+least half of them report the term. Units: --arw deg/sqrt(h),
 --bias-instability deg/h, --rrw deg/h/sqrt(h), --gauss-markov sigma deg/s and tau s.";
 
 /// The log length a target precision needs, from a noise file or datasheet values.
@@ -52,10 +53,10 @@ pub struct PlanArgs {
     /// Also give the expected relative standard error of every term for a log of D s.
     #[arg(long, value_name = "D", value_parser = crate::units::parse_positive_s)]
     pub duration_s: Option<f64>,
-    /// Simulate N logs of each planned length from the prior, characterize them as
-    /// gyrocal noise does and correct the length until their spread is the target (a
-    /// minute or more for logs of hours; 0: the expected curve's length alone, which can
-    /// be short where real fits often fail to report the term).
+    /// Simulate N logs of each candidate length from the prior, characterize them as
+    /// gyrocal noise does, and take the first length (half octaves from half the expected
+    /// curve's) whose spread meets the target (minutes for logs of hours; 0: the expected
+    /// curve's length alone, which can be short where fits often fail to report the term).
     #[arg(long, value_name = "N", default_value_t = 24)]
     pub replicates: usize,
     /// Write the plan as JSON ("-" for stdout).
@@ -84,7 +85,7 @@ struct AtDuration {
     relative_stderr: std::collections::BTreeMap<&'static str, Option<f64>>,
 }
 
-const METHOD: &str = "the fit of gyrocal noise on the prior's expected octave Allan curve (Greenhall EDFs, sandwich covariance with correlated octaves); with replicates > 0, then the spread over simulated logs of the planned length, corrected to the target";
+const METHOD: &str = "the fit of gyrocal noise on the prior's expected octave Allan curve (Greenhall EDFs, sandwich covariance with correlated octaves); with replicates > 0, then the first of the lengths from half that length up in half octaves whose simulated logs, characterized as gyrocal noise does, spread the term by at most the target with at least half of them reporting it";
 
 pub fn run(a: PlanArgs) -> Result<()> {
     if a.targets.is_empty() && a.duration_s.is_none() {

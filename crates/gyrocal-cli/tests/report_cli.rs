@@ -4,14 +4,15 @@
 mod common;
 use common::*;
 
-const SECTIONS: [&str; 7] = [
+const SECTIONS: [&str; 8] = [
     "1. Test description and set-up",
     "2. Allan variance characterization",
-    "3. Temperature characterization",
-    "4. Calibration tables",
-    "5. Verification",
-    "6. Anomalies",
-    "7. Conclusions",
+    "3. For the attitude filter",
+    "4. Temperature characterization",
+    "5. Calibration tables",
+    "6. Verification",
+    "7. Anomalies",
+    "8. Conclusions",
 ];
 
 /// The number after `key="` in `tag`.
@@ -375,4 +376,85 @@ fn a_report_rewritten_into_its_folder_keeps_no_stale_figures_and_shows_progress(
         assert!(o.stderr.contains(stage), "no '{stage}' in {}", o.stderr);
     }
     assert!(o.stderr.contains("gyrocal report ["), "{}", o.stderr);
+}
+
+#[test]
+fn the_attitude_filter_section_and_its_requirement() {
+    let d = TempDir::new("report-filter");
+    let camp = d.0.join("camp");
+    let o = gyrocal(&["simulate", "campaign", "--out", p(&camp), "--seed", "12"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let log = d.0.join("static.csv");
+    let o = gyrocal(&[
+        "simulate",
+        "session",
+        "--out",
+        p(&log),
+        "--duration-s",
+        "1800",
+        "--rate-hz",
+        "20",
+        "--seed",
+        "3",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let req = d.file(
+        "req.toml",
+        b"filter_rate_hz = 5.0\nmax_dead_reckoning_deg_at_s = [0.5, 60.0]\n",
+    );
+    let out = d.0.join("r");
+    let o = gyrocal(&[
+        "report",
+        p(&camp.join("campaign.toml")),
+        "--static",
+        p(&log),
+        "--out",
+        p(&out),
+        "--no-png",
+        "--requirements",
+        p(&req),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains("at the filter's rate of 5 Hz (Δt = 0.2 s)"),
+        "no filter rate"
+    );
+    for axis in ["gx_dps", "gy_dps", "gz_dps"] {
+        assert!(
+            html.contains(&format!("{axis} dead-reckoning error ≤ 0.5 deg after 60 s")),
+            "{axis}: no dead-reckoning verdict"
+        );
+    }
+    for t in ["filter_parameters", "dead_reckoning", "plan"] {
+        let csv = std::fs::read_to_string(out.join(format!("tables/{t}.csv"))).unwrap();
+        assert!(csv.lines().count() >= 4, "{t}: {csv}");
+    }
+    assert!(out.join("figures/dead_reckoning.svg").exists());
+    // the filter table is export's: σ_v of gx from the same fit
+    let json = d.0.join("noise.json");
+    let o = gyrocal(&["noise", p(&log), "--json", p(&json)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let f = d.0.join("f.json");
+    let o = gyrocal(&[
+        "export",
+        "--noise",
+        p(&json),
+        "--format",
+        "filter-json",
+        "--filter-rate-hz",
+        "5",
+        "--out",
+        p(&f),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap();
+    let sv = v["axes"][0]["continuous"]["sigma_v_rad_per_sqrt_s"]
+        .as_f64()
+        .unwrap();
+    let table = std::fs::read_to_string(out.join("tables/filter_parameters.csv")).unwrap();
+    assert!(
+        table.contains(&format!("{sv:.4e}")),
+        "{sv:.4e} not in {table}"
+    );
 }

@@ -4,7 +4,7 @@
 //! The expected Allan curve of a prior model on a log of duration `D` at `rate_hz` has, at
 //! each octave τ, the value `σ²(τ)` of the model and the EDF of Greenhall's algorithm for
 //! the noise type the model's slope gives there (integer α, [`gyrocal_stats::edf`]). That
-//! curve is fitted exactly as `gyrocal noise` fits a measured one ([`crate::fit`]: the same
+//! curve is fitted exactly as `gyrocal noise` fits a measured one ([`crate::fit()`]: the same
 //! τ up to `D/5`, weights, model selection, identifiability rules and sandwich covariance
 //! with correlated octaves), so the standard error it states is the one `gyrocal noise`
 //! would state for a log of that length whose curve is the expected one. The shortest
@@ -99,7 +99,7 @@ pub fn expected_rows(model: &Model, rate_hz: f64, duration_s: f64) -> Vec<Row> {
 /// The fit `gyrocal noise` would make of the expected curve of `model` on a log of
 /// `duration_s` ([`expected_rows`]).
 ///
-/// The curve is the prior's own, so the model selection of [`crate::fit`] would return
+/// The curve is the prior's own, so the model selection of [`crate::fit()`] would return
 /// the prior's structure; it is fitted with that structure given (its Gauss–Markov terms'
 /// correlation times refined, the range from the first τ), which is the same fit without
 /// the search over thousands of candidate models.
@@ -234,7 +234,7 @@ pub struct Planned {
     /// The length the expected curve's fit gives ([`duration_for`]), s.
     pub expected_curve_duration_s: Option<f64>,
     /// The spread of the term over logs of `duration_s` simulated from the prior and
-    /// characterized as `gyrocal noise` does (standard deviation over the true value).
+    /// characterized as `gyrocal noise` does (the 16–84 % half-range over the true value).
     pub simulated_relative_stderr: Option<f64>,
     /// The share of those logs whose fit reports the term at all.
     pub simulated_reported_share: Option<f64>,
@@ -243,12 +243,12 @@ pub struct Planned {
 }
 
 /// The share of simulated logs that must report the term for their spread to count.
-pub const MIN_REPORTED_SHARE: f64 = 0.8;
+pub const MIN_REPORTED_SHARE: f64 = 0.5;
 
 /// The spread of `term` over `replicates` logs of `duration_s` at `rate_hz` simulated from
 /// `model` (the bootstrap's generator: its IEEE terms and Gauss–Markov terms, seeded) and
-/// characterized as `gyrocal noise` does: (standard deviation of the reported values over
-/// the true value, share of logs that report the term).
+/// characterized as `gyrocal noise` does: (the spread of the reported values, [`robust_sd`],
+/// over the true value; the share of logs that report the term).
 pub fn simulated_spread(
     model: &Model,
     rate_hz: f64,
@@ -278,22 +278,34 @@ pub fn simulated_spread(
                 .and_then(|(_, f)| f.get(term).value)
         })
         .collect();
-    let got: Vec<f64> = vals.iter().flatten().copied().collect();
+    let mut got: Vec<f64> = vals.iter().flatten().copied().collect();
     let share = got.len() as f64 / replicates.max(1) as f64;
     if got.len() < 3 || truth.is_nan() || truth <= 0.0 {
         return (None, share);
     }
-    let m = got.iter().sum::<f64>() / got.len() as f64;
-    let sd = (got.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (got.len() - 1) as f64).sqrt();
-    (Some(sd / truth), share)
+    got.sort_by(f64::total_cmp);
+    (Some(robust_sd(&got) / truth), share)
 }
 
-/// The log length for a target: [`duration_for`] on the expected curve, then checked on
-/// `replicates` simulated logs ([`simulated_spread`]) and corrected up to three times,
-/// each time by the ratio of the simulated spread to the target raised to the power the
-/// expected curve's error falls with (`σ_rel ∝ D^−p`, p from its fit at `D` and `2D`), or
-/// by half an octave where fewer than [`MIN_REPORTED_SHARE`] of the logs report the term.
-/// With `replicates = 0` the expected curve's length alone.
+/// Half the distance between the 15.87 % and 84.13 % points of sorted values (linear
+/// interpolation): the standard deviation of a normal sample, and not carried away by
+/// the rare fit that goes astray on a short log.
+pub fn robust_sd(sorted: &[f64]) -> f64 {
+    let q = |p: f64| {
+        let x = p * (sorted.len() - 1) as f64;
+        let (i, f) = (x.floor() as usize, x - x.floor());
+        sorted[i] + (sorted[(i + 1).min(sorted.len() - 1)] - sorted[i]) * f
+    };
+    0.5 * (q(0.8413) - q(0.1587))
+}
+
+/// The log length for a target: [`duration_for`] on the expected curve `D₀`, then, with
+/// `replicates > 0`, the lengths `D₀·2^(k/2)` from `D₀/2` up (to [`MAX_DURATION_S`]) each
+/// simulated ([`simulated_spread`], the same seed at every length so that the lengths are
+/// compared on the same draws) until one has at least [`MIN_REPORTED_SHARE`] of its logs
+/// reporting the term with a spread at or below the target; then the length between it and
+/// the one before where the spread's power law in `D` meets the target, if that one meets
+/// it too. The length with its simulated spread. With `replicates = 0`, `D₀` alone.
 pub fn plan(
     model: &Model,
     rate_hz: f64,
@@ -312,43 +324,53 @@ pub fn plan(
         simulated_reported_share: None,
         replicates,
     };
-    let Some(mut d) = expected else {
+    let Some(d0) = expected else {
         return Ok(out);
     };
     if replicates == 0 {
         return Ok(out);
     }
-    let rel = |d: f64| {
-        expected_fit(model, rate_hz, d)
-            .ok()
-            .and_then(|f| relative_stderr(&f, term))
+    let start = MIN_DURATION_S.max(64.0 / rate_hz);
+    let ok = |spread: Option<f64>, share: f64| {
+        share >= MIN_REPORTED_SHARE && spread.is_some_and(|s| s <= target)
     };
-    for round in 0..4 {
+    let mut before: Option<(f64, f64)> = None;
+    let mut k = -2;
+    loop {
+        let d = (d0 * 2f64.powf(k as f64 / 2.0)).max(start);
+        if d > MAX_DURATION_S {
+            out.duration_s = None;
+            return Ok(out);
+        }
         let (spread, share) = simulated_spread(model, rate_hz, d, term, replicates, seed);
         out.duration_s = Some(d);
         out.simulated_relative_stderr = spread;
         out.simulated_reported_share = Some(share);
-        let ok_share = share >= MIN_REPORTED_SHARE;
-        let ratio = spread.map_or(f64::INFINITY, |s| s / target);
-        if round == 3 || (ok_share && (0.85..=1.15).contains(&ratio)) {
-            break;
+        if ok(spread, share) {
+            // between the last length that missed only on the spread and this one, the
+            // length where the spread's power law in D meets the target
+            if let (Some((d1, s1)), Some(s2)) = (before, spread) {
+                if s1 > target && s2 < s1 {
+                    let mid = d1 * (s1 / target).powf((d / d1).ln() / (s1 / s2).ln());
+                    if mid > d1 && mid < d {
+                        let (sm, shm) =
+                            simulated_spread(model, rate_hz, mid, term, replicates, seed);
+                        if ok(sm, shm) {
+                            out.duration_s = Some(mid);
+                            out.simulated_relative_stderr = sm;
+                            out.simulated_reported_share = Some(shm);
+                        }
+                    }
+                }
+            }
+            return Ok(out);
         }
-        let p = match (rel(d), rel(2.0 * d)) {
-            (Some(a), Some(b)) if a > 0.0 && b > 0.0 => (a / b).log2().clamp(0.3, 2.0),
-            _ => 0.5,
-        };
-        let factor = if ok_share {
-            ratio.powf(1.0 / p).clamp(0.25, 8.0)
-        } else {
-            ratio.max(1.0).powf(1.0 / p).clamp(2f64.sqrt(), 8.0)
-        };
-        let next = (d * factor).clamp(MIN_DURATION_S.max(64.0 / rate_hz), MAX_DURATION_S);
-        if next == d {
-            break;
-        }
-        d = next;
+        before = (share >= MIN_REPORTED_SHARE)
+            .then_some(spread)
+            .flatten()
+            .map(|s| (d, s));
+        k += 1;
     }
-    Ok(out)
 }
 
 fn letter<S: serde::Serializer>(t: &Term, s: S) -> Result<S::Ok, S::Error> {

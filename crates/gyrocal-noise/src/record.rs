@@ -311,6 +311,46 @@ pub struct AllanIn {
 }
 
 impl SeriesIn {
+    /// What a record of this fit would read as (without writing and reading it): for the
+    /// report, which has the fit in hand.
+    pub fn of(column: &str, samples: usize, rate_hz: f64, rows: &[Row], f: &NoiseFit) -> Self {
+        let v = |t| f.get(t).value;
+        let e = |t| f.get(t).stderr;
+        SeriesIn {
+            column: column.to_string(),
+            rate_hz,
+            arw_deg_per_sqrt_h: v(Term::AngleRandomWalk),
+            arw_deg_per_sqrt_h_stderr: e(Term::AngleRandomWalk),
+            bias_instability_deg_per_h: v(Term::BiasInstability),
+            bias_instability_deg_per_h_stderr: e(Term::BiasInstability),
+            bias_instability_tau_s: f.slope.bias_instability_tau_s,
+            rrw_deg_per_h_per_sqrt_h: v(Term::RateRandomWalk),
+            rrw_deg_per_h_per_sqrt_h_stderr: e(Term::RateRandomWalk),
+            quantization_deg: v(Term::Quantization),
+            quantization_deg_stderr: e(Term::Quantization),
+            rate_ramp_deg_per_h2: v(Term::RateRamp),
+            gauss_markov: f
+                .gauss_markov
+                .iter()
+                .map(|g| GaussMarkovIn {
+                    sigma_dps: g.sigma_dps,
+                    sigma_dps_stderr: g.sigma_dps_stderr,
+                    tau_c_s: g.tau_c_s,
+                    counted_in: g.counted_in.map(str::to_string),
+                })
+                .collect(),
+            fitted_model: FittedModel::of(&f.model),
+            fit_tau_range_s: f.fit_tau_range_s,
+            recommended_window_s: f.window.tau_s,
+            samples,
+            allan: AllanIn {
+                tau_s: rows.iter().map(|r| r.tau_s).collect(),
+                oadev_dps: rows.iter().map(|r| r.dev).collect(),
+                ci_high_dps: rows.iter().map(|r| r.ci_high).collect(),
+            },
+        }
+    }
+
     /// The measured curve as rows (upper bounds only).
     pub fn rows(&self) -> Vec<Row> {
         self.allan

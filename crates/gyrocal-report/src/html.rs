@@ -239,6 +239,7 @@ pub fn build(inp: &ReportInput) -> Built {
     };
     w.describe();
     w.allan();
+    w.attitude_filter();
     w.temperature();
     w.calibration_tables();
     w.verification();
@@ -532,14 +533,269 @@ impl Writer<'_> {
         }
     }
 
-    /// Section 3: the temperature characterization (bias and sensitivity against temperature, their fits).
+    /// Section 3: what the attitude filter takes (continuous, discrete and overbound
+    /// parameters), the pointing knowledge gyro-only propagation keeps, and the plan for
+    /// the next campaign.
+    fn attitude_filter(&mut self) {
+        use gyrocal_noise::dead_reckoning::MARKS_S;
+        use gyrocal_noise::plan::{duration_for, human_duration};
+        let inp = self.inp;
+        let d = &mut self.d;
+        let verdicts = &mut self.verdicts;
+        d.h2("3. For the attitude filter");
+        let req = inp.requirements;
+        if inp.noise.is_empty() {
+            d.p("No long static log was given: there are no noise parameters for the attitude filter.");
+            if let Some([deg, t]) = req.max_dead_reckoning_deg_at_s {
+                verdicts.push(Verdict {
+                    requirement: format!("dead-reckoning error ≤ {deg} deg after {t} s"),
+                    measured: "not evaluated: no long static log (--static LONG_LOG)".into(),
+                    pass: false,
+                    evaluated: false,
+                });
+            }
+            return;
+        }
+        let rate = req.filter_rate_hz.unwrap_or(inp.noise[0].rate_hz);
+        d.p(&format!(
+            "The attitude filter (an MEKF with the Farrenkopf gyro model: ω_meas = ω + β + η_v, β̇ = η_u) takes the angle random walk as σ_v (rad/√s), the rate random walk as σ_u (rad/s/√s), and Gauss–Markov bias states; the bias instability enters as the first-order Gauss–Markov state whose Allan deviation peaks at the measured floor (an approximation). Discrete process noise at the filter's rate of {rate} Hz (Δt = {} s) for x = [θ, β], θ̇ = β + η_v: q_θθ = σ_v²Δt + σ_u²Δt³/3, q_θβ = σ_u²Δt²/2 (negative with the MEKF's error state δθ̇ = −δβ − η_v), q_ββ = σ_u²Δt. The overbound raises every term by the fewest standard errors that put its Allan variance at or above the measured upper 68 % bound at every fitted τ. <code>gyrocal export --noise noise.json --format filter-json|filter-c|filter-yaml</code> writes them.",
+            fmt_sig(1.0 / rate)
+        ));
+        let params: Vec<Option<gyrocal_noise::filter::AxisParams>> = inp
+            .noise
+            .iter()
+            .map(|n| {
+                let s = gyrocal_noise::record::SeriesIn::of(
+                    &n.column, n.samples, n.rate_hz, &n.rows, &n.fit,
+                );
+                gyrocal_noise::filter::axis_params(&s, rate, None).ok()
+            })
+            .collect();
+        let mut rows: Vec<Vec<String>> = Vec::new();
+        type Get = fn(&gyrocal_noise::filter::AxisParams) -> String;
+        let lines: [(&str, Get); 9] = [
+            ("σ_v (rad/√s)", |a| {
+                format!("{:.4e}", a.continuous.sigma_v_rad_per_sqrt_s)
+            }),
+            ("σ_u (rad/s/√s)", |a| {
+                format!("{:.4e}", a.continuous.sigma_u_rad_per_s_per_sqrt_s)
+            }),
+            ("Gauss–Markov states σ (rad/s), τ_c (s)", |a| {
+                a.continuous
+                    .gauss_markov
+                    .iter()
+                    .map(|g| {
+                        format!(
+                            "{:.3e}, {}{}",
+                            g.sigma_rad_per_s,
+                            fmt_sig(g.tau_c_s),
+                            if g.source == "fitted" {
+                                ""
+                            } else {
+                                " (bias instability)"
+                            }
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            }),
+            ("q_θθ (rad²)", |a| {
+                format!("{:.4e}", a.discrete.q_angle_rad2)
+            }),
+            ("q_θβ (rad²/s)", |a| {
+                format!("{:.4e}", a.discrete.q_angle_bias_rad2_per_s)
+            }),
+            ("q_ββ (rad²/s²)", |a| {
+                format!("{:.4e}", a.discrete.q_bias_rad2_per_s2)
+            }),
+            ("overbound σ_v (rad/√s)", |a| {
+                format!("{:.4e}", a.overbound.continuous.sigma_v_rad_per_sqrt_s)
+            }),
+            ("overbound σ_u (rad/s/√s)", |a| {
+                format!(
+                    "{:.4e}",
+                    a.overbound.continuous.sigma_u_rad_per_s_per_sqrt_s
+                )
+            }),
+            ("overbound: standard errors added, variance scale", |a| {
+                format!(
+                    "{:.2}, {:.3}",
+                    a.overbound.k_sigma, a.overbound.variance_scale
+                )
+            }),
+        ];
+        for (name, get) in lines {
+            let mut r = vec![name.to_string()];
+            r.extend(params.iter().map(|p| p.as_ref().map_or("-".into(), get)));
+            rows.push(r);
+        }
+        let mut header = vec!["filter parameter".to_string()];
+        header.extend(inp.noise.iter().map(|n| n.column.clone()));
+        let hdr: Vec<&str> = header.iter().map(String::as_str).collect();
+        d.table("filter_parameters", &hdr, &rows);
+        let notes: Vec<String> = params
+            .iter()
+            .zip(inp.noise)
+            .flat_map(|(p, n)| {
+                p.iter()
+                    .flat_map(move |a| a.notes.iter().map(move |x| format!("{}: {x}", n.column)))
+            })
+            .collect();
+        if !notes.is_empty() {
+            d.p(&esc(&notes.join(" · ")));
+        }
+        // dead reckoning
+        let mut fig = Figure::new(
+            "Dead reckoning: 1σ angle error of gyro-only propagation",
+            Axis::log("propagation time t (s)"),
+            Axis::log("1σ angle error (deg)"),
+        );
+        let mut rows = Vec::new();
+        for (k, n) in inp.noise.iter().enumerate() {
+            let Some(dr) = &n.fit.dead_reckoning else {
+                continue;
+            };
+            let c = PALETTE[k % PALETTE.len()];
+            let pts = |f: &dyn Fn(usize) -> Option<f64>| -> Vec<(f64, f64)> {
+                dr.t_s
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, &t)| f(i).map(|v| (t, v)))
+                    .collect()
+            };
+            fig.series.push(
+                Series::line(
+                    &format!(
+                        "{} model (bias from {} s)",
+                        n.column,
+                        fmt_sig(dr.bias_window_s)
+                    ),
+                    pts(&|i| Some(dr.sigma_deg[i])),
+                )
+                .with_color(c),
+            );
+            fig.series.push(
+                Series::dashed(
+                    &format!("{} 68 % band", n.column),
+                    pts(&|i| dr.sigma_deg_ci[i][0]),
+                )
+                .with_color(c),
+            );
+            fig.series
+                .push(Series::dashed("", pts(&|i| dr.sigma_deg_ci[i][1])).with_color(c));
+            fig.series.push(
+                Series::markers(
+                    &format!("{} measured on the log", n.column),
+                    pts(&|i| dr.sigma_deg_measured[i]),
+                )
+                .with_color(c),
+            );
+            let mut r = vec![n.column.clone(), fmt_sig(dr.bias_window_s)];
+            for t in MARKS_S {
+                let (v, band) = n.fit.dead_reckoning_at(t, dr.bias_window_s);
+                r.push(format!(
+                    "{}{}{}",
+                    fmt_sig(v),
+                    match band {
+                        [Some(lo), Some(hi)] => format!(" [{} … {}]", fmt_sig(lo), fmt_sig(hi)),
+                        _ => String::new(),
+                    },
+                    if t > n.fit.fit_tau_range_s[1] {
+                        " (extrapolated)"
+                    } else {
+                        ""
+                    }
+                ));
+            }
+            rows.push(r);
+            if let Some([deg, t]) = req.max_dead_reckoning_deg_at_s {
+                let (v, _) = n.fit.dead_reckoning_at(t, dr.bias_window_s);
+                verdicts.push(Verdict {
+                    requirement: format!(
+                        "{} dead-reckoning error ≤ {deg} deg after {t} s",
+                        n.column
+                    ),
+                    measured: format!(
+                        "{} deg (bias from the {} s before){}",
+                        fmt_sig(v),
+                        fmt_sig(dr.bias_window_s),
+                        if t > n.fit.fit_tau_range_s[1] {
+                            ", extrapolated past the longest fitted τ"
+                        } else {
+                            ""
+                        }
+                    ),
+                    pass: v <= deg,
+                    evaluated: true,
+                });
+            }
+        }
+        let marks: Vec<(f64, f64)> = MARKS_S
+            .iter()
+            .filter_map(|&t| {
+                inp.noise[0]
+                    .fit
+                    .dead_reckoning
+                    .as_ref()
+                    .map(|dr| (t, inp.noise[0].fit.dead_reckoning_at(t, dr.bias_window_s).0))
+            })
+            .collect();
+        fig.series.push(
+            Series::markers("1 min, 10 min, 95 min (first axis)", marks).with_color("#000000"),
+        );
+        d.figure(
+            "dead_reckoning",
+            &fig,
+            "The 1σ angle error after integrating the rate for t seconds with the bias taken as the mean of the window before (the recommended averaging window), from the fitted model (every term, flicker and Gauss–Markov included) with its 68 % band, and the same figure measured on the log itself (every window). Markers at 1 min, 10 min and one orbit (95 min).",
+        );
+        d.table(
+            "dead_reckoning",
+            &[
+                "axis",
+                "bias window (s)",
+                "after 1 min (deg)",
+                "after 10 min (deg)",
+                "after 95 min (deg)",
+            ],
+            &rows,
+        );
+        // the plan for the next campaign
+        let mut rows = Vec::new();
+        for n in inp.noise {
+            let mut r = vec![n.column.clone()];
+            for (term, target) in [(Term::BiasInstability, 0.2), (Term::RateRandomWalk, 0.25)] {
+                let mut prior = n.fit.model.clone();
+                if term == Term::RateRandomWalk && n.fit.get(term).value.is_none() {
+                    if let Some(k) = gyrocal_noise::plan::rrw_upper_bound_dps(&n.rows) {
+                        let j = TERMS.iter().position(|&x| x == term).unwrap_or(0);
+                        prior.ieee[j] = k * k;
+                    }
+                }
+                r.push(match duration_for(&prior, n.rate_hz, term, target) {
+                    Ok(Some(t)) => {
+                        format!("{} ({t:.0} s)", human_duration(t))
+                    }
+                    Ok(None) => "over a year".into(),
+                    Err(_) => "-".into(),
+                });
+            }
+            rows.push(r);
+        }
+        d.p(&format!(
+            "<b>The next campaign.</b> The log length at {} Hz that the fit would need for B within 20 % and K within 25 % (relative 1σ standard error), from the expected Allan curve of the terms fitted here (K at the largest value the curve allows where it is not identified); <code>gyrocal plan --noise noise.json --target B=20%</code> checks it on simulated logs.",
+            inp.noise[0].rate_hz
+        ));
+        d.table("plan", &["axis", "B within 20 %", "K within 25 %"], &rows);
+    }
+
+    /// Section 4: the temperature characterization (bias and sensitivity against temperature, their fits).
     fn temperature(&mut self) {
         let inp = self.inp;
         let cal = inp.cal;
         let model = &self.model;
         let d = &mut self.d;
         // 3. temperature characterization
-        d.h2("3. Temperature characterization");
+        d.h2("4. Temperature characterization");
         d.p("For each axis, the real rate against the measured rate at each temperature (static and rotation sessions; the line is the calibration at that temperature), the slope (sensitivity) against temperature, and the static reading against temperature.");
         // the sessions the fit used (verification sessions are shown in section 5)
         let fit_sessions: Vec<Session> = inp
@@ -775,13 +1031,13 @@ impl Writer<'_> {
         }
     }
 
-    /// Section 4: the calibration tables (coefficients with their standard errors).
+    /// Section 5: the calibration tables (coefficients with their standard errors).
     fn calibration_tables(&mut self) {
         let inp = self.inp;
         let cal = inp.cal;
         let d = &mut self.d;
         // 4. calibration tables
-        d.h2("4. Calibration tables");
+        d.h2("5. Calibration tables");
         d.p("Model per axis: <b>calibrated = S(T) · measured − B(T)</b>, T the sensor temperature in °C, B in deg/s. Standard errors in brackets.");
         let mut cals: Vec<(&str, &CalFile)> = vec![(cal.method.as_str(), cal)];
         if let Some(lab) = inp.lab {
@@ -893,7 +1149,7 @@ impl Writer<'_> {
         }
     }
 
-    /// Section 5: the verification (before and after calibration, the requirements).
+    /// Section 6: the verification (before and after calibration, the requirements).
     fn verification(&mut self) {
         let inp = self.inp;
         let cal = inp.cal;
@@ -901,7 +1157,7 @@ impl Writer<'_> {
         let d = &mut self.d;
         let verdicts = &mut self.verdicts;
         // 5. verification
-        d.h2("5. Verification");
+        d.h2("6. Verification");
         d.p("Every session before (raw) and after calibration: mean error and RMS error against the platform's real rate. Sessions marked \"verification\" were left out of the fit (<code>verify = true</code> in the manifest): they test the calibration on data it has not seen.");
         let mut rows = Vec::new();
         let mut worst_static = 0.0f64;
@@ -1084,7 +1340,7 @@ impl Writer<'_> {
         }
     }
 
-    /// Section 6: the anomalies found.
+    /// Section 7: the anomalies found.
     fn anomalies_found(&mut self) {
         let inp = self.inp;
         let cal = inp.cal;
@@ -1092,7 +1348,7 @@ impl Writer<'_> {
         let anomalies = &mut self.anomalies;
         let verdicts = &mut self.verdicts;
         // 6. anomalies
-        d.h2("6. Anomalies");
+        d.h2("7. Anomalies");
         for r in &cal.sessions {
             for f in &r.checks.findings {
                 anomalies.push(format!("{}: {f}", r.name()));
@@ -1138,13 +1394,13 @@ impl Writer<'_> {
         }
     }
 
-    /// Section 7: the conclusions.
+    /// Section 8: the conclusions.
     fn conclusions(&mut self) {
         let inp = self.inp;
         let d = &mut self.d;
         let verdicts = &mut self.verdicts;
         // 7. conclusions
-        d.h2("7. Conclusions");
+        d.h2("8. Conclusions");
         let failed = verdicts.iter().filter(|v| v.evaluated && !v.pass).count();
         let not_evaluated = verdicts.iter().filter(|v| !v.evaluated).count();
         let rows: Vec<Vec<String>> = verdicts

@@ -32,6 +32,12 @@ pub struct Requirements {
     pub max_bias_instability_deg_per_h: f64,
     /// Temperature range the calibration must cover, °C.
     pub temp_range_c: [f64; 2],
+    /// The rate the attitude filter reads the gyro, Hz, for its discrete parameters
+    /// (`None`: the long static log's rate).
+    pub filter_rate_hz: Option<f64>,
+    /// Largest 1σ dead-reckoning angle error, deg, after the given propagation time, s:
+    /// `[deg, s]` (`None`: not judged).
+    pub max_dead_reckoning_deg_at_s: Option<[f64; 2]>,
 }
 
 impl Default for Requirements {
@@ -42,6 +48,8 @@ impl Default for Requirements {
             max_arw_deg_per_sqrt_h: 0.5,
             max_bias_instability_deg_per_h: 10.0,
             temp_range_c: [-15.0, 40.0],
+            filter_rate_hz: None,
+            max_dead_reckoning_deg_at_s: None,
         }
     }
 }

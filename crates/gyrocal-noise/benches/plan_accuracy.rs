@@ -1,7 +1,9 @@
 //! The planner checked by simulation: for each prior and target, the planned log length,
 //! then `R` logs of that length simulated from the prior and characterized as `gyrocal
-//! noise` does; the spread (standard deviation over the true value) of each term's
-//! estimate beside the target. `cargo run --release -p gyrocal-noise --example plan_check [R]`
+//! noise` does (fresh draws, not the planner's own); each term's spread over the true
+//! value beside the target: the 16–84 % half-range, as the planner measures it, and the
+//! plain standard deviation.
+//! `cargo bench -p gyrocal-noise --bench plan_accuracy -- [R]`
 use gyrocal_noise::plan::{plan, relative_stderr};
 use gyrocal_noise::{characterize_owned, Model, Term, TERMS};
 use gyrocal_sim::{GaussMarkovParams, NoiseGen, NoiseParams, Rng, SignalPath};
@@ -126,12 +128,15 @@ fn main() {
             let sd = (got.iter().map(|v| (v - m).powi(2)).sum::<f64>()
                 / (got.len().max(2) - 1) as f64)
                 .sqrt();
+            let mut sorted = got.clone();
+            sorted.sort_by(f64::total_cmp);
+            let robust = gyrocal_noise::plan::robust_sd(&sorted);
             let stated: Vec<f64> = vals.iter().flatten().filter_map(|v| v.1).collect();
             let st = stated.iter().sum::<f64>() / stated.len().max(1) as f64;
             println!(
-                "| {} | {:?} | {:.0} % | {:.0} s (curve {:.0} s) | sd {:.1} % rmse {:.1} % (stated {:.1} %) mean {:.3} truth {:.3} | {:.2} | {}/{} |",
-                p.name, term, target * 100.0, d, planned.expected_curve_duration_s.unwrap_or(0.0), sd / truth * 100.0, rmse / truth * 100.0, st * 100.0, m, truth,
-                sd / truth / target, got.len(), reps
+                "| {} | {:?} | {:.0} % | {:.0} s (curve {:.0} s) | robust {:.1} % sd {:.1} % rmse {:.1} % (stated {:.1} %) mean {:.3} truth {:.3} | {:.2} | {}/{} |",
+                p.name, term, target * 100.0, d, planned.expected_curve_duration_s.unwrap_or(0.0), robust / truth * 100.0, sd / truth * 100.0, rmse / truth * 100.0, st * 100.0, m, truth,
+                robust / truth / target, got.len(), reps
             );
         }
     }
