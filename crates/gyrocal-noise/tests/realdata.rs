@@ -137,3 +137,46 @@ fn adis16405_runs_give_n_and_b_on_every_axis_and_hold_between_runs() {
         );
     }
 }
+
+/// The dead-reckoning figure of the fitted model against the log's own (every window: the
+/// mean of the bias window, then the integral of the next t less that mean), up to a
+/// twentieth of the log, on both ADIS16405 runs and the warming CATS tag.
+#[test]
+fn dead_reckoning_of_the_model_matches_real_logs() {
+    let mut logs: Vec<(String, Vec<f64>, f64)> = Vec::new();
+    for run in [1, 2] {
+        if let Some((series, rate)) = adis(run) {
+            for (k, y) in series.into_iter().enumerate() {
+                logs.push((format!("ADIS16405 run {run} axis {k}"), y, rate));
+            }
+        }
+    }
+    if let Some(path) = support::realdata("cats_tag_period1_1hz.npz") {
+        let zip = std::fs::read(path).unwrap();
+        for axis in ["gx", "gy", "gz"] {
+            let y: Vec<f64> = support::npz_f64(&zip, &format!("{axis}_mrad_s.npy"))
+                .iter()
+                .map(|v| (v * 1e-3).to_degrees())
+                .collect();
+            logs.push((format!("CATS {axis}"), y, 1.0));
+        }
+    }
+    for (name, y, rate) in logs {
+        let dur = y.len() as f64 / rate;
+        let (_, f) = characterize(&y, rate, 0.683).unwrap();
+        let dr = f.dead_reckoning.as_ref().unwrap();
+        let mut worst = 0.0f64;
+        for (k, &t) in dr.t_s.iter().enumerate() {
+            if t > dur / 20.0 {
+                break;
+            }
+            let m = dr.sigma_deg_measured[k].unwrap();
+            worst = worst.max((dr.sigma_deg[k] / m - 1.0).abs());
+        }
+        assert!(
+            worst < 0.2,
+            "{name}: model against the log's own dead reckoning off by {worst} (bias window {} s)",
+            dr.bias_window_s
+        );
+    }
+}
