@@ -123,6 +123,14 @@ pub fn run(a: PlanArgs) -> Result<()> {
         let name = column.as_deref().unwrap_or("datasheet prior");
         let mut targets = Vec::new();
         for &(term, target) in &a.targets {
+            if a.replicates > 0 {
+                eprintln!(
+                    "gyrocal plan: {name}: {} within {} %: {} simulated logs per length tried",
+                    term.name(),
+                    target * 100.0,
+                    a.replicates
+                );
+            }
             let p = plan(model, *rate, term, target, a.replicates, 0x91A4 + k as u64)
                 .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             targets.push(p);
