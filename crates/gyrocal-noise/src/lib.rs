@@ -251,7 +251,7 @@ impl NoiseFit {
     /// after integrating the rate for octave `t` from 1 s to at least a tenth of the log
     /// (`duration_s`; `None` for a curve) and one orbit, the bias the mean of the
     /// `bias_window_s` before; a 68 % band from the fit's covariance (delta method on
-    /// ln E[e²]); `t` beyond the longest fitted τ marked extrapolated. The measured figure
+    /// `ln E[e²]`); `t` beyond the longest fitted τ marked extrapolated. The measured figure
     /// is left empty (the log is not at hand here; [`characterize`] fills it in).
     pub fn dead_reckoning(
         &self,
