@@ -22,7 +22,8 @@ model selection) states the term within the target relative 1-sigma standard err
 on the prior's expected Allan curve (Greenhall EDFs, the fit's sandwich covariance), then
 checked on --replicates logs simulated from the prior and characterized as gyrocal noise
 does, lengthened by half octaves until their spread is at or below the target and at
-least half of them report the term. Units: --arw deg/sqrt(h),
+least half of them report the term (the share is printed: a term at the edge of what the
+fit reports is missing from some logs). Units: --arw deg/sqrt(h),
 --bias-instability deg/h, --rrw deg/h/sqrt(h), --gauss-markov sigma deg/s and tau s.";
 
 /// The log length a target precision needs, from a noise file or datasheet values.
@@ -85,7 +86,7 @@ struct AtDuration {
     relative_stderr: std::collections::BTreeMap<&'static str, Option<f64>>,
 }
 
-const METHOD: &str = "the fit of gyrocal noise on the prior's expected octave Allan curve (Greenhall EDFs, sandwich covariance with correlated octaves); with replicates > 0, then the first of the lengths from half that length up in half octaves whose simulated logs, characterized as gyrocal noise does, spread the term by at most the target with at least half of them reporting it";
+const METHOD: &str = "the fit of gyrocal noise on the prior's expected octave Allan curve (Greenhall EDFs, sandwich covariance with correlated octaves); with replicates > 0, then the first of the lengths from half that length up in half octaves whose simulated logs, characterized as gyrocal noise does, spread the term (16-84 % half-range of the reported values over the true value) by at most the target with at least half of them reporting it";
 
 pub fn run(a: PlanArgs) -> Result<()> {
     if a.targets.is_empty() && a.duration_s.is_none() {
@@ -199,6 +200,16 @@ fn table(o: &PlanOut) -> String {
                     _ => "-".into(),
                 }
             );
+        }
+        for t in &a.targets {
+            if let Some(sh) = t.simulated_reported_share.filter(|&sh| sh < 0.8) {
+                let _ = writeln!(
+                    s,
+                    "note: {:.0} % of the simulated logs of that length report {} (a term is reported when positive at two standard errors); a tighter target gives a log that reports it nearly always",
+                    sh * 100.0,
+                    t.term.name()
+                );
+            }
         }
         if let Some(d) = a.duration_s {
             let _ = writeln!(

@@ -94,7 +94,25 @@ fn dead_reckoning_plan_and_filter_exports() {
             .abs()
             <= 1e-15 * sv * sv
     );
-    assert!(num(ax, &["overbound", "continuous", "sigma_v_rad_per_sqrt_s"]) >= sv);
+    // the overbound covers every upper bound of the fitted range, and the nominal terms
+    assert!(num(ax, &["overbound", "min_cover_ratio"]) >= 1.0);
+    assert!(num(ax, &["overbound", "k_sigma"]) >= 0.0);
+    for key in ["sigma_v_rad_per_sqrt_s", "sigma_u_rad_per_s_per_sqrt_s"] {
+        assert!(
+            num(ax, &["overbound", "continuous", key]) >= num(ax, &["continuous", key]),
+            "{key}"
+        );
+    }
+    for (i, g) in ax["continuous"]["gauss_markov"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+    {
+        let over = &ax["overbound"]["continuous"]["gauss_markov"][i];
+        assert_eq!(over["tau_c_s"], g["tau_c_s"]);
+        assert!(over["sigma_rad_per_s"].as_f64() >= g["sigma_rad_per_s"].as_f64());
+    }
     let fc = d.0.join("gyro_noise.h");
     let o = gyrocal(&[
         "export",

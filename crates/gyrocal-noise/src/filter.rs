@@ -123,6 +123,9 @@ pub struct Overbound {
     pub k_sigma: f64,
     /// Factor on every variance beyond that (1 when the standard errors suffice).
     pub variance_scale: f64,
+    /// The smallest ratio of the overbound's Allan variance to the measured upper bound
+    /// squared over the fitted τ (at least 1; none without bounds).
+    pub min_cover_ratio: Option<f64>,
     /// Its continuous parameters.
     pub continuous: Continuous,
     /// Its discrete parameters.
@@ -428,8 +431,12 @@ pub fn axis_params(
             .fold(1.0, f64::max);
         (20.0, s * (1.0 + 1e-12))
     };
-    let (over, _) = build(k, scale, true);
+    let (over, over_fb2) = build(k, scale, true);
     let over_c = continuous(&over, None);
+    let min_cover_ratio = checks
+        .iter()
+        .map(|&(tau, hi2)| avar(&over, over_fb2, tau) / hi2)
+        .reduce(f64::min);
     let method = format!(
         "every fitted term raised by {k:.3} of its standard errors{}{}, the smallest raise whose Allan variance is at or above the upper 68 % bound of the measured OADEV at all {} fitted tau ({:.4} .. {:.4} s); at or above the nominal model everywhere by construction",
         if scale > 1.0 { format!(", then every variance scaled by {scale:.3}") } else { String::new() },
@@ -467,6 +474,7 @@ pub fn axis_params(
             method,
             k_sigma: k,
             variance_scale: scale,
+            min_cover_ratio,
             discrete: discrete(&over_c, dt),
             continuous: over_c,
         },

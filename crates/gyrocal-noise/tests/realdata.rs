@@ -140,7 +140,8 @@ fn adis16405_runs_give_n_and_b_on_every_axis_and_hold_between_runs() {
 
 /// The dead-reckoning figure of the fitted model against the log's own (every window: the
 /// mean of the bias window, then the integral of the next t less that mean), up to a
-/// twentieth of the log, on both ADIS16405 runs and the warming CATS tag.
+/// twentieth of the log, on both ADIS16405 runs and the warming CATS tag; and the
+/// attitude filter's overbound on the same fits.
 #[test]
 fn dead_reckoning_of_the_model_matches_real_logs() {
     let mut logs: Vec<(String, Vec<f64>, f64)> = Vec::new();
@@ -163,7 +164,18 @@ fn dead_reckoning_of_the_model_matches_real_logs() {
     }
     for (name, y, rate) in logs {
         let dur = y.len() as f64 / rate;
-        let (_, f) = characterize(&y, rate, 0.683).unwrap();
+        let (rows, f) = characterize(&y, rate, 0.683).unwrap();
+        // the filter's overbound covers the measured upper bounds of the fitted range
+        let rec = gyrocal_noise::record::SeriesIn::of(&name, y.len(), rate, &rows, &f);
+        let p = gyrocal_noise::filter::axis_params(&rec, 10.0, None).unwrap();
+        assert!(
+            p.overbound.min_cover_ratio.unwrap() >= 1.0,
+            "{name}: {:?}",
+            p.overbound
+        );
+        assert!(
+            p.overbound.continuous.sigma_v_rad_per_sqrt_s >= p.continuous.sigma_v_rad_per_sqrt_s
+        );
         let dr = f.dead_reckoning.as_ref().unwrap();
         let mut worst = 0.0f64;
         for (k, &t) in dr.t_s.iter().enumerate() {
