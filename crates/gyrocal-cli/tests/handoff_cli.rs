@@ -142,34 +142,55 @@ fn dead_reckoning_plan_and_filter_exports() {
             .parse()
             .unwrap()
     };
-    for (c, path) in [
-        (
-            "GYRO_GX_NOMINAL_SIGMA_V_RAD_PER_SQRT_S",
-            vec!["continuous", "sigma_v_rad_per_sqrt_s"],
-        ),
-        (
-            "GYRO_GX_NOMINAL_Q_ANGLE_RAD2",
-            vec!["discrete", "q_angle_rad2"],
-        ),
-        (
-            "GYRO_GX_NOMINAL_Q_BIAS_RAD2_PER_S2",
-            vec!["discrete", "q_bias_rad2_per_s2"],
-        ),
-        (
-            "GYRO_GX_OVERBOUND_Q_ANGLE_RAD2",
-            vec!["overbound", "discrete", "q_angle_rad2"],
-        ),
-        (
-            "GYRO_GX_NOMINAL_GM0_PHI",
-            vec!["discrete", "gauss_markov", "0", "phi"],
-        ),
-    ] {
-        let want = num(ax, &path);
-        assert!(
-            (c_value(c) / want - 1.0).abs() < 1e-12,
-            "{c}: {} vs {want}",
-            c_value(c)
-        );
+    // every value of every axis, nominal and overbound, in both files
+    for (k, axis) in ["GX", "GY", "GZ"].iter().enumerate() {
+        let a = &f["axes"][k];
+        for (set, base) in [
+            ("NOMINAL", a.clone()),
+            ("OVERBOUND", a["overbound"].clone()),
+        ] {
+            let mut pairs: Vec<(String, f64)> = vec![];
+            let c = &base["continuous"];
+            let dd = &base["discrete"];
+            for (name, v) in [
+                ("SIGMA_V_RAD_PER_SQRT_S", &c["sigma_v_rad_per_sqrt_s"]),
+                (
+                    "SIGMA_U_RAD_PER_S_PER_SQRT_S",
+                    &c["sigma_u_rad_per_s_per_sqrt_s"],
+                ),
+                ("Q_ANGLE_RAD2", &dd["q_angle_rad2"]),
+                ("Q_ANGLE_BIAS_RAD2_PER_S", &dd["q_angle_bias_rad2_per_s"]),
+                (
+                    "Q_ANGLE_BIAS_MEKF_RAD2_PER_S",
+                    &dd["q_angle_bias_mekf_rad2_per_s"],
+                ),
+                ("Q_BIAS_RAD2_PER_S2", &dd["q_bias_rad2_per_s2"]),
+            ] {
+                pairs.push((name.to_string(), v.as_f64().unwrap()));
+            }
+            let gm = c["gauss_markov"].as_array().unwrap();
+            pairs.push(("GM_COUNT".into(), gm.len() as f64));
+            for (i, g) in gm.iter().enumerate() {
+                let gd = &dd["gauss_markov"][i];
+                for (name, v) in [
+                    ("SIGMA_RAD_PER_S", &g["sigma_rad_per_s"]),
+                    ("TAU_C_S", &g["tau_c_s"]),
+                    ("Q_RAD2_PER_S3", &g["q_rad2_per_s3"]),
+                    ("PHI", &gd["phi"]),
+                    ("Q_RAD2_PER_S2", &gd["q_rad2_per_s2"]),
+                ] {
+                    pairs.push((format!("GM{i}_{name}"), v.as_f64().unwrap()));
+                }
+            }
+            for (name, want) in pairs {
+                let cname = format!("GYRO_{axis}_{set}_{name}");
+                let got = c_value(&cname);
+                assert!(
+                    got == want || (got / want - 1.0).abs() < 1e-12,
+                    "{cname}: {got} vs {want}"
+                );
+            }
+        }
     }
     {
         let src = d.0.join("t.c");
