@@ -405,10 +405,7 @@ pub fn run_export(a: ExportArgs) -> Result<()> {
             if !filter {
                 bail!("--format {} exports a calibration: give --cal cal.json, or a filter format (filter-json, filter-c, filter-yaml) for --noise", a.format);
             }
-            let text = std::fs::read_to_string(noise)
-                .with_context(|| format!("{}: cannot read", noise.display()))?;
-            let file = gyrocal_noise::record::parse_noise_file(&text)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", noise.display()))?;
+            let file = crate::plan::load_noise_file(noise)?;
             let rate = a.filter_rate_hz.unwrap_or(file.rate_hz);
             let p = gyrocal_noise::filter::filter_params(
                 &file.series,

@@ -4,7 +4,7 @@ use crate::write_text;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use gyrocal_noise::plan::{at_duration, plan, Planned};
-use gyrocal_noise::record::{parse_noise_file, FittedModel, GaussMarkovTerm};
+use gyrocal_noise::record::{parse_noise_file, FittedModel, GaussMarkovTerm, NoiseFileIn};
 use gyrocal_noise::{Model, Term};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -88,14 +88,19 @@ struct AtDuration {
 
 const METHOD: &str = "the fit of gyrocal noise on the prior's expected octave Allan curve (Greenhall EDFs, sandwich covariance with correlated octaves); with replicates > 0, then the first of the lengths from half that length up in half octaves whose simulated logs, characterized as gyrocal noise does, spread the term (16-84 % half-range of the reported values over the true value) by at most the target with at least half of them reporting it";
 
+/// A `gyrocal noise --json` file read and checked (format, version, keys); errors name it.
+pub fn load_noise_file(path: &std::path::Path) -> Result<NoiseFileIn> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    parse_noise_file(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+}
+
 pub fn run(a: PlanArgs) -> Result<()> {
     if a.targets.is_empty() && a.duration_s.is_none() {
         bail!("nothing to plan: give --target TERM=PCT (e.g. --target B=20%) or --duration-s D");
     }
     let priors: Vec<(Option<String>, Model, f64)> = if let Some(p) = &a.noise {
-        let text =
-            std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
-        let file = parse_noise_file(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+        let file = load_noise_file(p)?;
         let rate = a.rate_hz.unwrap_or(file.rate_hz);
         file.series
             .into_iter()

@@ -5,7 +5,8 @@
 //! plain standard deviation.
 //! `cargo bench -p gyrocal-noise --bench plan_accuracy -- [R]`
 use gyrocal_noise::plan::{plan, relative_stderr};
-use gyrocal_noise::{characterize_owned, Model, Term, TERMS};
+use gyrocal_noise::record::{FittedModel, GaussMarkovTerm};
+use gyrocal_noise::{characterize_owned, Model, Term};
 use gyrocal_sim::{GaussMarkovParams, NoiseGen, NoiseParams, Rng, SignalPath};
 use rayon::prelude::*;
 
@@ -18,25 +19,22 @@ struct Prior {
 }
 
 fn model_of(p: &Prior) -> Model {
-    let mut ieee = [0.0; 5];
-    let v = [
-        p.params.quantization_deg,
-        p.params.arw_deg_per_sqrt_h,
-        p.params.bias_instability_deg_per_h,
-        p.params.rrw_deg_per_h_per_sqrt_h,
-        p.params.rate_ramp_deg_per_h2,
-    ];
-    for (k, t) in TERMS.iter().enumerate() {
-        ieee[k] = (v[k] / t.to_reported()).powi(2);
-    }
-    Model {
-        ieee,
+    FittedModel {
+        quantization_deg: p.params.quantization_deg,
+        white_arw_deg_per_sqrt_h: p.params.arw_deg_per_sqrt_h,
+        flicker_bias_instability_deg_per_h: p.params.bias_instability_deg_per_h,
+        rrw_deg_per_h_per_sqrt_h: p.params.rrw_deg_per_h_per_sqrt_h,
+        rate_ramp_deg_per_h2: p.params.rate_ramp_deg_per_h2,
         gauss_markov: p
             .gm
             .iter()
-            .map(|g| (g.sigma_dps.powi(2), g.tau_c_s))
+            .map(|g| GaussMarkovTerm {
+                sigma_dps: g.sigma_dps,
+                tau_c_s: g.tau_c_s,
+            })
             .collect(),
     }
+    .model()
 }
 
 fn main() {
@@ -98,10 +96,7 @@ fn main() {
                 continue;
             };
             let n = (d * p.rate_hz).round() as usize;
-            let truth = {
-                let i = TERMS.iter().position(|&t| t == term).unwrap();
-                model.ieee[i].sqrt() * term.to_reported()
-            };
+            let truth = model.reported(term);
             let vals: Vec<Option<(f64, Option<f64>)>> = (0..reps)
                 .into_par_iter()
                 .map(|k| {

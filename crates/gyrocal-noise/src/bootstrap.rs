@@ -55,10 +55,7 @@ pub(crate) fn generator(
     stream: gyrocal_sim::Rng,
 ) -> gyrocal_sim::NoiseGen {
     use gyrocal_sim::{GaussMarkovParams, NoiseGen, NoiseParams, SignalPath};
-    let c = |t: Term| {
-        let i = TERMS.iter().position(|&x| x == t).unwrap_or(0);
-        model.ieee[i].max(0.0).sqrt() * t.to_reported()
-    };
+    let c = |t: Term| model.reported(t);
     let params = NoiseParams {
         quantization_deg: c(Term::Quantization),
         arw_deg_per_sqrt_h: c(Term::AngleRandomWalk),

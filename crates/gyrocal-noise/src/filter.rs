@@ -32,7 +32,7 @@
 
 use crate::model::{gauss_markov_avar, Model, FLICKER_FLOOR};
 use crate::record::SeriesIn;
-use crate::{Term, TERMS};
+use crate::Term;
 use serde::Serialize;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -262,19 +262,24 @@ fn discrete(c: &Continuous, dt: f64) -> Discrete {
     }
 }
 
-/// The Allan variance of a parameter set's model, (deg/s)²: white, K, Q and the states
-/// (the bias-instability state stands for the flicker floor here, so the overbound's
-/// check uses the flicker floor itself: `flicker_b2`).
-fn avar(t: &Terms, flicker_b2: f64, tau: f64) -> f64 {
-    t.n2 / tau
-        + t.k2 * tau / 3.0
-        + 3.0 * t.q2 / (tau * tau)
-        + FLICKER_FLOOR * flicker_b2
-        + t.gm
+/// The Allan-variance model of a parameter set: white, K, Q and the fitted states, with
+/// the flicker floor `flicker_b2` itself where the set has its approximate state (the
+/// overbound is checked against the measured curve, which the floor describes).
+fn allan_model(t: &Terms, flicker_b2: f64) -> Model {
+    let mut ieee = [0.0; crate::N_TERMS];
+    ieee[Term::Quantization.index()] = t.q2;
+    ieee[Term::AngleRandomWalk.index()] = t.n2;
+    ieee[Term::BiasInstability.index()] = flicker_b2;
+    ieee[Term::RateRandomWalk.index()] = t.k2;
+    Model {
+        ieee,
+        gauss_markov: t
+            .gm
             .iter()
             .filter(|g| g.2 == "fitted")
-            .map(|&(s2, tc, _)| s2 * gauss_markov_avar(tau, tc))
-            .sum::<f64>()
+            .map(|&(s2, tc, _)| (s2, tc))
+            .collect(),
+    }
 }
 
 /// The filter parameters of one noise record at `filter_rate_hz`, with the board's
@@ -314,8 +319,8 @@ pub fn axis_params(
             .find(|g| (g.tau_c_s / tc - 1.0).abs() < 1e-6)
             .map_or(0.0, |g| rel(Some(g.sigma_dps), g.sigma_dps_stderr))
     };
-    let idx = |t: Term| TERMS.iter().position(|&x| x == t).unwrap_or(0);
-    let flicker_b2 = model.ieee[idx(Term::BiasInstability)];
+    let coef = |t: Term| model.ieee[t.index()];
+    let flicker_b2 = coef(Term::BiasInstability);
     let (x_peak, g_peak) = gauss_markov_peak();
     let bi_state = |b2: f64| -> Option<(f64, f64, &'static str)> {
         (b2 > 0.0 && s.bias_instability_tau_s > 0.0).then(|| {
@@ -335,7 +340,7 @@ pub fn axis_params(
     let build = |k: f64, scale: f64, with_k_bound: bool| -> (Terms, f64) {
         let up = |c: f64, r: f64| c * (1.0 + k * r).powi(2) * scale;
         let n_rel = rel(Some(n_rep), s.arw_deg_per_sqrt_h_stderr);
-        let mut n2 = up(model.ieee[idx(Term::AngleRandomWalk)], n_rel);
+        let mut n2 = up(coef(Term::AngleRandomWalk), n_rel);
         let mut gm = Vec::new();
         for &(s2, tc) in &model.gauss_markov {
             let s2 = up(s2, gm_rel(tc));
@@ -355,7 +360,7 @@ pub fn axis_params(
         gm.extend(bi_state(fb2));
         let k2 = if k_identified {
             up(
-                model.ieee[idx(Term::RateRandomWalk)],
+                coef(Term::RateRandomWalk),
                 rel(
                     s.rrw_deg_per_h_per_sqrt_h,
                     s.rrw_deg_per_h_per_sqrt_h_stderr,
@@ -368,7 +373,7 @@ pub fn axis_params(
         };
         let q2 = if s.quantization_deg.is_some() {
             up(
-                model.ieee[idx(Term::Quantization)],
+                coef(Term::Quantization),
                 rel(s.quantization_deg, s.quantization_deg_stderr),
             )
         } else {
@@ -408,7 +413,8 @@ pub fn axis_params(
         .collect();
     let covers = |k: f64, scale: f64| {
         let (t, fb2) = build(k, scale, true);
-        checks.iter().all(|&(tau, hi2)| avar(&t, fb2, tau) >= hi2)
+        let m = allan_model(&t, fb2);
+        checks.iter().all(|&(tau, hi2)| m.avar(tau) >= hi2)
     };
     let (k, scale) = if covers(0.0, 1.0) {
         (0.0, 1.0)
@@ -425,17 +431,19 @@ pub fn axis_params(
         (hi, 1.0)
     } else {
         let (t, fb2) = build(20.0, 1.0, true);
+        let m = allan_model(&t, fb2);
         let s = checks
             .iter()
-            .map(|&(tau, hi2)| hi2 / avar(&t, fb2, tau))
+            .map(|&(tau, hi2)| hi2 / m.avar(tau))
             .fold(1.0, f64::max);
         (20.0, s * (1.0 + 1e-12))
     };
     let (over, over_fb2) = build(k, scale, true);
     let over_c = continuous(&over, None);
+    let over_model = allan_model(&over, over_fb2);
     let min_cover_ratio = checks
         .iter()
-        .map(|&(tau, hi2)| avar(&over, over_fb2, tau) / hi2)
+        .map(|&(tau, hi2)| over_model.avar(tau) / hi2)
         .reduce(f64::min);
     let method = format!(
         "every fitted term raised by {k:.3} of its standard errors{}{}, the smallest raise whose Allan variance is at or above the upper 68 % bound of the measured OADEV at all {} fitted tau ({:.4} .. {:.4} s); at or above the nominal model everywhere by construction",

@@ -231,7 +231,7 @@ pub(crate) struct FitCov {
 impl NoiseFit {
     /// The estimate of `term`.
     pub fn get(&self, term: Term) -> &TermEstimate {
-        &self.terms[TERMS.iter().position(|&t| t == term).unwrap_or(0)]
+        &self.terms[term.index()]
     }
 
     /// Fitted σ²(τ), (deg/s)².
@@ -406,6 +406,15 @@ fn white_region(model: &Model, lo: f64, hi: f64) -> Option<f64> {
 /// conservative `ν = N/m − 1`; with `n_samples = 0` (a curve without intervals) they get
 /// no statistical weight and the fit is a relative least squares.
 pub fn fit(rows: &[Row], rate_hz: f64, n_samples: usize) -> Result<NoiseFit, FitError> {
+    let mut f = fit_chosen(rows, rate_hz, n_samples)?;
+    let duration = (n_samples > 0).then_some(n_samples as f64 / rate_hz);
+    f.dead_reckoning = Some(f.dead_reckoning(rate_hz, duration, f.window.tau_s));
+    Ok(f)
+}
+
+/// [`fit`] without the dead-reckoning table (for the callers that make it with the log at
+/// hand): the model chosen, and an unidentified K's note on how long to record.
+fn fit_chosen(rows: &[Row], rate_hz: f64, n_samples: usize) -> Result<NoiseFit, FitError> {
     let mut f = fit_as(rows, rate_hz, n_samples, None)?;
     plan::note_missing_rrw(&mut f, rows, rate_hz);
     Ok(f)
@@ -422,12 +431,7 @@ pub fn refit(
     like: &NoiseFit,
 ) -> Result<NoiseFit, FitError> {
     let gm: Vec<f64> = like.model.gauss_markov.iter().map(|g| g.1).collect();
-    fit_as(
-        rows,
-        rate_hz,
-        n_samples,
-        Some((like.fit_tau_range_s[0], gm.as_slice())),
-    )
+    fit_structured(rows, rate_hz, n_samples, like.fit_tau_range_s[0], &gm)
 }
 
 /// [`fit`] with a given structure: the fit range from `tau_lo_s` and Gauss–Markov terms
@@ -674,7 +678,7 @@ fn fit_as(
         params: params.clone(),
         cov: cov.clone(),
     });
-    let mut out = NoiseFit {
+    Ok(NoiseFit {
         terms,
         gauss_markov,
         model,
@@ -695,10 +699,7 @@ fn fit_as(
         window,
         dead_reckoning: None,
         cov: fit_cov,
-    };
-    let duration = (n_samples > 0).then_some(duration_s);
-    out.dead_reckoning = Some(out.dead_reckoning(rate_hz, duration, out.window.tau_s));
-    Ok(out)
+    })
 }
 
 /// The graphical method on the measured points of the fit range (below it a filter's
@@ -926,15 +927,12 @@ fn characterize_phase(
     let ci_level = settings.ci_level;
     let ms = averaging_factors(Stat::Oadev, &TauSpec::Octave, phase.len(), rate_hz);
     let rows = analyze(Stat::Oadev, phase, rate_hz, &ms, ci_level);
-    let gm: Vec<f64> = like.map_or_else(Vec::new, |l| {
-        l.model.gauss_markov.iter().map(|g| g.1).collect()
-    });
-    let structure = like.map(|l| (l.fit_tau_range_s[0], gm.as_slice()));
-    let mut f = fit_as(&rows, rate_hz, phase.len() - 1, structure)?;
-    if like.is_some() {
+    let n_samples = phase.len() - 1;
+    if let Some(like) = like {
+        let f = refit(&rows, rate_hz, n_samples, like)?;
         return Ok((rows, f));
     }
-    plan::note_missing_rrw(&mut f, &rows, rate_hz);
+    let mut f = fit_chosen(&rows, rate_hz, n_samples)?;
     let m = f.window.samples;
     if 2 * m < phase.len() {
         if let Some(r) = analyze(Stat::Oadev, phase, rate_hz, &[m], ci_level).first() {
@@ -1062,7 +1060,7 @@ fn characterize_gaps_with(
             }
         })
         .collect();
-    let mut f = fit(&rows, rate_hz, valid)?;
+    let mut f = fit_chosen(&rows, rate_hz, valid)?;
     f.missing_samples = rate_dps.len() - valid;
     let m = f.window.samples;
     let (dev, n) = allan_with_gaps_rate(rate_dps, m, 1);

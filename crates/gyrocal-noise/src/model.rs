@@ -80,6 +80,11 @@ impl Term {
         }
     }
 
+    /// Position in [`TERMS`] (and in [`Model::ieee`]).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
     /// The letter of IEEE Std 952 (Q, N, B, K, R): `gyrocal plan --target B=20%`.
     pub fn letter(self) -> &'static str {
         match self {
@@ -173,6 +178,11 @@ impl Model {
                 .sum::<f64>()
     }
 
+    /// The IEEE term's value in its reported unit ([`Term::unit`]): `√c` scaled.
+    pub fn reported(&self, term: Term) -> f64 {
+        self.ieee[term.index()].max(0.0).sqrt() * term.to_reported()
+    }
+
     /// Local log-log slope `d ln σ²/d ln τ` of the model at `tau_s`.
     pub fn avar_slope(&self, tau_s: f64) -> f64 {
         let h = 1e-3;
@@ -184,6 +194,13 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn term_index_is_its_place_in_the_list() {
+        for (i, t) in TERMS.iter().enumerate() {
+            assert_eq!(t.index(), i);
+        }
+    }
 
     #[test]
     fn gauss_markov_limits_and_derivative() {

@@ -134,8 +134,7 @@ fn check(model: &Model, rate_hz: f64) -> Result<(), PlanError> {
 
 /// Whether the term has a non-zero coefficient in the prior.
 fn in_prior(model: &Model, term: Term) -> bool {
-    let i = TERMS.iter().position(|&t| t == term).unwrap_or(0);
-    model.ieee[i] > 0.0
+    model.ieee[term.index()] > 0.0
         || (term == Term::AngleRandomWalk && !model.gauss_markov.is_empty())
         || (term == Term::BiasInstability && !model.gauss_markov.is_empty())
 }
@@ -170,9 +169,10 @@ pub fn duration_for(
         .map(|k| start * step.powi(k))
         .take_while(|&d| d <= MAX_DURATION_S * step)
         .collect();
-    let ok: Vec<bool> = grid.iter().map(|&d| reached(d)).collect();
-    let Some(k) = (0..grid.len()).find(|&k| ok[k..(k + 3).min(grid.len())].iter().all(|&b| b))
-    else {
+    // each grid length fitted once, and only as far as the first one that stays reached
+    let mut ok: Vec<Option<bool>> = vec![None; grid.len()];
+    let mut at = |i: usize| *ok[i].get_or_insert_with(|| reached(grid[i]));
+    let Some(k) = (0..grid.len()).find(|&k| (k..(k + 3).min(grid.len())).all(&mut at)) else {
         return Ok(None);
     };
     if k == 0 {
@@ -261,10 +261,7 @@ pub fn simulated_spread(
     let truth = expected_fit(model, rate_hz, duration_s.max(MIN_DURATION_S) * 64.0)
         .ok()
         .and_then(|f| f.get(term).value)
-        .unwrap_or_else(|| {
-            let i = TERMS.iter().position(|&t| t == term).unwrap_or(0);
-            model.ieee[i].sqrt() * term.to_reported()
-        });
+        .unwrap_or_else(|| model.reported(term));
     let n = (duration_s * rate_hz).round() as usize;
     let mut rng = gyrocal_sim::Rng::new(seed);
     let streams: Vec<gyrocal_sim::Rng> = (0..replicates).map(|k| rng.fork(k as u64)).collect();
@@ -381,27 +378,34 @@ fn letter<S: serde::Serializer>(t: &Term, s: S) -> Result<S::Ok, S::Error> {
 /// standard errors is `σ(K)/K < 1/4`.
 pub const K_REPORTED_AT: f64 = 0.25;
 
+/// The fitted model with, where the fit does not identify K, the largest K its measured
+/// curve allows ([`rrw_upper_bound_dps`]): the prior for planning a log that would show
+/// it; `None` for a K-less fit whose curve gives no bound.
+pub fn prior_with_rrw_bound(f: &NoiseFit, rows: &[Row]) -> Option<Model> {
+    let mut prior = f.model.clone();
+    if f.get(Term::RateRandomWalk).value.is_none() {
+        let k = rrw_upper_bound_dps(rows)?;
+        prior.ieee[Term::RateRandomWalk.index()] = k * k;
+    }
+    Some(prior)
+}
+
 /// Adds to the note of an unidentified rate random walk how long a log would show it:
-/// the largest K the measured curve allows ([`rrw_upper_bound_dps`]) put into the fitted
-/// model, and the length at which the fit would report a K that large ([`duration_for`]
-/// at [`K_REPORTED_AT`]).
+/// the largest K the measured curve allows put into the fitted model
+/// ([`prior_with_rrw_bound`]), and the length at which the fit would report a K that
+/// large ([`duration_for`] at [`K_REPORTED_AT`]).
 pub fn note_missing_rrw(f: &mut NoiseFit, rows: &[Row], rate_hz: f64) {
-    let j = TERMS
-        .iter()
-        .position(|&t| t == Term::RateRandomWalk)
-        .unwrap_or(0);
+    let j = Term::RateRandomWalk.index();
     if f.terms[j].value.is_some() {
         return;
     }
-    let Some(k_ub) = rrw_upper_bound_dps(rows) else {
+    let Some(prior) = prior_with_rrw_bound(f, rows) else {
         return;
     };
-    let mut prior = f.model.clone();
-    prior.ieee[j] = k_ub * k_ub;
     let Ok(Some(d)) = duration_for(&prior, rate_hz, Term::RateRandomWalk, K_REPORTED_AT) else {
         return;
     };
-    let k = k_ub * Term::RateRandomWalk.to_reported();
+    let k = prior.reported(Term::RateRandomWalk);
     let add = format!(
         "; the curve allows K up to {k:.4} {} (its upper 68 % bounds): a log of about {} at this rate would show a K of {k:.4} {} or more",
         Term::RateRandomWalk.unit(),

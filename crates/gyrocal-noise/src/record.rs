@@ -196,10 +196,7 @@ pub struct GaussMarkovTerm {
 impl FittedModel {
     /// The record of `model`.
     pub fn of(model: &crate::Model) -> Self {
-        let v = |t: Term| {
-            let i = TERMS.iter().position(|&x| x == t).unwrap_or(0);
-            model.ieee[i].max(0.0).sqrt() * t.to_reported()
-        };
+        let v = |t: Term| model.reported(t);
         FittedModel {
             quantization_deg: v(Term::Quantization),
             white_arw_deg_per_sqrt_h: v(Term::AngleRandomWalk),
@@ -449,8 +446,15 @@ pub fn parse_noise_file(text: &str) -> Result<NoiseFileIn, RecordError> {
     Ok(file)
 }
 
-/// Reads one series record (`gyrocal.noise()` in Python, or one element of a file's
-/// `series`).
-pub fn parse_series(text: &str) -> Result<SeriesIn, RecordError> {
-    serde_json::from_str(text).map_err(|e| RecordError::Json(e.to_string()))
+/// Reads the series of a whole `gyrocal noise --json` file ([`parse_noise_file`]) or one
+/// series record (what `gyrocal.noise()` returns in Python): a text with a top-level
+/// `series` key is a file.
+pub fn parse_records(text: &str) -> Result<Vec<SeriesIn>, RecordError> {
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| RecordError::Json(e.to_string()))?;
+    if v.get("series").is_some() {
+        return Ok(parse_noise_file(text)?.series);
+    }
+    let one: SeriesIn = serde_json::from_value(v).map_err(|e| RecordError::Json(e.to_string()))?;
+    Ok(vec![one])
 }

@@ -2,28 +2,26 @@
 //! against the log itself, the planner against simulation.
 use gyrocal_noise::dead_reckoning::{measured_sigma_deg, model_sigma_deg};
 use gyrocal_noise::plan::{plan, simulated_spread};
-use gyrocal_noise::{characterize_owned, Model, Term, TERMS};
+use gyrocal_noise::record::{FittedModel, GaussMarkovTerm};
+use gyrocal_noise::{characterize_owned, Model, Term};
 use gyrocal_sim::{GaussMarkovParams, NoiseGen, NoiseParams, Rng, SignalPath};
 
 fn model_of(p: &NoiseParams, gm: &[GaussMarkovParams]) -> Model {
-    let v = [
-        p.quantization_deg,
-        p.arw_deg_per_sqrt_h,
-        p.bias_instability_deg_per_h,
-        p.rrw_deg_per_h_per_sqrt_h,
-        p.rate_ramp_deg_per_h2,
-    ];
-    let mut ieee = [0.0; 5];
-    for (k, t) in TERMS.iter().enumerate() {
-        ieee[k] = (v[k] / t.to_reported()).powi(2);
-    }
-    Model {
-        ieee,
+    FittedModel {
+        quantization_deg: p.quantization_deg,
+        white_arw_deg_per_sqrt_h: p.arw_deg_per_sqrt_h,
+        flicker_bias_instability_deg_per_h: p.bias_instability_deg_per_h,
+        rrw_deg_per_h_per_sqrt_h: p.rrw_deg_per_h_per_sqrt_h,
+        rate_ramp_deg_per_h2: p.rate_ramp_deg_per_h2,
         gauss_markov: gm
             .iter()
-            .map(|g| (g.sigma_dps.powi(2), g.tau_c_s))
+            .map(|g| GaussMarkovTerm {
+                sigma_dps: g.sigma_dps,
+                tau_c_s: g.tau_c_s,
+            })
             .collect(),
     }
+    .model()
 }
 
 fn log(p: &NoiseParams, gm: &[GaussMarkovParams], rate: f64, dur: f64, seed: u64) -> Vec<f64> {

@@ -742,13 +742,7 @@ fn filter_params_json(
     rate_hz: Option<f64>,
     board_window: Option<usize>,
 ) -> PyResult<String> {
-    let series = if record_json.contains("\"series\"") {
-        gyrocal_noise::record::parse_noise_file(record_json)
-            .map_err(value_error)?
-            .series
-    } else {
-        vec![gyrocal_noise::record::parse_series(record_json).map_err(value_error)?]
-    };
+    let series = gyrocal_noise::record::parse_records(record_json).map_err(value_error)?;
     let rate = rate_hz.unwrap_or_else(|| series.first().map_or(f64::NAN, |s| s.rate_hz));
     let p =
         gyrocal_noise::filter::filter_params(&series, rate, board_window).map_err(value_error)?;

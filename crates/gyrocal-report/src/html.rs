@@ -764,13 +764,12 @@ impl Writer<'_> {
         for n in inp.noise {
             let mut r = vec![n.column.clone()];
             for (term, target) in [(Term::BiasInstability, 0.2), (Term::RateRandomWalk, 0.25)] {
-                let mut prior = n.fit.model.clone();
-                if term == Term::RateRandomWalk && n.fit.get(term).value.is_none() {
-                    if let Some(k) = gyrocal_noise::plan::rrw_upper_bound_dps(&n.rows) {
-                        let j = TERMS.iter().position(|&x| x == term).unwrap_or(0);
-                        prior.ieee[j] = k * k;
-                    }
+                let prior = if term == Term::RateRandomWalk {
+                    gyrocal_noise::plan::prior_with_rrw_bound(&n.fit, &n.rows)
+                } else {
+                    None
                 }
+                .unwrap_or_else(|| n.fit.model.clone());
                 r.push(match duration_for(&prior, n.rate_hz, term, target) {
                     Ok(Some(t)) => {
                         format!("{} ({t:.0} s)", human_duration(t))
