@@ -364,8 +364,12 @@ pub fn fit_joint_axis(
         orders.sensitivity + 1
     };
     let pb = orders.bias + 1;
-    let others: [usize; 2] = [(axis + 1) % 3, (axis + 2) % 3];
-    let pc = if orders.cross { 2 } else { 0 };
+    // a cross-axis term on axis j is fitted only where a rotation about j alone shows it
+    let others: Vec<usize> = [(axis + 1) % 3, (axis + 2) % 3]
+        .into_iter()
+        .filter(|&j| orders.cross && subset.iter().any(|&i| sessions[i].rotates_about_only(j)))
+        .collect();
+    let pc = others.len();
     let p = ps + pb + pc;
     if orders.sensitivity + 1 > MAX_COEFFS || pb > MAX_COEFFS {
         return err(format!(
@@ -387,7 +391,7 @@ pub fn fit_joint_axis(
     let tc = tsum / tn.max(1) as f64;
     let feats = |m3: [f64; 3], t: f64, out: &mut [f64]| {
         let m = m3[axis];
-        for (k, &j) in others.iter().enumerate().take(pc) {
+        for (k, &j) in others.iter().enumerate() {
             out[ps + pb + k] = m3[j];
         }
         let u = (t - tc) / TEMP_SCALE_C;
@@ -592,7 +596,12 @@ pub fn fit_joint_axis(
     let se: Vec<f64> = (0..p).map(|i| cov_c[i][i].max(0.0).sqrt()).collect();
     let mut cross = vec![0.0; 3];
     let mut cross_stderr = vec![0.0; 3];
-    for (k, &j) in others.iter().enumerate().take(pc) {
+    if orders.cross {
+        cross_stderr = (0..3)
+            .map(|j| if j == axis { 0.0 } else { f64::NAN })
+            .collect();
+    }
+    for (k, &j) in others.iter().enumerate() {
         cross[j] = c[ps + pb + k];
         cross_stderr[j] = se[ps + pb + k];
     }

@@ -474,14 +474,11 @@ pub fn calibrate(
         if method != Method::Joint {
             return err("--model matrix needs --method joint: the lab procedure and the bias-only calibration fit one sensitivity per axis");
         }
-        // cross-axis terms need each axis turned on its own, so the others are separable
+        // a cross-axis term on axis j is measured by a rotation about j alone
         for (axis, name) in AXES.iter().enumerate() {
-            let single = sessions.iter().any(|s| {
-                s.rotates_about(axis) && (0..3).filter(|&j| s.rotates_about(j)).count() == 1
-            });
-            if !single {
-                return err(format!(
-                    "{}: --model matrix needs a rotation about {name} alone (the cross-axis terms of the other axes are measured from it); record one, or fit --model diagonal",
+            if !sessions.iter().any(|s| s.rotates_about_only(axis)) {
+                warnings.push(format!(
+                    "{}: no rotation about {name} alone, so the other axes' cross-axis terms on {name} are not fitted (null in cal.json, 0 when applied); record one to measure them",
                     m.path.display()
                 ));
             }

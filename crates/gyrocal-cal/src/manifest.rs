@@ -527,6 +527,11 @@ impl Session {
         }
     }
 
+    /// Whether the session rotates about `axis` and about no other axis.
+    pub fn rotates_about_only(&self, axis: usize) -> bool {
+        (0..3).all(|j| self.rotates_about(j) == (j == axis))
+    }
+
     /// Whether all true rates are zero.
     pub fn is_static(&self) -> bool {
         self.truth == Truth::Rate([0.0; 3])

@@ -547,6 +547,88 @@ fn matrix_model_recovers_cross_axis_coupling() {
 }
 
 #[test]
+fn a_cross_axis_term_is_fitted_only_where_a_rotation_about_the_other_axis_alone_shows_it() {
+    use gyrocal_cal::{Model, Truth};
+    let d = Dir::new("matrix-tilted");
+    let mut cfg = SensorConfig::default();
+    cfg.cross_axis[0][1] = 0.01;
+    cfg.cross_axis[2][0] = -0.008;
+    let specs = lab_campaign(1200, &mut Rng::new(5));
+    write_campaign(&d.0, &cfg, &specs, 5, "test").unwrap();
+    let m = Manifest::load(&d.0.join("campaign.toml")).unwrap();
+    let s = load_sessions(&m).unwrap();
+    // the turns about z become turns about x and z at once (as on a tilted table): the x
+    // and z rotations at one temperature added sample by sample, the static session's
+    // bias taken out once
+    let mean_temp = |x: &Session| x.temp_c.iter().sum::<f64>() / x.len() as f64;
+    let near = |a: &Session, b: &Session| (mean_temp(a) - mean_temp(b)).abs() < 2.5;
+    let mut tilted: Vec<Session> = s.iter().filter(|x| !x.rotates_about(2)).cloned().collect();
+    for z in s.iter().filter(|x| x.rotates_about_only(2)) {
+        let x = s
+            .iter()
+            .find(|x| x.rotates_about_only(0) && near(x, z))
+            .unwrap();
+        let st = s.iter().find(|x| x.is_static() && near(x, z)).unwrap();
+        let mut both = z.clone();
+        for a in 0..3 {
+            for k in 0..both.len() {
+                both.rate_dps[a][k] += x.rate_dps[a][k] - st.rate_dps[a][k];
+            }
+        }
+        both.truth = Truth::Rate([13.6, 0.0, 13.6]);
+        tilted.push(both);
+    }
+    let r = calibrate(
+        &m,
+        &tilted,
+        &FitOptions {
+            model: Model::Matrix,
+            ..FitOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("no rotation about z alone")),
+        "{:?}",
+        r.warnings
+    );
+    let (x, y, z) = (&r.file.axes["x"], &r.file.axes["y"], &r.file.axes["z"]);
+    // nothing shows how x and y respond to z: not fitted, no stderr
+    assert_eq!((x.cross_axis[2], x.cross_axis_stderr[2]), (0.0, None));
+    assert_eq!((y.cross_axis[2], y.cross_axis_stderr[2]), (0.0, None));
+    // the rotations about x and y alone still give the other terms, with their stderr
+    let truth = truth();
+    let want_zx = 0.008 * truth[0].sensitivity.eval(30.0);
+    let want_xy = -0.01 * truth[1].sensitivity.eval(30.0);
+    assert!(
+        (z.cross_axis[0] / want_zx - 1.0).abs() < 0.1,
+        "{:?}",
+        z.cross_axis
+    );
+    assert!(
+        (x.cross_axis[1] / want_xy - 1.0).abs() < 0.1,
+        "{:?}",
+        x.cross_axis
+    );
+    for (a, j) in [(x, 1), (y, 0), (z, 0), (z, 1)] {
+        let se = a.cross_axis_stderr[j].unwrap();
+        assert!(se > 0.0 && se < 2e-3, "{se}");
+    }
+    // S of z comes from the tilted turns, with x's share taken out by C_zx
+    let sz = z
+        .sensitivity
+        .iter()
+        .rev()
+        .fold(0.0, |acc, c| acc * 30.0 + c);
+    assert!(
+        (sz / truth[2].sensitivity.eval(30.0) - 1.0).abs() < 0.002,
+        "{sz}"
+    );
+}
+
+#[test]
 fn verification_sessions_stay_out_of_the_fit_and_are_reported() {
     let d = Dir::new("verify");
     let plan = lab_campaign(1200, &mut Rng::new(6));

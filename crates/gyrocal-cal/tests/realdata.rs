@@ -169,32 +169,45 @@ fn cats_period_y_bias_slope_with_its_stderr_and_the_thermal_lag() {
     assert!(r.warnings.iter().any(|w| w.contains("thermal lag")));
 }
 
-#[test]
-fn imucal_turns_give_its_sensitivity_and_bias() {
-    let Some(dir) = realdata("imucal_ferraris") else {
-        return;
-    };
+/// The imucal session as a campaign: its six poses static, each turn a known angle of
+/// `turn_deg` about its axis (imucal's own convention is −360°; the sensor's frame says
+/// +360°), the turns in `keep_turns` only.
+fn imucal_campaign(d: &Dir, turn_deg: f64, keep_turns: &[&str]) -> Option<Manifest> {
+    let dir = realdata("imucal_ferraris")?;
     let csv = dir.join("annotated_session.csv");
     let mut segs = String::new();
     for (part, [a, b]) in imucal_parts(&csv) {
-        let truth = match part.as_str() {
-            "x_rot" => "true_angle_deg = [360.0, 0.0, 0.0]",
-            "y_rot" => "true_angle_deg = [0.0, 360.0, 0.0]",
-            "z_rot" => "true_angle_deg = [0.0, 0.0, 360.0]",
-            _ => "true_rate_dps = [0.0, 0.0, 0.0]",
+        let axis = ["x_rot", "y_rot", "z_rot"].iter().position(|p| *p == part);
+        let truth = match axis {
+            Some(_) if !keep_turns.contains(&part.as_str()) => continue,
+            Some(k) => {
+                let mut deg = [0.0; 3];
+                deg[k] = turn_deg;
+                format!("true_angle_deg = {deg:?}")
+            }
+            None => "true_rate_dps = [0.0, 0.0, 0.0]".into(),
         };
         segs.push_str(&format!(
             "  {{ rows = [{a}, {b}], {truth}, label = \"{part}\" }},\n"
         ));
     }
-    let d = Dir::new("imucal");
     let toml = format!(
         "rate_unit = \"counts\"\ncounts_per_dps = 16.4\ncolumns = [\"gyr_x\", \"gyr_y\", \"gyr_z\"]\nrate_hz = 204.8\n[[session]]\nfile = \"{}\"\nsegments = [\n{segs}]\n",
         csv.display()
     );
     let path = d.0.join("imucal.toml");
     std::fs::write(&path, toml).unwrap();
-    let m = Manifest::load(&path).unwrap();
+    Some(Manifest::load(&path).unwrap())
+}
+
+const ALL_TURNS: [&str; 3] = ["x_rot", "y_rot", "z_rot"];
+
+#[test]
+fn imucal_turns_give_its_sensitivity_and_bias() {
+    let d = Dir::new("imucal");
+    let Some(m) = imucal_campaign(&d, 360.0, &ALL_TURNS) else {
+        return;
+    };
     let s = load_sessions(&m).unwrap();
     assert_eq!(s.len(), 9);
     let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
@@ -230,6 +243,80 @@ fn imucal_turns_give_its_sensitivity_and_bias() {
         let (t, after) = (rep.true_angle_deg.unwrap(), rep.angle_after_deg.unwrap());
         for k in (0..3).filter(|&k| t[k] != 0.0) {
             assert!((after[k] - t[k]).abs() < 0.5, "{}: {after:?}", rep.name());
+        }
+    }
+}
+
+/// imucal's gyro matrix K_g·R_g (counts per deg/s, true rate to raw counts) in
+/// imucal_result.json, rows x, y, z; its turns are −360°, so R_g's diagonal is near −1.
+const IMUCAL_K_G_R_G: [[f64; 3]; 3] = [
+    [-16.6762676, -0.0102439420, 0.218002478],
+    [0.0891257444, -16.1759080, -0.616447590],
+    [-0.213674981, 0.593368864, -16.2411223],
+];
+const IMUCAL_K_G: [f64; 3] = [16.67769558952488, 16.187895200550262, 16.253362639451936];
+
+/// Inverse of a 3×3 matrix by cofactors.
+fn inverse3(a: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let c = |r: usize, k: usize| {
+        let (r1, r2, k1, k2) = ((r + 1) % 3, (r + 2) % 3, (k + 1) % 3, (k + 2) % 3);
+        a[r1][k1] * a[r2][k2] - a[r1][k2] * a[r2][k1]
+    };
+    let det: f64 = (0..3).map(|k| a[0][k] * c(0, k)).sum();
+    let mut inv = [[0.0; 3]; 3];
+    for (r, row) in inv.iter_mut().enumerate() {
+        for (k, v) in row.iter_mut().enumerate() {
+            *v = c(k, r) / det;
+        }
+    }
+    inv
+}
+
+#[test]
+fn imucal_matrix_gives_its_full_gyro_matrix() {
+    let d = Dir::new("imucal-matrix");
+    let Some(m) = imucal_campaign(&d, -360.0, &ALL_TURNS) else {
+        return;
+    };
+    let s = load_sessions(&m).unwrap();
+    let opts = FitOptions {
+        model: gyrocal_cal::Model::Matrix,
+        ..FitOptions::default()
+    };
+    let r = calibrate(&m, &s, &opts).unwrap();
+    // calibrated = A · measured − B with measured = counts / 16.4, so the matrix that takes
+    // a true rate to counts is 16.4 · A⁻¹
+    let mut a = [[0.0; 3]; 3];
+    for (i, name) in ["x", "y", "z"].iter().enumerate() {
+        let ax = &r.file.axes[*name];
+        a[i] = [0, 1, 2].map(|j| {
+            if j == i {
+                ax.sensitivity[0]
+            } else {
+                ax.cross_axis[j]
+            }
+        });
+        for j in (0..3).filter(|&j| j != i) {
+            let se = ax.cross_axis_stderr[j].expect("every turn is present");
+            assert!(se > 0.0 && se < 1e-3, "{name}{j}: stderr {se}");
+        }
+    }
+    let inv = inverse3(a);
+    for i in 0..3 {
+        for j in 0..3 {
+            let ours = 16.4 * inv[i][j];
+            let theirs = IMUCAL_K_G_R_G[i][j];
+            eprintln!("[{i}][{j}] {ours:.5} imucal {theirs:.5}");
+            if i == j {
+                assert!(
+                    (ours / theirs - 1.0).abs() < 0.005,
+                    "[{i}][{j}] {ours} vs {theirs}"
+                );
+            } else {
+                // off the diagonal in R_g's units (imucal's reach 0.038)
+                let d = (ours - theirs) / IMUCAL_K_G[i];
+                assert!(d.abs() < 0.005, "[{i}][{j}] {ours} vs {theirs}");
+            }
         }
     }
 }

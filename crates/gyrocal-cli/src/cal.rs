@@ -66,7 +66,8 @@ pub struct FitArgs {
     #[arg(long, value_name = "cal.json")]
     pub sensitivity_from: Option<PathBuf>,
     /// diagonal (one sensitivity per axis) or matrix (plus constant cross-axis terms:
-    /// misalignment; needs a rotation about each axis alone; joint only).
+    /// misalignment, each term measured by a rotation about the other axis alone; joint
+    /// only).
     #[arg(long, default_value = "diagonal")]
     pub model: gyrocal_cal::Model,
     /// Order of the bias polynomial B(T) (joint; default by cross-validation).
@@ -146,12 +147,16 @@ pub fn summary(c: &CalFile) -> String {
     }
     if c.model == "matrix" {
         let _ = writeln!(s, "\ncross-axis terms (calibrated_i += C_ij * measured_j):");
-        for n in AXES {
-            let a = &c.axes[n];
+        for (i, n) in AXES.iter().enumerate() {
+            let a = &c.axes[*n];
             let f = |k: usize| {
                 let se = a.cross_axis_stderr.get(k).copied().flatten();
                 let v = a.cross_axis.get(k).copied().unwrap_or(0.0);
-                se.map_or_else(|| gyrocal_cal::fmt_sig(v), |e| gyrocal_cal::fmt_pm(v, e))
+                match se {
+                    _ if k == i => "-".to_string(),
+                    Some(e) => gyrocal_cal::fmt_pm(v, e),
+                    None => "not fitted".to_string(),
+                }
             };
             let _ = writeln!(
                 s,
