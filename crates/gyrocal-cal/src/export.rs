@@ -43,7 +43,9 @@ fn c_float(v: f64) -> String {
 
 /// The C header: coefficient tables and
 /// `static inline void gyro_cal_apply(const float measured_dps[3], float temp_c, float calibrated_dps[3])`
-/// with clamping to the calibrated range and Horner evaluation, any polynomial order.
+/// with the file's extrapolation outside the calibrated range (the tangent at the nearer
+/// end for `GYRO_CAL_EXTRAP_MARGIN_C`, then held; 0 is the clamp) and Horner evaluation,
+/// any polynomial order.
 pub fn c_header(cal: &CalFile) -> String {
     let mut h = String::new();
     let _ = writeln!(
@@ -66,12 +68,14 @@ pub fn c_header(cal: &CalFile) -> String {
         Some([lo, hi]) => {
             let _ = writeln!(
                 h,
-                " * S dimensionless, B in deg/s, T the sensor temperature in degC clamped to"
+                " * S dimensionless, B in deg/s, T the sensor temperature in degC, calibrated"
             );
             let _ = writeln!(
                 h,
-                " * [{lo}, {hi}] degC; coefficients in ascending powers of T. C99. */"
+                " * over [{lo}, {hi}] degC; {}.",
+                cal.extrapolation_text()
             );
+            let _ = writeln!(h, " * Coefficients in ascending powers of T. C99. */");
             (c_float(lo), c_float(hi))
         }
         None => {
@@ -91,7 +95,22 @@ pub fn c_header(cal: &CalFile) -> String {
         "#ifndef GYROCAL_CALIBRATION_H\n#define GYROCAL_CALIBRATION_H\n"
     );
     let _ = writeln!(h, "#define GYRO_CAL_TEMP_MIN_C ({lo})");
-    let _ = writeln!(h, "#define GYRO_CAL_TEMP_MAX_C ({hi})\n");
+    let _ = writeln!(h, "#define GYRO_CAL_TEMP_MAX_C ({hi})");
+    let margin_c = match cal.model().map(|m| m.extrapolation) {
+        Ok(gyrocal_model::Extrapolation::Linear { margin_c }) if cal.temp_range_c.is_some() => {
+            margin_c
+        }
+        _ => 0.0,
+    };
+    let _ = writeln!(
+        h,
+        "/* beyond the range, the tangent at its end is followed this far (degC), then held */"
+    );
+    let _ = writeln!(
+        h,
+        "#define GYRO_CAL_EXTRAP_MARGIN_C ({})\n",
+        c_float(margin_c)
+    );
     for name in AXES {
         let a = &cal.axes[name];
         let up = name.to_uppercase();
@@ -133,38 +152,48 @@ pub fn c_header(cal: &CalFile) -> String {
         rows.join(", ")
     );
     h.push_str(
-        r#"/* Horner: c[0] + t*(c[1] + t*(c[2] + ...)) */
-static inline float gyro_cal_poly(const float *c, int n, float t)
+        r#"/* Horner for the value and its slope at t, the tangent followed by `beyond` degC:
+   p(t) + p'(t) * beyond, p(t) = c[0] + t*(c[1] + t*(c[2] + ...)) */
+static inline float gyro_cal_poly(const float *c, int n, float t, float beyond)
 {
-    float acc = 0.0f;
+    float v = 0.0f, d = 0.0f;
     int k;
     for (k = n - 1; k >= 0; --k) {
-        acc = acc * t + c[k];
+        d = d * t + v;
+        v = v * t + c[k];
     }
-    return acc;
+    return beyond == 0.0f ? v : v + d * beyond;
 }
 
-/* calibrated_dps[i] = S_i(T) * measured_dps[i] - B_i(T), T clamped to the calibrated range
-   (a NaN temperature is taken as the middle of the range). */
+/* calibrated_dps[i] = S_i(T) * measured_dps[i] - B_i(T). Outside the calibrated range S and
+   B follow the tangent at the nearer end for GYRO_CAL_EXTRAP_MARGIN_C degC, then hold (a
+   NaN temperature is taken as the middle of the range). */
 static inline void gyro_cal_apply(const float measured_dps[3], float temp_c, float calibrated_dps[3])
 {
-    float t = temp_c;
+    float t = temp_c, beyond = 0.0f;
     if (!(t == t)) {
         t = 0.5f * (GYRO_CAL_TEMP_MIN_C + GYRO_CAL_TEMP_MAX_C);
     } else if (t < GYRO_CAL_TEMP_MIN_C) {
+        beyond = t - GYRO_CAL_TEMP_MIN_C;
         t = GYRO_CAL_TEMP_MIN_C;
     } else if (t > GYRO_CAL_TEMP_MAX_C) {
+        beyond = t - GYRO_CAL_TEMP_MAX_C;
         t = GYRO_CAL_TEMP_MAX_C;
     }
-    calibrated_dps[0] = gyro_cal_poly(gyro_cal_x_sens, GYRO_CAL_X_SENS_N, t) * measured_dps[0]
+    if (beyond > GYRO_CAL_EXTRAP_MARGIN_C) {
+        beyond = GYRO_CAL_EXTRAP_MARGIN_C;
+    } else if (beyond < -GYRO_CAL_EXTRAP_MARGIN_C) {
+        beyond = -GYRO_CAL_EXTRAP_MARGIN_C;
+    }
+    calibrated_dps[0] = gyro_cal_poly(gyro_cal_x_sens, GYRO_CAL_X_SENS_N, t, beyond) * measured_dps[0]
                       + gyro_cal_cross[0][1] * measured_dps[1] + gyro_cal_cross[0][2] * measured_dps[2]
-                      - gyro_cal_poly(gyro_cal_x_bias_dps, GYRO_CAL_X_BIAS_N, t);
-    calibrated_dps[1] = gyro_cal_poly(gyro_cal_y_sens, GYRO_CAL_Y_SENS_N, t) * measured_dps[1]
+                      - gyro_cal_poly(gyro_cal_x_bias_dps, GYRO_CAL_X_BIAS_N, t, beyond);
+    calibrated_dps[1] = gyro_cal_poly(gyro_cal_y_sens, GYRO_CAL_Y_SENS_N, t, beyond) * measured_dps[1]
                       + gyro_cal_cross[1][0] * measured_dps[0] + gyro_cal_cross[1][2] * measured_dps[2]
-                      - gyro_cal_poly(gyro_cal_y_bias_dps, GYRO_CAL_Y_BIAS_N, t);
-    calibrated_dps[2] = gyro_cal_poly(gyro_cal_z_sens, GYRO_CAL_Z_SENS_N, t) * measured_dps[2]
+                      - gyro_cal_poly(gyro_cal_y_bias_dps, GYRO_CAL_Y_BIAS_N, t, beyond);
+    calibrated_dps[2] = gyro_cal_poly(gyro_cal_z_sens, GYRO_CAL_Z_SENS_N, t, beyond) * measured_dps[2]
                       + gyro_cal_cross[2][0] * measured_dps[0] + gyro_cal_cross[2][1] * measured_dps[1]
-                      - gyro_cal_poly(gyro_cal_z_bias_dps, GYRO_CAL_Z_BIAS_N, t);
+                      - gyro_cal_poly(gyro_cal_z_bias_dps, GYRO_CAL_Z_BIAS_N, t, beyond);
 }
 
 #endif /* GYROCAL_CALIBRATION_H */
@@ -174,7 +203,7 @@ static inline void gyro_cal_apply(const float measured_dps[3], float temp_c, flo
 }
 
 /// Rust source defining `pub const CALIBRATION: gyrocal_model::Calibration`, evaluated by
-/// the same code as `gyrocal apply` (f64, Horner, clamping).
+/// the same code as `gyrocal apply` (f64, Horner, the file's extrapolation).
 pub fn rust_const(cal: &CalFile) -> String {
     let mut r = String::new();
     let _ = writeln!(
@@ -190,14 +219,25 @@ pub fn rust_const(cal: &CalFile) -> String {
     );
     let _ = writeln!(
         r,
-        "// calibrated = S(T)·measured − B(T), T (°C) clamped to the range; ascending powers.\n"
+        "// calibrated = S(T)·measured − B(T), T in °C, ascending powers; {}.\n",
+        cal.extrapolation_text()
     );
-    let _ = writeln!(r, "use gyrocal_model::{{AxisCal, Calibration, Poly}};\n");
+    let _ = writeln!(
+        r,
+        "use gyrocal_model::{{AxisCal, Calibration, Extrapolation, Poly}};\n"
+    );
     let _ = writeln!(r, "/// The calibration.");
     let _ = writeln!(r, "pub const CALIBRATION: Calibration = Calibration {{");
     let _ = match cal.temp_range_c {
         Some([lo, hi]) => writeln!(r, "    temp_range_c: [{lo:?}, {hi:?}],"),
         None => writeln!(r, "    temp_range_c: [f64::NEG_INFINITY, f64::INFINITY],"),
+    };
+    let _ = match cal.model().map(|m| m.extrapolation) {
+        Ok(gyrocal_model::Extrapolation::Linear { margin_c }) => writeln!(
+            r,
+            "    extrapolation: Extrapolation::Linear {{ margin_c: {margin_c:?} }},"
+        ),
+        _ => writeln!(r, "    extrapolation: Extrapolation::Clamp,"),
     };
     let _ = writeln!(r, "    axes: [");
     let poly = |c: &[f64]| {

@@ -2,7 +2,7 @@
 
 use crate::linalg::{congruence, mat_vec, ols_line, spd_inverse, unscale_matrix};
 use crate::manifest::{err, mean, CalError, Session};
-use gyrocal_model::{AxisCal, Poly, MAX_COEFFS};
+use gyrocal_model::{AxisCal, Calibration, Extrapolation, Poly, MAX_COEFFS};
 use serde::Serialize;
 
 /// Axis names.
@@ -634,22 +634,32 @@ pub fn fit_joint_axis(
     })
 }
 
-/// Calibration error (calibrated − true, deg/s) of every sample of `s` on `axis`. A turn
-/// by a known angle has no true rate sample by sample: each of its samples carries the
-/// turn's mean error, (calibrated angle − true angle) / duration.
-pub fn errors(s: &Session, axis: usize, cal: &AxisCal, temp_range_c: [f64; 2]) -> Vec<f64> {
+/// Calibration error (calibrated − true, deg/s) of every sample of `s` on `axis` with
+/// `cal`, its extrapolation policy applied outside its range. A turn by a known angle has
+/// no true rate sample by sample: each of its samples carries the turn's mean error,
+/// (calibrated angle − true angle) / duration.
+pub fn errors(s: &Session, axis: usize, cal: &Calibration) -> Vec<f64> {
     let yt = s.true_rate_dps()[axis];
     let e: Vec<f64> = (0..s.len())
         .map(|k| {
-            let t = s.temp_c[k].clamp(temp_range_c[0], temp_range_c[1]);
-            cal.apply3(
+            let (p, _) = cal.temp_point(s.temp_c[k]);
+            cal.axes[axis].apply3_at(
                 axis,
                 [s.rate_dps[0][k], s.rate_dps[1][k], s.rate_dps[2][k]],
-                t,
+                p,
             ) - yt
         })
         .collect();
     as_known(s, e)
+}
+
+/// One axis's model, clamped to `temp_range_c`, as a calibration for [`errors`].
+pub fn clamped(axis: AxisCal, temp_range_c: [f64; 2]) -> Calibration {
+    Calibration {
+        temp_range_c,
+        extrapolation: Extrapolation::Clamp,
+        axes: [axis; 3],
+    }
 }
 
 /// Errors of `s` sample by sample as its truth knows them: as they are, or for a turn,
@@ -725,7 +735,7 @@ pub fn cross_validate(
         // each held-out session by its mean error: the white noise, the same under every
         // model, averages out and the score sees the model's error
         for &i in g {
-            let e = errors(&sessions[i], axis, &model, temp_range_c);
+            let e = errors(&sessions[i], axis, &clamped(model, temp_range_c));
             let m = e.iter().sum::<f64>() / e.len().max(1) as f64;
             sq += e.len() as f64 * m * m;
             n += e.len();

@@ -18,6 +18,7 @@
 // Index loops in the small dense solvers read like the textbook formulas.
 #![allow(clippy::needless_range_loop)]
 
+pub mod apply;
 pub mod checks;
 pub mod export;
 pub mod fit;
@@ -25,6 +26,7 @@ pub mod linalg;
 pub mod manifest;
 pub mod thermal;
 
+pub use apply::{Applier, ApplyError, RangeCounts};
 pub use checks::{check, CheckLimits, SessionChecks};
 pub use fit::{
     cross_validate, errors, fit_joint_axis, fit_lab_axis, temperature_groups, valid_folds,
@@ -33,7 +35,7 @@ pub use fit::{
 pub use manifest::{load_sessions, mean, variance, CalError, Manifest, RateUnit, Session, Truth};
 
 use fit::support;
-use gyrocal_model::{AxisCal, Calibration, Poly};
+use gyrocal_model::{AxisCal, Calibration, Extrapolation, Poly};
 use manifest::err;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -56,6 +58,51 @@ pub struct FitOptions {
     pub limits: CheckLimits,
     /// S(T) of an earlier calibration, kept: only B(T) is fitted.
     pub sensitivity_from: Option<FixedSensitivity>,
+    /// What the calibration does outside its range (written to cal.json).
+    pub extrapolation: Extrapolation,
+}
+
+/// The default extrapolation: the tangent at the range's end for [`DEFAULT_MARGIN_C`] °C,
+/// then held (docs/calibration.md gives the held-out measurements behind it).
+pub const DEFAULT_EXTRAPOLATION: Extrapolation = Extrapolation::Linear {
+    margin_c: DEFAULT_MARGIN_C,
+};
+
+/// How far beyond the calibrated range the default extrapolation follows the tangent, °C.
+pub const DEFAULT_MARGIN_C: f64 = 10.0;
+
+/// cal.json's `extrapolation`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExtrapolationPolicy {
+    /// Hold the value at the range's end (a file without the key).
+    #[default]
+    Clamp,
+    /// The tangent at the range's end for `extrapolation_margin_c` °C, then held.
+    Linear,
+}
+
+impl std::str::FromStr for ExtrapolationPolicy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "clamp" => Ok(ExtrapolationPolicy::Clamp),
+            "linear" => Ok(ExtrapolationPolicy::Linear),
+            _ => Err(format!(
+                "unknown extrapolation '{s}': use linear (the tangent at the range's end for a margin, then held) or clamp"
+            )),
+        }
+    }
+}
+
+impl ExtrapolationPolicy {
+    /// The model's extrapolation with a `linear` margin of `margin_c` °C.
+    pub fn with_margin(self, margin_c: f64) -> Extrapolation {
+        match self {
+            ExtrapolationPolicy::Clamp => Extrapolation::Clamp,
+            ExtrapolationPolicy::Linear => Extrapolation::Linear { margin_c },
+        }
+    }
 }
 
 impl Default for FitOptions {
@@ -67,6 +114,7 @@ impl Default for FitOptions {
             model: Model::Diagonal,
             limits: CheckLimits::default(),
             sensitivity_from: None,
+            extrapolation: DEFAULT_EXTRAPOLATION,
         }
     }
 }
@@ -200,9 +248,17 @@ pub struct CalFile {
     /// `diagonal` (default) or `matrix`.
     #[serde(default = "default_model")]
     pub model: String,
-    /// `[low, high]` °C; apply clamps to it. `null`: a calibration at one temperature
-    /// (the sessions had no temperature), constant S and B, applied without temp_c.
+    /// `[low, high]` °C, the range the coefficients were fitted over. `null`: a
+    /// calibration at one temperature (the sessions had no temperature), constant S and B,
+    /// applied without temp_c.
     pub temp_range_c: Option<[f64; 2]>,
+    /// Outside `temp_range_c`: `clamp` (the value at the range's end, held; a file without
+    /// the key) or `linear` (the tangent at the end for `extrapolation_margin_c`, then held).
+    #[serde(default)]
+    pub extrapolation: ExtrapolationPolicy,
+    /// How far the `linear` policy follows the tangent beyond the range, °C.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extrapolation_margin_c: Option<f64>,
     /// Where S(T) came from when it was not fitted (a bias-only calibration).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensitivity_source: Option<String>,
@@ -306,8 +362,38 @@ impl CalFile {
             .map(|p| p[1])
     }
 
+    /// The extrapolation policy of the file.
+    pub fn extrapolation(&self) -> Result<Extrapolation, CalError> {
+        match (self.extrapolation, self.extrapolation_margin_c) {
+            (ExtrapolationPolicy::Clamp, None) => Ok(Extrapolation::Clamp),
+            (ExtrapolationPolicy::Linear, Some(m)) if m.is_finite() && m >= 0.0 => {
+                Ok(Extrapolation::Linear { margin_c: m })
+            }
+            (ExtrapolationPolicy::Linear, Some(m)) => err(format!(
+                "extrapolation_margin_c must be a finite number of degC, 0 or more, got {m}"
+            )),
+            (ExtrapolationPolicy::Linear, None) => {
+                err("extrapolation \"linear\" needs extrapolation_margin_c (degC)")
+            }
+            (ExtrapolationPolicy::Clamp, Some(_)) => err(
+                "extrapolation_margin_c goes with extrapolation \"linear\"; this file says \"clamp\"",
+            ),
+        }
+    }
+
+    /// The extrapolation in words, for summaries and the report.
+    pub fn extrapolation_text(&self) -> String {
+        match self.extrapolation() {
+            Ok(Extrapolation::Linear { margin_c }) => format!(
+                "outside the range: the tangent at the nearer end for {margin_c} degC, then held"
+            ),
+            _ => "outside the range: the value at the nearer end, held (clamped)".into(),
+        }
+    }
+
     /// The shared no_std model.
     pub fn model(&self) -> Result<Calibration, CalError> {
+        let extrapolation = self.extrapolation()?;
         let mut axes = [AxisCal::IDENTITY; 3];
         for (i, name) in AXES.iter().enumerate() {
             let Some(a) = self.axes.get(*name) else {
@@ -342,6 +428,7 @@ impl CalFile {
         }
         Ok(Calibration {
             temp_range_c: self.temp_range_c.unwrap_or(UNBOUNDED_C),
+            extrapolation,
             axes,
         })
     }
@@ -598,6 +685,7 @@ pub fn calibrate(
 
     let model = Calibration {
         temp_range_c: clamp_range,
+        extrapolation: o.extrapolation,
         axes: [axes[0].model(), axes[1].model(), axes[2].model()],
     };
     let reports = session_reports(all_sessions, &model, &o.limits);
@@ -623,6 +711,14 @@ pub fn calibrate(
         method_title: method.title().into(),
         model: o.model.name().into(),
         temp_range_c: range,
+        extrapolation: match o.extrapolation {
+            Extrapolation::Clamp => ExtrapolationPolicy::Clamp,
+            Extrapolation::Linear { .. } => ExtrapolationPolicy::Linear,
+        },
+        extrapolation_margin_c: match o.extrapolation {
+            Extrapolation::Clamp => None,
+            Extrapolation::Linear { margin_c } => Some(margin_c),
+        },
         sensitivity_source: fixed.as_ref().map(|f| f.source.clone()),
         axes: AXES
             .iter()
@@ -742,9 +838,7 @@ pub fn session_reports(
                 before: error_stats([0, 1, 2].map(|a| {
                     fit::as_known(s, s.rate_dps[a].iter().map(|v| v - truth[a]).collect())
                 })),
-                after: error_stats(
-                    [0, 1, 2].map(|a| errors(s, a, &model.axes[a], model.temp_range_c)),
-                ),
+                after: error_stats([0, 1, 2].map(|a| errors(s, a, model))),
                 checks: check(s, limits),
                 verify: s.entry.verify,
             }
@@ -914,7 +1008,7 @@ fn compare(
         let rms = |m: &AxisCal| {
             let (mut sq, mut n) = (0.0, 0usize);
             for s in sessions {
-                for e in errors(s, axis, m, range) {
+                for e in errors(s, axis, &fit::clamped(*m, range)) {
                     sq += e * e;
                     n += 1;
                 }

@@ -83,14 +83,7 @@ pub fn check(sessions: &[Session], model: &Calibration) -> BTreeMap<String, Ther
                 temp_c: s.mean_temp_c(),
                 order: (r.session, r.start_s),
                 direction: r.direction,
-                resid_dps: [0, 1, 2].map(|a| {
-                    mean(&crate::fit::errors(
-                        s,
-                        a,
-                        &model.axes[a],
-                        model.temp_range_c,
-                    ))
-                }),
+                resid_dps: [0, 1, 2].map(|a| mean(&crate::fit::errors(s, a, model))),
             })
         })
         .collect();

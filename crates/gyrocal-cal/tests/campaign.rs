@@ -136,7 +136,6 @@ fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
     for seed in [3u64, 4] {
         let (m, s) = campaign(&d.0.join(seed.to_string()), seed, None);
         let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
-        let range = r.file.temp_range_c.unwrap();
         for axis in 0..3 {
             let f = &r.axes[axis];
             let model = f.model();
@@ -204,7 +203,7 @@ fn joint_recovers_truth_within_its_errors_and_calibrates_held_out_sessions() {
         let model = r.file.model().unwrap();
         for h in &hs {
             for axis in 0..3 {
-                let e = errors(h, axis, &model.axes[axis], range);
+                let e = errors(h, axis, &model);
                 let mean = e.iter().sum::<f64>() / e.len() as f64;
                 let raw_mean =
                     h.rate_dps[axis].iter().sum::<f64>() / h.len() as f64 - h.true_rate_dps()[axis];
@@ -263,10 +262,26 @@ fn cal_json_round_trips_and_corrupt_files_are_errors() {
         (&text.replace("gyrocal-calibration/1", "other/2"), "format"),
         (&text.replacen("\"sensitivity\": [", "\"sensitivity\": [1e999, ", 1), "not a gyrocal calibration file"),
         ("{\"format\":\"gyrocal-calibration/1\",\"sensor\":null,\"method\":\"joint\",\"temp_range_c\":[0,1],\"axes\":{}}", "axes.x is missing"),
+        (&text.replace("\"linear\"", "\"cubic\""), "unknown variant `cubic`"),
+        (&text.replace("\"extrapolation_margin_c\": 10.0", "\"extrapolation_margin_c\": -1.0"), "extrapolation_margin_c must be"),
+        (&text.replace("\"linear\"", "\"clamp\""), "goes with extrapolation \"linear\""),
+        (&text.replace("\"extrapolation_margin_c\": 10.0,", ""), "needs extrapolation_margin_c"),
     ] {
         let e = CalFile::parse(bad, "cal.json").unwrap_err();
         assert!(e.to_string().contains(needle), "{e}");
     }
+    // the new keys, and a file from before them: today's clamp
+    assert_eq!(v["extrapolation"], "linear");
+    assert_eq!(v["extrapolation_margin_c"], 10.0);
+    let mut old = v.clone();
+    let o = old.as_object_mut().unwrap();
+    o.remove("extrapolation");
+    o.remove("extrapolation_margin_c");
+    let old = CalFile::parse(&old.to_string(), "old.json").unwrap();
+    assert_eq!(
+        old.model().unwrap().extrapolation,
+        gyrocal_model::Extrapolation::Clamp
+    );
 }
 
 #[test]
@@ -474,18 +489,24 @@ fn manifest_errors_name_the_place() {
     );
 }
 
-#[test]
-fn matrix_model_recovers_cross_axis_coupling() {
-    use gyrocal_cal::Model;
-    let d = Dir::new("matrix");
+/// The lab procedure's campaign from a sensor whose x senses 1 % of the rate about y and
+/// whose z senses −0.8 % of x (misalignment).
+fn misaligned_campaign(d: &Dir) -> (Manifest, Vec<Session>) {
     let mut cfg = SensorConfig::default();
-    // x senses 1 % of the rate about y, z senses −0.8 % of x (misalignment)
     cfg.cross_axis[0][1] = 0.01;
     cfg.cross_axis[2][0] = -0.008;
     let specs = lab_campaign(1200, &mut Rng::new(5));
     write_campaign(&d.0, &cfg, &specs, 5, "test").unwrap();
     let m = Manifest::load(&d.0.join("campaign.toml")).unwrap();
     let s = load_sessions(&m).unwrap();
+    (m, s)
+}
+
+#[test]
+fn matrix_model_recovers_cross_axis_coupling() {
+    use gyrocal_cal::Model;
+    let d = Dir::new("matrix");
+    let (m, s) = misaligned_campaign(&d);
     let diag = calibrate(&m, &s, &FitOptions::default()).unwrap();
     let mat = calibrate(
         &m,
@@ -550,13 +571,7 @@ fn matrix_model_recovers_cross_axis_coupling() {
 fn a_cross_axis_term_is_fitted_only_where_a_rotation_about_the_other_axis_alone_shows_it() {
     use gyrocal_cal::{Model, Truth};
     let d = Dir::new("matrix-tilted");
-    let mut cfg = SensorConfig::default();
-    cfg.cross_axis[0][1] = 0.01;
-    cfg.cross_axis[2][0] = -0.008;
-    let specs = lab_campaign(1200, &mut Rng::new(5));
-    write_campaign(&d.0, &cfg, &specs, 5, "test").unwrap();
-    let m = Manifest::load(&d.0.join("campaign.toml")).unwrap();
-    let s = load_sessions(&m).unwrap();
+    let (m, s) = misaligned_campaign(&d);
     // the turns about z become turns about x and z at once (as on a tilted table): the x
     // and z rotations at one temperature added sample by sample, the static session's
     // bias taken out once

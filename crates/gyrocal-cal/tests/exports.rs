@@ -25,7 +25,7 @@ fn rust_export_is_current_and_exact() {
     );
     let host = fixture().model().unwrap();
     assert_eq!(generated::CALIBRATION, host);
-    for t in [-30.0, -16.25, 0.0, 12.5, 40.5, 60.0] {
+    for t in [-30.0, -20.0, -16.25, 0.0, 12.5, 40.5, 45.0, 60.0] {
         for m in [-13.6, 0.0, 0.3, 250.0] {
             assert_eq!(
                 generated::CALIBRATION.apply([m, m, m], t),
@@ -68,7 +68,17 @@ fn c_header_compiles_and_agrees() {
     let host = fixture().model().unwrap();
     let mut input = String::new();
     let mut want = Vec::new();
-    for t in [-30.0f32, -16.25, 0.0, 12.5, 40.5, 60.0] {
+    for t in [
+        -30.0f32,
+        -20.0,
+        -16.25,
+        0.0,
+        12.5,
+        40.5,
+        45.0,
+        60.0,
+        f32::NAN,
+    ] {
         for m in [-13.6f32, 0.0, 0.3, 250.0] {
             input.push_str(&format!("{m} {} {} {t}\n", -m, 0.5 * m));
             want.push(

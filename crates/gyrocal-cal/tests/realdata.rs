@@ -10,6 +10,7 @@
 mod support;
 
 use gyrocal_cal::{calibrate, load_sessions, FitOptions, Manifest};
+use gyrocal_model::Calibration;
 use std::path::{Path, PathBuf};
 use support::{imucal_parts, npz_f64, realdata};
 
@@ -54,18 +55,28 @@ const DPS_PER_MRAD_S: f64 = 0.18 / std::f64::consts::PI;
 /// Rows `range` of the CATS period as a CSV in mrad/s and a manifest of one static
 /// session, as a user would write them.
 fn cats_campaign(dir: &Path, name: &str, range: std::ops::Range<usize>) -> Manifest {
+    cats_sessions(dir, name, &[range])
+}
+
+/// Each of `ranges` of the CATS period as a static session of one manifest.
+fn cats_sessions(dir: &Path, name: &str, ranges: &[std::ops::Range<usize>]) -> Manifest {
     let Cats { t, g, temp } = cats().unwrap();
-    let mut csv = String::from("time_s,gx_mrad_s,gy_mrad_s,gz_mrad_s,temp_c\n");
-    for i in range {
-        csv.push_str(&format!(
-            "{},{},{},{},{}\n",
-            t[i], g[0][i], g[1][i], g[2][i], temp[i]
+    let mut toml = String::from(
+        "rate_unit = \"mrad/s\"\ncolumns = [\"gx_mrad_s\", \"gy_mrad_s\", \"gz_mrad_s\"]\n",
+    );
+    for (k, range) in ranges.iter().enumerate() {
+        let mut csv = String::from("time_s,gx_mrad_s,gy_mrad_s,gz_mrad_s,temp_c\n");
+        for i in range.clone() {
+            csv.push_str(&format!(
+                "{},{},{},{},{}\n",
+                t[i], g[0][i], g[1][i], g[2][i], temp[i]
+            ));
+        }
+        std::fs::write(dir.join(format!("{name}{k}.csv")), csv).unwrap();
+        toml.push_str(&format!(
+            "[[session]]\nfile = \"{name}{k}.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n"
         ));
     }
-    std::fs::write(dir.join(format!("{name}.csv")), csv).unwrap();
-    let toml = format!(
-        "rate_unit = \"mrad/s\"\ncolumns = [\"gx_mrad_s\", \"gy_mrad_s\", \"gz_mrad_s\"]\n[[session]]\nfile = \"{name}.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n"
-    );
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, toml).unwrap();
     Manifest::load(&path).unwrap()
@@ -100,8 +111,10 @@ fn cats_first_half_bias_fit_predicts_the_second_half() {
         let (mut fitted, mut constant) = (Vec::new(), Vec::new());
         for i in n / 2..n {
             let reading = ga[i] * DPS_PER_MRAD_S;
-            let (t, _) = model.clamp_temp(temp[i]);
-            fitted.push(model.axes[axis].apply(reading, t));
+            let (t, _) = model.temp_point(temp[i]);
+            let mut m3 = [0.0; 3];
+            m3[axis] = reading;
+            fitted.push(model.axes[axis].apply3_at(axis, m3, t));
             constant.push(reading - first_mean);
         }
         let ratio = rms_of_10min_means(&fitted) / rms_of_10min_means(&constant);
@@ -319,4 +332,91 @@ fn imucal_matrix_gives_its_full_gyro_matrix() {
             }
         }
     }
+}
+
+/// The CATS period split at `cut_c`: the runs (30 min or longer) of rows on one side, as
+/// the sessions of a bias-only fit, and the rows of the other side, held out.
+fn cats_split(d: &Dir, temp: &[f64], cut_c: f64, fit_warm: bool) -> (Manifest, Vec<usize>) {
+    let n = temp.len();
+    let fitted = |i: usize| (temp[i] >= cut_c) == fit_warm;
+    let mut ranges = Vec::new();
+    let mut start = None;
+    for i in 0..=n {
+        match (i < n && fitted(i), start) {
+            (true, None) => start = Some(i),
+            (false, Some(a)) => {
+                if i - a >= 1800 {
+                    ranges.push(a..i);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    let m = cats_sessions(&d.0, &format!("cut{cut_c}{fit_warm}"), &ranges);
+    (m, (0..n).filter(|&i| !fitted(i)).collect())
+}
+
+#[test]
+fn a_fit_on_part_of_a_ramp_predicts_the_rest_better_extrapolated_than_clamped() {
+    use gyrocal_model::Extrapolation;
+    let Some(Cats { g, temp, .. }) = cats() else {
+        return;
+    };
+    let d = Dir::new("extrapolation");
+    // mean square of the held-out 10-minute means per axis: clamped, the default
+    let (mut clamp_sq, mut default_sq, mut cases) = ([0.0; 3], [0.0; 3], 0.0);
+    for cut_c in [8.0, 10.0, 12.0] {
+        for fit_warm in [true, false] {
+            let (m, held) = cats_split(&d, &temp, cut_c, fit_warm);
+            let s = load_sessions(&m).unwrap();
+            let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
+            assert_eq!(
+                (r.file.extrapolation, r.file.extrapolation_margin_c),
+                (
+                    gyrocal_cal::ExtrapolationPolicy::Linear,
+                    Some(gyrocal_cal::DEFAULT_MARGIN_C)
+                )
+            );
+            let linear = r.file.model().unwrap();
+            let clamp = Calibration {
+                extrapolation: Extrapolation::Clamp,
+                ..linear
+            };
+            let [lo, hi] = linear.temp_range_c;
+            let beyond = held
+                .iter()
+                .map(|&i| (temp[i] - hi).max(lo - temp[i]))
+                .fold(0.0, f64::max);
+            let mut line =
+                format!("fit {lo:.1} .. {hi:.1} degC, predict up to {beyond:.1} degC beyond:");
+            for (axis, ga) in g.iter().enumerate() {
+                let err = |cal: &Calibration| {
+                    let v: Vec<f64> = held
+                        .iter()
+                        .map(|&i| {
+                            let mut m3 = [0.0; 3];
+                            m3[axis] = ga[i] * DPS_PER_MRAD_S;
+                            cal.apply(m3, temp[i]).rate_dps[axis]
+                        })
+                        .collect();
+                    rms_of_10min_means(&v)
+                };
+                let (c, l) = (err(&clamp), err(&linear));
+                clamp_sq[axis] += c * c;
+                default_sq[axis] += l * l;
+                line.push_str(&format!(" {} {c:.4} -> {l:.4}", ["x", "y", "z"][axis]));
+            }
+            eprintln!("{line} deg/s (clamped -> linear)");
+            cases += 1.0;
+        }
+    }
+    let rms = |sq: [f64; 3]| sq.map(|v| (v / cases).sqrt());
+    let (c, l) = (rms(clamp_sq), rms(default_sq));
+    eprintln!("over the splits: clamped {c:.4?}, linear {l:.4?} deg/s");
+    // y and z follow temperature: the slope the data showed carries beyond the range; x's
+    // error is thermal lag, which no function of temperature removes
+    assert!(l[1] < 0.7 * c[1], "y: {l:?} vs {c:?}");
+    assert!(l[2] < 0.9 * c[2], "z: {l:?} vs {c:?}");
+    assert!(l[0] < 1.05 * c[0], "x: {l:?} vs {c:?}");
 }

@@ -76,6 +76,13 @@ pub struct FitArgs {
     /// Order of the sensitivity polynomial S(T) (joint; default by cross-validation).
     #[arg(long, value_name = "K")]
     pub order_sens: Option<usize>,
+    /// Outside the calibrated range: linear (the tangent at the range's end for
+    /// --extrapolation-margin-c, then held) or clamp (held at the range's end).
+    #[arg(long, default_value = "linear")]
+    pub extrapolation: gyrocal_cal::ExtrapolationPolicy,
+    /// How far beyond the calibrated range the linear extrapolation follows the tangent, degC.
+    #[arg(long, value_name = "DEGC", default_value_t = gyrocal_cal::DEFAULT_MARGIN_C, value_parser = crate::units::parse_margin_c)]
+    pub extrapolation_margin_c: f64,
     /// Largest temperature drift within a session before it is flagged, degC.
     #[arg(long, value_name = "DEGC", default_value_t = 1.0)]
     pub max_drift_c: f64,
@@ -100,6 +107,7 @@ pub fn run_fit(a: FitArgs) -> Result<()> {
         order_sens: a.order_sens,
         model: a.model,
         sensitivity_from,
+        extrapolation: a.extrapolation.with_margin(a.extrapolation_margin_c),
         ..FitOptions::default()
     };
     opts.limits.max_drift_c = a.max_drift_c;
@@ -124,6 +132,9 @@ pub fn summary(c: &CalFile) -> String {
         c.sessions.len(),
         c.temp_range_text()
     );
+    if c.temp_range_c.is_some() {
+        let _ = writeln!(s, "# {}", c.extrapolation_text());
+    }
     if let Some(src) = &c.sensitivity_source {
         let _ = writeln!(s, "# S(T) not fitted: taken from {src}");
     }
@@ -249,7 +260,7 @@ fn load_cal(p: &Path) -> Result<CalFile> {
 /// Apply a calibration to a session CSV, sample by sample, with each sample's temperature.
 #[derive(Args, Debug)]
 #[command(
-    after_help = "Examples:\n  gyrocal apply --cal cal.json rot_x_13.6dps_25c.csv --out rot_x_cal.csv\n  gyrocal apply --cal cal.json raw.csv --out cal.csv --gyro-columns gyr_x,gyr_y,gyr_z --rate-unit counts --counts-per-dps 16.4 --rate 204.8\n\nReplaces gx_dps, gy_dps, gz_dps (or the --gyro-columns) with S(T)*measured - B(T) in deg/s; every\nother column and comment is kept. Temperatures outside the calibrated range are clamped (a\nwarning counts them). A calibration at one temperature (temp_range_c null) needs no temp_c."
+    after_help = "Examples:\n  gyrocal apply --cal cal.json rot_x_13.6dps_25c.csv --out rot_x_cal.csv\n  gyrocal apply --cal cal.json raw.csv --out cal.csv --gyro-columns gyr_x,gyr_y,gyr_z --rate-unit counts --counts-per-dps 16.4 --rate 204.8\n\nReplaces gx_dps, gy_dps, gz_dps (or the --gyro-columns) with S(T)*measured - B(T) in deg/s; every\nother column and comment is kept. Outside the calibrated range the file's extrapolation\napplies (linear: the tangent at the range's end for its margin, then held; clamp: held);\nwarnings count the samples extrapolated and held. A calibration at one temperature (temp_range_c null) needs no temp_c."
 )]
 pub struct ApplyArgs {
     /// Calibration file from `gyrocal fit`.
@@ -271,7 +282,7 @@ pub struct ApplyArgs {
 
 pub fn run_apply(a: ApplyArgs) -> Result<()> {
     let cal = load_cal(&a.cal)?;
-    let model = cal.model()?;
+    let mut applier = cal.applier()?;
     if !(a.input.gyro_columns.is_empty() || a.input.gyro_columns.len() == 3) {
         bail!(
             "--gyro-columns names the x, y and z rate columns: three names, got {}",
@@ -306,30 +317,22 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
         )?;
     }
     let temp_name = a.input.temp_column.as_deref().unwrap_or("temp_c");
-    let mut clamped = 0usize;
     // rows lost from the capture (time gaps) have nothing to calibrate: the file's own rows
     // are calibrated one by one, as they stream through
     let done = gyrocal_io::rewrite_session(&a.file, &options, &mut w, &mut |rates, temp, _| {
-        let t = match (temp, cal.temp_range_c) {
-            (Some(t), _) if t.is_nan() => return Err(format!("{temp_name} is not a number")),
-            (Some(t), _) => t,
-            // a calibration at one temperature does not use it
-            (None, None) => 0.0,
-            (None, Some(_)) => {
-                return Err(format!(
-                    "no {temp_name} column: the calibration needs each sample's temperature"
-                ))
-            }
-        };
         let &[x, y, z] = rates else {
             return Err(format!(
                 "{} rate columns, the calibration needs three",
                 rates.len()
             ));
         };
-        let out = model.apply([x, y, z], t);
-        clamped += usize::from(out.clamped);
-        Ok(out.rate_dps.to_vec())
+        match applier.row([x, y, z], temp) {
+            Ok(out) => Ok(out.to_vec()),
+            Err(gyrocal_cal::ApplyError::TempNotANumber) => {
+                Err(format!("{temp_name} is not a number"))
+            }
+            Err(e) => Err(format!("no {temp_name} column: {e}")),
+        }
     });
     let done = match done {
         Ok(d) => d,
@@ -346,11 +349,8 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
     std::fs::rename(&partial, &a.out)
         .with_context(|| format!("{}: cannot write", a.out.display()))?;
     let n = done.rows;
-    if clamped > 0 {
-        eprintln!(
-            "gyrocal: warning: {clamped} of {n} samples had temperatures outside the calibrated range {} and were clamped to it",
-            cal.temp_range_text()
-        );
+    for w in applier.warnings() {
+        eprintln!("gyrocal: warning: {w}");
     }
     eprintln!(
         "gyrocal: wrote {} ({n} samples calibrated)",

@@ -42,6 +42,14 @@ pub fn parse_rate_hz(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A finite temperature difference of 0 °C or more (a usage error otherwise, exit 2).
+pub fn parse_margin_c(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("must be 0 or more degC, got '{s}'")),
+    }
+}
+
 /// `--ci`: a confidence level strictly between 0 and 1 (e.g. 0.683, 0.95).
 pub fn parse_ci_level(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {

@@ -2,6 +2,7 @@
 
 mod common;
 use common::*;
+use std::path::Path;
 
 fn campaign(d: &TempDir) -> std::path::PathBuf {
     let dir = d.0.join("camp");
@@ -117,44 +118,86 @@ fn fit_apply_export_and_the_c_header_agree_with_apply() {
     }
 }
 
-#[test]
-fn clamped_temperatures_are_counted() {
-    let d = TempDir::new("clamp");
-    let dir = campaign(&d);
-    let cal = d.0.join("cal.json");
-    assert_eq!(
-        gyrocal(&["fit", p(&dir.join("campaign.toml")), "--out", p(&cal)]).code,
-        0
-    );
-    let hot = d.0.join("hot.csv");
-    assert_eq!(
-        gyrocal(&[
-            "simulate",
-            "session",
-            "--out",
-            p(&hot),
-            "--samples",
-            "300",
-            "--temp-c",
-            "60"
-        ])
-        .code,
-        0
-    );
+/// `gyrocal simulate session` at `temp_c` into `path`.
+fn session_at(path: &Path, samples: &str, temp_c: &str) {
+    let o = gyrocal(&[
+        "simulate",
+        "session",
+        "--out",
+        p(path),
+        "--samples",
+        samples,
+        "--temp-c",
+        temp_c,
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+}
+
+/// `gyrocal apply --cal cal csv --out csv.out`: its stderr.
+fn apply_stderr(cal: &Path, csv: &Path) -> String {
     let o = gyrocal(&[
         "apply",
         "--cal",
-        p(&cal),
-        p(&hot),
+        p(cal),
+        p(csv),
         "--out",
-        p(&d.0.join("o.csv")),
+        p(&csv.with_extension("out")),
     ]);
     assert_eq!(o.code, 0, "{}", o.stderr);
+    o.stderr
+}
+
+#[test]
+fn temperatures_outside_the_range_are_extrapolated_or_held_and_counted() {
+    let d = TempDir::new("clamp");
+    let dir = campaign(&d);
+    let toml = dir.join("campaign.toml");
+    let cal = d.0.join("cal.json");
+    assert_eq!(gyrocal(&["fit", p(&toml), "--out", p(&cal)]).code, 0);
+    // 20 degC above the range: beyond the default margin, held
+    let hot = d.0.join("hot.csv");
+    session_at(&hot, "300", "60");
+    let e = apply_stderr(&cal, &hot);
     assert!(
-        o.stderr.contains("300 of 300 samples") && o.stderr.contains("clamped"),
-        "{}",
-        o.stderr
+        e.contains("300 of 300 samples") && e.contains("(clamped)"),
+        "{e}"
     );
+    // a few degrees above: within the margin, extrapolated
+    let warm = d.0.join("warm.csv");
+    session_at(&warm, "200", "45");
+    let e = apply_stderr(&cal, &warm);
+    assert!(
+        e.contains("200 of 200 samples") && e.contains("extrapolated along the tangent"),
+        "{e}"
+    );
+    // --extrapolation clamp: held at the range's end, as the file says
+    let clamp = d.0.join("clamp.json");
+    let f = gyrocal(&[
+        "fit",
+        p(&toml),
+        "--out",
+        p(&clamp),
+        "--extrapolation",
+        "clamp",
+    ]);
+    assert_eq!(f.code, 0, "{}", f.stderr);
+    assert!(f.stdout.contains("held (clamped)"), "{}", f.stdout);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&clamp).unwrap()).unwrap();
+    assert_eq!(v["extrapolation"], "clamp");
+    assert!(v.get("extrapolation_margin_c").is_none());
+    let e = apply_stderr(&clamp, &warm);
+    assert!(
+        e.contains("200 of 200 samples") && e.contains("were clamped to it"),
+        "{e}"
+    );
+    let fit = |extra: &[&str]| {
+        let mut args = vec!["fit", p(&toml), "--out", p(&clamp)];
+        args.extend_from_slice(extra);
+        gyrocal(&args)
+    };
+    assert_usage(&fit(&["--extrapolation", "cubic"]), &["linear", "clamp"]);
+    assert_usage(&fit(&["--extrapolation-margin-c=-3"]), &["0 or more degC"]);
 }
 
 #[test]

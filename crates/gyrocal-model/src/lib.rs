@@ -8,10 +8,17 @@
 //! `calibrated_i = S_i(T)·m_i + Σ_{j≠i} C_ij·m_j − B_i(T)`.
 //!
 //! with `S` (dimensionless) and `B` (deg/s) polynomials in the sensor temperature `T` (°C),
-//! coefficients in ascending powers. `T` is clamped to the calibrated range before
-//! evaluation (as PX4 and ArduPilot do), so a polynomial is never extrapolated.
-//! Evaluation is Horner's rule in `f64`; the host's `gyrocal apply` and the firmware call
-//! this same code, so they cannot disagree.
+//! coefficients in ascending powers, fitted over a calibrated range `[lo, hi]`.
+//!
+//! Outside the range a polynomial is never evaluated. The [`Extrapolation`] policy says what
+//! is used there instead:
+//! * [`Extrapolation::Clamp`] (PX4 and ArduPilot's choice): `P(clamp(T, lo, hi))`;
+//! * [`Extrapolation::Linear`] with a margin `M` °C: the tangent at the nearer end,
+//!   `P(e) + P'(e)·d` with `e` that end and `d = clamp(T − e, −M, M)`, so the slope the data
+//!   showed is kept for `M` °C and the value is held beyond.
+//!
+//! Evaluation is Horner's rule in `f64` (with the derivative alongside for the tangent); the
+//! host's `gyrocal apply` and the firmware call this same code, so they cannot disagree.
 #![no_std]
 #![deny(missing_docs)]
 
@@ -83,6 +90,68 @@ impl Poly {
             .rev()
             .fold(0.0, |acc, &c| acc * t + c)
     }
+
+    /// Value and first derivative (per °C) at `t`, by Horner's rule carried for both.
+    pub fn eval_with_slope(&self, t: f64) -> (f64, f64) {
+        self.coeffs[..self.len]
+            .iter()
+            .rev()
+            .fold((0.0, 0.0), |(v, d), &c| (v * t + c, d * t + v))
+    }
+
+    /// Value at a [`TempPoint`]: `P(at_c)` inside the range, the tangent
+    /// `P(at_c) + P'(at_c)·beyond_c` outside.
+    pub fn eval_at(&self, p: TempPoint) -> f64 {
+        if p.beyond_c == 0.0 {
+            self.eval(p.at_c)
+        } else {
+            let (v, d) = self.eval_with_slope(p.at_c);
+            v + d * p.beyond_c
+        }
+    }
+}
+
+/// What a calibration does with a temperature outside its calibrated range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Extrapolation {
+    /// Evaluate at the nearer end of the range: the value there, held.
+    Clamp,
+    /// Continue the tangent at the nearer end for `margin_c` °C, then hold its value.
+    Linear {
+        /// How far beyond the range the tangent is followed, °C (≥ 0).
+        margin_c: f64,
+    },
+}
+
+/// Where S and B are evaluated for one temperature: at `at_c` (inside the range, or its
+/// nearer end), continued along the tangent by `beyond_c` °C (0 inside the range).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TempPoint {
+    /// Temperature at which the polynomial and its slope are evaluated, °C.
+    pub at_c: f64,
+    /// Signed distance followed along the tangent beyond `at_c`, °C.
+    pub beyond_c: f64,
+}
+
+impl TempPoint {
+    /// A temperature inside the range.
+    pub const fn at(temp_c: f64) -> Self {
+        Self {
+            at_c: temp_c,
+            beyond_c: 0.0,
+        }
+    }
+}
+
+/// Where a sample's temperature lies against the calibrated range.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum RangeUse {
+    /// Inside the calibrated range.
+    Inside,
+    /// Outside the range but within the linear margin: extrapolated along the tangent.
+    Extrapolated,
+    /// Beyond what the policy follows (or NaN): a held value.
+    Held,
 }
 
 /// One axis: `calibrated = sensitivity(T) · measured − bias_dps(T)` (+ cross-axis terms).
@@ -107,13 +176,18 @@ impl AxisCal {
 
     /// `S(T)·m[axis] + Σ_{j≠axis} cross[j]·m[j] − B(T)`, for all three measured rates.
     pub fn apply3(&self, axis: usize, measured_dps: [f64; 3], temp_c: f64) -> f64 {
-        let mut acc = self.sensitivity.eval(temp_c) * measured_dps[axis % 3];
+        self.apply3_at(axis, measured_dps, TempPoint::at(temp_c))
+    }
+
+    /// [`AxisCal::apply3`] with S and B evaluated at a [`TempPoint`].
+    pub fn apply3_at(&self, axis: usize, measured_dps: [f64; 3], p: TempPoint) -> f64 {
+        let mut acc = self.sensitivity.eval_at(p) * measured_dps[axis % 3];
         for (j, (&c, &m)) in self.cross.iter().zip(measured_dps.iter()).enumerate() {
             if j != axis {
                 acc += c * m;
             }
         }
-        acc - self.bias_dps.eval(temp_c)
+        acc - self.bias_dps.eval_at(p)
     }
 
     /// `S(T)·measured − B(T)` at a temperature already clamped.
@@ -127,11 +201,13 @@ impl AxisCal {
     }
 }
 
-/// A three-axis calibration valid over `temp_range_c`.
+/// A three-axis calibration fitted over `temp_range_c`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Calibration {
-    /// `[low, high]` in °C; temperatures outside are clamped to it.
+    /// `[low, high]` in °C, the range the coefficients were fitted over.
     pub temp_range_c: [f64; 2],
+    /// What is used outside the range.
+    pub extrapolation: Extrapolation,
     /// x, y, z.
     pub axes: [AxisCal; 3],
 }
@@ -141,34 +217,59 @@ pub struct Calibration {
 pub struct Applied {
     /// Calibrated rates in deg/s, x, y, z.
     pub rate_dps: [f64; 3],
-    /// Whether the temperature was outside the calibrated range (and clamped).
-    pub clamped: bool,
+    /// Where the temperature was against the calibrated range.
+    pub range: RangeUse,
 }
 
 impl Calibration {
-    /// Temperature clamped to the calibrated range; `true` when it had to be. A NaN
-    /// temperature is treated as out of range and clamped to the range's middle.
-    pub fn clamp_temp(&self, temp_c: f64) -> (f64, bool) {
+    /// Where S and B are evaluated for `temp_c` under the extrapolation policy, and where
+    /// `temp_c` lies. A NaN temperature is held at the range's middle.
+    pub fn temp_point(&self, temp_c: f64) -> (TempPoint, RangeUse) {
         let [lo, hi] = self.temp_range_c;
         if temp_c.is_nan() {
-            (0.5 * (lo + hi), true)
-        } else if temp_c < lo {
-            (lo, true)
+            return (TempPoint::at(0.5 * (lo + hi)), RangeUse::Held);
+        }
+        let edge = if temp_c < lo {
+            lo
         } else if temp_c > hi {
-            (hi, true)
+            hi
         } else {
-            (temp_c, false)
+            return (TempPoint::at(temp_c), RangeUse::Inside);
+        };
+        match self.extrapolation {
+            Extrapolation::Clamp => (TempPoint::at(edge), RangeUse::Held),
+            Extrapolation::Linear { margin_c } => {
+                let d = temp_c - edge;
+                if d.abs() <= margin_c {
+                    (
+                        TempPoint {
+                            at_c: edge,
+                            beyond_c: d,
+                        },
+                        RangeUse::Extrapolated,
+                    )
+                } else {
+                    let beyond_c = if d < 0.0 { -margin_c } else { margin_c };
+                    (
+                        TempPoint {
+                            at_c: edge,
+                            beyond_c,
+                        },
+                        RangeUse::Held,
+                    )
+                }
+            }
         }
     }
 
     /// Calibrates one sample (x, y, z in deg/s) at the sensor temperature `temp_c` (°C).
     pub fn apply(&self, measured_dps: [f64; 3], temp_c: f64) -> Applied {
-        let (t, clamped) = self.clamp_temp(temp_c);
+        let (p, range) = self.temp_point(temp_c);
         let mut rate_dps = [0.0; 3];
         for (i, (out, axis)) in rate_dps.iter_mut().zip(self.axes.iter()).enumerate() {
-            *out = axis.apply3(i, measured_dps, t);
+            *out = axis.apply3_at(i, measured_dps, p);
         }
-        Applied { rate_dps, clamped }
+        Applied { rate_dps, range }
     }
 }
 
@@ -197,22 +298,84 @@ mod tests {
         };
         let cal = Calibration {
             temp_range_c: [-16.0, 40.0],
+            extrapolation: Extrapolation::Clamp,
             axes: [axis, AxisCal::IDENTITY, axis],
         };
         let m = axis.predict_measured(13.6, 25.0);
         let out = cal.apply([m, 2.0, m], 25.0);
         assert!((out.rate_dps[0] - 13.6).abs() < 1e-12);
         assert_eq!(out.rate_dps[1], 2.0);
-        assert!(!out.clamped);
+        assert_eq!(out.range, RangeUse::Inside);
         let hot = cal.apply([m, 0.0, 0.0], 60.0);
-        assert!(hot.clamped);
+        assert_eq!(hot.range, RangeUse::Held);
         assert_eq!(hot.rate_dps[0], axis.apply(m, 40.0));
-        assert!(cal.apply([0.0; 3], f64::NAN).clamped);
+        assert_eq!(cal.apply([0.0; 3], f64::NAN).range, RangeUse::Held);
         // cross-axis terms: z picks up 1 % of x
         let mut c2 = cal;
         c2.axes[2].cross = [0.01, 0.0, 0.0];
         let out = c2.apply([10.0, 0.0, m], 25.0);
         assert!((out.rate_dps[2] - (axis.apply(m, 25.0) + 0.1)).abs() < 1e-12);
         assert_eq!(out.rate_dps[0], axis.apply(10.0, 25.0));
+    }
+
+    #[test]
+    fn slope_is_the_derivative() {
+        let p = Poly::new(&[1.5, -0.25, 0.01, 3e-4]).unwrap();
+        for &t in &[-16.0, 0.0, 10.0, 40.0] {
+            let (v, d) = p.eval_with_slope(t);
+            assert_eq!(v, p.eval(t));
+            assert!((d - (-0.25 + 0.02 * t + 9e-4 * t * t)).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn linear_extrapolation_follows_the_tangent_for_the_margin_then_holds() {
+        // a cubic bias whose tail turns away fast outside [0, 30]
+        let axis = AxisCal {
+            sensitivity: Poly::new(&[1.0, 1e-3]).unwrap(),
+            bias_dps: Poly::new(&[0.1, 0.01, 0.0, 2e-5]).unwrap(),
+            cross: [0.0; 3],
+        };
+        let cal = Calibration {
+            temp_range_c: [0.0, 30.0],
+            extrapolation: Extrapolation::Linear { margin_c: 5.0 },
+            axes: [axis; 3],
+        };
+        let (b_hi, db_hi) = axis.bias_dps.eval_with_slope(30.0);
+        let (s_hi, ds_hi) = axis.sensitivity.eval_with_slope(30.0);
+        // inside: the polynomial itself, bit for bit
+        let r = cal.apply([2.0; 3], 12.5);
+        assert_eq!(r.range, RangeUse::Inside);
+        assert_eq!(r.rate_dps[0], axis.apply(2.0, 12.5));
+        // 3 degC above: the tangent
+        let r = cal.apply([2.0; 3], 33.0);
+        assert_eq!(r.range, RangeUse::Extrapolated);
+        let want = (s_hi + 3.0 * ds_hi) * 2.0 - (b_hi + 3.0 * db_hi);
+        assert!(
+            (r.rate_dps[0] - want).abs() < 1e-14,
+            "{} {want}",
+            r.rate_dps[0]
+        );
+        // beyond the margin: the tangent's value at the margin, held
+        let far = cal.apply([2.0; 3], 50.0);
+        assert_eq!(far.range, RangeUse::Held);
+        assert_eq!(far.rate_dps[0], cal.apply([2.0; 3], 35.0).rate_dps[0]);
+        // below: the tangent at the low end, continued downwards
+        let (b_lo, db_lo) = axis.bias_dps.eval_with_slope(0.0);
+        let r = cal.apply([0.0; 3], -2.0);
+        assert!((r.rate_dps[0] + (b_lo - 2.0 * db_lo)).abs() < 1e-14);
+        // a zero margin is the clamp
+        let zero = Calibration {
+            extrapolation: Extrapolation::Linear { margin_c: 0.0 },
+            ..cal
+        };
+        let clamp = Calibration {
+            extrapolation: Extrapolation::Clamp,
+            ..cal
+        };
+        assert_eq!(
+            zero.apply([2.0; 3], 41.0).rate_dps,
+            clamp.apply([2.0; 3], 41.0).rate_dps
+        );
     }
 }

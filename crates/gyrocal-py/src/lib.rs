@@ -819,7 +819,7 @@ fn fit(py: Python<'_>, manifest: &str, method: &str) -> PyResult<(String, Vec<St
 
 /// A calibration (JSON text of `gyrocal fit`) applied to rates (rows × 3, deg/s) at
 /// temperatures (°C, one per row; None for a one-temperature calibration):
-/// (calibrated rates, number of clamped samples).
+/// (calibrated rates, warnings counting the samples extrapolated or held outside the range).
 #[pyfunction]
 #[pyo3(signature = (cal_json, rate_dps, temp_c=None, what="calibration"))]
 fn apply<'py>(
@@ -828,9 +828,9 @@ fn apply<'py>(
     rate_dps: PyReadonlyArray2<'py, f64>,
     temp_c: Option<PyReadonlyArray1<'py, f64>>,
     what: &str,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, usize)> {
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Vec<String>)> {
     let cal = gyrocal_cal::CalFile::parse(cal_json, what).map_err(value_error)?;
-    let model = cal.model().map_err(value_error)?;
+    let mut applier = cal.applier().map_err(value_error)?;
     let rates = rate_dps.as_array();
     if rates.ncols() != 3 {
         return Err(value_error(format!(
@@ -840,11 +840,6 @@ fn apply<'py>(
     }
     let temps = match &temp_c {
         Some(t) => Some(slice(t, "temp_c")?),
-        None if cal.temp_range_c.is_some() => {
-            return Err(value_error(
-                "temp_c: the calibration needs each sample's temperature",
-            ))
-        }
         None => None,
     };
     if let Some(t) = temps {
@@ -857,19 +852,20 @@ fn apply<'py>(
         }
     }
     let mut out = numpy::ndarray::Array2::<f64>::zeros((rates.nrows(), 3));
-    let mut clamped = 0;
     for (i, row) in rates.rows().into_iter().enumerate() {
-        let t = temps.map_or(0.0, |t| t[i]);
-        if t.is_nan() {
-            return Err(value_error(format!("temp_c: row {i} is not a number")));
-        }
-        let r = model.apply([row[0], row[1], row[2]], t);
-        clamped += usize::from(r.clamped);
+        let r = applier
+            .row([row[0], row[1], row[2]], temps.map(|t| t[i]))
+            .map_err(|e| match e {
+                gyrocal_cal::ApplyError::TempNotANumber => {
+                    value_error(format!("temp_c: row {i} is not a number"))
+                }
+                e => value_error(format!("temp_c: {e}")),
+            })?;
         for k in 0..3 {
-            out[(i, k)] = r.rate_dps[k];
+            out[(i, k)] = r[k];
         }
     }
-    Ok((out.into_pyarray(py), clamped))
+    Ok((out.into_pyarray(py), applier.warnings()))
 }
 
 /// The statistics gyrocal computes: (name, title, time-domain) in `--stat` order.

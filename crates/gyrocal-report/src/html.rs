@@ -227,6 +227,7 @@ pub fn build(inp: &ReportInput) -> Built {
         },
         model: cal.model().unwrap_or(Calibration {
             temp_range_c: gyrocal_cal::UNBOUNDED_C,
+            extrapolation: gyrocal_model::Extrapolation::Clamp,
             axes: [gyrocal_model::AxisCal::IDENTITY; 3],
         }),
         sensor: inp
@@ -832,13 +833,18 @@ impl Writer<'_> {
                     .fold((0.0f64, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
                 let (lo, hi) = (lo - 1.0, hi + 1.0);
                 let ax = &model.axes[axis];
-                let t = tg.clamp(model.temp_range_c[0], model.temp_range_c[1]);
+                let (t, _) = model.temp_point(tg);
+                let line = |m: f64| {
+                    let mut m3 = [0.0; 3];
+                    m3[axis] = m;
+                    ax.apply3_at(axis, m3, t)
+                };
                 fig.series
                     .push(Series::markers(&format!("{tg:.1} °C sessions"), pts).with_color(c));
                 fig.series.push(
                     Series::line(
                         &format!("{tg:.1} °C: real = S·measured − B"),
-                        vec![(lo, ax.apply(lo, t)), (hi, ax.apply(hi, t))],
+                        vec![(lo, line(lo)), (hi, line(hi))],
                     )
                     .with_color(c),
                 );
@@ -1359,7 +1365,8 @@ impl Writer<'_> {
             Some([c_lo, c_hi]) => {
                 if c_lo > lo || c_hi < hi {
                     anomalies.push(format!(
-                        "the calibrated range {c_lo:.1} … {c_hi:.1} °C does not cover the required {lo} … {hi} °C: samples outside are clamped"
+                        "the calibrated range {c_lo:.1} … {c_hi:.1} °C does not cover the required {lo} … {hi} °C ({})",
+                        cal.extrapolation_text()
                     ));
                 }
                 verdicts.push(Verdict {

@@ -11,7 +11,7 @@
 
 use core::fmt::Write;
 use gyrocal_filter::MovingAverage;
-use gyrocal_model::{AxisCal, Calibration, Poly};
+use gyrocal_model::{AxisCal, Calibration, Extrapolation, Poly, RangeUse};
 use gyrocal_proto::{crc32, flags, Command, Config, Decoder, Message, Sample, MAX_FRAME};
 
 /// Deterministic test data (SplitMix64).
@@ -79,9 +79,11 @@ pub fn run(w: &mut impl Write) -> Outcome {
     }
     let _ = writeln!(w, "filter digest {digest:016x}");
 
-    // calibration model: the lab procedure's equations, with a cubic, over a grid with clamping
+    // calibration model: the lab procedure's equations, with a cubic, over a grid reaching
+    // past the range and its linear margin
     let cal = Calibration {
         temp_range_c: [-16.25, 40.5],
+        extrapolation: Extrapolation::Linear { margin_c: 8.0 },
         axes: [
             AxisCal {
                 sensitivity: Poly::from_array([1.05, -0.0009231, 0.0, 0.0, 0.0, 0.0], 2),
@@ -101,14 +103,16 @@ pub fn run(w: &mut impl Write) -> Outcome {
         ],
     };
     let mut digest = 0u64;
-    let mut clamped = 0;
+    let (mut extrapolated, mut held) = (0, 0);
     for ti in 0..=30 {
         let t = -30.0 + 3.0 * f64::from(ti);
         for mi in -5..=5 {
             let m = 2.72 * f64::from(mi);
             let r = cal.apply([m, -m, 0.5 * m], t);
-            clamped += u32::from(r.clamped);
-            let tc = t.clamp(-16.25, 40.5);
+            extrapolated += u32::from(r.range == RangeUse::Extrapolated);
+            held += u32::from(r.range == RangeUse::Held);
+            // x is linear in T: its tangent is itself, held beyond the margin
+            let tc = t.clamp(-16.25 - 8.0, 40.5 + 8.0);
             let direct = (1.05 - 0.0009231 * tc) * m - (-0.1716 + 0.01388 * tc);
             check(
                 &mut o,
@@ -121,7 +125,10 @@ pub fn run(w: &mut impl Write) -> Outcome {
             }
         }
     }
-    let _ = writeln!(w, "calibration digest {digest:016x} clamped {clamped}");
+    let _ = writeln!(
+        w,
+        "calibration digest {digest:016x} extrapolated {extrapolated} held {held}"
+    );
 
     // protocol: CRC check value, frames byte for byte, decoding, garbage
     check(

@@ -13,6 +13,7 @@ of the ``gyrocal`` command line, from the same Rust code.
 with the message the command line prints.
 """
 import json
+import warnings
 
 import numpy as np
 
@@ -194,7 +195,9 @@ def fit(manifest, method="joint"):
 def apply(cal, rate_dps, temp_c=None):
     """Applies a calibration (a dict from :func:`fit`, a ``cal.json`` path or its text) to
     rates (rows × 3, deg/s) at temperatures ``temp_c`` (°C per row): calibrated deg/s,
-    S(T)·measured − B(T), temperatures clamped to the calibrated range."""
+    S(T)·measured − B(T). Outside the calibrated range the file's extrapolation applies
+    (``linear``: the tangent at the range's end for its margin, then held; ``clamp``: held);
+    a ``UserWarning`` counts the samples extrapolated and held."""
     if isinstance(cal, dict):
         text = json.dumps({k: v for k, v in cal.items() if k != "_warnings"})
         what = "calibration"
@@ -207,7 +210,9 @@ def apply(cal, rate_dps, temp_c=None):
     if r.ndim != 2:
         raise ValueError(f"rate_dps: expected rows × 3, got shape {r.shape}")
     t = None if temp_c is None else _f64(temp_c, "temp_c")
-    out, _clamped = _native.apply(text, r, t, what)
+    out, notes = _native.apply(text, r, t, what)
+    for n in notes:
+        warnings.warn(n, stacklevel=2)
     return out
 
 

@@ -1,0 +1,130 @@
+//! Applying a calibration to samples: the one entry point the CLI's `apply`, Python's
+//! `gyrocal.apply` and the report use. It evaluates the shared no_std model (with the
+//! file's extrapolation policy) and counts the samples whose temperature lay outside the
+//! calibrated range, within the linear margin or beyond it.
+
+use crate::CalFile;
+use gyrocal_model::{Calibration, Extrapolation, RangeUse};
+
+/// What stops a sample from being calibrated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ApplyError {
+    /// The temperature is NaN.
+    TempNotANumber,
+    /// No temperature for a calibration that depends on it.
+    NoTemperature,
+}
+
+impl std::fmt::Display for ApplyError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ApplyError::TempNotANumber => "the temperature is not a number",
+            ApplyError::NoTemperature => "the calibration needs each sample's temperature (degC)",
+        })
+    }
+}
+
+impl std::error::Error for ApplyError {}
+
+/// Samples counted by where their temperature lay against the calibrated range.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RangeCounts {
+    /// Inside the range.
+    pub inside: usize,
+    /// Outside, within the linear margin: S and B followed the tangent.
+    pub extrapolated: usize,
+    /// Beyond the margin (or outside a clamping calibration): S and B held.
+    pub held: usize,
+}
+
+impl RangeCounts {
+    /// Samples counted.
+    pub fn total(&self) -> usize {
+        self.inside + self.extrapolated + self.held
+    }
+}
+
+/// A calibration ready to apply sample by sample.
+#[derive(Clone, Debug)]
+pub struct Applier {
+    model: Calibration,
+    range_text: String,
+    needs_temp: bool,
+    /// Where the temperatures of the samples calibrated so far lay.
+    pub counts: RangeCounts,
+}
+
+impl CalFile {
+    /// An [`Applier`] for this file.
+    pub fn applier(&self) -> Result<Applier, crate::CalError> {
+        Ok(Applier {
+            model: self.model()?,
+            range_text: self.temp_range_text(),
+            needs_temp: self.temp_range_c.is_some(),
+            counts: RangeCounts::default(),
+        })
+    }
+}
+
+impl Applier {
+    /// Whether each sample needs its temperature (the calibration depends on it).
+    pub fn needs_temp(&self) -> bool {
+        self.needs_temp
+    }
+
+    /// The model applied.
+    pub fn model(&self) -> &Calibration {
+        &self.model
+    }
+
+    /// Calibrates one sample (x, y, z deg/s) at `temp_c` (°C; `None` is allowed only for a
+    /// calibration at one temperature): `S(T)·measured − B(T)` (+ cross-axis terms).
+    pub fn row(&mut self, rate_dps: [f64; 3], temp_c: Option<f64>) -> Result<[f64; 3], ApplyError> {
+        let t = match temp_c {
+            Some(t) if t.is_nan() => return Err(ApplyError::TempNotANumber),
+            Some(t) => t,
+            None if self.needs_temp => return Err(ApplyError::NoTemperature),
+            None => 0.0,
+        };
+        let out = self.model.apply(rate_dps, t);
+        match out.range {
+            RangeUse::Inside => self.counts.inside += 1,
+            RangeUse::Extrapolated => self.counts.extrapolated += 1,
+            RangeUse::Held => self.counts.held += 1,
+        }
+        Ok(out.rate_dps)
+    }
+
+    /// The warnings the counts call for: samples extrapolated, samples held.
+    pub fn warnings(&self) -> Vec<String> {
+        let n = self.counts.total();
+        let range = &self.range_text;
+        let mut w = Vec::new();
+        match self.model.extrapolation {
+            Extrapolation::Clamp => {
+                if self.counts.held > 0 {
+                    w.push(format!(
+                        "{} of {n} samples had temperatures outside the calibrated range {range} and were clamped to it",
+                        self.counts.held
+                    ));
+                }
+            }
+            Extrapolation::Linear { margin_c } => {
+                if self.counts.extrapolated > 0 {
+                    w.push(format!(
+                        "{} of {n} samples had temperatures outside the calibrated range {range}, within {margin_c} degC of it: S and B were extrapolated along the tangent at the range's end",
+                        self.counts.extrapolated
+                    ));
+                }
+                if self.counts.held > 0 {
+                    w.push(format!(
+                        "{} of {n} samples had temperatures more than {margin_c} degC outside the calibrated range {range}: S and B were held at their values {margin_c} degC beyond it (clamped)",
+                        self.counts.held
+                    ));
+                }
+            }
+        }
+        w
+    }
+}
