@@ -3,7 +3,7 @@
 //! file's extrapolation policy) and counts the samples whose temperature lay outside the
 //! calibrated range, within the linear margin or beyond it.
 
-use crate::CalFile;
+use crate::{AxisOut, CalFile, AXES};
 use gyrocal_model::{Calibration, Extrapolation, RangeUse};
 
 /// What stops a sample from being calibrated.
@@ -49,6 +49,7 @@ impl RangeCounts {
 #[derive(Clone, Debug)]
 pub struct Applier {
     model: Calibration,
+    axes: Option<[AxisOut; 3]>,
     range_text: String,
     needs_temp: bool,
     /// Where the temperatures of the samples calibrated so far lay.
@@ -56,10 +57,29 @@ pub struct Applier {
 }
 
 impl CalFile {
+    /// The 1σ of the calibrated bias of each axis (deg/s) for a new session at `temp_c`,
+    /// where the model evaluates it (the extrapolation policy outside the range): the
+    /// attitude filter's initial bias uncertainty. `None` without a covariance.
+    pub fn bias_sigma_dps(&self, temp_c: f64) -> Option<[f64; 3]> {
+        let (p, _) = self.model().ok()?.temp_point(temp_c);
+        let [x, y, z] = AXES.map(|n| {
+            self.axes
+                .get(n)
+                .and_then(|a| a.uncertainty_at(p))
+                .map(|u| u.bias_dps)
+        });
+        Some([x?, y?, z?])
+    }
+
     /// An [`Applier`] for this file.
     pub fn applier(&self) -> Result<Applier, crate::CalError> {
+        let axes = AXES.map(|n| self.axes.get(n).cloned());
         Ok(Applier {
             model: self.model()?,
+            axes: match axes {
+                [Some(x), Some(y), Some(z)] => Some([x, y, z]),
+                _ => None,
+            },
             range_text: self.temp_range_text(),
             needs_temp: self.temp_range_c.is_some(),
             counts: RangeCounts::default(),
@@ -94,6 +114,22 @@ impl Applier {
             RangeUse::Held => self.counts.held += 1,
         }
         Ok(out.rate_dps)
+    }
+
+    /// The 1σ uncertainty of each calibrated rate of a sample (deg/s) at `temp_c`
+    /// ([`AxisOut::rate_sigma_dps`], evaluated where the model evaluates S and B); `None`
+    /// when the file has no covariance (the lab procedure's method) or no temperature is
+    /// given to a calibration that needs one.
+    pub fn sigma_dps(&self, rate_dps: [f64; 3], temp_c: Option<f64>) -> Option<[f64; 3]> {
+        let axes = self.axes.as_ref()?;
+        let t = match temp_c {
+            Some(t) => t,
+            None if self.needs_temp => return None,
+            None => 0.0,
+        };
+        let (p, _) = self.model.temp_point(t);
+        let [x, y, z] = [0, 1, 2].map(|k| axes[k].rate_sigma_dps(k, rate_dps, p));
+        Some([x?, y?, z?])
     }
 
     /// The warnings the counts call for: samples extrapolated, samples held.

@@ -114,6 +114,9 @@ pub struct AxisFit {
     /// Covariance of (sensitivity…, bias…, cross…), for bands on plots.
     #[serde(skip)]
     pub cov: Vec<Vec<f64>>,
+    /// The scatter of a session's bias about B(T) that the sessions show beyond their own
+    /// noise (the random effect τ of the joint fit), deg/s; NaN where not estimated.
+    pub session_scatter_dps: f64,
 }
 
 impl AxisFit {
@@ -128,6 +131,17 @@ impl AxisFit {
             bias_dps: Poly::new(&self.bias_dps).unwrap_or(Poly::constant(0.0)),
             cross,
         }
+    }
+
+    /// The covariance of (sensitivity…, bias…) alone, for cal.json; `None` without one
+    /// or where it is not finite.
+    pub fn sb_covariance(&self) -> Option<Vec<Vec<f64>>> {
+        let p = self.sensitivity.len() + self.bias_dps.len();
+        if self.cov.len() < p {
+            return None;
+        }
+        let c: Vec<Vec<f64>> = self.cov[..p].iter().map(|r| r[..p].to_vec()).collect();
+        c.iter().flatten().all(|v| v.is_finite()).then_some(c)
     }
 
     /// Standard error of S(T) at `t` (from the covariance).
@@ -247,6 +261,7 @@ pub fn fit_lab_axis(
             cross: vec![0.0; 3],
             cross_stderr: vec![0.0; 3],
             cov: Vec::new(),
+            session_scatter_dps: f64::NAN,
         },
         slopes,
     ))
@@ -614,6 +629,7 @@ pub fn fit_joint_axis(
             cross,
             cross_stderr,
             cov: cov_c,
+            session_scatter_dps: tau2.sqrt(),
         });
     };
     // S(T) given: its coefficients lead the covariance with zero variance here (the
@@ -631,6 +647,7 @@ pub fn fit_joint_axis(
         cross,
         cross_stderr,
         cov,
+        session_scatter_dps: tau2.sqrt(),
     })
 }
 
@@ -679,6 +696,10 @@ pub struct CvCandidate {
     pub orders: Orders,
     /// RMS over the held-out sessions of their mean calibration error (sample-weighted), deg/s.
     pub rms_dps: f64,
+    /// The held-out mean square error beyond what the fold fits' coefficient covariance
+    /// and the held-out sessions' own white noise explain (sample-weighted), deg/s²: the
+    /// model error cross-validation shows (may be negative: none).
+    pub excess_dps2: f64,
     /// Folds (temperatures) that could be held out.
     pub folds: usize,
 }
@@ -712,7 +733,10 @@ pub fn valid_folds(
 /// Leave-one-temperature-out cross-validation of the joint fit for one axis: each
 /// temperature group in `folds` is held out in turn, the model refitted on the rest and
 /// the held-out sessions calibrated; the score is the RMS of their mean errors, weighted by
-/// their samples. Candidates are compared on the same folds.
+/// their samples. Candidates are compared on the same folds. Beside it, the excess of each
+/// held-out mean error's square over its expected variance, `ē² − (gᵀΣ_fold g + s²/n)`
+/// (the fold fit's prediction variance at the session's mean rate and temperature, and
+/// the variance of the session's mean from its white noise), is the model error.
 pub fn cross_validate(
     sessions: &[Session],
     groups: &[Vec<usize>],
@@ -722,6 +746,7 @@ pub fn cross_validate(
     temp_range_c: [f64; 2],
 ) -> CvCandidate {
     let mut sq = 0.0;
+    let mut excess = 0.0;
     let mut n = 0usize;
     let mut done = 0;
     for &gi in folds {
@@ -735,19 +760,28 @@ pub fn cross_validate(
         // each held-out session by its mean error: the white noise, the same under every
         // model, averages out and the score sees the model's error
         for &i in g {
-            let e = errors(&sessions[i], axis, &clamped(model, temp_range_c));
-            let m = e.iter().sum::<f64>() / e.len().max(1) as f64;
+            let s = &sessions[i];
+            let e = errors(s, axis, &clamped(model, temp_range_c));
+            let k = e.len().max(1) as f64;
+            let m = e.iter().sum::<f64>() / k;
+            let white = if s.is_turn() {
+                0.0
+            } else {
+                e.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (k - 1.0).max(1.0) / k
+            };
+            let coef = f
+                .prediction_se(mean(&s.rate_dps[axis]), s.mean_temp_c())
+                .powi(2);
             sq += e.len() as f64 * m * m;
+            excess += e.len() as f64 * (m * m - coef - white);
             n += e.len();
         }
     }
+    let per = |v: f64| if n > 0 { v / n as f64 } else { f64::NAN };
     CvCandidate {
         orders,
-        rms_dps: if n > 0 {
-            (sq / n as f64).sqrt()
-        } else {
-            f64::NAN
-        },
+        rms_dps: per(sq).sqrt(),
+        excess_dps2: per(excess),
         folds: done,
     }
 }

@@ -201,6 +201,93 @@ pub struct AxisOut {
     /// Their standard errors.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cross_axis_stderr: Vec<Option<f64>>,
+    /// Covariance of (sensitivity…, bias_dps…) in that order, ascending powers of temp_c
+    /// (null: the method gives none, as the lab procedure's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<Vec<Vec<f64>>>,
+    /// How far a session's bias lies from B(T) beyond the coefficients' uncertainty, deg/s:
+    /// the larger of the joint fit's session-to-session scatter and the model error its
+    /// cross-validation shows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_model_error_dps: Option<f64>,
+}
+
+/// The 1σ uncertainty of one axis's calibration at one temperature.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisUncertainty {
+    /// σ of S(T), dimensionless (coefficients only).
+    pub sensitivity: f64,
+    /// σ of the calibrated bias B(T) for a new session, deg/s: the coefficients' and the
+    /// model error in quadrature.
+    pub bias_dps: f64,
+    /// Covariance of S(T) and B(T) from the coefficients, deg/s.
+    pub cov_sensitivity_bias_dps: f64,
+}
+
+impl AxisOut {
+    /// The 1σ uncertainty at a [`TempPoint`] (the model's evaluation point, so outside the
+    /// range it follows the same tangent as the value), from the coefficient covariance
+    /// `gᵀΣg` with `g_j = e^j + j·e^(j−1)·d` (`e` the evaluation temperature, `d` the
+    /// distance along the tangent) and the model error; `None` without a covariance.
+    pub fn uncertainty_at(&self, p: gyrocal_model::TempPoint) -> Option<AxisUncertainty> {
+        let cov = self.covariance.as_ref()?;
+        let (ps, pb) = (self.sensitivity.len(), self.bias_dps.len());
+        if cov.len() != ps + pb || cov.iter().any(|r| r.len() != ps + pb) {
+            return None;
+        }
+        let g = |n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|j| {
+                    let e = p.at_c;
+                    let v = e.powi(j as i32);
+                    let d = if j > 0 {
+                        j as f64 * e.powi(j as i32 - 1)
+                    } else {
+                        0.0
+                    };
+                    v + d * p.beyond_c
+                })
+                .collect()
+        };
+        let (gs, gb) = (g(ps), g(pb));
+        let q = |a: &[f64], ao: usize, b: &[f64], bo: usize| -> f64 {
+            let mut acc = 0.0;
+            for (i, x) in a.iter().enumerate() {
+                for (j, y) in b.iter().enumerate() {
+                    acc += x * cov[ao + i][bo + j] * y;
+                }
+            }
+            acc
+        };
+        let model = self.bias_model_error_dps.unwrap_or(0.0);
+        Some(AxisUncertainty {
+            sensitivity: q(&gs, 0, &gs, 0).max(0.0).sqrt(),
+            bias_dps: (q(&gb, ps, &gb, ps).max(0.0) + model * model).sqrt(),
+            cov_sensitivity_bias_dps: q(&gs, 0, &gb, ps),
+        })
+    }
+
+    /// The 1σ uncertainty of the calibrated rate `S(T)·m − B(T) (+ Σ C_j·m_j)` of axis
+    /// `axis` for the measured rates `measured_dps` at `p`, deg/s:
+    /// `√(m²σ_S² + σ_B² − 2m·cov(S, B) + Σ_j m_j² σ_Cj²)` (cross-axis terms as
+    /// independent); `None` without a covariance.
+    pub fn rate_sigma_dps(
+        &self,
+        axis: usize,
+        measured_dps: [f64; 3],
+        p: gyrocal_model::TempPoint,
+    ) -> Option<f64> {
+        let u = self.uncertainty_at(p)?;
+        let m = measured_dps[axis];
+        let mut var = m * m * u.sensitivity * u.sensitivity + u.bias_dps * u.bias_dps
+            - 2.0 * m * u.cov_sensitivity_bias_dps;
+        for (j, se) in self.cross_axis_stderr.iter().enumerate() {
+            if j != axis {
+                var += (measured_dps[j] * se.unwrap_or(0.0)).powi(2);
+            }
+        }
+        Some(var.max(0.0).sqrt())
+    }
 }
 
 /// Cross-validation of one axis.
@@ -209,6 +296,11 @@ pub struct AxisCv {
     /// RMS of the held-out sessions' mean calibration error with the chosen orders, deg/s
     /// (null: nothing could be held out).
     pub rms_dps: Option<f64>,
+    /// The model error cross-validation shows: the root of the held-out mean square error
+    /// beyond the fold fits' coefficient uncertainty and the sessions' white noise
+    /// ([`fit::cross_validate`]), 0 when there is none, deg/s (null: nothing held out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_error_dps: Option<f64>,
     /// Chosen orders of S and B.
     pub sensitivity_order: usize,
     /// Chosen order of B.
@@ -670,6 +762,15 @@ pub fn calibrate(
     if let Some(f) = &fixed {
         for (axis, a) in axes.iter_mut().enumerate() {
             a.sensitivity_stderr = f.stderr[axis].clone();
+            // what the source knew of S(T): its variances (covariances between its
+            // coefficients are not kept in cal.json's stderr)
+            for (k, se) in f.stderr[axis].iter().enumerate() {
+                if let Some(row) = a.cov.get_mut(k) {
+                    if let Some(v) = row.get_mut(k) {
+                        *v = if se.is_finite() { se * se } else { 0.0 };
+                    }
+                }
+            }
         }
     }
     for (axis, a) in axes.iter().enumerate() {
@@ -741,6 +842,15 @@ pub fn calibrate(
                         } else {
                             Vec::new()
                         },
+                        covariance: f.sb_covariance(),
+                        bias_model_error_dps: f.session_scatter_dps.is_finite().then(|| {
+                            let cv = cv
+                                .as_ref()
+                                .and_then(|c| c.get(*n))
+                                .and_then(|c| c.model_error_dps)
+                                .unwrap_or(0.0);
+                            f.session_scatter_dps.max(cv)
+                        }),
                     },
                 )
             })
@@ -955,6 +1065,7 @@ fn joint_axis_with_orders(
                     fixed,
                 ),
                 rms_dps: f64::NAN,
+                excess_dps2: f64::NAN,
                 folds: 0,
             },
             if n_groups == 1 {
@@ -967,6 +1078,10 @@ fn joint_axis_with_orders(
     let f = fit_joint_axis(sessions, &all, axis, chosen.orders)?;
     let cv = AxisCv {
         rms_dps: chosen.rms_dps.is_finite().then_some(chosen.rms_dps),
+        model_error_dps: chosen
+            .excess_dps2
+            .is_finite()
+            .then(|| chosen.excess_dps2.max(0.0).sqrt()),
         sensitivity_order: f.sensitivity.len() - 1,
         bias_order: chosen.orders.bias,
         chosen_by,

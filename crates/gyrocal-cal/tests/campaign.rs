@@ -670,3 +670,58 @@ fn verification_sessions_stay_out_of_the_fit_and_are_reported() {
         }
     }
 }
+
+#[test]
+fn the_calibrated_rate_uncertainty_covers_held_out_sessions() {
+    let d = Dir::new("sigma");
+    let truth = truth();
+    let (mut z_held, mut z_coef_only, mut z_bias) = (Vec::new(), Vec::new(), Vec::new());
+    for seed in 1..=8u64 {
+        let mut specs = lab_campaign(1200, &mut Rng::new(seed));
+        specs.extend(gyrocal_sim::verification_sessions(1200));
+        let (m, s) = campaign(&d.0.join(seed.to_string()), seed, Some(specs));
+        let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
+        let model = r.file.model().unwrap();
+        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+            let a = &r.file.axes[*name];
+            let coef = gyrocal_cal::AxisOut {
+                bias_model_error_dps: None,
+                ..a.clone()
+            };
+            // a new session's mean calibrated error against the stated 1σ
+            for h in s.iter().filter(|x| x.entry.verify) {
+                let m3 = [0, 1, 2].map(|k| gyrocal_cal::mean(&h.rate_dps[k]));
+                let (p, _) = model.temp_point(h.mean_temp_c());
+                let e = gyrocal_cal::mean(&errors(h, axis, &model));
+                z_held.push(e / a.rate_sigma_dps(axis, m3, p).unwrap());
+                z_coef_only.push(e / coef.rate_sigma_dps(axis, m3, p).unwrap());
+            }
+            // the coefficients' part alone against the true B(T)
+            for t in [-10.0, 5.0, 20.0, 35.0] {
+                let sb = coef
+                    .uncertainty_at(gyrocal_model::TempPoint::at(t))
+                    .unwrap();
+                let b = model.axes[axis].bias_dps.eval(t) - truth[axis].bias_dps.eval(t);
+                z_bias.push(b / sb.bias_dps);
+            }
+        }
+    }
+    let within =
+        |z: &[f64], k: f64| z.iter().filter(|v| v.abs() < k).count() as f64 / z.len() as f64;
+    eprintln!(
+        "held-out sessions: {:.0} % within 1 sigma, {:.0} % within 2 ({} values; {:.0} % and {:.0} % with the coefficients' part alone); B(T) coefficients against the truth: {:.0} %, {:.0} %",
+        100.0 * within(&z_held, 1.0),
+        100.0 * within(&z_held, 2.0),
+        z_held.len(),
+        100.0 * within(&z_coef_only, 1.0),
+        100.0 * within(&z_coef_only, 2.0),
+        100.0 * within(&z_bias, 1.0),
+        100.0 * within(&z_bias, 2.0)
+    );
+    // a new session's bias sits off B(T) by the session scatter: the stated 1σ covers it as
+    // a 1σ should, where the coefficients' part alone would not
+    assert!((0.55..0.85).contains(&within(&z_held, 1.0)), "{z_held:?}");
+    assert!(within(&z_held, 2.0) >= 0.88, "{z_held:?}");
+    assert!(within(&z_coef_only, 1.0) < within(&z_held, 1.0) - 0.1);
+    assert!(within(&z_bias, 2.0) >= 0.8, "{z_bias:?}");
+}

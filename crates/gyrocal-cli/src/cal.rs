@@ -278,6 +278,11 @@ pub struct ApplyArgs {
     /// Sample rate, Hz (for a file without a time_s column).
     #[arg(long, value_name = "HZ", value_parser = crate::units::parse_rate_hz)]
     pub rate: Option<f64>,
+    /// Also write each calibrated rate's 1σ uncertainty (deg/s), in a column
+    /// `<column>_stderr` after the others: the coefficients' covariance and the
+    /// calibration's model error at the sample's temperature and rate.
+    #[arg(long)]
+    pub stderr: bool,
 }
 
 pub fn run_apply(a: ApplyArgs) -> Result<()> {
@@ -316,24 +321,47 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
             unit.name()
         )?;
     }
+    if a.stderr {
+        writeln!(
+            w,
+            "# *_stderr: 1 sigma of each calibrated rate, deg/s (the coefficients' covariance and the calibration's model error at the sample's temperature and rate)"
+        )?;
+    }
     let temp_name = a.input.temp_column.as_deref().unwrap_or("temp_c");
     // rows lost from the capture (time gaps) have nothing to calibrate: the file's own rows
     // are calibrated one by one, as they stream through
-    let done = gyrocal_io::rewrite_session(&a.file, &options, &mut w, &mut |rates, temp, _| {
-        let &[x, y, z] = rates else {
-            return Err(format!(
-                "{} rate columns, the calibration needs three",
-                rates.len()
-            ));
-        };
-        match applier.row([x, y, z], temp) {
-            Ok(out) => Ok(out.to_vec()),
-            Err(gyrocal_cal::ApplyError::TempNotANumber) => {
-                Err(format!("{temp_name} is not a number"))
+    if a.stderr && cal.axes.values().any(|x| x.covariance.is_none()) {
+        bail!(
+            "{}: --stderr needs the coefficients' covariance, which this calibration does not have (method {}); fit with --method joint",
+            a.cal.display(),
+            cal.title()
+        );
+    }
+    let extra: Vec<String> = if a.stderr {
+        columns.iter().map(|c| format!("{c}_stderr")).collect()
+    } else {
+        Vec::new()
+    };
+    let done =
+        gyrocal_io::rewrite_session(&a.file, &options, &extra, &mut w, &mut |rates, temp, _| {
+            let &[x, y, z] = rates else {
+                return Err(format!(
+                    "{} rate columns, the calibration needs three",
+                    rates.len()
+                ));
+            };
+            match applier.row([x, y, z], temp) {
+                Ok(out) if a.stderr => {
+                    let sigma = applier.sigma_dps([x, y, z], temp).unwrap_or([f64::NAN; 3]);
+                    Ok(out.iter().chain(&sigma).copied().collect())
+                }
+                Ok(out) => Ok(out.to_vec()),
+                Err(gyrocal_cal::ApplyError::TempNotANumber) => {
+                    Err(format!("{temp_name} is not a number"))
+                }
+                Err(e) => Err(format!("no {temp_name} column: {e}")),
             }
-            Err(e) => Err(format!("no {temp_name} column: {e}")),
-        }
-    });
+        });
     let done = match done {
         Ok(d) => d,
         Err(e) => {
@@ -363,17 +391,18 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
 /// or the noise terms as attitude-filter parameters.
 #[derive(Args, Debug)]
 #[command(
-    after_help = "Examples:\n  gyrocal export --cal cal.json --format c --out Core/Inc/gyro_cal.h\n  gyrocal export --cal cal.json --format rust --out firmware/nucleo-l476rg/src/cal.rs\n  gyrocal export --noise noise.json --format filter-json --filter-rate-hz 10 --out filter.json\n  gyrocal export --noise noise.json --format filter-c --filter-rate-hz 10 --board-window 100 --out Core/Inc/gyro_noise.h\n\nThe C header of a calibration defines static inline void gyro_cal_apply(const float measured_dps[3],\nfloat temp_c, float calibrated_dps[3]) with clamping and Horner evaluation (C99).\nThe filter formats give, per axis, the Farrenkopf model's continuous sigma_v (rad/sqrt(s)) and\nsigma_u (rad/s/sqrt(s)), Gauss-Markov states, the discrete process noise at 1/filter-rate-hz,\nand an overbound covering the measured curve's upper 68 % bounds (SI units, units in every name)."
+    after_help = "Examples:\n  gyrocal export --cal cal.json --format c --out Core/Inc/gyro_cal.h\n  gyrocal export --cal cal.json --format rust --out firmware/nucleo-l476rg/src/cal.rs\n  gyrocal export --noise noise.json --format filter-json --filter-rate-hz 10 --out filter.json\n  gyrocal export --noise noise.json --format filter-c --filter-rate-hz 10 --board-window 100 --out Core/Inc/gyro_noise.h\n  gyrocal export --noise noise.json --cal cal.json --temp-c 20 --format filter-json --out filter.json\n\nThe C header of a calibration defines static inline void gyro_cal_apply(const float measured_dps[3],\nfloat temp_c, float calibrated_dps[3]) with the file's extrapolation and Horner evaluation (C99).\nThe filter formats give, per axis, the Farrenkopf model's continuous sigma_v (rad/sqrt(s)) and\nsigma_u (rad/s/sqrt(s)), Gauss-Markov states, the discrete process noise at 1/filter-rate-hz,\nand an overbound covering the measured curve's upper 68 % bounds (SI units, units in every name);\nwith --cal, the bias state's initial 1 sigma (the calibrated bias's uncertainty at --temp-c)."
 )]
 pub struct ExportArgs {
-    /// Calibration file from `gyrocal fit` (formats c, rust, json).
-    #[arg(
-        long,
-        value_name = "cal.json",
-        required_unless_present = "noise",
-        conflicts_with = "noise"
-    )]
+    /// Calibration file from `gyrocal fit` (formats c, rust, json); with --noise and a
+    /// filter format, the bias state's initial 1σ comes from its calibrated bias
+    /// uncertainty.
+    #[arg(long, value_name = "cal.json", required_unless_present = "noise")]
     pub cal: Option<PathBuf>,
+    /// The temperature the filter starts at, for the initial bias 1σ from --cal, degC
+    /// (default: the middle of the calibrated range).
+    #[arg(long, value_name = "DEGC", allow_hyphen_values = true, value_parser = crate::units::parse_operating_temp_c)]
+    pub temp_c: Option<f64>,
     /// Noise file from `gyrocal noise --json` (formats filter-json, filter-c, filter-yaml).
     #[arg(long, value_name = "noise.json")]
     pub noise: Option<PathBuf>,
@@ -406,18 +435,41 @@ pub fn run_export(a: ExportArgs) -> Result<()> {
             let cal = load_cal(cal)?;
             write_text(&a.out, &export(&cal, format))
         }
-        (None, Some(noise)) => {
+        (cal, Some(noise)) => {
             if !filter {
-                bail!("--format {} exports a calibration: give --cal cal.json, or a filter format (filter-json, filter-c, filter-yaml) for --noise", a.format);
+                bail!("--format {} exports a calibration: give --cal cal.json alone, or a filter format (filter-json, filter-c, filter-yaml) for --noise", a.format);
             }
             let file = crate::plan::load_noise_file(noise)?;
             let rate = a.filter_rate_hz.unwrap_or(file.rate_hz);
-            let p = gyrocal_noise::filter::filter_params(
+            let mut p = gyrocal_noise::filter::filter_params(
                 &file.series,
                 rate,
                 a.board_window.map(|w| w as usize),
             )
             .map_err(|e| anyhow::anyhow!("{}: {e}", noise.display()))?;
+            if let Some(path) = cal {
+                let c = load_cal(path)?;
+                if file.series.len() != 3 {
+                    bail!(
+                        "{}: {} series; --cal gives the initial bias of three axes (x, y, z)",
+                        noise.display(),
+                        file.series.len()
+                    );
+                }
+                let temp_c = match (a.temp_c, c.temp_range_c) {
+                    (Some(t), _) => t,
+                    (None, Some([lo, hi])) => 0.5 * (lo + hi),
+                    (None, None) => 25.0,
+                };
+                let sigma = c.bias_sigma_dps(temp_c).ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "{}: no covariance (method {}), so no initial bias uncertainty; fit with --method joint",
+                        path.display(),
+                        c.title()
+                    )
+                })?;
+                p.set_initial_bias(&sigma, temp_c, &path.display().to_string());
+            }
             let text = match a.format.as_str() {
                 "filter-json" => serde_json::to_string_pretty(&p)? + "\n",
                 "filter-c" => gyrocal_noise::filter::to_c(&p, &noise.display().to_string()),

@@ -147,6 +147,81 @@ fn apply_stderr(cal: &Path, csv: &Path) -> String {
     o.stderr
 }
 
+/// The `name` column of a CSV with comment lines, as numbers.
+fn csv_column(path: &Path, name: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = head
+        .iter()
+        .position(|h| *h == name)
+        .unwrap_or_else(|| panic!("{name} in {head:?}"));
+    lines
+        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn apply_stderr_writes_each_calibrated_rates_uncertainty() {
+    let d = TempDir::new("stderr");
+    let dir = campaign(&d);
+    let cal = d.0.join("cal.json");
+    assert_eq!(
+        gyrocal(&["fit", p(&dir.join("campaign.toml")), "--out", p(&cal)]).code,
+        0
+    );
+    let sigma = |temp: &str| {
+        let csv = d.0.join(format!("s{temp}.csv"));
+        session_at(&csv, "50", temp);
+        let out = d.0.join(format!("s{temp}_cal.csv"));
+        let o = gyrocal(&[
+            "apply",
+            "--cal",
+            p(&cal),
+            p(&csv),
+            "--out",
+            p(&out),
+            "--stderr",
+        ]);
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(
+            text.contains("gx_dps,gy_dps,gz_dps,temp_c,gx_dps_stderr,gy_dps_stderr,gz_dps_stderr"),
+            "{text}"
+        );
+        assert_eq!(csv_column(&out, "gx_dps").len(), 50);
+        csv_column(&out, "gy_dps_stderr")
+    };
+    let (mid, beyond) = (sigma("20"), sigma("48"));
+    // a static sensor: the bias's uncertainty, mdeg/s, larger outside the calibrated range
+    assert!(mid.iter().all(|&v| v > 1e-4 && v < 0.05), "{mid:?}");
+    assert!(beyond[0] > 1.05 * mid[0], "{} vs {}", beyond[0], mid[0]);
+    // the lab procedure's method has no covariance: said, not guessed
+    let lab = d.0.join("lab.json");
+    assert_eq!(
+        gyrocal(&[
+            "fit",
+            p(&dir.join("campaign.toml")),
+            "--out",
+            p(&lab),
+            "--method",
+            "lab"
+        ])
+        .code,
+        0
+    );
+    let o = gyrocal(&[
+        "apply",
+        "--cal",
+        p(&lab),
+        p(&d.0.join("s20.csv")),
+        "--out",
+        p(&d.0.join("x.csv")),
+        "--stderr",
+    ]);
+    assert_bad(&o, &["--stderr needs the coefficients' covariance"]);
+}
+
 #[test]
 fn temperatures_outside_the_range_are_extrapolated_or_held_and_counted() {
     let d = TempDir::new("clamp");

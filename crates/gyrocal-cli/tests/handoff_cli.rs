@@ -435,3 +435,71 @@ fn bad_input_is_refused_and_nothing_written() {
     assert!(o.stderr.contains("longer than the log"), "{}", o.stderr);
     assert!(!out.exists());
 }
+
+#[test]
+fn the_filters_initial_bias_comes_from_the_calibrations_uncertainty() {
+    let d = TempDir::new("handoff-cal");
+    let json = noise_json(&d);
+    let camp = d.0.join("camp");
+    assert_eq!(
+        gyrocal(&["simulate", "campaign", "--out", p(&camp), "--seed", "4"]).code,
+        0
+    );
+    let cal = d.0.join("cal.json");
+    let o = gyrocal(&["fit", p(&camp.join("campaign.toml")), "--out", p(&cal)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let export = |temp: &str, format: &str, out: &str| {
+        let path = d.0.join(out);
+        let o = gyrocal(&[
+            "export",
+            "--noise",
+            p(&json),
+            "--cal",
+            p(&cal),
+            "--temp-c",
+            temp,
+            "--format",
+            format,
+            "--out",
+            p(&path),
+        ]);
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        std::fs::read_to_string(path).unwrap()
+    };
+    let v: serde_json::Value =
+        serde_json::from_str(&export("20", "filter-json", "f.json")).unwrap();
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cal).unwrap()).unwrap();
+    for (i, name) in ["x", "y", "z"].iter().enumerate() {
+        let b = &v["axes"][i]["initial_bias"];
+        let sigma = num(b, &["sigma_dps"]);
+        assert_eq!(num(b, &["temp_c"]), 20.0);
+        assert!((num(b, &["sigma_rad_per_s"]) / sigma.to_radians() - 1.0).abs() < 1e-12);
+        // at least the model error, and of the order of the bias's standard errors
+        let model = num(&c["axes"][name], &["bias_model_error_dps"]);
+        assert!(
+            sigma >= model && sigma < model + 0.05,
+            "{name}: {sigma} vs {model}"
+        );
+    }
+    // farther from the data: a larger initial uncertainty
+    let hot: serde_json::Value =
+        serde_json::from_str(&export("70", "filter-json", "h.json")).unwrap();
+    assert!(
+        num(&hot["axes"][0]["initial_bias"], &["sigma_dps"])
+            > num(&v["axes"][0]["initial_bias"], &["sigma_dps"])
+    );
+    let h = export("20", "filter-c", "f.h");
+    assert!(h.contains("P0_BIAS_SIGMA_RAD_PER_S"), "{h}");
+    // without --cal there is none, as before
+    let o = gyrocal(&[
+        "export",
+        "--noise",
+        p(&json),
+        "--format",
+        "filter-json",
+        "--out",
+        "-",
+    ]);
+    assert!(!o.stdout.contains("initial_bias"));
+}

@@ -1707,7 +1707,8 @@ impl From<InputError> for RewriteError {
 }
 
 /// What [`rewrite_session`] does to a row: its rates (deg/s), its temperature (°C, when the
-/// file has the column) and its line in, the new rates or why the row is refused out.
+/// file has the column) and its line in; out the new rates followed by the values of the
+/// extra columns, or why the row is refused.
 pub type RateMap<'a> = dyn FnMut(&[f64], Option<f64>, usize) -> Result<Vec<f64>, String> + 'a;
 
 /// Copies the session CSV `path` to `out` line by line, in one streaming pass (memory
@@ -1716,11 +1717,13 @@ pub type RateMap<'a> = dyn FnMut(&[f64], Option<f64>, usize) -> Result<Vec<f64>,
 /// columns replaced by `rates(rate_dps, temp_c, line)`, the rates in deg/s (a decimal
 /// comma stays one). Rows are checked as [`crate::read`] checks them (numbers, time order);
 /// time gaps are rows the capture lost and are no error. `rates` refuses a row with a
-/// message, which comes back as that line's error. A partial last line (no final newline)
-/// that does not parse is left out with a warning.
+/// message, which comes back as that line's error. `extra_columns` are appended to the
+/// header and each row takes their values from the end of what `rates` returns. A partial
+/// last line (no final newline) that does not parse is left out with a warning.
 pub fn rewrite_session(
     path: &Path,
     opts: &ReadOptions,
+    extra_columns: &[String],
     out: &mut dyn std::io::Write,
     rates: &mut RateMap<'_>,
 ) -> Result<Rewritten, RewriteError> {
@@ -1735,6 +1738,7 @@ pub fn rewrite_session(
         let mut rw = Rewriter {
             path,
             opts,
+            extra_columns,
             lay: None,
             decimal_checked: false,
             prev: None,
@@ -1794,6 +1798,7 @@ pub fn session_columns(
 struct Rewriter<'a> {
     path: &'a Path,
     opts: &'a ReadOptions,
+    extra_columns: &'a [String],
     lay: Option<Layout>,
     decimal_checked: bool,
     /// The previous row's time and line.
@@ -1828,10 +1833,16 @@ impl Rewriter<'_> {
             }
             let Some(lay) = &mut self.lay else {
                 let lay = Layout::from_header_line(self.path, self.opts, t, line_no)?;
+                let names: Vec<&str> = lay
+                    .names
+                    .iter()
+                    .map(String::as_str)
+                    .chain(self.extra_columns.iter().map(String::as_str))
+                    .collect();
                 w(writeln!(
                     out,
                     "{}",
-                    lay.names.join(&lay.delim.char().to_string())
+                    names.join(&lay.delim.char().to_string())
                 ))?;
                 self.decimal_checked = self.opts.decimal_comma.is_some();
                 self.lay = Some(lay);
@@ -1871,15 +1882,25 @@ impl Rewriter<'_> {
             let new = rates(&values, temp, line_no)
                 .map_err(|m| InputError::line(self.path, line_no, m))?;
             let mut written: Vec<String> = split.iter().map(|f| f.trim().to_string()).collect();
-            for (&k, v) in lay.values.iter().zip(new) {
+            // a decimal comma stays one; the extra columns take it where any rate had it
+            let text = |v: f64, comma: bool| {
                 let v = format!("{v}");
-                // a decimal comma stays one
-                written[k] = if lay.delim != Delimiter::Comma && written[k].contains(',') {
+                if comma {
                     v.replace('.', ",")
                 } else {
                     v
-                };
+                }
+            };
+            let commas: Vec<bool> = lay
+                .values
+                .iter()
+                .map(|&k| lay.delim != Delimiter::Comma && written[k].contains(','))
+                .collect();
+            let comma = commas.contains(&true);
+            for ((&k, &v), &c) in lay.values.iter().zip(&new).zip(&commas) {
+                written[k] = text(v, c);
             }
+            written.extend(new.iter().skip(lay.values.len()).map(|&v| text(v, comma)));
             w(writeln!(
                 out,
                 "{}",

@@ -160,8 +160,41 @@ pub struct AxisParams {
     pub overbound: Overbound,
     /// The board's moving average, if given.
     pub board_window: Option<BoardWindow>,
+    /// The bias state's initial uncertainty from a calibration, if one is given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_bias: Option<InitialBias>,
     /// Remarks (missing terms, approximations).
     pub notes: Vec<String>,
+}
+
+/// The bias state's initial 1σ: what the calibration leaves of the bias after it is
+/// removed (the calibrated bias's uncertainty at the operating temperature), so
+/// `P0_bias = sigma_rad_per_s²`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct InitialBias {
+    /// 1σ, rad/s.
+    pub sigma_rad_per_s: f64,
+    /// The same, deg/s.
+    pub sigma_dps: f64,
+    /// The temperature it was evaluated at, °C.
+    pub temp_c: f64,
+    /// The calibration it comes from.
+    pub source: String,
+}
+
+impl FilterParams {
+    /// Sets each axis's initial bias 1σ (deg/s, axes in the order of the series) from a
+    /// calibration `source` evaluated at `temp_c`.
+    pub fn set_initial_bias(&mut self, sigma_dps: &[f64], temp_c: f64, source: &str) {
+        for (a, &s) in self.axes.iter_mut().zip(sigma_dps) {
+            a.initial_bias = Some(InitialBias {
+                sigma_rad_per_s: s.to_radians(),
+                sigma_dps: s,
+                temp_c,
+                source: source.to_string(),
+            });
+        }
+    }
 }
 
 /// The whole export.
@@ -476,6 +509,7 @@ pub fn axis_params(
     });
     Ok(AxisParams {
         column: s.column.clone(),
+        initial_bias: None,
         discrete: discrete(&nominal_c, dt),
         continuous: nominal_c,
         overbound: Overbound {
@@ -577,6 +611,18 @@ pub fn to_c(p: &FilterParams, source: &str) -> String {
                 put(&format!("GM{i}_PHI"), gd.phi);
                 put(&format!("GM{i}_Q_RAD2_PER_S2"), gd.q_rad2_per_s2);
             }
+        }
+        if let Some(b) = &a.initial_bias {
+            let _ = writeln!(
+                h,
+                "/* initial bias 1 sigma from {} at {} degC: P0_bias = sigma^2 */",
+                b.source, b.temp_c
+            );
+            let _ = writeln!(
+                h,
+                "static const double GYRO_{axis}_P0_BIAS_SIGMA_RAD_PER_S = {:e};",
+                b.sigma_rad_per_s
+            );
         }
         let _ = writeln!(h);
     }

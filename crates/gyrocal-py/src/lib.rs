@@ -819,16 +819,23 @@ fn fit(py: Python<'_>, manifest: &str, method: &str) -> PyResult<(String, Vec<St
 
 /// A calibration (JSON text of `gyrocal fit`) applied to rates (rows × 3, deg/s) at
 /// temperatures (°C, one per row; None for a one-temperature calibration):
-/// (calibrated rates, warnings counting the samples extrapolated or held outside the range).
+/// (calibrated rates, their 1σ uncertainty (deg/s) when `stderr` and the file has a
+/// covariance, warnings counting the samples extrapolated or held outside the range).
 #[pyfunction]
-#[pyo3(signature = (cal_json, rate_dps, temp_c=None, what="calibration"))]
+#[pyo3(signature = (cal_json, rate_dps, temp_c=None, what="calibration", stderr=false))]
+#[allow(clippy::type_complexity)]
 fn apply<'py>(
     py: Python<'py>,
     cal_json: &str,
     rate_dps: PyReadonlyArray2<'py, f64>,
     temp_c: Option<PyReadonlyArray1<'py, f64>>,
     what: &str,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Vec<String>)> {
+    stderr: bool,
+) -> PyResult<(
+    Bound<'py, PyArray2<f64>>,
+    Option<Bound<'py, PyArray2<f64>>>,
+    Vec<String>,
+)> {
     let cal = gyrocal_cal::CalFile::parse(cal_json, what).map_err(value_error)?;
     let mut applier = cal.applier().map_err(value_error)?;
     let rates = rate_dps.as_array();
@@ -851,21 +858,38 @@ fn apply<'py>(
             )));
         }
     }
+    if stderr && cal.axes.values().any(|a| a.covariance.is_none()) {
+        return Err(value_error(format!(
+            "{what}: stderr needs the coefficients' covariance, which this calibration does not have (method {}); fit with method=\"joint\"",
+            cal.title()
+        )));
+    }
     let mut out = numpy::ndarray::Array2::<f64>::zeros((rates.nrows(), 3));
+    let mut sigma = stderr.then(|| numpy::ndarray::Array2::<f64>::zeros((rates.nrows(), 3)));
     for (i, row) in rates.rows().into_iter().enumerate() {
-        let r = applier
-            .row([row[0], row[1], row[2]], temps.map(|t| t[i]))
-            .map_err(|e| match e {
-                gyrocal_cal::ApplyError::TempNotANumber => {
-                    value_error(format!("temp_c: row {i} is not a number"))
-                }
-                e => value_error(format!("temp_c: {e}")),
-            })?;
+        let m = [row[0], row[1], row[2]];
+        let t = temps.map(|t| t[i]);
+        if let Some(sg) = sigma.as_mut() {
+            let v = applier.sigma_dps(m, t).unwrap_or([f64::NAN; 3]);
+            for k in 0..3 {
+                sg[(i, k)] = v[k];
+            }
+        }
+        let r = applier.row(m, t).map_err(|e| match e {
+            gyrocal_cal::ApplyError::TempNotANumber => {
+                value_error(format!("temp_c: row {i} is not a number"))
+            }
+            e => value_error(format!("temp_c: {e}")),
+        })?;
         for k in 0..3 {
             out[(i, k)] = r[k];
         }
     }
-    Ok((out.into_pyarray(py), applier.warnings()))
+    Ok((
+        out.into_pyarray(py),
+        sigma.map(|s| s.into_pyarray(py)),
+        applier.warnings(),
+    ))
 }
 
 /// The statistics gyrocal computes: (name, title, time-domain) in `--stat` order.

@@ -140,6 +140,14 @@ def test_fit_and_apply_a_simulated_campaign(tmp_path):
     with pytest.warns(UserWarning, match="1 of 2 samples .* more than 10.0 degC outside"):
         hot = gyrocal.apply(cal, rates, temp_c=[25.0, 80.0])
     np.testing.assert_array_equal(hot[0], got[0])
+    # each calibrated rate's 1 sigma, as apply --stderr writes it
+    same, sigma = gyrocal.apply(cal, rates, temp_c=[25.0, 40.0], stderr=True)
+    np.testing.assert_array_equal(same, got)
+    assert sigma.shape == (2, 3) and np.all(sigma > 0) and np.all(sigma < 0.1)
+    # the 13.6 deg/s row carries the scale's uncertainty too
+    assert sigma[0, 0] > sigma[1, 0]
+    with pytest.raises(ValueError, match="covariance"):
+        gyrocal.apply(lab, rates, temp_c=[25.0, 40.0], stderr=True)
     with pytest.raises(ValueError):
         gyrocal.fit(tmp_path / "missing.toml")
 

@@ -996,6 +996,53 @@ impl Writer<'_> {
                 }
                 d.figure(&format!("bias_vs_temperature_{name}"), &fig, &format!("Axis {name}: mean static reading against temperature (a temperature ramp as its bins, warming and cooling apart); the joint fit's prediction B(T)/S(T) with a ±2σ band, and the lab procedure's Bias(T) line."));
             }
+            if AXES.iter().all(|n| cal.axes[*n].covariance.is_some()) {
+                let sigma = |axis: usize, t: f64| {
+                    cal.axes[AXES[axis]]
+                        .uncertainty_at(model.temp_point(t).0)
+                        .unwrap_or(gyrocal_cal::AxisUncertainty {
+                            sensitivity: f64::NAN,
+                            bias_dps: f64::NAN,
+                            cov_sensitivity_bias_dps: f64::NAN,
+                        })
+                };
+                let mut fb = Figure::new(
+                    "1σ of the calibrated bias against temperature",
+                    Axis::linear("temperature (°C)"),
+                    Axis::linear("σ of B(T) (deg/s)"),
+                );
+                let mut fs = Figure::new(
+                    "1σ of the calibrated scale against temperature",
+                    Axis::linear("temperature (°C)"),
+                    Axis::linear("σ of S(T) (dimensionless)"),
+                );
+                for axis in 0..3 {
+                    let c = PALETTE[axis];
+                    fb.series.push(
+                        Series::line(
+                            &format!("{}: σ of B(T)", AXES[axis]),
+                            grid.iter().map(|&t| (t, sigma(axis, t).bias_dps)).collect(),
+                        )
+                        .with_color(c),
+                    );
+                    fs.series.push(
+                        Series::line(
+                            &format!("{}: σ of S(T)", AXES[axis]),
+                            grid.iter()
+                                .map(|&t| (t, sigma(axis, t).sensitivity))
+                                .collect(),
+                        )
+                        .with_color(c),
+                    );
+                }
+                d.p("<b>Uncertainty of the calibrated rate.</b> A new session's bias lies off B(T) by the coefficients' uncertainty and the model error (the larger of the sessions' scatter about the fit and what cross-validation shows), in quadrature; the scale's uncertainty is the coefficients'. A calibrated reading m at T has σ² = m²σ_S² + σ_B² − 2m·cov(S, B): <code>gyrocal apply --stderr</code> writes it beside each rate, and it is the attitude filter's initial bias variance (<code>gyrocal export --noise … --cal …</code>).");
+                d.figure(
+                    "bias_sigma_vs_temperature",
+                    &fb,
+                    "1σ of the calibrated bias B(T) per axis over the calibrated range, deg/s.",
+                );
+                d.figure("scale_sigma_vs_temperature", &fs, "1σ of the calibrated scale S(T) per axis over the calibrated range (coefficients' covariance).");
+            }
             if let Some(lag) = &cal.thermal_lag {
                 d.p("<b>Thermal lag.</b> Over the temperatures a ramp covers both ways (or early and late), the bins' mean calibration error compared: a difference beyond 3 standard errors means the bias depends on the way the temperature goes (the temperature reading lags the die).");
                 let rows: Vec<Vec<String>> = AXES

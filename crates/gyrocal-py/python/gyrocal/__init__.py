@@ -192,12 +192,15 @@ def fit(manifest, method="joint"):
     return cal
 
 
-def apply(cal, rate_dps, temp_c=None):
+def apply(cal, rate_dps, temp_c=None, stderr=False):
     """Applies a calibration (a dict from :func:`fit`, a ``cal.json`` path or its text) to
     rates (rows × 3, deg/s) at temperatures ``temp_c`` (°C per row): calibrated deg/s,
     S(T)·measured − B(T). Outside the calibrated range the file's extrapolation applies
     (``linear``: the tangent at the range's end for its margin, then held; ``clamp``: held);
-    a ``UserWarning`` counts the samples extrapolated and held."""
+    a ``UserWarning`` counts the samples extrapolated and held. With ``stderr=True``:
+    ``(calibrated, sigma)``, ``sigma`` each calibrated rate's 1σ uncertainty in deg/s (the
+    coefficients' covariance and the calibration's model error at that temperature and
+    rate), as ``gyrocal apply --stderr`` writes it."""
     if isinstance(cal, dict):
         text = json.dumps({k: v for k, v in cal.items() if k != "_warnings"})
         what = "calibration"
@@ -210,10 +213,10 @@ def apply(cal, rate_dps, temp_c=None):
     if r.ndim != 2:
         raise ValueError(f"rate_dps: expected rows × 3, got shape {r.shape}")
     t = None if temp_c is None else _f64(temp_c, "temp_c")
-    out, notes = _native.apply(text, r, t, what)
+    out, sigma, notes = _native.apply(text, r, t, what, stderr)
     for n in notes:
         warnings.warn(n, stacklevel=2)
-    return out
+    return (out, sigma) if stderr else out
 
 
 from . import allantools  # noqa: E402,F401
