@@ -137,7 +137,7 @@ def test_fit_and_apply_a_simulated_campaign(tmp_path):
         gyrocal.apply(cal, rates)
     # outside the calibrated range: the file's extrapolation, counted in a warning
     assert cal["extrapolation"] == "linear"
-    with pytest.warns(UserWarning, match="1 of 2 samples .* more than 10.0 degC outside"):
+    with pytest.warns(UserWarning, match="1 of 2 samples .* more than 10 degC outside"):
         hot = gyrocal.apply(cal, rates, temp_c=[25.0, 80.0])
     np.testing.assert_array_equal(hot[0], got[0])
     # each calibrated rate's 1 sigma, as apply --stderr writes it
