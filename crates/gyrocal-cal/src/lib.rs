@@ -225,7 +225,7 @@ pub struct AxisUncertainty {
 }
 
 impl AxisOut {
-    /// The 1σ uncertainty at a [`TempPoint`] (the model's evaluation point, so outside the
+    /// The 1σ uncertainty at a [`gyrocal_model::TempPoint`] (the model's evaluation point, so outside the
     /// range it follows the same tangent as the value), from the coefficient covariance
     /// `gᵀΣg` with `g_j = e^j + j·e^(j−1)·d` (`e` the evaluation temperature, `d` the
     /// distance along the tangent) and the model error; `None` without a covariance.
