@@ -4,7 +4,7 @@
 # against allantools 2024.6 in the same interpreter, and the native API), then allantools'
 # own test suite with `import allantools` resolved to gyrocal.allantools, and prints how
 # many of its tests passed. Needs python3 with venv and PyPI (maturin, numpy, scipy,
-# pytest, matplotlib, the allantools sdist). Run from anywhere: bash scripts/python.sh
+# pytest, matplotlib, dask[distributed], the allantools sdist). Run from anywhere: bash scripts/python.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$PWD"
@@ -25,7 +25,7 @@ echo "built $(basename "$wheel")"
 echo "== pip install into a fresh venv"
 rm -rf "$work/venv"
 "$py" -m venv "$work/venv"
-"$work/venv/bin/pip" install --quiet --disable-pip-version-check "$wheel" pytest scipy matplotlib allantools==2024.6
+"$work/venv/bin/pip" install --quiet --disable-pip-version-check "$wheel" pytest scipy matplotlib allantools==2024.6 "dask[distributed]"
 
 echo "== the package's tests"
 cargo build --release --quiet -p gyrocal-cli

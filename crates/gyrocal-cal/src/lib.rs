@@ -27,7 +27,7 @@ pub mod manifest;
 pub mod thermal;
 
 pub use apply::{Applier, ApplyError, RangeCounts};
-pub use checks::{check, CheckLimits, SessionChecks};
+pub use checks::{check, median, CheckLimits, SessionChecks};
 pub use fit::{
     cross_validate, errors, fit_joint_axis, fit_lab_axis, temperature_groups, valid_folds,
     without_group, AxisFit, CvCandidate, Method, Model, Orders, AXES, MAX_CV_ORDER,

@@ -7,6 +7,7 @@ mod allan;
 mod average;
 mod cal;
 mod capture;
+mod fleet;
 mod input;
 mod noise;
 mod plan;
@@ -40,6 +41,7 @@ enum Command {
     Emulate(capture::EmulateArgs),
     Capture(capture::CaptureArgs),
     Simulate(simulate::SimulateArgs),
+    Fleet(fleet::FleetArgs),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Emulate(a) => capture::run_emulate(a),
         Command::Capture(a) => capture::run_capture(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Fleet(a) => fleet::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -153,14 +153,16 @@ fn report(
     Ok(o)
 }
 
+/// A requirements file (the report's and the fleet's), its parser's error with the path.
+pub fn load_requirements(p: &std::path::Path) -> Result<Requirements> {
+    let t = std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
+    Requirements::from_toml(&t).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
+}
+
 pub fn run_report(a: ReportArgs) -> Result<()> {
     let t0 = Instant::now();
     let req = match &a.requirements {
-        Some(p) => {
-            let t = std::fs::read_to_string(p)
-                .with_context(|| format!("{}: cannot read", p.display()))?;
-            Requirements::from_toml(&t).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
-        }
+        Some(p) => load_requirements(p)?,
         None => Requirements::default(),
     };
     crate::step("report", &t0, "reading and fitting the campaign");

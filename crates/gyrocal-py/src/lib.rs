@@ -892,6 +892,45 @@ fn apply<'py>(
     ))
 }
 
+/// The fleet table of units given as data (`gyrocal fleet`'s JSON as text): `units` is a
+/// list of (name, series record JSON texts, cal.json text or None), `failed` a list of
+/// (name, message) for the units whose task failed; with the requirements' TOML text
+/// `spec`, pass/fail per unit.
+#[pyfunction]
+#[pyo3(signature = (units, failed, ref_temp_c=25.0, bias_window_s=None, spec=None))]
+fn fleet_summary(
+    py: Python<'_>,
+    units: Vec<(String, Vec<String>, Option<String>)>,
+    failed: Vec<(String, String)>,
+    ref_temp_c: f64,
+    bias_window_s: Option<f64>,
+    spec: Option<&str>,
+) -> PyResult<String> {
+    let spec = spec
+        .map(gyrocal_report::Requirements::from_toml)
+        .transpose()
+        .map_err(|e| value_error(format!("spec: {e}")))?;
+    py.detach(|| {
+        let mut results: Vec<_> = units
+            .iter()
+            .map(|(n, r, c)| gyrocal_fleet::unit_from_records(n, r, c.as_deref()))
+            .collect();
+        results.extend(
+            failed
+                .iter()
+                .map(|(n, m)| Err(gyrocal_fleet::failed_unit(n, m))),
+        );
+        let (units, failed) = gyrocal_fleet::dedupe(results);
+        let s = gyrocal_fleet::summarize(&units, &failed, ref_temp_c, bias_window_s, spec.as_ref());
+        let mut v = serde_json::to_value(&s).map_err(value_error)?;
+        v["failed"] = failed
+            .iter()
+            .map(|e| serde_json::json!({"unit": e.unit, "error": e.to_string()}))
+            .collect();
+        Ok(v.to_string())
+    })
+}
+
 /// The statistics gyrocal computes: (name, title, time-domain) in `--stat` order.
 #[pyfunction]
 fn statistics() -> Vec<(&'static str, &'static str, bool)> {
@@ -947,6 +986,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(read, m)?,
         wrap_pyfunction!(fit, m)?,
         wrap_pyfunction!(apply, m)?,
+        wrap_pyfunction!(fleet_summary, m)?,
         wrap_pyfunction!(statistics, m)?,
     ] {
         m.add_function(f)?;

@@ -13,6 +13,7 @@ of the ``gyrocal`` command line, from the same Rust code.
 with the message the command line prints.
 """
 import json
+import os
 import warnings
 
 import numpy as np
@@ -115,16 +116,16 @@ def allan(data, rate, stat="oadev", taus="octave", data_type="freq", ci=DEFAULT_
     return AllanResult(stat, float(rate), float(ci), arrays)
 
 
-def noise(data, rate, ci=DEFAULT_CI, estimator="allan"):
+def noise(data, rate, ci=DEFAULT_CI, estimator="allan", column="rate_dps"):
     """The IEEE-952 noise terms of a static rate log in deg/s at ``rate`` Hz, as
     ``gyrocal noise --json`` gives them for one series: quantization, angle random walk
     (deg/√h), bias instability (deg/h), rate random walk, rate ramp, each with ``_stderr``
     and the 68 % / 95 % intervals ``_ci68``, ``_ci95``, the Gauss–Markov terms, the fit
     range and the recommended averaging window. ``estimator``: ``"allan"`` (the default)
     or ``"gmwm"`` (``gyrocal noise --estimator``). The Allan points come as NumPy arrays
-    under ``"allan"``."""
+    under ``"allan"``; ``column`` names the series in the record."""
     rec = json.loads(_native.noise_terms(_f64(data), float(rate), float(ci),
-                                         estimator=estimator))
+                                         column=str(column), estimator=estimator))
     rec["allan"] = {k: np.array([np.nan if v is None else v for v in vals], dtype=float)
                     for k, vals in rec["allan"].items()}
     return rec
@@ -217,6 +218,53 @@ def apply(cal, rate_dps, temp_c=None, stderr=False):
     for n in notes:
         warnings.warn(n, stacklevel=2)
     return (out, sigma) if stderr else out
+
+
+def _unit_names(paths):
+    """Each log's unit name: its file's stem, or its folder's where stems repeat (as
+    ``gyrocal fleet --logs`` names them)."""
+    stems = [os.path.splitext(os.path.basename(str(p)))[0] for p in paths]
+    if len(set(stems)) == len(stems):
+        return stems
+    return [os.path.basename(os.path.dirname(os.path.abspath(str(p)))) for p in paths]
+
+
+def _fleet_unit(path):
+    """One log's noise records, or why it failed: a Dask task never raises, so one bad
+    file does not lose the others."""
+    try:
+        s = read(path)
+        recs = [json.dumps(_plain(noise(s.values[:, k], s.rate_hz, column=c)))
+                for k, c in enumerate(s.columns)]
+        return True, recs
+    except Exception as e:  # noqa: BLE001 - reported by name with its message
+        return False, f"{path}: {e}"
+
+
+def fleet(paths, client=None, ref_temp_c=25.0, bias_window_s=None, spec=None):
+    """Characterizes many logs (one unit each) and summarizes them as ``gyrocal fleet``
+    does: the table per unit and axis (``rows``), the fleet's median and spread, the
+    outliers by the robust rule stated in ``outlier_rule``, and with ``spec`` (the text of
+    a requirements TOML) pass/fail per unit. With a ``dask.distributed.Client`` (a
+    ``LocalCluster``'s or a scheduler's) each log's :func:`noise` runs as a Dask task;
+    without one, on the local cores. A log that fails is named in ``failed`` (with its
+    error) and the others still come back."""
+    paths = [str(p) for p in paths]
+    if client is None:
+        from concurrent.futures import ThreadPoolExecutor
+        with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as ex:
+            results = list(ex.map(_fleet_unit, paths))
+    else:
+        results = client.gather(client.map(_fleet_unit, paths, pure=False))
+    units, failed = [], []
+    for name, (ok, payload) in zip(_unit_names(paths), results):
+        if ok:
+            units.append((name, payload, None))
+        else:
+            failed.append((name, payload))
+    return json.loads(_native.fleet_summary(
+        units, failed, float(ref_temp_c),
+        None if bias_window_s is None else float(bias_window_s), spec))
 
 
 from . import allantools  # noqa: E402,F401
