@@ -301,8 +301,29 @@ impl Link {
     }
 }
 
+/// What a capture tells a watcher (the live view) while it records. It runs in the
+/// capture's own loop, so it must be quick; the file is written the same with or without
+/// one.
+pub trait Observer {
+    /// A row written to the file: its time (s), rates (deg/s, NaN where the sensor marked
+    /// the sample invalid) and temperature (°C).
+    fn sample(&mut self, time_s: f64, rate_dps: [f64; 3], temp_c: f64);
+    /// About once a second, the capture so far; `true` ends the capture here, the file
+    /// complete (as at `--samples` or `--duration`).
+    fn tick(&mut self, summary: &Summary) -> bool;
+}
+
 /// Runs a capture until the sample count or duration is reached or `stop` is set.
 pub fn capture(opts: &CaptureOptions, stop: &AtomicBool) -> Result<Summary, CaptureError> {
+    capture_observed(opts, stop, None)
+}
+
+/// [`capture`] with an [`Observer`] told of every row and ticked once a second.
+pub fn capture_observed(
+    opts: &CaptureOptions,
+    stop: &AtomicBool,
+    mut observer: Option<&mut dyn Observer>,
+) -> Result<Summary, CaptureError> {
     let mut sum = Summary::default();
     let port_name = opts.port.display().to_string();
     if full_scale_dps(opts.config.fs_sel).is_none() {
@@ -355,6 +376,8 @@ pub fn capture(opts: &CaptureOptions, stop: &AtomicBool) -> Result<Summary, Capt
     let mut last_sync = Instant::now();
     let mut last_data = Instant::now();
     let mut last_progress = Instant::now();
+    let mut last_tick = Instant::now();
+    let mut observer_done = false;
     let mut last_temp = f64::NAN;
     let started = Instant::now();
     let period = 1.0 / f64::from(c.stream_rate_hz.max(1));
@@ -364,7 +387,7 @@ pub fn capture(opts: &CaptureOptions, stop: &AtomicBool) -> Result<Summary, Capt
     };
     let mut rows = String::new();
     loop {
-        if stop.load(Ordering::SeqCst) || done(&sum) {
+        if stop.load(Ordering::SeqCst) || done(&sum) || observer_done {
             let _ = link.send(&Command::Stop);
             break;
         }
@@ -418,6 +441,9 @@ pub fn capture(opts: &CaptureOptions, stop: &AtomicBool) -> Result<Summary, Capt
             );
             sum.written += 1;
             sum.duration_s = t;
+            if let Some(o) = observer.as_mut() {
+                o.sample(t, [v(0), v(1), v(2)], temp);
+            }
         }
         if !rows.is_empty() {
             file.write_all(rows.as_bytes()).map_err(|e| io(e, &sum))?;
@@ -462,6 +488,14 @@ pub fn capture(opts: &CaptureOptions, stop: &AtomicBool) -> Result<Summary, Capt
                     last_data = Instant::now();
                     break;
                 }
+            }
+        }
+        if let Some(o) = observer.as_mut() {
+            if last_tick.elapsed() >= Duration::from_secs(1) {
+                // the file first: what the view shows is on disk
+                file.sync_data().map_err(|e| io(e, &sum))?;
+                observer_done = o.tick(&sum);
+                last_tick = Instant::now();
             }
         }
         if let Some(every) = opts.progress.every() {

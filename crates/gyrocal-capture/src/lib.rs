@@ -6,13 +6,15 @@
 #![deny(missing_docs)]
 
 pub mod capture;
+pub mod live;
 // the emulator serves a pseudo-terminal: Linux and macOS
 #[cfg(unix)]
 pub mod emulator;
 pub mod port;
 
 pub use capture::{
-    capture, install_stop_signals, CaptureError, CaptureOptions, LinkError, Progress, Summary,
+    capture, capture_observed, install_stop_signals, CaptureError, CaptureOptions, LinkError,
+    Observer, Progress, Summary,
 };
 #[cfg(unix)]
 pub use emulator::{counter_values, EmulatorOptions, Pattern};

@@ -4,7 +4,7 @@ use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 #[cfg(unix)]
 use gyrocal_capture::emulator::{self, EmulatorOptions, Pattern};
-use gyrocal_capture::{capture, install_stop_signals, CaptureOptions};
+use gyrocal_capture::{install_stop_signals, CaptureOptions};
 use gyrocal_proto::Config;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -122,7 +122,7 @@ fn serve(_: EmulateArgs) -> Result<()> {
 /// Record a session from the board over its serial port (crash-safe session CSV).
 #[derive(Args, Debug)]
 #[command(
-    after_help = "Examples:\n  gyrocal capture --port /dev/ttyACM0 --out static_25c.csv --duration 600 --rate-hz 10\n  gyrocal capture --port /dev/ttyACM0 --out long.csv --duration 14400 --rate-hz 100 --reconnect\n\nRows seq,time_s,gx_dps,gy_dps,gz_dps,temp_c with # metadata; every received row is written at\nonce and the file synced each second, so a crash or pulled cable loses nothing received.\nCorrupt frames are dropped and counted; sequence gaps reported. Ctrl-C finishes cleanly."
+    after_help = "Examples:\n  gyrocal capture --port /dev/ttyACM0 --out static_25c.csv --duration 600 --rate-hz 10\n  gyrocal capture --port /dev/ttyACM0 --out long.csv --duration 14400 --rate-hz 100 --reconnect\n\nRows seq,time_s,gx_dps,gy_dps,gz_dps,temp_c with # metadata; every received row is written at\nonce and the file synced each second, so a crash or pulled cable loses nothing received.\nCorrupt frames are dropped and counted; sequence gaps reported. Ctrl-C finishes cleanly.\n\n  gyrocal capture --port /dev/ttyACM0 --out long.csv --rate-hz 100 --live --target B=20% --stop-when-met\nshows the running Allan deviation, N and B as the log grows, and ends the capture when B is\nknown within 20 %."
 )]
 pub struct CaptureArgs {
     /// Serial port (e.g. /dev/ttyACM0) or PTY.
@@ -159,6 +159,18 @@ pub struct CaptureArgs {
     /// on a terminal one line is updated twice a second.
     #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = crate::units::parse_seconds)]
     pub progress_s: f64,
+    /// A live view while recording (a terminal panel redrawn each second; plain lines
+    /// every --progress-s when stderr is not a terminal): time, samples and frames lost,
+    /// temperature and drift, the running OADEV at octave tau per axis, N and B fitted to
+    /// it, and with --target the time left. The file is the same as without it.
+    #[arg(long)]
+    pub live: bool,
+    /// With --live, a precision to reach, e.g. B=20% (the planner says when it will be).
+    #[arg(long = "target", value_name = "TERM=PCT", requires = "live", value_parser = crate::units::parse_target)]
+    pub target: Option<(gyrocal_noise::Term, f64)>,
+    /// End the capture when --target is met on every axis (the file complete).
+    #[arg(long, requires = "target")]
+    pub stop_when_met: bool,
 }
 
 /// GYRO_ODR code at or above a stream rate (the sensor samples at least as fast).
@@ -194,7 +206,9 @@ pub fn run_capture(a: CaptureArgs) -> Result<()> {
         },
         reconnect: a.reconnect,
         force: a.force,
-        progress: if std::io::stderr().is_terminal() {
+        progress: if a.live {
+            gyrocal_capture::Progress::Off
+        } else if std::io::stderr().is_terminal() {
             gyrocal_capture::Progress::Terminal
         } else {
             gyrocal_capture::Progress::Log(std::time::Duration::from_secs_f64(a.progress_s))
@@ -202,7 +216,30 @@ pub fn run_capture(a: CaptureArgs) -> Result<()> {
         version: env!("CARGO_PKG_VERSION").to_string(),
     };
     let stop = install_stop_signals();
-    match capture(&opts, &stop) {
+    let mut view = a.live.then(|| {
+        crate::live::LiveView::new(
+            f64::from(a.rate_hz),
+            a.target
+                .map(|(term, relative)| gyrocal_capture::live::Target { term, relative }),
+            a.stop_when_met,
+            std::time::Duration::from_secs_f64(a.progress_s),
+            format!(
+                "gyrocal capture --live  {} -> {}",
+                a.port.display(),
+                a.out.display()
+            ),
+        )
+    });
+    let result = gyrocal_capture::capture_observed(
+        &opts,
+        &stop,
+        view.as_mut()
+            .map(|v| v as &mut dyn gyrocal_capture::Observer),
+    );
+    if let Some(v) = view {
+        v.finish();
+    }
+    match result {
         Ok(s) => {
             eprintln!("gyrocal: {}: {}", a.out.display(), s.line());
             Ok(())

@@ -9,6 +9,7 @@ mod cal;
 mod capture;
 mod fleet;
 mod input;
+mod live;
 mod noise;
 mod plan;
 mod report;

@@ -584,3 +584,171 @@ fn a_logged_capture_prints_progress_lines() {
     assert!(lines >= 2, "{}", o.stderr);
     assert_eq!(capture(&emu.port, &out, &["--progress-s", "0"]).code, 2);
 }
+
+/// The capture file without the lines that name the port and the start time.
+fn data_and_config(path: &std::path::Path) -> String {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("# port ") && !l.contains("start_utc"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn a_live_capture_writes_the_same_file() {
+    let d = TempDir::new("cap-live-same");
+    let (a, b) = (d.0.join("plain.csv"), d.0.join("live.csv"));
+    // at the board's fastest stream: the view costs no frame
+    let args = [
+        "--samples",
+        "3000",
+        "--rate-hz",
+        "1000",
+        "--progress-s",
+        "0.5",
+    ];
+    let e1 = Emulator::start(&["--pattern", "counter"]);
+    let o = capture(&e1.port, &a, &args);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let e2 = Emulator::start(&["--pattern", "counter"]);
+    let mut live = args.to_vec();
+    live.extend(["--live", "--target", "N=10%"]);
+    let o = capture(&e2.port, &b, &live);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    // stderr is a pipe here: the view prints plain lines, ending with the last panel
+    assert!(
+        o.stderr.contains("gyrocal capture: x: N ") && o.stderr.contains("N within 10 %"),
+        "{}",
+        o.stderr
+    );
+    assert!(
+        o.stderr
+            .contains("dropped 0 corrupt frames, 0 sequence gaps"),
+        "{}",
+        o.stderr
+    );
+    assert_eq!(rows(&b).len(), 3000);
+    assert_eq!(data_and_config(&a), data_and_config(&b));
+    // flags that need --live or --target
+    assert_eq!(capture(&e2.port, &b, &["--target", "B=20%"]).code, 2);
+    assert_eq!(
+        capture(&e2.port, &b, &["--live", "--stop-when-met"]).code,
+        2
+    );
+    assert_eq!(
+        capture(&e2.port, &b, &["--live", "--target", "B=200%"]).code,
+        2
+    );
+}
+
+/// The N of axis x and its standard error on a panel line `x      0.2313 ± 0.0051 …`, or
+/// on a final plain line `gyrocal capture: x: N 0.2313 ± 0.0051 deg/sqrt(h) …`.
+fn n_on(text: &str, prefix: &str) -> Option<(f64, f64)> {
+    let rest = text
+        .lines()
+        .find_map(|l| l.trim_start().strip_prefix(prefix))?;
+    let w: Vec<&str> = rest.split_whitespace().collect();
+    match w.as_slice() {
+        [v, "±", se, ..] => Some((v.parse().ok()?, se.parse().ok()?)),
+        _ => None,
+    }
+}
+
+#[test]
+fn the_live_panel_in_a_real_terminal_agrees_with_noise_afterwards() {
+    if Command::new("tmux").arg("-V").output().is_err() {
+        assert!(
+            std::env::var_os("GYROCAL_REQUIRE_TMUX").is_none(),
+            "GYROCAL_REQUIRE_TMUX is set but tmux is not installed"
+        );
+        eprintln!("skipped: no tmux");
+        return;
+    }
+    let d = TempDir::new("cap-live-tmux");
+    let out = d.0.join("live.csv");
+    let emu = Emulator::start(&["--rate-hz", "100", "--seed", "3"]);
+    let session = format!("gyrocal-live-{}", std::process::id());
+    let cmd = format!(
+        "{} capture --port {} --out {} --rate-hz 100 --duration 30 --live --target N=3%; sleep 60",
+        env!("CARGO_BIN_EXE_gyrocal"),
+        emu.port,
+        out.display()
+    );
+    let tmux = |args: &[&str]| {
+        let o = Command::new("tmux").args(args).output().unwrap();
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    tmux(&[
+        "new-session",
+        "-d",
+        "-s",
+        &session,
+        "-x",
+        "150",
+        "-y",
+        "45",
+        &cmd,
+    ]);
+    struct Kill(String);
+    impl Drop for Kill {
+        fn drop(&mut self) {
+            let _ = Command::new("tmux")
+                .args(["kill-session", "-t", &self.0])
+                .output();
+        }
+    }
+    let _kill = Kill(session.clone());
+    // the panel while recording
+    let t0 = Instant::now();
+    let mut screen = String::new();
+    while t0.elapsed() < Duration::from_secs(25) {
+        std::thread::sleep(Duration::from_millis(500));
+        screen = tmux(&["capture-pane", "-p", "-t", &session]);
+        if n_on(&screen, "x ").is_some() && screen.contains("within 3 %") {
+            break;
+        }
+    }
+    assert!(
+        screen.contains("noise terms") && screen.contains("overlapping Allan deviation"),
+        "{screen}"
+    );
+    assert!(
+        screen.contains("samples ") && screen.contains("temperature "),
+        "{screen}"
+    );
+    let (n_mid, se_mid) =
+        n_on(&screen, "x ").unwrap_or_else(|| panic!("no N for x on the panel:\n{screen}"));
+    // the last panel, printed when the capture ends
+    let mut last = String::new();
+    while t0.elapsed() < Duration::from_secs(50) {
+        std::thread::sleep(Duration::from_millis(500));
+        last = tmux(&["capture-pane", "-p", "-t", &session, "-S", "-100"]);
+        if last.contains("received ") {
+            break;
+        }
+    }
+    let (n_end, se_end) =
+        n_on(&last, "gyrocal capture: x: N ").unwrap_or_else(|| panic!("no final panel:\n{last}"));
+    // gyrocal noise on the same file
+    let o = gyrocal(&["noise", p(&out), "--json", "-"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let v: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+    let n_file = v["series"][0]["arw_deg_per_sqrt_h"].as_f64().unwrap();
+    let se_file = v["series"][0]["arw_deg_per_sqrt_h_stderr"]
+        .as_f64()
+        .unwrap();
+    eprintln!(
+        "N on x: panel {n_mid} ± {se_mid} (mid-capture), {n_end} ± {se_end} (last), noise {n_file} ± {se_file}"
+    );
+    // the live fit (τ from 0.1 s) and the file's (from 0.01 s) agree within their errors
+    let agree = |n: f64, se: f64| (n - n_file).abs() < 3.0 * (se * se + se_file * se_file).sqrt();
+    assert!(
+        agree(n_end, se_end),
+        "{n_end} ± {se_end} vs {n_file} ± {se_file}"
+    );
+    assert!(
+        agree(n_mid, se_mid),
+        "{n_mid} ± {se_mid} vs {n_file} ± {se_file}"
+    );
+}
