@@ -89,7 +89,7 @@ fn draw(t: &mut Terminal<CrosstermBackend<Stderr>>, title: &str, s: &Snapshot, s
             .split(f.area());
         let drift = s
             .temp_drift_c_per_min
-            .map_or("drift: after 10 s".into(), |d| {
+            .map_or("drift: after 30 s".into(), |d| {
                 format!("drift {d:+.3} °C/min")
             });
         let mut head = vec![
