@@ -3,7 +3,8 @@
 use crate::port::{open_pty, Port, ReadOutcome};
 use gyrocal_board::{Board, BusError, GyroFs, GyroOdr, RawReading, Sensor, DEFAULT_CONFIG};
 use gyrocal_proto::{Command, Config, Decoder, Message, MAX_FRAME};
-use gyrocal_sim::{quantize_i16, NoiseGen, Rng, SensorConfig, TEMP_LSB_PER_C};
+use gyrocal_sim::{quantize_i16, NoiseGen, Rng, SensorConfig};
+use iim42652::TEMP_LSB_PER_C_F64 as TEMP_LSB_PER_C;
 use std::time::{Duration, Instant};
 
 /// Firmware version the emulator reports (major << 8 | minor).

@@ -173,24 +173,13 @@ pub struct CaptureArgs {
     pub stop_when_met: bool,
 }
 
-/// GYRO_ODR code at or above a stream rate (the sensor samples at least as fast).
-fn odr_for(rate_hz: u16) -> u8 {
-    match rate_hz {
-        0..=12 => 0x0B,
-        13..=25 => 0x0A,
-        26..=50 => 0x09,
-        51..=100 => 0x08,
-        101..=200 => 0x07,
-        201..=500 => 0x0F,
-        _ => 0x06,
-    }
-}
-
 pub fn run_capture(a: CaptureArgs) -> Result<()> {
-    // GYRO_FS_SEL code = index in the IIM-42652's full-scale table
-    const FS: [f64; 8] = gyrocal_sim::FULL_SCALES_DPS;
-    let Some(fs_sel) = FS.iter().position(|&f| f == a.fs_dps) else {
-        bail!("--fs-dps must be one of {FS:?}, got {}", a.fs_dps);
+    let Some(fs) = iim42652::GyroFs::from_dps(a.fs_dps) else {
+        bail!(
+            "--fs-dps must be one of {:?}, got {}",
+            iim42652::GYRO_FULL_SCALES_DPS,
+            a.fs_dps
+        );
     };
     let opts = CaptureOptions {
         port: a.port.clone(),
@@ -199,8 +188,8 @@ pub fn run_capture(a: CaptureArgs) -> Result<()> {
         duration_s: a.duration,
         baud: a.baud,
         config: Config {
-            fs_sel: fs_sel as u8,
-            odr_sel: odr_for(a.rate_hz),
+            fs_sel: fs.code(),
+            odr_sel: iim42652::GyroOdr::at_least(f32::from(a.rate_hz)).code(),
             stream_rate_hz: a.rate_hz,
             window_samples: a.window,
         },

@@ -79,7 +79,7 @@ pub fn parse_positive_s(s: &str) -> Result<f64, String> {
 
 /// `--fs-dps`: one of the IIM-42652's gyro full scales (GYRO_FS_SEL), ±deg/s.
 pub fn parse_full_scale_dps(s: &str) -> Result<f64, String> {
-    let scales = gyrocal_sim::FULL_SCALES_DPS;
+    let scales = iim42652::GYRO_FULL_SCALES_DPS;
     match s.trim().parse::<f64>() {
         Ok(v) if scales.contains(&v) => Ok(v),
         _ => Err(format!(
@@ -123,9 +123,9 @@ pub fn parse_window_samples(s: &str) -> Result<usize, String> {
 }
 
 /// A die temperature within the IIM-42652's operating range
-/// ([`gyrocal_sim::OPERATING_RANGE_C`]), °C.
+/// ([`iim42652::OPERATING_RANGE_C`]), °C.
 pub fn parse_operating_temp_c(s: &str) -> Result<f64, String> {
-    let [lo, hi] = gyrocal_sim::OPERATING_RANGE_C;
+    let [lo, hi] = iim42652::OPERATING_RANGE_C;
     match s.trim().parse::<f64>() {
         Ok(v) if (lo..=hi).contains(&v) => Ok(v),
         _ => Err(format!(

@@ -33,23 +33,17 @@ pub const MAX_STREAM_RATE_HZ: u16 = 1000;
 /// per axis on the MCU).
 pub const MAX_WINDOW_SAMPLES: usize = 512;
 
-/// Temperature sensor sensitivity of the IIM-42652, LSB/°C.
-pub const TEMP_LSB_PER_C: f32 = 132.48;
+pub use iim42652::{temp_c_from_raw, TEMP_LSB_PER_C};
 
-/// °C from a raw TEMP_DATA reading: `raw / 132.48 + 25`.
-pub fn temp_c_from_raw(raw: i16) -> f32 {
-    f32::from(raw) / TEMP_LSB_PER_C + 25.0
-}
-
-/// Full scale in ±deg/s of a GYRO_FS_SEL code (0 = ±2000 … 7 = ±15.625).
+/// Full scale in ±deg/s of a GYRO_FS_SEL code (0 = ±2000 … 7 = ±15.625), the driver's
+/// [`iim42652::GyroFs`].
 pub fn full_scale_dps(fs_sel: u8) -> Option<f32> {
-    const FS: [f32; 8] = [2000.0, 1000.0, 500.0, 250.0, 125.0, 62.5, 31.25, 15.625];
-    FS.get(usize::from(fs_sel)).copied()
+    iim42652::GyroFs::from_code(fs_sel).map(iim42652::GyroFs::dps)
 }
 
 /// deg/s from raw gyro counts at a GYRO_FS_SEL code: `raw · FS / 32768`.
 pub fn rate_dps_from_raw(raw: i16, fs_sel: u8) -> Option<f32> {
-    full_scale_dps(fs_sel).map(|fs| f32::from(raw) * fs / 32768.0)
+    iim42652::GyroFs::from_code(fs_sel).map(|fs| fs.rate_dps(raw))
 }
 
 /// CRC-32/ISO-HDLC (reflected, polynomial 0xEDB88320, init and xorout 0xFFFFFFFF).

@@ -68,14 +68,7 @@ impl std::fmt::Display for ConfigError {
 
 impl std::error::Error for ConfigError {}
 
-/// Gyro full scales of the IIM-42652 (GYRO_FS_SEL), deg/s.
-pub const FULL_SCALES_DPS: [f64; 8] = [2000.0, 1000.0, 500.0, 250.0, 125.0, 62.5, 31.25, 15.625];
-
-/// The IIM-42652's operating temperature range, °C (datasheet).
-pub const OPERATING_RANGE_C: [f64; 2] = [-40.0, 85.0];
-
-/// Temperature sensor sensitivity, LSB/°C (TEMP_DATA / 132.48 + 25 °C).
-pub const TEMP_LSB_PER_C: f64 = 132.48;
+use iim42652::{GYRO_FULL_SCALES_DPS, TEMP_LSB_PER_C_F64 as TEMP_LSB_PER_C};
 
 /// Axis names in order.
 pub const AXES: [&str; 3] = ["x", "y", "z"];
@@ -157,7 +150,7 @@ impl Thermal {
 pub struct SensorConfig {
     /// Output data rate, Hz (the lab procedure logs at 10 Hz).
     pub rate_hz: f64,
-    /// Gyro full scale, ±deg/s: one of [`FULL_SCALES_DPS`].
+    /// Gyro full scale, ±deg/s: one of [`iim42652::GYRO_FULL_SCALES_DPS`].
     pub full_scale_dps: f64,
     /// Noise terms, the same for the three axes.
     pub noise: NoiseParams,
@@ -202,9 +195,9 @@ impl SensorConfig {
                 self.rate_hz
             )));
         }
-        if !FULL_SCALES_DPS.contains(&self.full_scale_dps) {
+        if !GYRO_FULL_SCALES_DPS.contains(&self.full_scale_dps) {
             return Err(ConfigError::Parameter(format!(
-                "full_scale_dps must be one of {FULL_SCALES_DPS:?} (IIM-42652 GYRO_FS_SEL), got {}",
+                "full_scale_dps must be one of {GYRO_FULL_SCALES_DPS:?} (IIM-42652 GYRO_FS_SEL), got {}",
                 self.full_scale_dps
             )));
         }

@@ -51,6 +51,21 @@ pub const WHO_AM_I_VALUE: u8 = 0x6F;
 /// Temperature sensitivity of TEMP_DATA, LSB/°C: `T = TEMP_DATA/132.48 + 25`.
 pub const TEMP_LSB_PER_C: f32 = 132.48;
 
+/// [`TEMP_LSB_PER_C`] for host code in `f64` (the same decimal, not the `f32` widened).
+pub const TEMP_LSB_PER_C_F64: f64 = 132.48;
+
+/// °C from a raw TEMP_DATA reading: `raw / 132.48 + 25`.
+pub fn temp_c_from_raw(raw: i16) -> f32 {
+    f32::from(raw) / TEMP_LSB_PER_C + 25.0
+}
+
+/// The full scales of GYRO_FS_SEL 0..=7, ±deg/s (0 = ±2000 … 7 = ±15.625).
+pub const GYRO_FULL_SCALES_DPS: [f64; 8] =
+    [2000.0, 1000.0, 500.0, 250.0, 125.0, 62.5, 31.25, 15.625];
+
+/// The operating temperature range, °C (datasheet).
+pub const OPERATING_RANGE_C: [f64; 2] = [-40.0, 85.0];
+
 /// Temperature sensitivity of the FIFO's 8-bit temperature, LSB/°C: `T = FIFO_TEMP/2.07 + 25`.
 pub const FIFO_TEMP_LSB_PER_C: f32 = 2.07;
 
@@ -109,9 +124,39 @@ impl GyroFs {
         .copied()
     }
 
+    /// Every full scale, in GYRO_FS_SEL order.
+    pub const ALL: [GyroFs; 8] = [
+        GyroFs::Dps2000,
+        GyroFs::Dps1000,
+        GyroFs::Dps500,
+        GyroFs::Dps250,
+        GyroFs::Dps125,
+        GyroFs::Dps62_5,
+        GyroFs::Dps31_25,
+        GyroFs::Dps15_625,
+    ];
+
+    /// The full scale of ±`dps` deg/s, if it is one of [`GYRO_FULL_SCALES_DPS`].
+    pub fn from_dps(dps: f64) -> Option<GyroFs> {
+        GYRO_FULL_SCALES_DPS
+            .iter()
+            .position(|&f| f == dps)
+            .map(|k| GyroFs::ALL[k])
+    }
+
+    /// The 3-bit code.
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+
     /// Full scale, ±deg/s.
     pub fn dps(self) -> f32 {
-        2000.0 / (1u32 << (self as u32)) as f32
+        GYRO_FULL_SCALES_DPS[self as usize] as f32
+    }
+
+    /// deg/s from raw counts: `raw · FS / 32768`.
+    pub fn rate_dps(self, raw: i16) -> f32 {
+        f32::from(raw) * self.dps() / 32768.0
     }
 
     /// Sensitivity, LSB per deg/s: `32768 / FS`.
@@ -151,15 +196,40 @@ pub enum GyroOdr {
 }
 
 impl GyroOdr {
+    /// Every rate, fastest first.
+    pub const ALL: [GyroOdr; 12] = [
+        GyroOdr::Hz32000,
+        GyroOdr::Hz16000,
+        GyroOdr::Hz8000,
+        GyroOdr::Hz4000,
+        GyroOdr::Hz2000,
+        GyroOdr::Hz1000,
+        GyroOdr::Hz500,
+        GyroOdr::Hz200,
+        GyroOdr::Hz100,
+        GyroOdr::Hz50,
+        GyroOdr::Hz25,
+        GyroOdr::Hz12_5,
+    ];
+
     /// From the 4-bit code.
     pub fn from_code(code: u8) -> Option<GyroOdr> {
-        use GyroOdr::*;
-        [
-            Hz32000, Hz16000, Hz8000, Hz4000, Hz2000, Hz1000, Hz200, Hz100, Hz50, Hz25, Hz12_5,
-            Hz500,
-        ]
-        .into_iter()
-        .find(|o| *o as u8 == code)
+        GyroOdr::ALL.into_iter().find(|o| *o as u8 == code)
+    }
+
+    /// The 4-bit code.
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// The slowest rate at or above `hz` (the sensor samples at least as fast as a stream
+    /// it feeds), or the fastest.
+    pub fn at_least(hz: f32) -> GyroOdr {
+        GyroOdr::ALL
+            .into_iter()
+            .rev()
+            .find(|o| o.hz() >= hz)
+            .unwrap_or(GyroOdr::Hz32000)
     }
 
     /// Rate, Hz.
@@ -430,7 +500,7 @@ impl<IF: Interface> Iim42652<IF> {
         let s = |v: i16| (v != INVALID_SAMPLE).then(|| f32::from(v) / k);
         Ok(Reading {
             rate_dps: [s(raw.gyro[0]), s(raw.gyro[1]), s(raw.gyro[2])],
-            temp_c: f32::from(raw.temp) / TEMP_LSB_PER_C + 25.0,
+            temp_c: temp_c_from_raw(raw.temp),
             raw,
         })
     }
@@ -465,5 +535,42 @@ impl<IF: Interface> Iim42652<IF> {
             self.rd(reg::FIFO_DATA, &mut buf[..packets * FIFO_PACKET_LEN])?;
         }
         Ok(packets)
+    }
+}
+
+#[cfg(test)]
+mod facts {
+    use super::*;
+
+    #[test]
+    fn full_scales_and_rates_from_their_one_table() {
+        for (k, fs) in GyroFs::ALL.iter().enumerate() {
+            assert_eq!(fs.code() as usize, k);
+            assert_eq!(GyroFs::from_code(fs.code()), Some(*fs));
+            assert_eq!(GyroFs::from_dps(GYRO_FULL_SCALES_DPS[k]), Some(*fs));
+            assert_eq!(f64::from(fs.dps()), GYRO_FULL_SCALES_DPS[k]);
+            assert_eq!(fs.dps(), 2000.0 / (1u32 << k) as f32);
+        }
+        assert_eq!(GyroFs::from_dps(300.0), None);
+        assert_eq!(GyroFs::Dps250.rate_dps(16384), 125.0);
+        // the slowest output rate at or above a stream rate
+        for (hz, odr) in [
+            (1.0, GyroOdr::Hz12_5),
+            (12.0, GyroOdr::Hz12_5),
+            (13.0, GyroOdr::Hz25),
+            (100.0, GyroOdr::Hz100),
+            (101.0, GyroOdr::Hz200),
+            (300.0, GyroOdr::Hz500),
+            (1000.0, GyroOdr::Hz1000),
+            (5000.0, GyroOdr::Hz8000),
+            (1e6, GyroOdr::Hz32000),
+        ] {
+            assert_eq!(GyroOdr::at_least(hz), odr, "{hz}");
+        }
+        for o in GyroOdr::ALL {
+            assert_eq!(GyroOdr::from_code(o.code()), Some(o));
+        }
+        assert_eq!(temp_c_from_raw(0), 25.0);
+        assert_eq!(f64::from(TEMP_LSB_PER_C), TEMP_LSB_PER_C_F64 as f32 as f64);
     }
 }
