@@ -251,7 +251,7 @@ pub fn summary(c: &CalFile) -> String {
     s
 }
 
-fn load_cal(p: &Path) -> Result<CalFile> {
+pub fn load_cal(p: &Path) -> Result<CalFile> {
     let text = std::fs::read_to_string(p)
         .with_context(|| format!("{}: cannot read the calibration file", p.display()))?;
     Ok(CalFile::parse(&text, &p.display().to_string())?)

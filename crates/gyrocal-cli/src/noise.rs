@@ -97,6 +97,15 @@ pub struct NoiseArgs {
     /// rate is integrated (default: the recommended averaging window).
     #[arg(long, value_name = "S", value_parser = crate::units::parse_positive_s)]
     pub bias_window_s: Option<f64>,
+    /// A calibration (cal.json of `gyrocal fit`): dead reckoning also with the bias taken
+    /// from it, known to its calibrated bias's 1 sigma at --temp-c (series x, y, z in
+    /// order).
+    #[arg(long, value_name = "cal.json")]
+    pub cal: Option<PathBuf>,
+    /// The temperature for --cal's bias uncertainty, degC (default: the log's mean, or the
+    /// middle of the calibrated range).
+    #[arg(long, value_name = "DEGC", requires = "cal", allow_hyphen_values = true, value_parser = crate::units::parse_operating_temp_c)]
+    pub temp_c: Option<f64>,
     /// The estimator of the coefficients: "allan" (weighted least squares of the Allan
     /// variance, each point by its EDF) or "gmwm" (the generalized method of wavelet
     /// moments: the same points weighted by their full covariance, on the structure the
@@ -440,9 +449,38 @@ fn output(
     rate_hz: f64,
     stderr_method: String,
     temperature: Option<crate::temperature::TemperatureSummary>,
-    fits: Vec<FittedSeries>,
+    mut fits: Vec<FittedSeries>,
 ) -> Result<()> {
     let ci = gyrocal_stats::DEFAULT_CI_LEVEL;
+    if let Some(path) = &a.cal {
+        let cal = crate::cal::load_cal(path)?;
+        if fits.len() != 3 {
+            bail!(
+                "--cal gives the bias of three axes (x, y, z); {} has {} series",
+                file.display(),
+                fits.len()
+            );
+        }
+        let temp_c = match (a.temp_c, &temperature, cal.temp_range_c) {
+            (Some(t), _, _) => t,
+            (None, Some(t), _) => t.mean_c,
+            (None, None, Some([lo, hi])) => 0.5 * (lo + hi),
+            (None, None, None) => 25.0,
+        };
+        let sigma = cal.bias_sigma_dps(temp_c).ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: no covariance (method {}), so no bias uncertainty for dead reckoning; fit with --method joint",
+                path.display(),
+                cal.title()
+            )
+        })?;
+        for ((_, _, _, f), s) in fits.iter_mut().zip(sigma) {
+            let model = f.model.clone();
+            if let Some(dr) = f.dead_reckoning.as_mut() {
+                dr.with_calibrated_bias(&model, &path.display().to_string(), temp_c, s);
+            }
+        }
+    }
     let out = NoiseOut {
         format: gyrocal_noise::record::NOISE_FORMAT,
         format_version: gyrocal_noise::record::NOISE_FORMAT_VERSION,
@@ -630,6 +668,30 @@ pub fn table(out: &NoiseOut, fits: &[FittedSeries]) -> String {
                 );
             }
             let _ = writeln!(s);
+            if let Some(c) = &dr.calibrated {
+                let _ = write!(
+                    s,
+                    "dead reckoning with {}'s bias (1-sigma {} deg/s at {:.1} degC):",
+                    c.source,
+                    fmt_sig(c.bias_sigma_dps),
+                    c.temp_c
+                );
+                for t in gyrocal_noise::dead_reckoning::MARKS_S {
+                    let v = gyrocal_noise::dead_reckoning::calibrated_variance(
+                        &f.model,
+                        t,
+                        c.bias_sigma_dps,
+                    )
+                    .sqrt();
+                    let _ = write!(
+                        s,
+                        " {}: {} deg;",
+                        gyrocal_noise::plan::human_duration(t),
+                        fmt_sig(v)
+                    );
+                }
+                let _ = writeln!(s);
+            }
         }
         let _ = writeln!(
             s,

@@ -503,3 +503,92 @@ fn the_filters_initial_bias_comes_from_the_calibrations_uncertainty() {
     ]);
     assert!(!o.stdout.contains("initial_bias"));
 }
+
+#[test]
+fn dead_reckoning_with_the_calibrations_bias() {
+    let d = TempDir::new("handoff-dr-cal");
+    let log = d.0.join("long.csv");
+    let o = gyrocal(&[
+        "simulate",
+        "session",
+        "--out",
+        p(&log),
+        "--duration-s",
+        "1800",
+        "--rate-hz",
+        "20",
+        "--seed",
+        "5",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let camp = d.0.join("camp");
+    assert_eq!(
+        gyrocal(&["simulate", "campaign", "--out", p(&camp), "--seed", "6"]).code,
+        0
+    );
+    let cal = d.0.join("cal.json");
+    assert_eq!(
+        gyrocal(&["fit", p(&camp.join("campaign.toml")), "--out", p(&cal)]).code,
+        0
+    );
+    let json = d.0.join("noise.json");
+    let o = gyrocal(&[
+        "noise",
+        p(&log),
+        "--json",
+        p(&json),
+        "--cal",
+        p(&cal),
+        "--temp-c",
+        "20",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stdout.contains("dead reckoning with"), "{}", o.stdout);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cal).unwrap()).unwrap();
+    for k in 0..3 {
+        let dr = &v["series"][k]["dead_reckoning"];
+        let cb = &dr["calibrated"];
+        let sb = num(cb, &["bias_sigma_dps"]);
+        assert_eq!(num(cb, &["temp_c"]), 20.0);
+        assert!(sb >= num(&c["axes"][["x", "y", "z"][k]], &["bias_model_error_dps"]));
+        let t: Vec<f64> = dr["t_s"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let s: Vec<f64> = cb["sigma_deg"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(t.len(), s.len());
+        for (&ti, &si) in t.iter().zip(&s) {
+            // at least the bias error's own growth, and growing with t
+            assert!(si >= sb * ti * (1.0 - 1e-12), "{ti}: {si} vs {}", sb * ti);
+        }
+        assert!(s.windows(2).all(|w| w[1] > w[0]));
+    }
+    // the lab procedure's method has no covariance: said
+    let lab = d.0.join("lab.json");
+    assert_eq!(
+        gyrocal(&[
+            "fit",
+            p(&camp.join("campaign.toml")),
+            "--out",
+            p(&lab),
+            "--method",
+            "lab"
+        ])
+        .code,
+        0
+    );
+    assert_bad(
+        &gyrocal(&["noise", p(&log), "--cal", p(&lab)]),
+        &["no covariance"],
+    );
+}

@@ -95,6 +95,79 @@ pub fn model_variance(model: &Model, t_s: f64, tb_s: f64) -> f64 {
             .sum::<f64>()
 }
 
+/// `E[e²]` (deg²) of `model` after `t_s` seconds with the bias taken from a calibration
+/// known to `sigma_bias_dps` (1σ) instead of the log: the rate integrated from the start,
+/// `e(t) = x(t) − x(0) − b̂·t`,
+///
+/// `E[e²] = 2Q² + N²t + K²t³/3 + (Rt²/2)² + Σ 2σ²T²(t/T − 1 + e^{−t/T}) + σ_B² t²`
+///
+/// (the white angle at both ends, the white rate, the rate's random walk and ramp from the
+/// start, each Gauss–Markov term's integral in steady state, and the calibration's bias
+/// error growing linearly). Flicker has no finite variance of its own here: how far a
+/// session's bias lies from the calibration is `σ_B`, whose model error is the sessions'
+/// scatter, so the bias instability is in it.
+pub fn calibrated_variance(model: &Model, t_s: f64, sigma_bias_dps: f64) -> f64 {
+    let t = t_s;
+    let per_term: f64 = TERMS
+        .iter()
+        .zip(&model.ieee)
+        .map(|(&term, &c)| {
+            c.max(0.0)
+                * match term {
+                    Term::Quantization => 2.0,
+                    Term::AngleRandomWalk => t,
+                    Term::BiasInstability => 0.0,
+                    Term::RateRandomWalk => t * t * t / 3.0,
+                    Term::RateRamp => (0.5 * t * t).powi(2),
+                }
+        })
+        .sum();
+    let gm: f64 = model
+        .gauss_markov
+        .iter()
+        .map(|&(s2, tc)| {
+            let x = t / tc;
+            s2 * 2.0 * tc * tc * (x + (-x).exp_m1())
+        })
+        .sum();
+    per_term + gm + (sigma_bias_dps * t).powi(2)
+}
+
+/// The dead reckoning with the bias from a calibration, beside the table's own.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CalibratedBias {
+    /// The calibration file.
+    pub source: String,
+    /// The temperature its bias uncertainty is taken at, °C.
+    pub temp_c: f64,
+    /// The calibrated bias's 1σ there, deg/s.
+    pub bias_sigma_dps: f64,
+    /// 1σ angle error after each of the table's `t_s`, deg ([`calibrated_variance`]).
+    pub sigma_deg: Vec<f64>,
+}
+
+impl DeadReckoning {
+    /// Adds the propagation with the bias from a calibration known to `bias_sigma_dps`.
+    pub fn with_calibrated_bias(
+        &mut self,
+        model: &Model,
+        source: &str,
+        temp_c: f64,
+        bias_sigma_dps: f64,
+    ) {
+        self.calibrated = Some(CalibratedBias {
+            source: source.to_string(),
+            temp_c,
+            bias_sigma_dps,
+            sigma_deg: self
+                .t_s
+                .iter()
+                .map(|&t| calibrated_variance(model, t, bias_sigma_dps).sqrt())
+                .collect(),
+        });
+    }
+}
+
 /// The 1σ angle error, deg, of gyro-only propagation under `model` ([`model_variance`]).
 pub fn model_sigma_deg(model: &Model, t_s: f64, tb_s: f64) -> f64 {
     model_variance(model, t_s, tb_s).sqrt()
@@ -140,6 +213,9 @@ pub struct DeadReckoning {
     pub sigma_deg_measured: Vec<Option<f64>>,
     /// `t_s` beyond the longest fitted τ: the model is continued past what the log showed.
     pub extrapolated: Vec<bool>,
+    /// The same propagation with the bias from a calibration (`gyrocal noise --cal`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calibrated: Option<CalibratedBias>,
 }
 
 /// The propagation times: octaves from 1 s (or from the first octave of whole samples at
@@ -192,6 +268,29 @@ pub(crate) fn variance_gradient(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn with_a_calibrated_bias_the_error_grows_with_the_bias_known_to_sigma_b() {
+        use crate::model::Model;
+        let n2 = 1e-4; // (deg/√s)²
+        let mut m = Model::default();
+        m.ieee[Term::AngleRandomWalk.index()] = n2;
+        let sb = 1e-3;
+        for t in [1.0, 60.0, 600.0] {
+            let v = super::calibrated_variance(&m, t, sb);
+            assert!((v - (n2 * t + (sb * t).powi(2))).abs() < 1e-15 * v.max(1.0));
+        }
+        // a Gauss–Markov term: a bias for t ≪ T (σ²t²), white noise for t ≫ T (2σ²Tt)
+        let mut g = Model::default();
+        g.gauss_markov.push((4e-6, 100.0));
+        let short = super::calibrated_variance(&g, 0.1, 0.0);
+        assert!((short / (4e-6 * 0.01) - 1.0).abs() < 1e-3, "{short}");
+        let long = super::calibrated_variance(&g, 1e6, 0.0);
+        assert!(
+            (long / (2.0 * 4e-6 * 100.0 * 1e6) - 1.0).abs() < 1e-3,
+            "{long}"
+        );
+    }
+
     use super::*;
 
     type StructureFn = Box<dyn Fn(f64) -> f64>;

@@ -353,6 +353,7 @@ impl NoiseFit {
             t_s,
             sigma_deg,
             sigma_deg_ci,
+            calibrated: None,
         }
     }
 
