@@ -61,7 +61,7 @@ pub fn c_header(cal: &CalFile) -> String {
     let _ = writeln!(
         h,
         " * Method: {}. Model per axis: calibrated = S(T) * measured - B(T),",
-        cal.method
+        cal.method.name()
     );
     // a calibration at one temperature is constant: no clamp range, temp_c unused
     let (lo, hi) = match cal.temp_range_c {
@@ -215,7 +215,7 @@ pub fn rust_const(cal: &CalFile) -> String {
         r,
         "// Sensor: {}; method: {}.",
         cal.sensor.as_deref().unwrap_or("(not given)"),
-        cal.method
+        cal.method.name()
     );
     let _ = writeln!(
         r,

@@ -3,7 +3,7 @@
 use crate::linalg::{congruence, mat_vec, ols_line, spd_inverse, unscale_matrix};
 use crate::manifest::{err, mean, CalError, Session};
 use gyrocal_model::{AxisCal, Calibration, Extrapolation, Poly, MAX_COEFFS};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Axis names.
 pub const AXES: [&str; 3] = ["x", "y", "z"];
@@ -15,8 +15,8 @@ pub const GROUP_TOLERANCE_C: f64 = 2.5;
 /// Highest polynomial order tried by cross-validation.
 pub const MAX_CV_ORDER: usize = 3;
 
-/// How the calibration was fitted.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// How the calibration was fitted (cal.json's `method`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
     /// The lab procedure's Excel steps, reproduced exactly (`lab` in cal.json).
@@ -26,6 +26,7 @@ pub enum Method {
     Joint,
     /// B(T) alone, by the joint fit, with S(T) given (1, or an earlier calibration's):
     /// static sessions and temperature ramps without a rate table.
+    #[serde(rename = "bias-only")]
     BiasOnly,
 }
 
@@ -63,11 +64,12 @@ impl Method {
     }
 }
 
-/// Structure of the model.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// Structure of the model (cal.json's `model`; a file without it is diagonal).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Model {
     /// One sensitivity per axis (the lab procedure's model).
+    #[default]
     Diagonal,
     /// A full 3×3 scale matrix: S(T) on the diagonal plus constant cross-axis terms
     /// (misalignment, cross-coupling), as imu_tk; needs rotations about each axis.

@@ -333,13 +333,13 @@ pub struct CalFile {
     pub sensor: Option<String>,
     /// `joint`, `lab` (the lab procedure's method) or `bias-only`; [`CalFile::title`]
     /// is the name to show.
-    pub method: String,
+    pub method: Method,
     /// The method in words, for people reading the file.
     #[serde(default)]
     pub method_title: String,
     /// `diagonal` (default) or `matrix`.
-    #[serde(default = "default_model")]
-    pub model: String,
+    #[serde(default)]
+    pub model: Model,
     /// `[low, high]` °C, the range the coefficients were fitted over. `null`: a
     /// calibration at one temperature (the sessions had no temperature), constant S and B,
     /// applied without temp_c.
@@ -388,10 +388,7 @@ impl CalFile {
 
     /// The method as the product names it in reports and summaries.
     pub fn title(&self) -> &str {
-        match self.method.parse::<Method>() {
-            Ok(m) => m.title(),
-            Err(_) => &self.method,
-        }
+        self.method.title()
     }
 
     /// Parses and validates cal.json text (`what` names it in messages).
@@ -399,10 +396,7 @@ impl CalFile {
         let mut c: CalFile = serde_json::from_str(text).map_err(|e| {
             CalError::Campaign(format!("{what}: not a gyrocal calibration file: {e}"))
         })?;
-        match c.method.parse::<Method>() {
-            Ok(m) => c.method_title = m.title().into(),
-            Err(e) => return err(format!("{what}: {e}")),
-        }
+        c.method_title = c.method.title().into();
         if c.format != FORMAT {
             return err(format!("{what}: format '{}' is not {FORMAT}", c.format));
         }
@@ -524,10 +518,6 @@ impl CalFile {
             axes,
         })
     }
-}
-
-fn default_model() -> String {
-    "diagonal".into()
 }
 
 /// Everything `gyrocal fit` produces.
@@ -808,9 +798,9 @@ pub fn calibrate(
     let file = CalFile {
         format: FORMAT.into(),
         sensor: m.sensor.clone(),
-        method: method.name().into(),
+        method,
         method_title: method.title().into(),
-        model: o.model.name().into(),
+        model: o.model,
         temp_range_c: range,
         extrapolation: match o.extrapolation {
             Extrapolation::Clamp => ExtrapolationPolicy::Clamp,

@@ -39,7 +39,7 @@ fn truth() -> [AxisCal; 3] {
 
 /// An independent implementation of the lab procedure: raw (uncentred) sums, its own
 /// grouping loop.
-fn seed_reference(sessions: &[Session], axis: usize) -> ([f64; 2], [f64; 2]) {
+fn lab_reference(sessions: &[Session], axis: usize) -> ([f64; 2], [f64; 2]) {
     fn line(pts: &[(f64, f64)]) -> [f64; 2] {
         let n = pts.len() as f64;
         let (sx, sy, sxx, sxy) = pts.iter().fold((0.0, 0.0, 0.0, 0.0), |a, &(x, y)| {
@@ -95,7 +95,7 @@ fn seed_reference(sessions: &[Session], axis: usize) -> ([f64; 2], [f64; 2]) {
 }
 
 #[test]
-fn seed_method_matches_an_independent_implementation() {
+fn the_lab_procedures_method_matches_an_independent_implementation() {
     let d = Dir::new("lab");
     let (m, s) = campaign(&d.0, 21, None);
     let r = calibrate(
@@ -108,7 +108,7 @@ fn seed_method_matches_an_independent_implementation() {
     )
     .unwrap();
     for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-        let (sens, bias) = seed_reference(&s, axis);
+        let (sens, bias) = lab_reference(&s, axis);
         let a = &r.file.axes[*name];
         for k in 0..2 {
             assert!(
@@ -125,7 +125,7 @@ fn seed_method_matches_an_independent_implementation() {
             );
         }
     }
-    assert_eq!(r.file.method, "lab");
+    assert_eq!(r.file.method, Method::LabProcedure);
     assert!(r.file.cross_validation_dps.is_none());
 }
 
@@ -263,6 +263,8 @@ fn cal_json_round_trips_and_corrupt_files_are_errors() {
         (&text.replacen("\"sensitivity\": [", "\"sensitivity\": [1e999, ", 1), "not a gyrocal calibration file"),
         ("{\"format\":\"gyrocal-calibration/1\",\"sensor\":null,\"method\":\"joint\",\"temp_range_c\":[0,1],\"axes\":{}}", "axes.x is missing"),
         (&text.replace("\"linear\"", "\"cubic\""), "unknown variant `cubic`"),
+        (&text.replace("\"method\": \"joint\"", "\"method\": \"seed\""), "unknown variant `seed`, expected one of `lab`, `joint`, `bias-only`"),
+        (&text.replace("\"model\": \"diagonal\"", "\"model\": \"full\""), "unknown variant `full`"),
         (&text.replace("\"extrapolation_margin_c\": 10.0", "\"extrapolation_margin_c\": -1.0"), "extrapolation_margin_c must be"),
         (&text.replace("\"linear\"", "\"clamp\""), "goes with extrapolation \"linear\""),
         (&text.replace("\"extrapolation_margin_c\": 10.0,", ""), "needs extrapolation_margin_c"),
@@ -517,7 +519,7 @@ fn matrix_model_recovers_cross_axis_coupling() {
         },
     )
     .unwrap();
-    assert_eq!(mat.file.model, "matrix");
+    assert_eq!(mat.file.model, Model::Matrix);
     let truth = truth();
     // C_ij ≈ −E_ij·S_j(T) at the campaign's mean temperature
     let cxy = mat.file.axes["x"].cross_axis[1];

@@ -102,7 +102,7 @@ fn cats_first_half_bias_fit_predicts_the_second_half() {
     let s = load_sessions(&m).unwrap();
     assert!(s.len() > 10, "the ramp is cut into bins: {}", s.len());
     let r = calibrate(&m, &s, &FitOptions::default()).unwrap();
-    assert_eq!(r.file.method, "bias-only");
+    assert_eq!(r.file.method, gyrocal_cal::Method::BiasOnly);
     assert!(r.file.sensitivity_source.is_some());
     let model = r.file.model().unwrap();
     let mut ratios = Vec::new();

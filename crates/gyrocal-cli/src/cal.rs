@@ -156,7 +156,7 @@ pub fn summary(c: &CalFile) -> String {
             f(&a.bias_stderr_dps)
         );
     }
-    if c.model == "matrix" {
+    if c.model == gyrocal_cal::Model::Matrix {
         let _ = writeln!(s, "\ncross-axis terms (calibrated_i += C_ij * measured_j):");
         for (i, n) in AXES.iter().enumerate() {
             let a = &c.axes[*n];

@@ -410,7 +410,9 @@ fn method_lab_is_the_lab_procedure_and_there_is_no_other_name() {
     ]);
     assert_eq!(o.code, 1, "{}", o.stderr);
     assert!(
-        o.stderr.contains("unknown method 'seed'") && o.stderr.contains("joint, lab"),
+        o.stderr.contains("unknown variant `seed`")
+            && o.stderr.contains("`lab`, `joint`, `bias-only`")
+            && o.stderr.contains("line 4"),
         "{}",
         o.stderr
     );

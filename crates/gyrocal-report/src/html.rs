@@ -296,7 +296,7 @@ impl Writer<'_> {
             esc(sensor),
             esc(&inp.manifest.path.display().to_string()),
             esc(cal.title()),
-            if cal.method == "joint" { " (joint weighted least squares over all samples; the lab procedure's own steps are shown beside it)" } else { "" }
+            if cal.method == gyrocal_cal::Method::Joint { " (joint weighted least squares over all samples; the lab procedure's own steps are shown beside it)" } else { "" }
         ));
         for (k, v) in &inp.manifest.metadata {
             d.p(&format!("<b>{}</b>: {}", esc(k), esc(v)));
@@ -1092,10 +1092,10 @@ impl Writer<'_> {
         // 4. calibration tables
         d.h2("5. Calibration tables");
         d.p("Model per axis: <b>calibrated = S(T) · measured − B(T)</b>, T the sensor temperature in °C, B in deg/s. Standard errors in brackets.");
-        let mut cals: Vec<(&str, &CalFile)> = vec![(cal.method.as_str(), cal)];
+        let mut cals: Vec<(&str, &CalFile)> = vec![(cal.method.name(), cal)];
         if let Some(lab) = inp.lab {
             if cal.method != lab.file.method {
-                cals.push((lab.file.method.as_str(), &lab.file));
+                cals.push((lab.file.method.name(), &lab.file));
             }
         }
         let slope_cols = cal.slope_temperatures();
