@@ -212,6 +212,70 @@ pub struct AxisOut {
     pub bias_model_error_dps: Option<f64>,
 }
 
+/// cal.json's `axes`: exactly x, y and z.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axes {
+    /// x.
+    pub x: AxisOut,
+    /// y.
+    pub y: AxisOut,
+    /// z.
+    pub z: AxisOut,
+}
+
+impl Axes {
+    /// From a function of the axis index (0 = x, 1 = y, 2 = z).
+    pub fn from_fn(mut f: impl FnMut(usize) -> AxisOut) -> Axes {
+        Axes {
+            x: f(0),
+            y: f(1),
+            z: f(2),
+        }
+    }
+
+    /// The axes in order, as an array.
+    pub fn all(&self) -> [&AxisOut; 3] {
+        [&self.x, &self.y, &self.z]
+    }
+
+    /// The axis named `name` (`x`, `y` or `z`).
+    pub fn get(&self, name: &str) -> Option<&AxisOut> {
+        AXES.iter().position(|n| *n == name).map(|k| self.all()[k])
+    }
+
+    /// (name, axis) in order.
+    pub fn iter(&self) -> impl Iterator<Item = (&'static str, &AxisOut)> {
+        AXES.iter().copied().zip(self.all())
+    }
+
+    /// The axes in order.
+    pub fn values(&self) -> impl Iterator<Item = &AxisOut> {
+        self.all().into_iter()
+    }
+}
+
+impl std::ops::Index<usize> for Axes {
+    type Output = AxisOut;
+    /// Axis `k` (0 = x, 1 = y, 2 = z).
+    fn index(&self, k: usize) -> &AxisOut {
+        self.all()[k]
+    }
+}
+
+impl std::ops::Index<&str> for Axes {
+    type Output = AxisOut;
+    /// The axis named `x`, `y` or `z` (names from [`AXES`]; another is a programming error).
+    fn index(&self, name: &str) -> &AxisOut {
+        match name {
+            "x" => &self.x,
+            "y" => &self.y,
+            "z" => &self.z,
+            _ => panic!("no axis '{name}': x, y or z"),
+        }
+    }
+}
+
 /// The 1σ uncertainty of one axis's calibration at one temperature.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AxisUncertainty {
@@ -355,7 +419,7 @@ pub struct CalFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensitivity_source: Option<String>,
     /// x, y, z.
-    pub axes: BTreeMap<String, AxisOut>,
+    pub axes: Axes,
     /// Per session, before and after.
     #[serde(default)]
     pub sessions: Vec<SessionReport>,
@@ -481,10 +545,7 @@ impl CalFile {
     pub fn model(&self) -> Result<Calibration, CalError> {
         let extrapolation = self.extrapolation()?;
         let mut axes = [AxisCal::IDENTITY; 3];
-        for (i, name) in AXES.iter().enumerate() {
-            let Some(a) = self.axes.get(*name) else {
-                return err(format!("axes.{name} is missing"));
-            };
+        for (i, (name, a)) in self.axes.iter().enumerate() {
             if a.sensitivity
                 .iter()
                 .chain(&a.bias_dps)
@@ -811,40 +872,34 @@ pub fn calibrate(
             Extrapolation::Linear { margin_c } => Some(margin_c),
         },
         sensitivity_source: fixed.as_ref().map(|f| f.source.clone()),
-        axes: AXES
-            .iter()
-            .zip(&axes)
-            .map(|(n, f)| {
-                (
-                    n.to_string(),
-                    AxisOut {
-                        sensitivity: f.sensitivity.clone(),
-                        bias_dps: f.bias_dps.clone(),
-                        sensitivity_stderr: opt(&f.sensitivity_stderr),
-                        bias_stderr_dps: opt(&f.bias_stderr_dps),
-                        cross_axis: if o.model == Model::Matrix {
-                            f.cross.clone()
-                        } else {
-                            Vec::new()
-                        },
-                        cross_axis_stderr: if o.model == Model::Matrix {
-                            opt(&f.cross_stderr)
-                        } else {
-                            Vec::new()
-                        },
-                        covariance: f.sb_covariance(),
-                        bias_model_error_dps: f.session_scatter_dps.is_finite().then(|| {
-                            let cv = cv
-                                .as_ref()
-                                .and_then(|c| c.get(*n))
-                                .and_then(|c| c.model_error_dps)
-                                .unwrap_or(0.0);
-                            f.session_scatter_dps.max(cv)
-                        }),
-                    },
-                )
-            })
-            .collect(),
+        axes: Axes::from_fn(|k| {
+            let (n, f) = (&AXES[k], &axes[k]);
+            AxisOut {
+                sensitivity: f.sensitivity.clone(),
+                bias_dps: f.bias_dps.clone(),
+                sensitivity_stderr: opt(&f.sensitivity_stderr),
+                bias_stderr_dps: opt(&f.bias_stderr_dps),
+                cross_axis: if o.model == Model::Matrix {
+                    f.cross.clone()
+                } else {
+                    Vec::new()
+                },
+                cross_axis_stderr: if o.model == Model::Matrix {
+                    opt(&f.cross_stderr)
+                } else {
+                    Vec::new()
+                },
+                covariance: f.sb_covariance(),
+                bias_model_error_dps: f.session_scatter_dps.is_finite().then(|| {
+                    let cv = cv
+                        .as_ref()
+                        .and_then(|c| c.get(*n))
+                        .and_then(|c| c.model_error_dps)
+                        .unwrap_or(0.0);
+                    f.session_scatter_dps.max(cv)
+                }),
+            }
+        }),
         sessions: reports,
         cross_validation_dps: cv,
         lab_slopes,
