@@ -65,7 +65,9 @@ pub struct AllanArgs {
     /// Confidence level of the intervals (0.683 = one sigma, Stable32's default).
     #[arg(long = "ci", value_name = "LEVEL", default_value_t = gyrocal_stats::DEFAULT_CI_LEVEL, allow_hyphen_values = true, value_parser = crate::units::parse_ci_level)]
     pub ci_level: f64,
-    /// Accept NaN and time gaps: gap-tolerant ADEV/OADEV (as allantools' gradev), no intervals.
+    /// Accept NaN and time gaps: gap-tolerant ADEV/OADEV (pairs of means without a missing
+    /// sample, as allantools' gradev), the noise type and interval from the longest unbroken
+    /// stretch; the same rule as `gyrocal noise`.
     #[arg(long)]
     pub allow_gaps: bool,
     /// Write the results as JSON ("-" for stdout).
@@ -249,7 +251,7 @@ fn compute(
         check_taus(a, spec, rate_hz, n_phase, &ms, &rows)?;
         if missing > 0 {
             eprintln!(
-                "gyrocal: warning: {}: column '{}': {missing} of {n_values} samples missing; gap-tolerant {} without intervals",
+                "gyrocal: warning: {}: column '{}': {missing} of {n_values} samples missing; gap-tolerant {}, noise types and intervals from the longest unbroken stretch (as gyrocal noise)",
                 a.file.display(),
                 s.column,
                 a.stat

@@ -523,3 +523,48 @@ fn streamed_int16_npy_equals_the_in_memory_result() {
         &["cannot stream", "int16"],
     );
 }
+
+#[test]
+fn allan_with_gaps_and_noise_give_the_same_curve_on_a_gapped_log() {
+    let d = TempDir::new("gap-rule");
+    let log = d.0.join("g.csv");
+    simulated_log(&log, "600", "50", &["--seed", "8"]);
+    // a capture that lost frames: 3 stretches of rows gone
+    let text = std::fs::read_to_string(&log).unwrap();
+    let kept: Vec<&str> = text
+        .lines()
+        .enumerate()
+        .filter(|(i, _)| {
+            !((5000..5040).contains(i) || (12000..12300).contains(i) || (20000..20007).contains(i))
+        })
+        .map(|(_, l)| l)
+        .collect();
+    std::fs::write(&log, kept.join("\n") + "\n").unwrap();
+    let a = gyrocal(&[
+        "allan",
+        p(&log),
+        "--allow-gaps",
+        "--column",
+        "gx_dps",
+        "--json",
+        "-",
+    ]);
+    assert_eq!(a.code, 0, "{}", a.stderr);
+    let n = gyrocal(&["noise", p(&log), "--column", "gx_dps", "--json", "-"]);
+    assert_eq!(n.code, 0, "{}", n.stderr);
+    let av: serde_json::Value = serde_json::from_str(&a.stdout).unwrap();
+    let nv: serde_json::Value = serde_json::from_str(&n.stdout).unwrap();
+    let (sa, sn) = (&av["series"][0], &nv["series"][0]["allan"]);
+    assert_eq!(nv["series"][0]["missing_samples"], 347);
+    let f = |v: &serde_json::Value| -> Vec<Option<f64>> {
+        v.as_array().unwrap().iter().map(|x| x.as_f64()).collect()
+    };
+    assert_eq!(f(&sa["tau_s"]), f(&sn["tau_s"]));
+    assert_eq!(f(&sa["dev"]), f(&sn["oadev_dps"]));
+    assert_eq!(f(&sa["ci_low"]), f(&sn["ci_low_dps"]));
+    assert_eq!(f(&sa["ci_high"]), f(&sn["ci_high_dps"]));
+    assert!(
+        f(&sa["ci_high"]).iter().all(Option::is_some),
+        "intervals at every tau"
+    );
+}

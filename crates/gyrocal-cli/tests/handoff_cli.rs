@@ -508,19 +508,7 @@ fn the_filters_initial_bias_comes_from_the_calibrations_uncertainty() {
 fn dead_reckoning_with_the_calibrations_bias() {
     let d = TempDir::new("handoff-dr-cal");
     let log = d.0.join("long.csv");
-    let o = gyrocal(&[
-        "simulate",
-        "session",
-        "--out",
-        p(&log),
-        "--duration-s",
-        "1800",
-        "--rate-hz",
-        "20",
-        "--seed",
-        "5",
-    ]);
-    assert_eq!(o.code, 0, "{}", o.stderr);
+    simulated_log(&log, "1800", "20", &["--seed", "5"]);
     let camp = d.0.join("camp");
     assert_eq!(
         gyrocal(&["simulate", "campaign", "--out", p(&camp), "--seed", "6"]).code,

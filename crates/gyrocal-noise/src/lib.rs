@@ -1349,8 +1349,8 @@ fn characterize_gaps_with(
 ) -> Result<(Vec<Row>, NoiseFit), FitError> {
     let ci_level = settings.ci_level;
     use gyrocal_stats::{
-        allan_with_gaps_rate, analyze, averaging_factors, confidence_interval, edf, rate_to_phase,
-        Stat, TauSpec,
+        allan_with_gaps_rate, analyze_with_gaps, averaging_factors, confidence_interval, edf,
+        longest_valid_run, Stat, TauSpec,
     };
     let valid = rate_dps.iter().filter(|v| v.is_finite()).count();
     if valid < 16 {
@@ -1359,88 +1359,9 @@ fn characterize_gaps_with(
             with_gaps: true,
         });
     }
-    // the longest run of valid samples, for the noise type
-    let (mut best, mut start) = ((0, 0), None::<usize>);
-    for (i, v) in rate_dps
-        .iter()
-        .chain(std::iter::once(&f64::NAN))
-        .enumerate()
-    {
-        match (v.is_finite(), start) {
-            (true, None) => start = Some(i),
-            (false, Some(s0)) => {
-                if i - s0 > best.1 - best.0 {
-                    best = (s0, i);
-                }
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    let run = &rate_dps[best.0..best.1];
+    let run = longest_valid_run(rate_dps);
     let ms = averaging_factors(Stat::Oadev, &TauSpec::Octave, rate_dps.len() + 1, rate_hz);
-    let types: Vec<Option<gyrocal_stats::NoiseId>> = if run.len() >= 16 {
-        let phase = rate_to_phase(run, rate_hz);
-        // a type from fewer than 8 averages of the stretch would be a guess
-        let run_ms: Vec<usize> = ms.iter().copied().filter(|&m| 8 * m <= run.len()).collect();
-        let found = analyze(Stat::Oadev, &phase, rate_hz, &run_ms, ci_level);
-        let mut last = None;
-        ms.iter()
-            .map(|&m| {
-                if let Some(r) = found.iter().find(|r| r.m == m) {
-                    last = r.noise.or(last);
-                }
-                last
-            })
-            .collect()
-    } else {
-        vec![None; ms.len()]
-    };
-    let points: Vec<(usize, f64, usize)> = ms
-        .iter()
-        .map(|&m| {
-            let (dev, n) = allan_with_gaps_rate(rate_dps, m, 1);
-            (m, dev, n)
-        })
-        // as many overlapping terms as a gap-free log with four averages: fewer is less
-        // than two independent pairs, not an estimate
-        .filter(|&(m, dev, n)| n >= 2 * m && dev.is_finite())
-        .collect();
-    // a B1 type the gap-tolerant curve's slope contradicts is overruled, as in `analyze`
-    let taus: Vec<f64> = points.iter().map(|p| p.0 as f64 / rate_hz).collect();
-    let devs: Vec<f64> = points.iter().map(|p| p.1).collect();
-    let types: Vec<Option<gyrocal_stats::NoiseId>> = points
-        .iter()
-        .enumerate()
-        .map(|(k, p)| {
-            let t = ms.iter().position(|&m| m == p.0).and_then(|i| types[i]);
-            t.map(|id| gyrocal_stats::noise_id::slope_check(Stat::Oadev, &taus, &devs, k, id))
-        })
-        .collect();
-    let rows: Vec<Row> = points
-        .iter()
-        .zip(types)
-        .map(|(&(m, dev, n), noise)| {
-            let e = noise.and_then(|id| edf::edf(Stat::Oadev, id.alpha, m, n + 2 * m));
-            let (ci_low, ci_high) = e.map_or((None, None), |e| {
-                let (l, h) = confidence_interval(dev, e, ci_level);
-                (
-                    Some(l).filter(|v| v.is_finite()),
-                    Some(h).filter(|v| v.is_finite()),
-                )
-            });
-            Row {
-                m,
-                tau_s: m as f64 / rate_hz,
-                dev,
-                n,
-                noise,
-                edf: e,
-                ci_low,
-                ci_high,
-            }
-        })
-        .collect();
+    let rows = analyze_with_gaps(Stat::Oadev, rate_dps, false, rate_hz, &ms, ci_level);
     let mut f = fit_chosen(&rows, rate_hz, valid, settings.estimator)?;
     f.missing_samples = rate_dps.len() - valid;
     settle_window(&mut f, &rows, rate_hz, &|m| {

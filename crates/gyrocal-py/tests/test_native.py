@@ -214,7 +214,8 @@ def test_gaps_are_refused_by_default_and_tolerated_on_request():
     with pytest.raises(ValueError, match="adev and oadev only"):
         gyrocal.allan(y, rate=10.0, stat="mdev", allow_gaps=True)
     r = gyrocal.allan(y, rate=10.0, allow_gaps=True)
-    assert np.all(np.isnan(r.ci_low)) and np.all(np.isfinite(r.dev))
+    # the command line's gap rule: intervals from the longest unbroken stretch's noise type
+    assert np.all(np.isfinite(r.ci_low)) and np.all(np.isfinite(r.dev))
     # one missing sample in 4000 barely moves white-noise OADEV
     full = gyrocal.allan(np.nan_to_num(y), rate=10.0)
     np.testing.assert_allclose(r.dev[:5], full.dev[:5], rtol=0.02)
@@ -222,3 +223,30 @@ def test_gaps_are_refused_by_default_and_tolerated_on_request():
     yi[10] = np.inf
     with pytest.raises(ValueError, match="sample 10 is inf"):
         gyrocal.allan(yi, rate=10.0, allow_gaps=True)
+
+
+def test_allow_gaps_is_the_command_lines_rule(tmp_path):
+    exe = gyrocal_binary()
+    if exe is None:
+        pytest.skip("no gyrocal binary (set GYROCAL_BIN or cargo build --release)")
+    rng = np.random.default_rng(3)
+    n = 20000
+    t = np.arange(n) / 50.0
+    g = 0.02 * rng.standard_normal((n, 3))
+    keep = np.ones(n, bool)
+    keep[5000:5040] = keep[12000:12300] = False
+    path = tmp_path / "gapped.csv"
+    with open(path, "w") as f:
+        f.write("time_s,gx_dps,gy_dps,gz_dps\n")
+        for k in np.flatnonzero(keep):
+            f.write(f"{t[k]:.2f},{g[k, 0]:.6f},{g[k, 1]:.6f},{g[k, 2]:.6f}\n")
+    s = gyrocal.read(path, allow_gaps=True)
+    assert np.isnan(s["gx_dps"]).sum() == 340
+    r = gyrocal.allan(s["gx_dps"], rate=s.rate_hz, allow_gaps=True)
+    cli = subprocess.run([exe, "allan", str(path), "--allow-gaps", "--column", "gx_dps",
+                          "--json", "-"], capture_output=True, text=True, check=True)
+    c = json.loads(cli.stdout)["series"][0]
+    np.testing.assert_array_equal(r.tau, c["tau_s"])
+    np.testing.assert_array_equal(r.dev, c["dev"])
+    np.testing.assert_array_equal(r.ci_high, [np.nan if v is None else v for v in c["ci_high"]])
+    assert np.all(np.isfinite(r.ci_low)), "intervals at every tau"

@@ -144,11 +144,41 @@ pub fn analyze(stat: Stat, phase: &[f64], rate_hz: f64, ms: &[usize], ci_level: 
     })
 }
 
-/// Gap-tolerant ADEV or OADEV (as allantools' `gradev`) of `values` holding NaN for missing
-/// samples: phase data (`is_phase`) through [`deviations`], whose estimator skips the
-/// terms that touch a missing point; rate data through [`allan_with_gaps_rate`] (pairs of
-/// adjacent m-sample means without a missing sample). No noise identification, so the rows
-/// have no EDF and no interval. Other statistics have no gap-tolerant form: an empty result.
+/// The longest stretch of `values` without a NaN (the first of equal length).
+pub fn longest_valid_run(values: &[f64]) -> std::ops::Range<usize> {
+    let (mut best, mut start) = (0..0, None::<usize>);
+    for (i, v) in values.iter().chain(std::iter::once(&f64::NAN)).enumerate() {
+        match (v.is_finite(), start) {
+            (true, None) => start = Some(i),
+            (false, Some(s0)) => {
+                if i - s0 > best.len() {
+                    best = s0..i;
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    best
+}
+
+/// Gap-tolerant ADEV or OADEV of `values` holding NaN for missing samples: the one gap
+/// rule of `gyrocal allan --allow-gaps`, `gyrocal noise` and Python's
+/// `gyrocal.allan(allow_gaps=True)`.
+///
+/// * The deviation: pairs of adjacent m-sample means that contain no missing sample (as
+///   allantools' `gradev`; [`allan_with_gaps_rate`], stride m for ADEV, 1 for OADEV).
+///   Phase data becomes rate first (a missing phase point makes its two rates missing).
+/// * τ kept: OADEV with at least 2m terms (as many overlapping terms as a gap-free log
+///   with four averages: fewer is less than two independent pairs); ADEV with 2 terms.
+/// * The noise type at each τ from the longest unbroken stretch (lag-1 ACF or B1 of its
+///   OADEV, from 8 averages of it; a τ too long for it takes the last type found), a B1
+///   type the gap-tolerant curve's slope contradicts overruled as in [`analyze`].
+/// * The EDF of that type for a gap-free series with as many terms (Greenhall's algorithm;
+///   OADEV `N = n + 2m`, ADEV `N = (n + 1)m + 1`), and its chi-square interval: where the
+///   gaps leave few windows, the interval is as wide as those few windows make it.
+///
+/// Other statistics have no gap-tolerant form: an empty result.
 pub fn analyze_with_gaps(
     stat: Stat,
     values: &[f64],
@@ -160,31 +190,78 @@ pub fn analyze_with_gaps(
     if !matches!(stat, Stat::Adev | Stat::Oadev) {
         return Vec::new();
     }
-    let n_phase = if is_phase {
-        values.len()
+    let rate: Vec<f64>;
+    let rate_dps: &[f64] = if is_phase {
+        rate = values.windows(2).map(|w| (w[1] - w[0]) * rate_hz).collect();
+        &rate
     } else {
-        values.len() + 1
+        values
     };
-    let points: Vec<DevPoint> = if is_phase {
-        deviations(stat, values, rate_hz, ms)
-    } else {
-        let stride_of = |m: usize| if stat == Stat::Adev { m } else { 1 };
+    let run = &rate_dps[longest_valid_run(rate_dps)];
+    let types: Vec<Option<NoiseId>> = if run.len() >= 16 {
+        let phase = rate_to_phase(run, rate_hz);
+        let run_ms: Vec<usize> = ms.iter().copied().filter(|&m| 8 * m <= run.len()).collect();
+        let found = analyze(Stat::Oadev, &phase, rate_hz, &run_ms, ci_level);
+        let mut last = None;
         ms.iter()
             .map(|&m| {
-                let (dev, n) = allan_with_gaps_rate(values, m, stride_of(m));
-                DevPoint {
-                    m,
-                    tau_s: m as f64 / rate_hz,
-                    dev,
-                    n,
+                if let Some(r) = found.iter().find(|r| r.m == m) {
+                    last = r.noise.or(last);
                 }
+                last
             })
-            .filter(|p| p.n >= 2 && p.dev.is_finite())
             .collect()
+    } else {
+        vec![None; ms.len()]
     };
+    let stride = |m: usize| if stat == Stat::Adev { m } else { 1 };
+    let enough = |m: usize, n: usize| {
+        if stat == Stat::Adev {
+            n >= 2
+        } else {
+            n >= 2 * m
+        }
+    };
+    let points: Vec<(usize, f64, usize, Option<NoiseId>)> = ms
+        .iter()
+        .zip(&types)
+        .map(|(&m, &t)| {
+            let (dev, n) = allan_with_gaps_rate(rate_dps, m, stride(m));
+            (m, dev, n, t)
+        })
+        .filter(|&(m, dev, n, _)| enough(m, n) && dev.is_finite())
+        .collect();
+    let taus: Vec<f64> = points.iter().map(|p| p.0 as f64 / rate_hz).collect();
+    let devs: Vec<f64> = points.iter().map(|p| p.1).collect();
     points
         .iter()
-        .map(|p| with_interval(stat, p, None, n_phase, ci_level))
+        .enumerate()
+        .map(|(k, &(m, dev, n, t))| {
+            let noise = t.map(|id| noise_id::slope_check(stat, &taus, &devs, k, id));
+            let n_equiv = if stat == Stat::Adev {
+                (n + 1) * m + 1
+            } else {
+                n + 2 * m
+            };
+            let e = noise.and_then(|id| edf::edf(stat, id.alpha, m, n_equiv));
+            let (ci_low, ci_high) = e.map_or((None, None), |e| {
+                let (l, h) = confidence_interval(dev, e, ci_level);
+                (
+                    Some(l).filter(|v| v.is_finite()),
+                    Some(h).filter(|v| v.is_finite()),
+                )
+            });
+            Row {
+                m,
+                tau_s: m as f64 / rate_hz,
+                dev,
+                n,
+                noise,
+                edf: e,
+                ci_low,
+                ci_high,
+            }
+        })
         .collect()
 }
 

@@ -42,6 +42,25 @@ pub fn gyrocal(args: &[&str]) -> Out {
     }
 }
 
+/// `gyrocal simulate session --out path --duration-s D --rate-hz R` and `more`; asserts it
+/// ran.
+#[allow(dead_code)]
+pub fn simulated_log(path: &Path, duration_s: &str, rate_hz: &str, more: &[&str]) {
+    let mut args = vec![
+        "simulate",
+        "session",
+        "--out",
+        p(path),
+        "--duration-s",
+        duration_s,
+        "--rate-hz",
+        rate_hz,
+    ];
+    args.extend_from_slice(more);
+    let o = gyrocal(&args);
+    assert_eq!(o.code, 0, "{args:?}: {}", o.stderr);
+}
+
 pub fn p(path: &Path) -> &str {
     path.to_str().unwrap()
 }

@@ -105,7 +105,8 @@ def allan(data, rate, stat="oadev", taus="octave", data_type="freq", ci=DEFAULT_
 
     A NaN or infinity raises ValueError naming the sample; with ``allow_gaps=True`` NaN
     marks a missing sample and ADEV/OADEV are the gap-tolerant estimates (allantools'
-    gradev), without intervals."""
+    gradev) with the noise type and interval from the longest unbroken stretch: the rule of
+    ``gyrocal allan --allow-gaps`` and ``gyrocal noise``."""
     if stat not in STATISTICS:
         raise ValueError(f"unknown statistic '{stat}' (expected one of: "
                          + ", ".join(STATISTICS) + ")")
