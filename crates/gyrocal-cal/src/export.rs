@@ -96,7 +96,7 @@ pub fn c_header(cal: &CalFile) -> String {
     );
     let _ = writeln!(h, "#define GYRO_CAL_TEMP_MIN_C ({lo})");
     let _ = writeln!(h, "#define GYRO_CAL_TEMP_MAX_C ({hi})");
-    let margin_c = match cal.model().map(|m| m.extrapolation) {
+    let margin_c = match cal.extrapolation() {
         Ok(gyrocal_model::Extrapolation::Linear { margin_c }) if cal.temp_range_c.is_some() => {
             margin_c
         }
@@ -232,7 +232,7 @@ pub fn rust_const(cal: &CalFile) -> String {
         Some([lo, hi]) => writeln!(r, "    temp_range_c: [{lo:?}, {hi:?}],"),
         None => writeln!(r, "    temp_range_c: [f64::NEG_INFINITY, f64::INFINITY],"),
     };
-    let _ = match cal.model().map(|m| m.extrapolation) {
+    let _ = match cal.extrapolation() {
         Ok(gyrocal_model::Extrapolation::Linear { margin_c }) => writeln!(
             r,
             "    extrapolation: Extrapolation::Linear {{ margin_c: {margin_c:?} }},"

@@ -376,7 +376,6 @@ pub fn capture_observed(
     let mut last_sync = Instant::now();
     let mut last_data = Instant::now();
     let mut last_progress = Instant::now();
-    let mut last_tick = Instant::now();
     let mut observer_done = false;
     let mut last_temp = f64::NAN;
     let started = Instant::now();
@@ -452,6 +451,10 @@ pub fn capture_observed(
         if last_sync.elapsed() >= Duration::from_secs(1) {
             file.sync_data().map_err(|e| io(e, &sum))?;
             last_sync = Instant::now();
+            // the observer's second: what it shows is on disk
+            if let Some(o) = observer.as_mut() {
+                observer_done = o.tick(&sum);
+            }
         }
         if got {
             last_data = Instant::now();
@@ -488,14 +491,6 @@ pub fn capture_observed(
                     last_data = Instant::now();
                     break;
                 }
-            }
-        }
-        if let Some(o) = observer.as_mut() {
-            if last_tick.elapsed() >= Duration::from_secs(1) {
-                // the file first: what the view shows is on disk
-                file.sync_data().map_err(|e| io(e, &sum))?;
-                observer_done = o.tick(&sum);
-                last_tick = Instant::now();
             }
         }
         if let Some(every) = opts.progress.every() {

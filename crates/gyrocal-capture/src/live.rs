@@ -14,7 +14,7 @@
 //! capture's loop only adds a block and copies the points. `gyrocal noise` on the file is the full
 //! analysis: the live figures are its preview at τ ≥ τ₀.
 
-use gyrocal_noise::plan::{at_duration, duration_for};
+use gyrocal_noise::plan::{at_duration, duration_for, human_duration};
 use gyrocal_noise::{NoiseFit, Term};
 use gyrocal_stats::realtime::{Realtime, RealtimeKind};
 use gyrocal_stats::Row;
@@ -95,7 +95,6 @@ struct FitDone {
     /// Per axis: the target term's expected relative standard error of `gyrocal noise` on
     /// the file as long as it is now, and the length that meets the target.
     plans: [(Option<f64>, Option<f64>); 3],
-    elapsed_s: f64,
 }
 
 /// The live statistics of one capture.
@@ -260,11 +259,7 @@ impl Live {
                     .flatten();
                 (now, need)
             });
-            let _ = tx.send(FitDone {
-                fits,
-                plans,
-                elapsed_s: job.elapsed_s,
-            });
+            let _ = tx.send(FitDone { fits, plans });
         });
         self.job = Some(rx);
     }
@@ -331,12 +326,11 @@ impl Live {
                     TargetState::Unreachable
                 }
             } else {
-                let fitted_at = self.done.as_ref().map_or(elapsed_s, |d| d.elapsed_s);
                 let need = axes
                     .iter()
                     .filter_map(|a| a.target_duration_s)
                     .fold(0.0, f64::max);
-                TargetState::Left((need - fitted_at).max(0.0) - (elapsed_s - fitted_at))
+                TargetState::Left((need - elapsed_s).max(0.0))
             };
             (t, state)
         });
@@ -349,19 +343,6 @@ impl Live {
             axes,
             target,
         }
-    }
-}
-
-/// `1 h 05 min`, `12 min`, `40 s`.
-pub fn fmt_duration(s: f64) -> String {
-    let s = s.max(0.0);
-    if s >= 3600.0 {
-        let m = (s / 60.0).round() as u64;
-        format!("{} h {:02} min", m / 60, m % 60)
-    } else if s >= 60.0 {
-        format!("{} min", (s / 60.0).round() as u64)
-    } else {
-        format!("{} s", s.round() as u64)
     }
 }
 
@@ -391,11 +372,11 @@ impl Snapshot {
         };
         Some(match state {
             TargetState::Unknown => format!("{head}: not known yet{now}"),
-            TargetState::Left(s) => format!("{head} in about {}{now}", fmt_duration(s)),
+            TargetState::Left(s) => format!("{head} in about {}{now}", human_duration(s)),
             TargetState::Unreachable => {
                 format!("{head}: no log length the planner tries reaches it{now}")
             }
-            TargetState::Met(at) => format!("{head}: met at {}{now}", fmt_duration(at)),
+            TargetState::Met(at) => format!("{head}: met at {}{now}", human_duration(at)),
         })
     }
 

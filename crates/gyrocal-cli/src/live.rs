@@ -1,8 +1,9 @@
 //! `capture --live`: the terminal view of [`gyrocal_capture::live`] (ratatui on stderr's
 //! alternate screen, redrawn once a second), or plain lines when stderr is not a terminal.
 
-use gyrocal_capture::live::{fmt_duration, fmt_estimate, Live, Snapshot, Target};
+use gyrocal_capture::live::{fmt_estimate, Live, Snapshot, Target};
 use gyrocal_capture::{Observer, Summary};
+use gyrocal_noise::plan::human_duration;
 use ratatui::backend::CrosstermBackend;
 use ratatui::crossterm::execute;
 use ratatui::crossterm::terminal::{EnterAlternateScreen, LeaveAlternateScreen};
@@ -96,7 +97,7 @@ fn draw(t: &mut Terminal<CrosstermBackend<Stderr>>, title: &str, s: &Snapshot, s
             Line::from(format!(
                 "{}   elapsed {} ({:.1} s of data)",
                 title,
-                fmt_duration(s.elapsed_s),
+                human_duration(s.elapsed_s),
                 s.elapsed_s
             )),
             Line::from(counts(sum)),

@@ -584,10 +584,10 @@ fn series_values(
             // value and slope at T_ref, and their standard errors from the covariance:
             // gradients T^j and j·T^(j−1)
             let t = ref_temp_c;
+            // a parsed cal.json's polynomials have 1 to MAX_COEFFS coefficients
             let at = |coef: &[f64]| {
-                coef.iter()
-                    .rev()
-                    .fold((0.0, 0.0), |(val, d), &k| (val * t + k, d * t + val))
+                gyrocal_model::Poly::new(coef)
+                    .map_or((f64::NAN, f64::NAN), |p| p.eval_with_slope(t))
             };
             let grads = |n: usize| -> (Vec<f64>, Vec<f64>) {
                 (
