@@ -23,38 +23,18 @@ fn fleet(d: &TempDir) -> Vec<PathBuf> {
             let seed = i.to_string();
             let arw = if i == 4 { "0.456" } else { "0.228" };
             let log = u.join("log.csv");
-            let run = |args: &[&str]| {
-                let o = gyrocal(args);
-                assert_eq!(o.code, 0, "{args:?}: {}", o.stderr);
-            };
-            run(&[
-                "simulate",
-                "session",
-                "--out",
-                p(&log),
-                "--duration-s",
+            simulated_log(
+                &log,
                 "3600",
-                "--rate-hz",
                 "20",
-                "--seed",
-                &seed,
-                "--arw-deg-per-sqrt-h",
-                arw,
-            ]);
-            run(&["noise", p(&log), "--json", p(&u.join("noise.json"))]);
-            let camp = u.join("camp");
+                &["--seed", &seed, "--arw-deg-per-sqrt-h", arw],
+            );
+            let o = gyrocal(&["noise", p(&log), "--json", p(&u.join("noise.json"))]);
+            assert_eq!(o.code, 0, "{}", o.stderr);
             let cseed = (i + 10).to_string();
-            let mut sim = vec!["simulate", "campaign", "--out", p(&camp), "--seed", &cseed];
-            if i == 5 {
-                sim.extend(["--config", p(&neg)]);
-            }
-            run(&sim);
-            run(&[
-                "fit",
-                p(&camp.join("campaign.toml")),
-                "--out",
-                p(&u.join("cal.json")),
-            ]);
+            let more: &[&str] = if i == 5 { &["--config", p(&neg)] } else { &[] };
+            let cal = fitted_campaign(&u.join("camp"), &cseed, more);
+            std::fs::rename(cal, u.join("cal.json")).unwrap();
             u
         })
         .collect()

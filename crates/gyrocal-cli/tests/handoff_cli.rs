@@ -7,19 +7,7 @@ use common::*;
 /// A 1 h simulated log at 50 Hz and its noise.json.
 fn noise_json(d: &TempDir) -> std::path::PathBuf {
     let log = d.0.join("long.csv");
-    let o = gyrocal(&[
-        "simulate",
-        "session",
-        "--out",
-        p(&log),
-        "--duration-s",
-        "3600",
-        "--rate-hz",
-        "50",
-        "--seed",
-        "9",
-    ]);
-    assert_eq!(o.code, 0, "{}", o.stderr);
+    simulated_log(&log, "3600", "50", &["--seed", "9"]);
     let json = d.0.join("noise.json");
     let o = gyrocal(&[
         "noise",
@@ -441,13 +429,7 @@ fn the_filters_initial_bias_comes_from_the_calibrations_uncertainty() {
     let d = TempDir::new("handoff-cal");
     let json = noise_json(&d);
     let camp = d.0.join("camp");
-    assert_eq!(
-        gyrocal(&["simulate", "campaign", "--out", p(&camp), "--seed", "4"]).code,
-        0
-    );
-    let cal = d.0.join("cal.json");
-    let o = gyrocal(&["fit", p(&camp.join("campaign.toml")), "--out", p(&cal)]);
-    assert_eq!(o.code, 0, "{}", o.stderr);
+    let cal = fitted_campaign(&camp, "4", &[]);
     let export = |temp: &str, format: &str, out: &str| {
         let path = d.0.join(out);
         let o = gyrocal(&[
@@ -510,15 +492,7 @@ fn dead_reckoning_with_the_calibrations_bias() {
     let log = d.0.join("long.csv");
     simulated_log(&log, "1800", "20", &["--seed", "5"]);
     let camp = d.0.join("camp");
-    assert_eq!(
-        gyrocal(&["simulate", "campaign", "--out", p(&camp), "--seed", "6"]).code,
-        0
-    );
-    let cal = d.0.join("cal.json");
-    assert_eq!(
-        gyrocal(&["fit", p(&camp.join("campaign.toml")), "--out", p(&cal)]).code,
-        0
-    );
+    let cal = fitted_campaign(&camp, "6", &[]);
     let json = d.0.join("noise.json");
     let o = gyrocal(&[
         "noise",

@@ -61,6 +61,20 @@ pub fn simulated_log(path: &Path, duration_s: &str, rate_hz: &str, more: &[&str]
     assert_eq!(o.code, 0, "{args:?}: {}", o.stderr);
 }
 
+/// The lab procedure's campaign simulated into `dir` (seed and more `simulate campaign`
+/// arguments) and fitted: the path of its cal.json.
+#[allow(dead_code)]
+pub fn fitted_campaign(dir: &Path, seed: &str, more: &[&str]) -> PathBuf {
+    let mut args = vec!["simulate", "campaign", "--out", p(dir), "--seed", seed];
+    args.extend_from_slice(more);
+    let o = gyrocal(&args);
+    assert_eq!(o.code, 0, "{args:?}: {}", o.stderr);
+    let cal = dir.join("cal.json");
+    let o = gyrocal(&["fit", p(&dir.join("campaign.toml")), "--out", p(&cal)]);
+    assert_eq!(o.code, 0, "fit: {}", o.stderr);
+    cal
+}
+
 pub fn p(path: &Path) -> &str {
     path.to_str().unwrap()
 }
