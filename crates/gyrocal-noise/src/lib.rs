@@ -107,6 +107,10 @@ pub const GAUSS_MARKOV_TAIL_X: f64 = 15.0;
 /// The fit uses τ up to the log's duration divided by this.
 pub const MAX_TAU_FRACTION_DIV: f64 = 5.0;
 
+/// A term is reported only where its variance coefficient exceeds this many of its
+/// standard errors; its intervals are conditional on that ([`TermEstimate::interval`]).
+pub const REPORT_Z: f64 = 2.0;
+
 /// One fitted term, in reported units.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TermEstimate {
@@ -165,18 +169,63 @@ impl Level {
             Level::P95 => 1.959_963_984_540_054,
         }
     }
+
+    /// The probability `α = 2·Q(z)` the interval leaves out.
+    pub fn alpha(self) -> f64 {
+        2.0 * gyrocal_stats::chi2::ln_normal_sf(self.z()).exp()
+    }
 }
 
 impl TermEstimate {
-    /// The interval at `level`, in [`Term::unit`]: `v·exp(±z·s/v)` for the value v and its
-    /// standard error s, log-normal because a noise level is positive and its estimate's
-    /// spread is relative (the delta method's s/v is the standard error of ln v).
+    /// The interval at `level`, in [`Term::unit`], conditional on the term being reported.
+    ///
+    /// A term is reported only where its variance coefficient `c = v²` exceeds
+    /// [`REPORT_Z`] standard errors `σ = 2·v·s` (the delta method on the value v and its
+    /// standard error s), so a reported `ĉ` is a draw of `N(c, σ²)` given `ĉ > a = REPORT_Z·σ`,
+    /// and a plain `ĉ ± zσ` would cover less often than it says (the values that pass are
+    /// the high draws). The interval inverts the truncated normal's CDF, the post-selection
+    /// pivot (Lee, Sun, Sun & Taylor, Ann. Statist. 44 (2016) 907, Theorem 5.2):
+    ///
+    /// ```text
+    /// F(ĉ; μ) = 1 − Q((ĉ − μ)/σ) / Q((a − μ)/σ),   F(ĉ; μ_lo) = 1 − α/2,   F(ĉ; μ_hi) = α/2
+    /// ```
+    ///
+    /// with `Q` the normal survival function, and is reported as `[√max(μ_lo, 0), √μ_hi]`.
+    /// Far above the threshold it is `√(ĉ ± zσ)`; near it the lower bound reaches 0.
     pub fn interval(&self, level: Level) -> Option<[f64; 2]> {
         let (v, s) = (self.value?, self.stderr?);
-        (v > 0.0 && s.is_finite()).then(|| {
-            let r = (level.z() * s / v).exp();
-            [v / r, v * r]
-        })
+        if !(v > 0.0 && s.is_finite() && s >= 0.0) {
+            return None;
+        }
+        if s == 0.0 {
+            return Some([v, v]);
+        }
+        let (c, sigma) = (v * v, 2.0 * v * s);
+        let a = REPORT_Z * sigma;
+        let ln_q = gyrocal_stats::chi2::ln_normal_sf;
+        // ln of Q((ĉ−μ)/σ) / Q((a−μ)/σ), increasing in μ from −∞ to 0
+        let ln_ratio = |mu: f64| ln_q((c - mu) / sigma) - ln_q((a - mu) / sigma);
+        let alpha = level.alpha();
+        let solve = |target: f64| -> f64 {
+            let ln_target = target.ln();
+            if ln_ratio(0.0) >= ln_target {
+                return 0.0;
+            }
+            let (mut lo, mut hi) = (0.0, c + 40.0 * sigma);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if ln_ratio(mid) < ln_target {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+                if hi - lo <= 1e-13 * hi {
+                    break;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        Some([solve(0.5 * alpha).sqrt(), solve(1.0 - 0.5 * alpha).sqrt()])
     }
 }
 
@@ -723,7 +772,7 @@ fn fit_as(
     for (&term, sq) in TERMS.iter().zip(squares) {
         let (c2, max_share) = (sq.c2, sq.max_share);
         let se_c = sq.var.map(f64::sqrt);
-        let significant = se_c.is_some_and(|s| c2 > 2.0 * s);
+        let significant = se_c.is_some_and(|s| c2 > REPORT_Z * s);
         terms.push(if c2 > 0.0 && significant && max_share >= MIN_SHARE {
             let v = c2.sqrt();
             TermEstimate {
@@ -1398,4 +1447,83 @@ fn characterize_gaps_with(
     }
     f.dead_reckoning = Some(dead_reckoning_of(&f, &x, Some(&gaps), rate_hz, settings)?);
     Ok((rows, f))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn estimate(value: f64, stderr: f64) -> TermEstimate {
+        TermEstimate {
+            term: Term::BiasInstability,
+            value: Some(value),
+            stderr: Some(stderr),
+            max_share: 1.0,
+            note: None,
+        }
+    }
+
+    #[test]
+    fn far_above_the_threshold_the_interval_is_the_plain_one() {
+        let (v, s) = (2.0, 0.002);
+        for level in [Level::P68, Level::P95] {
+            let [lo, hi] = estimate(v, s).interval(level).unwrap();
+            let half = level.z() * 2.0 * v * s;
+            assert!(
+                (lo - (v * v - half).sqrt()).abs() < 1e-9,
+                "{level:?} lo {lo}"
+            );
+            assert!(
+                (hi - (v * v + half).sqrt()).abs() < 1e-9,
+                "{level:?} hi {hi}"
+            );
+        }
+        assert!((Level::P68.alpha() - 0.317_310_507_862_914).abs() < 1e-12);
+        assert!((Level::P95.alpha() - 0.05).abs() < 1e-12);
+    }
+
+    /// Draws of `ĉ ~ N(c, σ²)` kept only above `REPORT_Z·σ`, as the fit reports them: the
+    /// intervals cover the truth at their level among the kept draws, where the plain
+    /// `ĉ ± zσ` does not.
+    #[test]
+    fn intervals_cover_at_their_level_among_the_reported_values() {
+        let sigma = 1.0;
+        let mut rng = gyrocal_sim::Rng::new(7);
+        for c_true in [0.5, 1.0, 2.0, 3.0] {
+            let (mut kept, mut cover68, mut cover95, mut plain68) = (0u32, 0u32, 0u32, 0u32);
+            while kept < 10_000 {
+                let c = c_true + sigma * rng.normal();
+                if c <= REPORT_Z * sigma {
+                    continue;
+                }
+                kept += 1;
+                let (v, s) = (c.sqrt(), sigma / (2.0 * c.sqrt()));
+                let e = estimate(v, s);
+                let truth = c_true.sqrt();
+                let [lo, hi] = e.interval(Level::P68).unwrap();
+                cover68 += u32::from(lo <= truth && truth <= hi);
+                let [lo, hi] = e.interval(Level::P95).unwrap();
+                cover95 += u32::from(lo <= truth && truth <= hi);
+                plain68 += u32::from((c - c_true).abs() <= sigma);
+            }
+            let share = |n: u32| f64::from(n) / f64::from(kept);
+            assert!(
+                (share(cover68) - 0.6827).abs() < 0.015,
+                "c {c_true}: 68 % covers {}",
+                share(cover68)
+            );
+            assert!(
+                (share(cover95) - 0.95).abs() < 0.01,
+                "c {c_true}: 95 % covers {}",
+                share(cover95)
+            );
+            if c_true < REPORT_Z * sigma {
+                assert!(
+                    share(plain68) < 0.6,
+                    "c {c_true}: plain covers {}",
+                    share(plain68)
+                );
+            }
+        }
+    }
 }

@@ -1,4 +1,4 @@
-//! Chi-square quantiles for confidence intervals.
+//! Chi-square quantiles for confidence intervals, and the normal tail they lean on.
 //!
 //! The interval on a deviation `σ` with `ν` equivalent degrees of freedom at confidence
 //! `c` is (NIST SP 1065 eq. 45):
@@ -172,6 +172,32 @@ pub fn chi2_ppf(p: f64, dof: f64) -> f64 {
     x
 }
 
+/// Natural log of the standard normal survival function `Q(z) = P(Z > z)`, accurate in
+/// relative terms far into the upper tail, where `Q` itself underflows (z > 38).
+///
+/// Below `z = 3`, `Q(z) = ½·(1 ∓ P(½, z²/2))` for `z ≷ 0` (`erf(x) = P(½, x²)`, A&S 7.1.1
+/// with 6.5.17); from `z = 3`, the continued fraction of Mills' ratio (A&S 26.2.14):
+/// `Q(z) = φ(z) / (z + 1/(z + 2/(z + 3/(z + …))))`, evaluated from 80 terms back.
+pub fn ln_normal_sf(z: f64) -> f64 {
+    if z.is_nan() {
+        return f64::NAN;
+    }
+    if z >= 3.0 {
+        let mut t = z;
+        for k in (1..=80).rev() {
+            t = z + k as f64 / t;
+        }
+        -0.5 * z * z - 0.5 * (2.0 * std::f64::consts::PI).ln() - t.ln()
+    } else {
+        let p = gamma_p(0.5, 0.5 * z * z);
+        if z >= 0.0 {
+            (0.5 * (1.0 - p)).ln()
+        } else {
+            (0.5 * (1.0 + p)).ln()
+        }
+    }
+}
+
 /// Standard normal quantile (Acklam's rational approximation, relative error < 1.2e-9);
 /// used only as a starting point.
 pub fn normal_ppf(p: f64) -> f64 {
@@ -260,6 +286,32 @@ mod tests {
                 let got = chi2_cdf(x, k);
                 assert!((got - p).abs() < 1e-9 * p, "k={k} p={p} x={x} cdf={got}");
             }
+        }
+    }
+
+    #[test]
+    fn ln_normal_sf_matches_reference_values() {
+        // scipy.special.log_ndtr(-z)
+        let cases = [
+            (-5.0, -2.866_516_129_637_629_4e-7),
+            (-1.0, -0.172_753_779_023_449_9),
+            (0.0, -std::f64::consts::LN_2),
+            (0.5, -1.175_911_761_593_618_8),
+            (1.0, -1.841_021_645_009_263_4),
+            (2.0, -3.783_184_333_682_032),
+            (2.999_999, -6.607_722_938_412_159),
+            (3.0, -6.607_726_221_510_35),
+            (5.0, -15.064_998_393_988_727),
+            (10.0, -53.231_285_150_512_48),
+            (40.0, -804.608_442_013_753_9),
+            (500.0, -125_007.133_550_631_6),
+        ];
+        for (z, want) in cases {
+            let got = ln_normal_sf(z);
+            assert!(
+                ((got - want) / want).abs() < 1e-9,
+                "z={z} got {got} want {want}"
+            );
         }
     }
 }
