@@ -12,7 +12,6 @@ use gyrocal_proto::{
     flags, full_scale_dps, kind, temp_c_from_raw, Command, Config, Decoder, Message, Sample,
     MAX_FRAME,
 };
-use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -343,26 +342,32 @@ pub fn capture_observed(
     }
     let mut link =
         Link::open(&opts.port, opts).map_err(|e| fail(format!("{port_name}: {e}"), &sum))?;
-    let mut file = File::create(&opts.out)
-        .map_err(|e| fail(format!("{}: cannot create: {e}", opts.out.display()), &sum))?;
+    let mut file = gyrocal_io::create_file(&opts.out)
+        .map_err(|e| fail(format!("{}: {e}", opts.out.display()), &sum))?;
     let now = SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
     let c = opts.config;
-    let header = format!(
-        "# gyrocal {} capture\n# port {port_name} baud {}\n# board firmware {}.{} protocol {}\n# config fs_sel {} (+/-{} deg/s) odr_sel 0x{:02X} stream_rate_hz {} window_samples {}\n# start_utc {} (unix {now})\nseq,time_s,gx_dps,gy_dps,gz_dps,temp_c\n",
-        opts.version,
-        opts.baud,
-        link.firmware >> 8,
-        link.firmware & 0xFF,
-        gyrocal_proto::PROTOCOL_VERSION,
-        c.fs_sel,
-        full_scale_dps(c.fs_sel).unwrap_or(0.0),
-        c.odr_sel,
-        c.stream_rate_hz,
-        c.window_samples,
-        utc_iso8601(now)
-    );
+    let format = gyrocal_io::SessionFormat::contract(6);
+    let header = format.header(&[
+        format!("gyrocal {} capture", opts.version),
+        format!("port {port_name} baud {}", opts.baud),
+        format!(
+            "board firmware {}.{} protocol {}",
+            link.firmware >> 8,
+            link.firmware & 0xFF,
+            gyrocal_proto::PROTOCOL_VERSION
+        ),
+        format!(
+            "config fs_sel {} (+/-{} deg/s) odr_sel 0x{:02X} stream_rate_hz {} window_samples {}",
+            c.fs_sel,
+            full_scale_dps(c.fs_sel).unwrap_or(0.0),
+            c.odr_sel,
+            c.stream_rate_hz,
+            c.window_samples
+        ),
+        format!("start_utc {} (unix {now})", utc_iso8601(now)),
+    ]);
     let io = |e: std::io::Error, s: &Summary| {
         fail(format!("{}: cannot write: {e}", opts.out.display()), s)
     };
@@ -429,14 +434,12 @@ pub fn capture_observed(
             };
             let temp = f64::from(temp_c_from_raw(s.temp_raw));
             last_temp = temp;
-            use std::fmt::Write as _;
-            let _ = writeln!(
-                rows,
-                "{},{t:.6},{},{},{},{temp:.4}",
-                s.seq,
-                v(0),
-                v(1),
-                v(2)
+            format.push_row(
+                &mut rows,
+                u64::from(s.seq),
+                t,
+                &[v(0), v(1), v(2)],
+                Some(temp),
             );
             sum.written += 1;
             sum.duration_s = t;

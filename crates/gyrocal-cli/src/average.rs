@@ -4,7 +4,6 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use gyrocal_filter::MovingAverage;
 use gyrocal_io::{read, ReadOptions};
-use std::io::Write;
 use std::path::PathBuf;
 
 /// Largest window, samples (65536: 512 KiB of f64 on the stack).
@@ -101,35 +100,33 @@ pub fn run(a: AverageArgs) -> Result<()> {
                 .collect(),
         );
     }
-    let file = crate::create_file(&a.out)?;
-    let mut w = std::io::BufWriter::new(file);
-    writeln!(
-        w,
-        "# gyrocal {} average of {}: moving mean of the last {window} samples ({} s at {} Hz)",
+    let format = gyrocal_io::SessionFormat {
+        seq: false,
+        time_decimals: gyrocal_io::time_decimals(ds.rate_hz),
+        rate_columns: ds.series.iter().map(|s| s.column.clone()).collect(),
+        temp: ds.temp_c.is_some(),
+        temp_decimals: None,
+    };
+    let metadata = [format!(
+        "gyrocal {} average of {}: moving mean of the last {window} samples ({} s at {} Hz)",
         env!("CARGO_PKG_VERSION"),
         a.file.display(),
         window as f64 / ds.rate_hz,
         ds.rate_hz
-    )?;
-    let names: Vec<&str> = ds.series.iter().map(|s| s.column.as_str()).collect();
-    write!(w, "time_s,{}", names.join(","))?;
-    if ds.temp_c.is_some() {
-        write!(w, ",temp_c")?;
-    }
-    writeln!(w)?;
-    let decimals = gyrocal_sim::time_decimals(ds.rate_hz);
+    )];
+    let cannot_write = || format!("{}: cannot write", a.out.display());
+    let mut w = gyrocal_io::SessionWriter::new(crate::create_file(&a.out)?, format, &metadata)
+        .with_context(cannot_write)?;
+    let mut rates = vec![0.0; filtered.len()];
     for k in (0..n).filter(|&k| !lost[k]) {
-        write!(w, "{:.*}", decimals, k as f64 / ds.rate_hz)?;
-        for f in &filtered {
-            write!(w, ",{}", f[k])?;
+        for (r, f) in rates.iter_mut().zip(&filtered) {
+            *r = f[k];
         }
-        if let Some(t) = &ds.temp_c {
-            write!(w, ",{}", t[k])?;
-        }
-        writeln!(w)?;
+        let temp = ds.temp_c.as_ref().map(|t| t[k]);
+        w.row(k as u64, k as f64 / ds.rate_hz, &rates, temp)
+            .with_context(cannot_write)?;
     }
-    w.flush()
-        .with_context(|| format!("{}: cannot write", a.out.display()))?;
+    w.finish().with_context(cannot_write)?;
     let rows = lost.iter().filter(|l| !**l).count();
     eprintln!(
         "gyrocal: wrote {} ({rows} rows, window {window} samples = {} s{})",

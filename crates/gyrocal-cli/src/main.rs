@@ -104,14 +104,5 @@ pub fn write_text(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
 /// `Core/Inc/` of a fresh project); the error names the path and the reason.
 pub fn create_file(path: &std::path::Path) -> anyhow::Result<std::fs::File> {
     use anyhow::Context;
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| {
-            format!(
-                "{}: cannot create the folder {}",
-                path.display(),
-                dir.display()
-            )
-        })?;
-    }
-    std::fs::File::create(path).with_context(|| format!("{}: cannot create", path.display()))
+    gyrocal_io::create_file(path).with_context(|| path.display().to_string())
 }

@@ -66,7 +66,8 @@ fn session_with_flags_and_config_then_average() {
         "sim.toml",
         b"rate_hz = 50.0\n[noise]\narw_deg_per_sqrt_h = 0.5\n",
     );
-    let out = d.0.join("s.csv");
+    // the folders above an output that do not exist yet are made, as for every writer
+    let out = d.0.join("new/folder/s.csv");
     let truth = d.0.join("t.json");
     let o = gyrocal(&[
         "simulate",
@@ -95,7 +96,7 @@ fn session_with_flags_and_config_then_average() {
         serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
     assert_eq!(t["sensor"]["rate_hz"], 50.0);
     assert_eq!(t["true_rate_dps"][2], -13.6);
-    let avg = d.0.join("avg.csv");
+    let avg = d.0.join("averaged/avg.csv");
     let o = gyrocal(&["average", p(&out), "--window-s", "0.2", "--out", p(&avg)]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let text = std::fs::read_to_string(&avg).unwrap();

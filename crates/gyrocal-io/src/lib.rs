@@ -26,7 +26,10 @@ mod platform;
 mod text;
 mod units;
 
-pub use csv::{rewrite_session, session_columns, RateMap, RewriteError, Rewritten};
+pub use csv::{
+    create_file, rewrite_session, session_columns, time_decimals, RateMap, RewriteError, Rewritten,
+    SessionFormat, SessionWriter,
+};
 pub use curve::{read_curve, CurvePoint};
 pub use error::{InputError, Location};
 pub use npy::{npy_rate_view, NotStreamable, NpyArray, NpyCounts, NpyDtype, Streamable};

@@ -481,41 +481,32 @@ impl SessionLog {
         self.temp_c.is_empty()
     }
 
-    /// Writes the session CSV contract: `#` metadata lines, then
-    /// `seq,time_s,gx_dps,gy_dps,gz_dps,temp_c`.
-    pub fn write_csv(&self, w: &mut impl Write, metadata: &[String]) -> std::io::Result<()> {
-        for m in metadata {
-            writeln!(w, "# {m}")?;
-        }
-        writeln!(w, "seq,time_s,gx_dps,gy_dps,gz_dps,temp_c")?;
-        let decimals = time_decimals(self.rate_hz);
+    /// Writes the session CSV contract ([`gyrocal_io::SessionFormat::contract`]): `#`
+    /// metadata lines, then `seq,time_s,gx_dps,gy_dps,gz_dps,temp_c`.
+    pub fn write_csv<W: Write>(&self, w: W, metadata: &[String]) -> std::io::Result<W> {
+        let format = gyrocal_io::SessionFormat::contract(gyrocal_io::time_decimals(self.rate_hz));
+        let mut out = gyrocal_io::SessionWriter::new(w, format, metadata)?;
         for k in 0..self.len() {
-            writeln!(
-                w,
-                "{k},{:.*},{},{},{},{:.4}",
-                decimals,
-                k as f64 / self.rate_hz,
+            let rates = [
                 self.rate_dps[0][k],
                 self.rate_dps[1][k],
                 self.rate_dps[2][k],
-                self.temp_c[k]
+            ];
+            out.row(
+                k as u64,
+                k as f64 / self.rate_hz,
+                &rates,
+                Some(self.temp_c[k]),
             )?;
         }
+        out.finish()
+    }
+
+    /// Writes the CSV to `path`, creating the folders above it that do not exist yet.
+    pub fn save(&self, path: &Path, metadata: &[String]) -> std::io::Result<()> {
+        self.write_csv(gyrocal_io::create_file(path)?, metadata)?;
         Ok(())
     }
-
-    /// Writes the CSV to `path` (buffered).
-    pub fn save(&self, path: &Path, metadata: &[String]) -> std::io::Result<()> {
-        let f = std::fs::File::create(path)?;
-        let mut w = std::io::BufWriter::new(f);
-        self.write_csv(&mut w, metadata)?;
-        w.flush()
-    }
-}
-
-/// Decimals of `time_s` that represent every sample time at `rate_hz` to 1e-3 of a sample.
-pub fn time_decimals(rate_hz: f64) -> usize {
-    ((rate_hz * 1000.0).log10().ceil().max(1.0) as usize).min(12)
 }
 
 /// The lab procedure's test plan (§3.2): static at −16, 10, 25 and 40 °C; 13.6 deg/s about each
