@@ -1,7 +1,8 @@
 //! The two fits: the lab procedure, exactly, and the joint weighted least squares.
 
+use crate::error::{OptionConflict, Shortfall};
 use crate::linalg::{congruence, mat_vec, ols_line, spd_inverse, unscale_matrix};
-use crate::manifest::{err, mean, CalError, Session};
+use crate::manifest::{mean, CalError, Session};
 use gyrocal_model::{AxisCal, Calibration, Extrapolation, Poly, MAX_COEFFS};
 use serde::{Deserialize, Serialize};
 
@@ -236,23 +237,22 @@ pub fn fit_lab_axis(
         .collect();
     let name = AXES[axis];
     if slopes.len() < 2 {
-        return err(format!(
-            "the lab procedure's method needs, for axis {name}, a static session and a rotation about {name} at two or more temperatures; found {} such temperature(s): record a rotation about {name} (e.g. 13.6 deg/s) at another temperature, e.g. 40 degC",
-            slopes.len()
-        ));
+        return Err(Shortfall::LabSlopeTemperatures {
+            axis: name,
+            found: slopes.len(),
+        }
+        .into());
     }
     let (ts, ss): (Vec<f64>, Vec<f64>) = slopes.iter().cloned().unzip();
-    let (s1, s0) = ols_line(&ts, &ss).ok_or_else(|| {
-        CalError::Campaign(format!("axis {name}: the slope temperatures are all equal"))
-    })?;
+    let (s1, s0) = ols_line(&ts, &ss)
+        .ok_or_else(|| CalError::from(Shortfall::LabSlopeTemperaturesEqual { axis: name }))?;
     let statics: Vec<&Session> = sessions.iter().filter(|s| s.is_static()).collect();
     let bt: Vec<f64> = statics.iter().map(|s| s.mean_temp_c()).collect();
     let bm: Vec<f64> = statics.iter().map(|s| mean(&s.rate_dps[axis])).collect();
     let (b1, b0) = ols_line(&bt, &bm).ok_or_else(|| {
-        CalError::Campaign(format!(
-            "the lab procedure's method needs static sessions at two or more temperatures for the bias line; found {}: record static sessions at other temperatures (the lab procedure: -16, 10, 25, 40 degC)",
-            statics.len()
-        ))
+        CalError::from(Shortfall::LabBiasTemperatures {
+            found: statics.len(),
+        })
     })?;
     Ok((
         AxisFit {
@@ -389,10 +389,10 @@ pub fn fit_joint_axis(
     let pc = others.len();
     let p = ps + pb + pc;
     if orders.sensitivity + 1 > MAX_COEFFS || pb > MAX_COEFFS {
-        return err(format!(
-            "polynomial order above {} is not supported",
-            MAX_COEFFS - 1
-        ));
+        return Err(OptionConflict::OrderAboveMax {
+            max: MAX_COEFFS - 1,
+        }
+        .into());
     }
     let subset: Vec<usize> = subset
         .iter()
@@ -531,18 +531,11 @@ pub fn fit_joint_axis(
             }
         }
         ainv = spd_inverse(&a).ok_or_else(|| {
-            CalError::Campaign(format!(
-                "axis {}: the data cannot determine {} (too few temperatures or rotations)",
-                AXES[axis],
-                if fixed.is_some() {
-                    format!("B(T) of order {}", orders.bias)
-                } else {
-                    format!(
-                        "S(T) of order {} and B(T) of order {}",
-                        orders.sensitivity, orders.bias
-                    )
-                }
-            ))
+            CalError::from(Shortfall::Underdetermined {
+                axis: AXES[axis],
+                sensitivity_order: fixed.is_none().then_some(orders.sensitivity),
+                bias_order: orders.bias,
+            })
         })?;
         beta = mat_vec(&ainv, &b);
         let r = resid(&beta);

@@ -20,6 +20,7 @@
 
 pub mod apply;
 pub mod checks;
+pub mod error;
 pub mod export;
 pub mod fit;
 pub mod linalg;
@@ -28,15 +29,16 @@ pub mod thermal;
 
 pub use apply::{Applier, ApplyError, RangeCounts};
 pub use checks::{check, median, CheckLimits, SessionChecks};
+pub use error::{CalError, Curve, OptionConflict, Shortfall};
 pub use fit::{
     cross_validate, errors, fit_joint_axis, fit_lab_axis, temperature_groups, valid_folds,
     without_group, AxisFit, CvCandidate, Method, Model, Orders, AXES, MAX_CV_ORDER,
 };
-pub use manifest::{load_sessions, mean, variance, CalError, Manifest, RateUnit, Session, Truth};
+pub use manifest::{load_sessions, mean, variance, Manifest, RateUnit, Session, Truth};
 
+use error::cal_file;
 use fit::support;
 use gyrocal_model::{AxisCal, Calibration, Extrapolation, Poly};
-use manifest::err;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -457,28 +459,27 @@ impl CalFile {
 
     /// Parses and validates cal.json text (`what` names it in messages).
     pub fn parse(text: &str, what: &str) -> Result<CalFile, CalError> {
-        let mut c: CalFile = serde_json::from_str(text).map_err(|e| {
-            CalError::Campaign(format!("{what}: not a gyrocal calibration file: {e}"))
-        })?;
+        let mut c: CalFile = serde_json::from_str(text)
+            .or_else(|e| cal_file(what, format!("not a gyrocal calibration file: {e}")))?;
         c.method_title = c.method.title().into();
         if c.format != FORMAT {
-            return err(format!("{what}: format '{}' is not {FORMAT}", c.format));
+            return cal_file(what, format!("format '{}' is not {FORMAT}", c.format));
         }
         if let Some([lo, hi]) = c.temp_range_c {
             if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                return err(format!("{what}: temp_range_c [{lo}, {hi}] is not a range"));
+                return cal_file(what, format!("temp_range_c [{lo}, {hi}] is not a range"));
             }
         } else if c
             .axes
             .values()
             .any(|a| a.sensitivity.len() > 1 || a.bias_dps.len() > 1)
         {
-            return err(format!(
-                "{what}: temp_range_c is null (a calibration at one temperature) but the coefficients depend on temperature"
-            ));
+            return cal_file(
+                what,
+                "temp_range_c is null (a calibration at one temperature) but the coefficients depend on temperature",
+            );
         }
-        c.model()
-            .map_err(|e| CalError::Campaign(format!("{what}: {e}")))?;
+        c.model().map_err(|e| e.within(what))?;
         Ok(c)
     }
 
@@ -519,14 +520,17 @@ impl CalFile {
             (ExtrapolationPolicy::Linear, Some(m)) if m.is_finite() && m >= 0.0 => {
                 Ok(Extrapolation::Linear { margin_c: m })
             }
-            (ExtrapolationPolicy::Linear, Some(m)) => err(format!(
-                "extrapolation_margin_c must be a finite number of degC, 0 or more, got {m}"
-            )),
-            (ExtrapolationPolicy::Linear, None) => {
-                err("extrapolation \"linear\" needs extrapolation_margin_c (degC)")
-            }
-            (ExtrapolationPolicy::Clamp, Some(_)) => err(
-                "extrapolation_margin_c goes with extrapolation \"linear\"; this file says \"clamp\"",
+            (ExtrapolationPolicy::Linear, Some(m)) => cal_file(
+                "extrapolation_margin_c",
+                format!("must be a finite number of degC, 0 or more, got {m}"),
+            ),
+            (ExtrapolationPolicy::Linear, None) => cal_file(
+                "extrapolation",
+                "\"linear\" needs extrapolation_margin_c (degC)",
+            ),
+            (ExtrapolationPolicy::Clamp, Some(_)) => cal_file(
+                "extrapolation_margin_c",
+                "goes with extrapolation \"linear\"; this file says \"clamp\"",
             ),
         }
     }
@@ -551,7 +555,10 @@ impl CalFile {
                 .chain(&a.bias_dps)
                 .any(|v| !v.is_finite())
             {
-                return err(format!("axes.{name}: coefficients must be finite numbers"));
+                return cal_file(
+                    format!("axes.{name}"),
+                    "coefficients must be finite numbers",
+                );
             }
             let mut cross = [0.0; 3];
             match a.cross_axis.len() {
@@ -560,16 +567,17 @@ impl CalFile {
                     cross.copy_from_slice(&a.cross_axis)
                 }
                 _ => {
-                    return err(format!(
-                        "axes.{name}.cross_axis must be three finite numbers [x, y, z] with {name} itself 0"
-                    ))
+                    return cal_file(
+                        format!("axes.{name}.cross_axis"),
+                        format!("must be three finite numbers [x, y, z] with {name} itself 0"),
+                    )
                 }
             }
             axes[i] = AxisCal {
                 sensitivity: Poly::new(&a.sensitivity)
-                    .map_err(|e| CalError::Campaign(format!("axes.{name}.sensitivity: {e}")))?,
+                    .or_else(|e| cal_file(format!("axes.{name}.sensitivity"), e.to_string()))?,
                 bias_dps: Poly::new(&a.bias_dps)
-                    .map_err(|e| CalError::Campaign(format!("axes.{name}.bias_dps: {e}")))?,
+                    .or_else(|e| cal_file(format!("axes.{name}.bias_dps"), e.to_string()))?,
                 cross,
             };
         }
@@ -612,11 +620,11 @@ pub fn calibrate(
         .collect();
     let sessions = &fit_sessions[..];
     if sessions.is_empty() {
-        return err(format!(
-            "{}: no sessions to fit ({} verification sessions only)",
-            m.path.display(),
-            all_sessions.len()
-        ));
+        return Err(Shortfall::NoSessions {
+            manifest: m.path.clone(),
+            verification: all_sessions.len(),
+        }
+        .into());
     }
     let mut warnings = Vec::new();
     for s in sessions {
@@ -629,25 +637,25 @@ pub fn calibrate(
             .iter()
             .find(|s| !s.has_temp)
             .unwrap_or(&all_sessions[0]);
-        return err(format!(
-            "{}: {} has no temperature column but other sessions have one: give every session its sensor temperature (temp_c), or none for a calibration at one temperature",
-            m.path.display(),
-            s.entry.file
-        ));
+        return Err(Shortfall::TemperatureMissing {
+            manifest: m.path.clone(),
+            session: s.entry.file.clone(),
+        }
+        .into());
     }
     let has_temp = with_temp > 0;
     if !has_temp && o.method == Method::LabProcedure {
-        return err(format!(
-            "{}: the lab procedure's method needs each session's temperature (temp_c): it fits straight lines in temperature; without temperatures use --method joint (constant S and B)",
-            m.path.display()
-        ));
+        return Err(Shortfall::LabNeedsTemperatures {
+            manifest: m.path.clone(),
+        }
+        .into());
     }
     let groups = temperature_groups(sessions);
     let all: Vec<usize> = (0..sessions.len()).collect();
     let mut method = o.method;
     let fixed = match (&o.sensitivity_from, method) {
         (Some(_), Method::LabProcedure) => {
-            return err("--sensitivity-from goes with the joint fit: the lab procedure's method measures S from its rotations")
+            return Err(OptionConflict::SensitivityFromWithLabProcedure.into())
         }
         (Some(f), _) => {
             method = Method::BiasOnly;
@@ -655,7 +663,7 @@ pub fn calibrate(
         }
         (None, Method::BiasOnly) => Some(FixedSensitivity::unity()),
         (None, Method::Joint) if !sessions.iter().any(|s| (0..3).any(|a| s.rotates_about(a))) => {
-            warnings.push("no session turns: a bias-only calibration, B(T) per axis with S = 1; give --sensitivity-from an earlier cal.json to keep its S(T)".into());
+            warnings.push("no session turns: a bias-only calibration, B(T) per axis with S = 1; an earlier calibration given as the sensitivity source keeps its S(T)".into());
             method = Method::BiasOnly;
             Some(FixedSensitivity::unity())
         }
@@ -676,10 +684,11 @@ pub fn calibrate(
         for (axis, name) in AXES.iter().enumerate() {
             let (rot, _) = support(sessions, &groups, &all, axis);
             if rot == 0 {
-                return err(format!(
-                    "{}: no session rotates about {name}: the sensitivity of {name} cannot be determined; record a rotation about {name} at a known rate (the lab procedure: 13.6 deg/s) at two temperatures (e.g. 25 and 40 degC), or a turn by a known angle (true_angle_deg), or keep an earlier calibration's S(T) with --sensitivity-from",
-                    m.path.display()
-                ));
+                return Err(Shortfall::NoRotation {
+                    manifest: m.path.clone(),
+                    axis: name,
+                }
+                .into());
             }
             if rot == 1 && groups.len() > 1 {
                 warnings.push(format!(
@@ -702,7 +711,7 @@ pub fn calibrate(
     }
     if o.model == Model::Matrix {
         if method != Method::Joint {
-            return err("--model matrix needs --method joint: the lab procedure and the bias-only calibration fit one sensitivity per axis");
+            return Err(OptionConflict::MatrixModelNeedsJoint.into());
         }
         // a cross-axis term on axis j is measured by a rotation about j alone
         for (axis, name) in AXES.iter().enumerate() {
@@ -777,21 +786,23 @@ pub fn calibrate(
     let (mut axes, cv) = match method {
         Method::LabProcedure => {
             if o.order_bias.is_some() || o.order_sens.is_some() {
-                return err("--order-bias and --order-sens apply to --method joint; the lab procedure's method fits straight lines");
+                return Err(OptionConflict::OrdersWithLabProcedure.into());
             }
             match &lab_axes {
                 Some(a) => (a.clone(), None),
                 None => {
-                    return Err(lab_err.unwrap_or(CalError::Campaign(
-                        "the lab procedure's method needs each session's temperature (temp_c)"
-                            .into(),
-                    )))
+                    return Err(lab_err.unwrap_or_else(|| {
+                        Shortfall::LabNeedsTemperatures {
+                            manifest: m.path.clone(),
+                        }
+                        .into()
+                    }))
                 }
             }
         }
         Method::Joint | Method::BiasOnly => {
             if fixed.is_some() && o.order_sens.is_some() {
-                return err("--order-sens does not apply to a bias-only calibration: S(T) is given, not fitted");
+                return Err(OptionConflict::SensitivityOrderWithBiasOnly.into());
             }
             let mut axes = Vec::new();
             let mut cvs = BTreeMap::new();
@@ -941,9 +952,7 @@ impl FixedSensitivity {
 
     /// S(T) of an earlier calibration (`what` names it).
     pub fn from_cal(c: &CalFile, what: &str) -> Result<Self, CalError> {
-        let m = c
-            .model()
-            .map_err(|e| CalError::Campaign(format!("{what}: {e}")))?;
+        let m = c.model().map_err(|e| e.within(what))?;
         let se = |n: &str| -> Vec<f64> {
             c.axes[n]
                 .sensitivity_stderr
@@ -1014,18 +1023,24 @@ fn joint_axis_with_orders(
     let name = AXES[axis];
     if let Some(k) = o.order_sens {
         if k + 1 > rot {
-            return err(format!(
-                "--order-sens {k} needs rotations about {name} at {} or more temperatures; the campaign has {rot}",
-                k + 1
-            ));
+            return Err(Shortfall::OrderNeedsTemperatures {
+                axis: name,
+                curve: Curve::Sensitivity,
+                order: k,
+                have: rot,
+            }
+            .into());
         }
     }
     if let Some(k) = o.order_bias {
         if k + 1 > n_groups {
-            return err(format!(
-                "--order-bias {k} needs sessions at {} or more temperatures; the campaign has {n_groups}",
-                k + 1
-            ));
+            return Err(Shortfall::OrderNeedsTemperatures {
+                axis: name,
+                curve: Curve::Bias,
+                order: k,
+                have: n_groups,
+            }
+            .into());
         }
     }
     // candidate orders: what leave-one-temperature-out can still judge

@@ -31,48 +31,12 @@
 //! temperature bins of [`RAMP_BIN_C`], each a fit unit of its own, so that one warm-up log
 //! can be cross-validated by temperature band.
 
+pub use crate::error::CalError;
+use crate::error::{manifest, session};
 pub use gyrocal_io::RateUnit;
-use gyrocal_io::{read, InputError, ReadOptions};
+use gyrocal_io::{read, ReadOptions};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
-
-/// A problem with the campaign, its files or its contents; the message says what and where.
-#[derive(Clone, Debug, PartialEq)]
-pub enum CalError {
-    /// A session file could not be read: the reader's error, with its file:line:column.
-    Input(InputError),
-    /// The manifest, the campaign or the fit: what is wrong and what to record or give.
-    Campaign(String),
-}
-
-impl std::fmt::Display for CalError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            CalError::Input(e) => e.fmt(f),
-            CalError::Campaign(m) => f.write_str(m),
-        }
-    }
-}
-
-impl std::error::Error for CalError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            CalError::Input(e) => Some(e),
-            CalError::Campaign(_) => None,
-        }
-    }
-}
-
-impl From<InputError> for CalError {
-    fn from(e: InputError) -> Self {
-        CalError::Input(e)
-    }
-}
-
-/// Shorthand.
-pub fn err<T>(msg: impl Into<String>) -> Result<T, CalError> {
-    Err(CalError::Campaign(msg.into()))
-}
 
 /// A static session whose temperature spans this much, °C (see `temp_span_c`), is a
 /// temperature ramp and is cut into bins.
@@ -308,26 +272,25 @@ pub struct Manifest {
 impl Manifest {
     /// Reads and checks a manifest; session paths are resolved against its directory.
     pub fn load(path: &Path) -> Result<Manifest, CalError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            CalError::Campaign(format!(
-                "{}: cannot read the campaign manifest: {e}",
-                path.display()
-            ))
+        let text = std::fs::read_to_string(path).map_err(|e| CalError::Manifest {
+            at: path.display().to_string(),
+            problem: format!("cannot read the campaign manifest: {e}"),
         })?;
         Self::parse(&text, path)
     }
 
     /// Parses manifest text; `path` names it in messages and anchors relative files.
     pub fn parse(text: &str, path: &Path) -> Result<Manifest, CalError> {
-        let raw: RawManifest = toml::from_str(text).map_err(|e| {
-            CalError::Campaign(format!("{}: {}", path.display(), e.to_string().trim_end()))
+        let raw: RawManifest = toml::from_str(text).map_err(|e| CalError::Manifest {
+            at: path.display().to_string(),
+            problem: e.to_string().trim_end().to_string(),
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         if raw.session.is_empty() {
-            return err(format!(
-                "{}: no [[session]] entries: list each session file with its true_rate_dps",
-                path.display()
-            ));
+            return manifest(
+                path.display().to_string(),
+                "no [[session]] entries: list each session file with its true_rate_dps",
+            );
         }
         let mut sessions = Vec::new();
         for (i, s) in raw.session.iter().enumerate() {
@@ -336,21 +299,20 @@ impl Manifest {
                 .read
                 .or(&raw.read)
                 .spec()
-                .map_err(|e| CalError::Campaign(format!("{which}: {e}")))?;
-            let whole = s
-                .truth
-                .truth()
-                .map_err(|e| CalError::Campaign(format!("{which}: {e}")))?;
+                .or_else(|e| manifest(&which, e))?;
+            let whole = s.truth.truth().or_else(|e| manifest(&which, e))?;
             let segments = match (&s.segments, whole) {
                 (Some(_), Some(_)) => {
-                    return err(format!(
-                        "{which}: give the truth per segment, or for the whole session without segments, not both"
-                    ))
+                    return manifest(
+                        which,
+                        "give the truth per segment, or for the whole session without segments, not both",
+                    )
                 }
                 (None, None) => {
-                    return err(format!(
-                        "{which}: no true_rate_dps: give the platform rate per axis, e.g. true_rate_dps = [0.0, 0.0, 0.0] for a static session, or true_angle_deg = [360.0, 0.0, 0.0] for a turn by a known angle"
-                    ))
+                    return manifest(
+                        which,
+                        "no true_rate_dps: give the platform rate per axis, e.g. true_rate_dps = [0.0, 0.0, 0.0] for a static session, or true_angle_deg = [360.0, 0.0, 0.0] for a turn by a known angle",
+                    )
                 }
                 (None, Some(t)) => vec![Segment {
                     rows: None,
@@ -359,7 +321,7 @@ impl Manifest {
                 }],
                 (Some(segs), None) => {
                     if segs.is_empty() {
-                        return err(format!("{which}: segments is empty"));
+                        return manifest(which, "segments is empty");
                     }
                     let mut out: Vec<Segment> = Vec::new();
                     for (k, g) in segs.iter().enumerate() {
@@ -367,8 +329,8 @@ impl Manifest {
                         let rows = match g.rows[..] {
                             [a, b] if a < b => [a, b],
                             _ => {
-                                return err(format!(
-                                    "{at}: rows must be [start, end] with start < end (data rows, 0-based, end exclusive), got {:?}",
+                                return manifest(at, format!(
+                                    "rows must be [start, end] with start < end (data rows, 0-based, end exclusive), got {:?}",
                                     g.rows
                                 ))
                             }
@@ -377,17 +339,15 @@ impl Manifest {
                             .iter()
                             .position(|p| p.rows.is_some_and(|r| r[0] < rows[1] && rows[0] < r[1]))
                         {
-                            return err(format!(
-                                "{at}: rows {rows:?} overlap segment {}",
+                            return manifest(at, format!(
+                                "rows {rows:?} overlap segment {}",
                                 o + 1
                             ));
                         }
                         let Some(truth) =
-                            g.truth.truth().map_err(|e| CalError::Campaign(format!("{at}: {e}")))?
+                            g.truth.truth().or_else(|e| manifest(&at, e))?
                         else {
-                            return err(format!(
-                                "{at}: give true_rate_dps or true_angle_deg"
-                            ));
+                            return manifest(at, "give true_rate_dps or true_angle_deg");
                         };
                         out.push(Segment {
                             rows: Some(rows),
@@ -400,9 +360,7 @@ impl Manifest {
             };
             if let Some(r) = s.ref_temp_c {
                 if !r.is_finite() {
-                    return err(format!(
-                        "{which}: ref_temp_c must be a finite number of degC"
-                    ));
+                    return manifest(which, "ref_temp_c must be a finite number of degC");
                 }
             }
             sessions.push(SessionEntry {
@@ -568,13 +526,14 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
     let mut out = Vec::new();
     for (i, e) in m.sessions.iter().enumerate() {
         if !e.path.exists() {
-            return err(format!(
-                "{}: session {} file '{}' not found (looked for {})",
-                m.path.display(),
-                i + 1,
-                e.file,
-                e.path.display()
-            ));
+            return session(
+                format!("{}: session {}", m.path.display(), i + 1),
+                format!(
+                    "file '{}' not found (looked for {})",
+                    e.file,
+                    e.path.display()
+                ),
+            );
         }
         let columns: Vec<String> = match &e.read.columns {
             Some(c) => c.to_vec(),
@@ -623,18 +582,17 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
         let n = ds.series.first().map_or(0, |s| s.values.len());
         let temp = ds.temp_c.clone().unwrap_or_else(|| vec![0.0; n]);
         if let Some(k) = temp.iter().position(|t| !t.is_finite()) {
-            return err(format!(
-                "{}: the temperature of data row {} is not a number",
-                e.path.display(),
-                k + 1
-            ));
+            return session(
+                e.path.display().to_string(),
+                format!("the temperature of data row {} is not a number", k + 1),
+            );
         }
         let mut it = ds.series.into_iter().map(|s| s.values);
         let (Some(x), Some(y), Some(z)) = (it.next(), it.next(), it.next()) else {
-            return err(format!(
-                "{}: needs the x, y and z rate columns",
-                e.path.display()
-            ));
+            return session(
+                e.path.display().to_string(),
+                "needs the x, y and z rate columns",
+            );
         };
         for (k, seg) in e.segments.iter().enumerate() {
             let [a, b] = seg.rows.unwrap_or([0, n]);
@@ -650,13 +608,14 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
                 e.path.display().to_string()
             };
             if b > n {
-                return err(format!(
-                    "{at}: rows [{a}, {b}) run past the file's {n} data rows"
-                ));
+                return session(
+                    at,
+                    format!("rows [{a}, {b}) run past the file's {n} data rows"),
+                );
             }
             if matches!(seg.truth, Truth::Angle { .. }) && gaps_before[b - 1] != gaps_before[a] {
-                return err(format!(
-                    "{at}: {} samples are missing inside rows [{a}, {b}) (time gaps): a turn's angle needs every sample",
+                return session(at, format!(
+                    "{} samples are missing inside rows [{a}, {b}) (time gaps): a turn's angle needs every sample",
                     gaps_before[b - 1] - gaps_before[a]
                 ));
             }

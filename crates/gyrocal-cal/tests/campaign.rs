@@ -266,12 +266,16 @@ fn cal_json_round_trips_and_corrupt_files_are_errors() {
         (&text.replacen("\"z\": {", "\"w\": {", 1), "unknown field `w`, expected one of `x`, `y`, `z`"),
         (&text.replace("\"method\": \"joint\"", "\"method\": \"seed\""), "unknown variant `seed`, expected one of `lab`, `joint`, `bias-only`"),
         (&text.replace("\"model\": \"diagonal\"", "\"model\": \"full\""), "unknown variant `full`"),
-        (&text.replace("\"extrapolation_margin_c\": 10.0", "\"extrapolation_margin_c\": -1.0"), "extrapolation_margin_c must be"),
+        (&text.replace("\"extrapolation_margin_c\": 10.0", "\"extrapolation_margin_c\": -1.0"), "extrapolation_margin_c: must be"),
         (&text.replace("\"linear\"", "\"clamp\""), "goes with extrapolation \"linear\""),
         (&text.replace("\"extrapolation_margin_c\": 10.0,", ""), "needs extrapolation_margin_c"),
     ] {
         let e = CalFile::parse(bad, "cal.json").unwrap_err();
         assert!(e.to_string().contains(needle), "{e}");
+        assert!(
+            matches!(&e, gyrocal_cal::CalError::CalFile { what, .. } if what.starts_with("cal.json")),
+            "{e:?}"
+        );
     }
     // the new keys, and a file from before them: today's clamp
     assert_eq!(v["extrapolation"], "linear");
@@ -449,7 +453,23 @@ fn unusable_campaigns_say_what_to_measure() {
         },
     )
     .unwrap_err();
-    assert!(e.to_string().contains("--order-sens 1"), "{e}");
+    assert!(
+        matches!(
+            e,
+            gyrocal_cal::CalError::Campaign(gyrocal_cal::Shortfall::OrderNeedsTemperatures {
+                curve: gyrocal_cal::Curve::Sensitivity,
+                order: 1,
+                have: 1,
+                ..
+            })
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .contains("a sensitivity of order 1 needs rotations"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -556,7 +576,14 @@ fn matrix_model_recovers_cross_axis_coupling() {
         },
     )
     .unwrap_err();
-    assert!(e.to_string().contains("--method joint"), "{e}");
+    assert_eq!(
+        e,
+        gyrocal_cal::CalError::Options(gyrocal_cal::OptionConflict::MatrixModelNeedsJoint)
+    );
+    assert!(
+        !e.to_string().contains("--"),
+        "a library message names no flag: {e}"
+    );
     let only_static: Vec<Session> = s.iter().filter(|x| !x.rotates_about(2)).cloned().collect();
     let e = calibrate(
         &m,

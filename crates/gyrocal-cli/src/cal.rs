@@ -91,6 +91,29 @@ pub struct FitArgs {
     pub max_ref_diff_c: f64,
 }
 
+/// The library's error in this command's words: the fit options by their flags.
+fn in_flags(e: gyrocal_cal::CalError) -> anyhow::Error {
+    use gyrocal_cal::{CalError as E, Curve, OptionConflict as O, Shortfall as S};
+    let text = match &e {
+        E::Options(O::OrdersWithLabProcedure) => "--order-bias and --order-sens apply to --method joint; the lab procedure's method fits straight lines".to_string(),
+        E::Options(O::SensitivityOrderWithBiasOnly) => "--order-sens does not apply to a bias-only calibration: S(T) is given, not fitted".to_string(),
+        E::Options(O::SensitivityFromWithLabProcedure) => "--sensitivity-from goes with --method joint: the lab procedure's method measures S from its rotations".to_string(),
+        E::Options(O::MatrixModelNeedsJoint) => "--model matrix needs --method joint: the lab procedure and the bias-only calibration fit one sensitivity per axis".to_string(),
+        E::Campaign(S::OrderNeedsTemperatures { axis, curve: Curve::Sensitivity, order, have }) => format!(
+            "--order-sens {order} needs rotations about {axis} at {} or more temperatures; the campaign has {have}",
+            order + 1
+        ),
+        E::Campaign(S::OrderNeedsTemperatures { curve: Curve::Bias, order, have, .. }) => format!(
+            "--order-bias {order} needs sessions at {} or more temperatures; the campaign has {have}",
+            order + 1
+        ),
+        E::Campaign(S::NoRotation { .. }) => format!("{e} (--sensitivity-from)"),
+        E::Campaign(S::LabNeedsTemperatures { .. }) => format!("{e} (--method joint)"),
+        _ => return e.into(),
+    };
+    anyhow::anyhow!(text)
+}
+
 pub fn run_fit(a: FitArgs) -> Result<()> {
     let m = Manifest::load(&a.campaign)?;
     let sessions = load_sessions(&m)?;
@@ -112,7 +135,7 @@ pub fn run_fit(a: FitArgs) -> Result<()> {
     };
     opts.limits.max_drift_c = a.max_drift_c;
     opts.limits.max_ref_diff_c = a.max_ref_diff_c;
-    let r = calibrate(&m, &sessions, &opts)?;
+    let r = calibrate(&m, &sessions, &opts).map_err(in_flags)?;
     for w in &r.warnings {
         eprintln!("gyrocal: warning: {w}");
     }

@@ -317,6 +317,25 @@ fn bad_calibration_input() {
         "excel",
     ]);
     assert_eq!(o.code, 2);
+    // the library's option conflicts and order shortfalls, in the command's flags
+    let campaign_toml = dir.join("campaign.toml");
+    let fit = |more: &[&str]| {
+        let mut args = vec!["fit", p(&campaign_toml), "--out", p(&out)];
+        args.extend_from_slice(more);
+        gyrocal(&args)
+    };
+    assert_bad(
+        &fit(&["--method", "lab", "--model", "matrix"]),
+        &["--model matrix needs --method joint"],
+    );
+    assert_bad(
+        &fit(&["--method", "lab", "--order-bias", "2"]),
+        &["--order-bias and --order-sens apply to --method joint"],
+    );
+    assert_bad(
+        &fit(&["--order-bias", "9"]),
+        &["--order-bias 9 needs sessions at 10 or more temperatures"],
+    );
     let corrupt = d.file(
         "c.json",
         b"{\"format\": \"gyrocal-calibration/1\", \"axes\": ",
