@@ -71,21 +71,104 @@ impl Summary {
     }
 }
 
-/// A failed capture: the message, and what was saved before.
+/// A failed capture: what went wrong, and what was saved before.
 #[derive(Debug)]
 pub struct CaptureError {
-    /// What and where.
-    pub message: String,
+    /// What went wrong (boxed: a link error carries the frame it met).
+    pub failure: Box<CaptureFailure>,
     /// Rows kept.
     pub summary: Summary,
 }
 
-impl std::fmt::Display for CaptureError {
+/// What ended a capture early.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum CaptureFailure {
+    /// The full-scale code is not one of the sensor's (0..7).
+    FullScale {
+        /// The code asked.
+        code: u8,
+    },
+    /// The output file exists and overwriting was not asked for.
+    Exists {
+        /// The output file.
+        out: PathBuf,
+    },
+    /// The link to the board failed: opening the port, a command, or reading it.
+    Link {
+        /// The port.
+        port: String,
+        /// How it failed.
+        error: LinkError,
+    },
+    /// The output file could not be created or written.
+    File {
+        /// The output file.
+        out: PathBuf,
+        /// The system's reason.
+        error: std::io::Error,
+    },
+    /// The port vanished or went silent and reconnecting was not asked for; every row
+    /// received is in `out`.
+    PortLost {
+        /// The port.
+        port: String,
+        /// Whether it vanished (cable pulled, board reset) rather than went silent.
+        vanished: bool,
+        /// Samples written before.
+        written: u64,
+        /// The output file.
+        out: PathBuf,
+    },
+}
+
+impl std::fmt::Display for CaptureFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.message)
+        match self {
+            CaptureFailure::FullScale { code } => {
+                write!(f, "full scale code {code} is not 0..7")
+            }
+            CaptureFailure::Exists { out } => write!(
+                f,
+                "{}: exists; choose another name or allow overwriting",
+                out.display()
+            ),
+            CaptureFailure::Link { port, error } => write!(f, "{port}: {error}"),
+            CaptureFailure::File { out, error } => write!(f, "{}: {error}", out.display()),
+            CaptureFailure::PortLost {
+                port,
+                vanished,
+                written,
+                out,
+            } => write!(
+                f,
+                "{port}: the port {} after {written} samples; {} keeps every row received",
+                if *vanished {
+                    "vanished (cable pulled or board reset?)"
+                } else {
+                    "sent nothing for 3 s"
+                },
+                out.display()
+            ),
+        }
     }
 }
-impl std::error::Error for CaptureError {}
+
+impl std::fmt::Display for CaptureError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.failure.fmt(f)
+    }
+}
+
+impl std::error::Error for CaptureError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &*self.failure {
+            CaptureFailure::Link { error, .. } => Some(error),
+            CaptureFailure::File { error, .. } => Some(error),
+            _ => None,
+        }
+    }
+}
 
 /// Why the link to the board failed (opening it, or a request on it).
 #[derive(Debug)]
@@ -203,9 +286,9 @@ struct Link {
     firmware: u16,
 }
 
-fn fail(message: String, summary: &Summary) -> CaptureError {
+fn fail(failure: CaptureFailure, summary: &Summary) -> CaptureError {
     CaptureError {
-        message,
+        failure: Box::new(failure),
         summary: summary.clone(),
     }
 }
@@ -325,25 +408,33 @@ pub fn capture_observed(
 ) -> Result<Summary, CaptureError> {
     let mut sum = Summary::default();
     let port_name = opts.port.display().to_string();
+    let link_failure = |error: LinkError| CaptureFailure::Link {
+        port: opts.port.display().to_string(),
+        error,
+    };
+    let file_failure = |error: std::io::Error| CaptureFailure::File {
+        out: opts.out.clone(),
+        error,
+    };
     if full_scale_dps(opts.config.fs_sel).is_none() {
         return Err(fail(
-            format!("full scale code {} is not 0..7", opts.config.fs_sel),
+            CaptureFailure::FullScale {
+                code: opts.config.fs_sel,
+            },
             &sum,
         ));
     }
     if opts.out.exists() && !opts.force {
         return Err(fail(
-            format!(
-                "{}: exists; choose another name or pass --force to overwrite",
-                opts.out.display()
-            ),
+            CaptureFailure::Exists {
+                out: opts.out.clone(),
+            },
             &sum,
         ));
     }
-    let mut link =
-        Link::open(&opts.port, opts).map_err(|e| fail(format!("{port_name}: {e}"), &sum))?;
-    let mut file = gyrocal_io::create_file(&opts.out)
-        .map_err(|e| fail(format!("{}: {e}", opts.out.display()), &sum))?;
+    let mut link = Link::open(&opts.port, opts).map_err(|error| fail(link_failure(error), &sum))?;
+    let mut file =
+        gyrocal_io::create_file(&opts.out).map_err(|error| fail(file_failure(error), &sum))?;
     let now = SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
@@ -369,7 +460,8 @@ pub fn capture_observed(
         format!("start_utc {} (unix {now})", utc_iso8601(now)),
     ]);
     let io = |e: std::io::Error, s: &Summary| {
-        fail(format!("{}: cannot write: {e}", opts.out.display()), s)
+        let error = std::io::Error::new(e.kind(), format!("cannot write: {e}"));
+        fail(file_failure(error), s)
     };
     file.write_all(header.as_bytes()).map_err(|e| io(e, &sum))?;
     file.sync_data().map_err(|e| io(e, &sum))?;
@@ -397,7 +489,7 @@ pub fn capture_observed(
         }
         let (_, got, gone) = link
             .pump(100)
-            .map_err(|e| fail(format!("{port_name}: cannot read: {e}"), &sum))?;
+            .map_err(|e| fail(link_failure(LinkError::Read(e)), &sum))?;
         sum.dropped = link.dropped;
         for s in link.pending.drain(..) {
             if done(&sum) {
@@ -465,18 +557,20 @@ pub fn capture_observed(
         let silent = last_data.elapsed() > Duration::from_secs(3);
         if gone || silent || !opts.port.exists() {
             let _ = file.sync_data();
-            let why = if gone || !opts.port.exists() {
+            let vanished = gone || !opts.port.exists();
+            let why = if vanished {
                 "vanished (cable pulled or board reset?)"
             } else {
                 "sent nothing for 3 s"
             };
             if !opts.reconnect {
                 return Err(fail(
-                    format!(
-                        "{port_name}: the port {why} after {} samples; {} keeps every row received",
-                        sum.written,
-                        opts.out.display()
-                    ),
+                    CaptureFailure::PortLost {
+                        port: port_name,
+                        vanished,
+                        written: sum.written,
+                        out: opts.out.clone(),
+                    },
                     &sum,
                 ));
             }

@@ -13,8 +13,8 @@ pub mod emulator;
 pub mod port;
 
 pub use capture::{
-    capture, capture_observed, install_stop_signals, CaptureError, CaptureOptions, LinkError,
-    Observer, Progress, Summary,
+    capture, capture_observed, install_stop_signals, CaptureError, CaptureFailure, CaptureOptions,
+    LinkError, Observer, Progress, Summary,
 };
 #[cfg(unix)]
 pub use emulator::{counter_values, EmulatorOptions, Pattern};

@@ -237,7 +237,13 @@ pub fn run_capture(a: CaptureArgs) -> Result<()> {
             if e.summary.written > 0 || e.summary.dropped > 0 {
                 eprintln!("gyrocal: {}: {}", a.out.display(), e.summary.line());
             }
-            Err(anyhow::anyhow!(e.message))
+            match *e.failure {
+                gyrocal_capture::CaptureFailure::Exists { out } => Err(anyhow::anyhow!(
+                    "{}: exists; choose another name or pass --force to overwrite",
+                    out.display()
+                )),
+                f => Err(anyhow::anyhow!(f.to_string())),
+            }
         }
     }
 }
