@@ -105,7 +105,9 @@ pub struct SeriesOut {
 
 #[derive(Serialize, Debug)]
 pub struct AllanOut {
-    pub stat: &'static str,
+    /// The statistic, written as its name ("oadev").
+    #[serde(serialize_with = "stat_name")]
+    pub stat: Stat,
     pub rate_hz: f64,
     pub ci_level: f64,
     pub input: String,
@@ -262,7 +264,7 @@ fn compute(
     }
     let temperature = crate::temperature::check(&a.file, ds.temp_c.as_deref());
     Ok(AllanOut {
-        stat: a.stat.name(),
+        stat: a.stat,
         rate_hz: ds.rate_hz,
         ci_level: a.ci_level,
         input: a.file.display().to_string(),
@@ -358,7 +360,7 @@ fn try_stream(a: &AllanArgs, spec: &TauSpec, rate_hz: Option<f64>) -> Result<Opt
         a.file.display()
     );
     Ok(Some(AllanOut {
-        stat: Stat::Oadev.name(),
+        stat: Stat::Oadev,
         rate_hz: rate,
         ci_level: a.ci_level,
         input: a.file.display().to_string(),
@@ -508,8 +510,8 @@ fn to_csv(out: &AllanOut) -> String {
     o
 }
 
-fn stat_title(stat: &str) -> &'static str {
-    stat.parse::<Stat>().map_or("Deviation", |s| s.spec().title)
+fn stat_name<S: serde::Serializer>(stat: &Stat, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(stat.name())
 }
 
 fn write_plot(path: &Path, out: &AllanOut) -> Result<()> {
@@ -517,7 +519,7 @@ fn write_plot(path: &Path, out: &AllanOut) -> Result<()> {
         .series
         .first()
         .map_or("input units", |s| s.unit.as_str());
-    let title = stat_title(out.stat);
+    let title = out.stat.spec().title;
     let mut fig = Figure::new(
         &format!("{title} ({}, {} Hz)", out.input, out.rate_hz),
         Axis::log("averaging time τ (s)"),
