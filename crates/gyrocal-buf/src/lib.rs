@@ -65,6 +65,13 @@ impl From<Vec<f64>> for F64Buf {
     }
 }
 
+/// The length only: a log's values are too many to print.
+impl std::fmt::Debug for F64Buf {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("F64Buf").field("len", &self.len).finish()
+    }
+}
+
 impl std::ops::Deref for F64Buf {
     type Target = [f64];
     fn deref(&self) -> &[f64] {

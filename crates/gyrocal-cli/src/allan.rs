@@ -6,8 +6,11 @@ use clap::Args;
 use gyrocal_io::{read, Dataset, ReadOptions};
 use gyrocal_plot::{Axis, Figure, Series as PlotSeries};
 use gyrocal_stats::mem::F64Buf;
-use gyrocal_stats::{analyze, averaging_factors, noise_name, rate_into_phase, Row, Stat, TauSpec};
+use gyrocal_stats::{
+    analyze_series, averaging_factors, noise_name, Row, SeriesData, SeriesSpec, Stat, TauSpec,
+};
 use serde::Serialize;
+use std::borrow::Cow;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -215,41 +218,28 @@ fn compute(
 ) -> Result<AllanOut> {
     let mut series = Vec::new();
     let rate_hz = ds.rate_hz;
+    let how = SeriesSpec {
+        stat: a.stat,
+        rate_hz,
+        ci_level: a.ci_level,
+        allow_gaps: a.allow_gaps,
+    };
     for s in &mut ds.series {
-        let n_values = ready.as_ref().map_or(s.values.len(), |p| p.len() - 1);
-        let min_samples = if a.phase { 3 } else { 2 };
-        if n_values < min_samples {
-            bail!(
-                "{}: column '{}' has {n_values} sample(s); at least {min_samples} are needed",
-                a.file.display(),
-                s.column
-            );
-        }
-        // without --allow-gaps the reader has already refused any NaN: no need to count
-        let missing = if a.allow_gaps {
-            s.values.iter().filter(|v| v.is_nan()).count()
-        } else {
-            0
+        // the values become the phase in place: a long log is held once
+        let values = Cow::Owned(std::mem::take(&mut s.values));
+        let data = match ready.take() {
+            Some(p) => SeriesData::RatePhase(p),
+            None if a.phase => SeriesData::Phase(values),
+            None => SeriesData::Rate(values),
         };
-        let n_phase = if a.phase { n_values } else { n_values + 1 };
-        let ms = averaging_factors(a.stat, spec, n_phase, ds.rate_hz);
-        let rows: Vec<Row> = if missing == 0 {
-            // the values become the phase in place: a long log is held once
-            let phase: F64Buf = match ready.take() {
-                Some(p) => p,
-                None if a.phase => std::mem::take(&mut s.values).into(),
-                None => rate_into_phase(std::mem::take(&mut s.values), ds.rate_hz).into(),
-            };
-            let rows = analyze(a.stat, &phase, ds.rate_hz, &ms, a.ci_level);
-            // the process ends soon after; handing a long log's pages back to the kernel
-            // one by one costs more than exiting with them (0.5 ms per 8 MB here)
-            std::mem::forget(phase);
-            rows
-        } else {
-            gyrocal_stats::analyze_with_gaps(
-                a.stat, &s.values, a.phase, ds.rate_hz, &ms, a.ci_level,
-            )
-        };
+        let n_phase = data.phase_points();
+        let ms = averaging_factors(a.stat, spec, n_phase, rate_hz);
+        let done = analyze_series(data, &how, &ms)
+            .with_context(|| format!("{}: column '{}'", a.file.display(), s.column))?;
+        // the process ends soon after; handing a long log's pages back to the kernel one
+        // by one costs more than exiting with them (0.5 ms per 8 MB here)
+        std::mem::forget(done.phase);
+        let (rows, n_values, missing) = (done.rows, done.samples, done.missing);
         check_taus(a, spec, rate_hz, n_phase, &ms, &rows)?;
         if missing > 0 {
             eprintln!(

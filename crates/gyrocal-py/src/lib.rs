@@ -199,41 +199,32 @@ fn analyze<'py>(
     }
     let stat = stat_of(stat)?;
     let x = slice(&data, "data")?;
-    let bad = x.iter().position(|v| !v.is_finite());
-    if let Some(i) = bad {
-        if !allow_gaps {
-            return Err(value_error(format!(
-                "data: sample {i} is {}; pass allow_gaps=True for the gap-tolerant ADEV/OADEV (NaN = missing sample)",
-                x[i]
-            )));
-        }
-        if !matches!(stat, Stat::Adev | Stat::Oadev) {
-            return Err(value_error(
-                "allow_gaps supports stat adev and oadev only (the gap-tolerant estimator of allantools' gradev)",
-            ));
-        }
-        if let Some(j) = x.iter().position(|v| v.is_infinite()) {
-            return Err(value_error(format!("data: sample {j} is {}", x[j])));
-        }
-    }
-    let min = if is_phase { 3 } else { 2 };
-    if x.len() < min {
-        return Err(value_error(format!(
-            "data: {} sample(s); at least {min} are needed",
-            x.len()
-        )));
-    }
-    let n_phase = if is_phase { x.len() } else { x.len() + 1 };
+    let data = if is_phase {
+        gyrocal_stats::SeriesData::Phase(std::borrow::Cow::Borrowed(x))
+    } else {
+        gyrocal_stats::SeriesData::Rate(std::borrow::Cow::Borrowed(x))
+    };
+    let n_phase = data.phase_points();
     let len = gyrocal_stats::series_len(stat, n_phase);
     let ms = gyrocal_stats::stat_factors_of_taus(stat, &taus.seconds(len, rate)?, n_phase, rate);
-    let rows = py.detach(|| match (bad, is_phase) {
-        (Some(_), _) => gyrocal_stats::analyze_with_gaps(stat, x, is_phase, rate, &ms, ci),
-        (None, true) => gyrocal_stats::analyze(stat, x, rate, &ms, ci),
-        (None, false) => {
-            let phase = gyrocal_stats::rate_to_phase(x, rate);
-            gyrocal_stats::analyze(stat, &phase, rate, &ms, ci)
-        }
-    });
+    let spec = gyrocal_stats::SeriesSpec {
+        stat,
+        rate_hz: rate,
+        ci_level: ci,
+        allow_gaps,
+    };
+    let rows = py
+        .detach(|| gyrocal_stats::analyze_series(data, &spec, &ms))
+        .map_err(|e| match e {
+            gyrocal_stats::SeriesError::Missing { .. } => value_error(format!(
+                "data: {e}; pass allow_gaps=True for the gap-tolerant ADEV/OADEV"
+            )),
+            gyrocal_stats::SeriesError::NoGapEstimator { .. } => {
+                value_error(format!("allow_gaps: {e}"))
+            }
+            e => value_error(format!("data: {e}")),
+        })?
+        .rows;
     let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
     let d = pyo3::types::PyDict::new(py);
     d.set_item("m", arr(py, rows.iter().map(|r| r.m as f64).collect()))?;

@@ -28,6 +28,7 @@ mod par;
 mod phase;
 pub mod psd;
 pub mod realtime;
+mod series;
 mod simd;
 mod stat;
 pub mod stream;
@@ -49,6 +50,7 @@ pub use dev::{
 pub use mdev::{mod_allan, Mdev};
 pub use noise_id::{identify, noise_name, NoiseId, NoiseIdMethod};
 pub use phase::{mean, phase_to_rate, rate_into_phase, rate_to_phase, rate_to_phase_finite};
+pub use series::{analyze_series, SeriesAnalysis, SeriesData, SeriesError, SeriesSpec};
 pub use stat::{Stat, UnknownStat};
 pub use tau::{
     averaging_factors, factors_of_taus, keyword_taus, reduce_factors, series_len,
