@@ -22,7 +22,7 @@ pub struct CheckLimits {
 impl Default for CheckLimits {
     fn default() -> Self {
         Self {
-            max_drift_c: 1.0,
+            max_drift_c: gyrocal_io::temperature::MAX_DRIFT_C,
             max_ref_diff_c: 3.0,
             outlier_sigma: 6.0,
             min_samples: 1000,

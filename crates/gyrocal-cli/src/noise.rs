@@ -1,14 +1,14 @@
 //! `gyrocal noise`: IEEE-952 noise terms per axis, the averaging window, Kalibr export.
 
 use crate::write_text;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
-use gyrocal_io::{read, ReadOptions};
-use gyrocal_noise::record::{series_out, NoiseSeriesOut};
-use gyrocal_noise::{characterize_with, NoiseFit, Settings, Term, TERMS};
+use gyrocal_io::ReadOptions;
+use gyrocal_noise::log::{characterize_log, LogError, LogOptions, LogWarning, Progress};
+use gyrocal_noise::record::{series_out, NoiseFile, NoiseSeriesOut};
+use gyrocal_noise::{NoiseFit, Settings, Term, TERMS};
 use gyrocal_plot::Figure;
 use gyrocal_stats::Row;
-use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -36,10 +36,6 @@ reason. The classic slope read-offs are printed beside. The recommended averagin
 the minimum of the fitted curve, with the measured deviation there. Rows lost from a
 capture are missing samples (gap-tolerant estimate, count reported); a log whose temp_c
 drifts over 1 degC gets a warning.";
-
-/// An angle random walk below this (deg/√h) suggests rad/s read as deg/s: MEMS gyros are
-/// 0.1 .. 10 deg/√h, navigation-grade fibre-optic gyros 0.001 .. 0.01.
-const IMPLAUSIBLE_ARW: f64 = 0.005;
 
 /// Logs from this many samples print their progress.
 const LONG_LOG_SAMPLES: usize = 1_000_000;
@@ -120,23 +116,6 @@ pub struct NoiseArgs {
 
 /// One fitted series: column, samples, Allan rows, fit.
 type FittedSeries = (String, usize, Vec<Row>, NoiseFit);
-
-#[derive(Serialize, Debug)]
-pub struct NoiseOut {
-    /// `"gyrocal-noise"`: what the planner and the filter export check.
-    pub format: &'static str,
-    /// The file's format version.
-    pub format_version: u32,
-    pub input: String,
-    pub rate_hz: f64,
-    pub ci_level: f64,
-    pub model: &'static str,
-    /// "fit covariance" or "parametric bootstrap, N replicates".
-    pub stderr_method: String,
-    /// The log's temperature and the drift warning (null without a temp_c column).
-    pub temperature: Option<crate::temperature::TemperatureSummary>,
-    pub series: Vec<NoiseSeriesOut>,
-}
 
 /// EDF ν whose chi-square interval at `level` has the ratio `hi/lo` (SP 1065 eq. 45
 /// inverted; the ratio falls with ν), by bisection in ln ν.
@@ -237,209 +216,84 @@ pub fn run(a: NoiseArgs) -> Result<()> {
         );
     }
     let file = a.file.as_deref().unwrap_or(Path::new("-"));
-    if a.bootstrap > 0 && a.bootstrap < 10 {
-        bail!(
-            "--bootstrap needs at least 10 replicates for a usable spread, got {}",
-            a.bootstrap
-        );
-    }
-    let options = a.input.options(ReadOptions {
-        rate_hz: a.rate,
-        columns: a.columns.clone(),
-        allow_gaps: a.allow_gaps,
-        allow_time_gaps: true,
-        ..ReadOptions::default()
-    })?;
+    let opts = LogOptions {
+        read: a.input.options(ReadOptions {
+            rate_hz: a.rate,
+            columns: a.columns.clone(),
+            allow_gaps: a.allow_gaps,
+            allow_time_gaps: true,
+            ..ReadOptions::default()
+        })?,
+        settings: Settings {
+            ci_level: gyrocal_stats::DEFAULT_CI_LEVEL,
+            bias_window_s: a.bias_window_s,
+            estimator: a.estimator,
+        },
+        bootstrap: a.bootstrap,
+        one_axis_at_a_time: a.one_axis_at_a_time,
+    };
     let t0 = std::time::Instant::now();
-    let size = std::fs::metadata(file).map_or(0, |m| m.len());
-    let (rate_hz, rate_unit, temperature, fits) = if gyrocal_io::Format::of(file)
-        == gyrocal_io::Format::SessionCsv
-        && (a.one_axis_at_a_time || size > AXIS_AT_A_TIME_BYTES)
-    {
-        axis_at_a_time(&a, file, &options, &t0)?
-    } else {
-        all_axes(&a, file, &options, &t0)?
-    };
-    // rates in rad/s read as deg/s come out 57.3 times too small
-    if rate_unit.is_none_or(|u| u == gyrocal_io::RateUnit::Dps) {
-        for (column, _, _, f) in &fits {
-            if let Some(n) = f
-                .get(Term::AngleRandomWalk)
-                .value
-                .filter(|&n| n < IMPLAUSIBLE_ARW)
-            {
-                eprintln!(
-                    "gyrocal: warning: {}: column '{column}': N = {n:.3e} deg/sqrt(h) is far below any MEMS gyro's (0.1 .. 10): if the rates are in rad/s they were read as deg/s; give --rate-unit rad/s",
-                    file.display()
-                );
-            }
-        }
-    }
-    let method = if a.bootstrap > 0 {
-        format!("parametric bootstrap, {} replicates", a.bootstrap)
-    } else {
-        "fit covariance (sandwich; neighbouring tau correlated; model error included)".into()
-    };
-    output(&a, file, rate_hz, method, temperature, fits)
-}
-
-/// Above this size a session CSV is read and fitted one axis at a time: a 24 h log at
-/// 1 kHz holds 691 MB of f64 per axis.
-const AXIS_AT_A_TIME_BYTES: u64 = 2_000_000_000;
-
-/// The rate, the rates' unit, the temperature summary and the fitted series.
-type Fitted = (
-    f64,
-    Option<gyrocal_io::RateUnit>,
-    Option<crate::temperature::TemperatureSummary>,
-    Vec<FittedSeries>,
-);
-
-/// Every axis read at once and fitted on its own thread.
-fn all_axes(
-    a: &NoiseArgs,
-    file: &Path,
-    options: &ReadOptions,
-    t0: &std::time::Instant,
-) -> Result<Fitted> {
-    let mut ds = read(file, options)?;
-    for w in &ds.warnings {
-        eprintln!("gyrocal: warning: {w}");
-    }
-    let temperature = crate::temperature::check(file, ds.temp_c.take().as_deref());
-    let long = say_read(&ds, t0);
-    let (rate_hz, rate_unit) = (ds.rate_hz, ds.rate_unit);
-    // one thread per axis: each fit is independent and takes about a second on a long log
-    let results: Vec<Result<FittedSeries>> = std::thread::scope(|sc| {
-        let handles: Vec<_> = ds
-            .series
-            .into_iter()
-            .enumerate()
-            .map(|(k, s)| sc.spawn(move || fit_series(a, file, s, rate_hz, k, long, t0)))
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a noise fit panicked")))
-            })
-            .collect()
-    });
-    let fits = results.into_iter().collect::<Result<Vec<_>>>()?;
-    Ok((rate_hz, rate_unit, temperature, fits))
-}
-
-/// Each axis read and fitted in turn (the file read once per axis), so that memory holds
-/// one axis.
-fn axis_at_a_time(
-    a: &NoiseArgs,
-    file: &Path,
-    options: &ReadOptions,
-    t0: &std::time::Instant,
-) -> Result<Fitted> {
-    let columns: Vec<String> = if options.columns.is_empty() {
-        gyrocal_io::DEFAULT_RATE_COLUMNS
-            .iter()
-            .map(|c| c.to_string())
-            .collect()
-    } else {
-        options.columns.clone()
-    };
-    let mut out: Option<Fitted> = None;
-    for (k, column) in columns.iter().enumerate() {
-        eprintln!(
+    let progress = |p: Progress<'_>| {
+        match p {
+        Progress::Warning(w) => eprintln!("gyrocal: warning: {}", warning_text(file, w)),
+        Progress::Reading { column } => eprintln!(
             "gyrocal: {}: reading {column} (one axis at a time)",
             file.display()
-        );
-        let mut ds = read(
-            file,
-            &ReadOptions {
-                columns: vec![column.clone()],
-                ..options.clone()
-            },
-        )?;
-        let first = out.is_none();
-        if first {
-            for w in &ds.warnings {
-                eprintln!("gyrocal: warning: {w}");
-            }
-        }
-        let temp = ds.temp_c.take();
-        let fitted = out.get_or_insert_with(|| {
-            let t = crate::temperature::check(file, temp.as_deref());
-            (ds.rate_hz, ds.rate_unit, t, Vec::new())
-        });
-        drop(temp);
-        let long = say_read(&ds, t0);
-        let series = ds.series.into_iter().next().context("no series read")?;
-        fitted
-            .3
-            .push(fit_series(a, file, series, ds.rate_hz, k, long, t0)?);
-    }
-    out.context("no columns to fit")
-}
-
-/// Says how much was read when the log is long (it takes seconds per axis); whether it is.
-fn say_read(ds: &gyrocal_io::Dataset, t0: &std::time::Instant) -> bool {
-    let long = ds
-        .series
-        .first()
-        .is_some_and(|s| s.values.len() >= LONG_LOG_SAMPLES);
-    if long {
-        crate::step(
+        ),
+        Progress::Read {
+            axes,
+            samples,
+            rate_hz,
+        } if samples >= LONG_LOG_SAMPLES => crate::step(
             "noise",
-            t0,
-            &format!(
-                "{} axes of {} samples at {} Hz read; Allan deviation and the noise fit",
-                ds.series.len(),
-                ds.series[0].values.len(),
-                ds.rate_hz
-            ),
-        );
+            &t0,
+            &format!("{axes} axes of {samples} samples at {rate_hz} Hz read; Allan deviation and the noise fit"),
+        ),
+        Progress::Bootstrap { column, replicates } => {
+            eprintln!("gyrocal: {column}: bootstrap with {replicates} simulated logs")
+        }
+        Progress::Done { column, samples } if samples >= LONG_LOG_SAMPLES => {
+            crate::step("noise", &t0, &format!("{column} done"))
+        }
+        _ => {}
     }
-    long
+    };
+    let log = characterize_log(file, &opts, &progress).map_err(|e| match e {
+        LogError::Input(e) => e.into(),
+        LogError::TooFewReplicates { replicates } => anyhow::anyhow!(
+            "--bootstrap needs at least {} replicates for a usable spread, got {replicates}",
+            gyrocal_noise::log::MIN_BOOTSTRAP
+        ),
+        e => anyhow::anyhow!("{}: {e}", file.display()),
+    })?;
+    let fits = log
+        .axes
+        .into_iter()
+        .map(|x| (x.column, x.samples, x.rows, x.fit))
+        .collect();
+    output(
+        &a,
+        file,
+        log.rate_hz,
+        gyrocal_noise::record::stderr_method(a.bootstrap),
+        log.temperature,
+        fits,
+    )
 }
 
-/// One axis characterized (its values become the phase), with the bootstrap if asked.
-fn fit_series(
-    a: &NoiseArgs,
-    file: &Path,
-    s: gyrocal_io::Series,
-    rate: f64,
-    k: usize,
-    long: bool,
-    t0: &std::time::Instant,
-) -> Result<FittedSeries> {
-    let ci = gyrocal_stats::DEFAULT_CI_LEVEL;
-    let missing = s.values.iter().filter(|v| !v.is_finite()).count();
-    if missing > 0 {
-        eprintln!(
-            "gyrocal: warning: {}: column '{}': {missing} of {} samples missing (lost frames or time gaps): gap-tolerant Allan deviation",
-            file.display(),
-            s.column,
-            s.values.len()
-        );
+/// A warning of the log's characterization in this command's words.
+pub(crate) fn warning_text(file: &Path, w: &LogWarning) -> String {
+    match w {
+        LogWarning::Read(w) => w.clone(),
+        LogWarning::ImplausibleArw {
+            column,
+            arw_deg_per_sqrt_h,
+        } => format!(
+            "{}: column '{column}': N = {arw_deg_per_sqrt_h:.3e} deg/sqrt(h) is far below any MEMS gyro's (0.1 .. 10): if the rates are in rad/s they were read as deg/s; give --rate-unit rad/s",
+            file.display()
+        ),
+        w => format!("{}: {w}", file.display()),
     }
-    let samples = s.values.len();
-    let settings = Settings {
-        ci_level: ci,
-        bias_window_s: a.bias_window_s,
-        estimator: a.estimator,
-    };
-    let (rows, mut f) = characterize_with(s.values, rate, &settings)
-        .map_err(|e| anyhow::anyhow!("{}: column '{}': {e}", file.display(), s.column))?;
-    if a.bootstrap > 0 {
-        eprintln!(
-            "gyrocal: {}: bootstrap with {} simulated logs",
-            s.column, a.bootstrap
-        );
-        gyrocal_noise::bootstrap_stderr(&mut f, samples, rate, a.bootstrap, 0xB007 + k as u64)
-            .map_err(|e| anyhow::anyhow!("bootstrap: {e}"))?;
-    }
-    if long {
-        crate::step("noise", t0, &format!("{} done", s.column));
-    }
-    Ok((s.column, samples, rows, f))
 }
 
 /// Writes the JSON, Kalibr file, plot and table of fitted series.
@@ -448,7 +302,7 @@ fn output(
     file: &Path,
     rate_hz: f64,
     stderr_method: String,
-    temperature: Option<crate::temperature::TemperatureSummary>,
+    temperature: Option<gyrocal_io::temperature::TemperatureSummary>,
     mut fits: Vec<FittedSeries>,
 ) -> Result<()> {
     let ci = gyrocal_stats::DEFAULT_CI_LEVEL;
@@ -481,20 +335,16 @@ fn output(
             }
         }
     }
-    let out = NoiseOut {
-        format: gyrocal_noise::record::NOISE_FORMAT,
-        format_version: gyrocal_noise::record::NOISE_FORMAT_VERSION,
-        input: file.display().to_string(),
+    let out = NoiseFile::new(
+        &file.display().to_string(),
         rate_hz,
-        ci_level: ci,
-        model: "sigma^2(tau) = 3Q^2/tau^2 + N^2/tau + (2ln2/pi)B^2 + K^2 tau/3 + R^2 tau^2/2 + sum_k sigma_k^2 (T_k/tau)^2 (2tau/T_k - 3 + 4exp(-tau/T_k) - exp(-2tau/T_k)) (IEEE Std 952-1997 Annex C, with first-order Gauss-Markov terms)",
+        ci,
         stderr_method,
         temperature,
-        series: fits
-            .iter()
+        fits.iter()
             .map(|(c, n, rows, f)| series_out(c, *n, rate_hz, rows, f))
             .collect(),
-    };
+    );
     if let Some(p) = &a.json {
         write_text(p, &(serde_json::to_string_pretty(&out)? + "\n"))?;
     }
@@ -536,7 +386,7 @@ fn fmt_sig(x: f64) -> String {
 }
 
 /// The readable table.
-pub fn table(out: &NoiseOut, fits: &[FittedSeries]) -> String {
+pub fn table(out: &NoiseFile, fits: &[FittedSeries]) -> String {
     let mut s = String::new();
     if let Some(t) = &out.temperature {
         let _ = writeln!(
@@ -708,7 +558,7 @@ pub fn table(out: &NoiseOut, fits: &[FittedSeries]) -> String {
 }
 
 /// Kalibr `imu.yaml`: continuous-time noise densities of the worst axis.
-fn kalibr_yaml(out: &NoiseOut, file: &Path) -> String {
+fn kalibr_yaml(out: &NoiseFile, file: &Path) -> String {
     let deg2rad = std::f64::consts::PI / 180.0;
     let worst = |get: &dyn Fn(&NoiseSeriesOut) -> Option<f64>| {
         out.series

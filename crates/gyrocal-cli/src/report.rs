@@ -7,8 +7,8 @@ use gyrocal_cal::{
     calibrate, load_sessions, session_reports, CalFile, CalResult, FitOptions, Manifest, Method,
     Session,
 };
-use gyrocal_io::{read, ReadOptions};
-use gyrocal_noise::{characterize, Term};
+use gyrocal_io::ReadOptions;
+use gyrocal_noise::Term;
 use gyrocal_report::{write_report, AxisNoise, ReportInput, ReportOutput, Requirements};
 use gyrocal_sim::{
     lab_campaign, simulate_session, write_campaign, Motion, Rng, SensorConfig, SessionSpec,
@@ -57,31 +57,34 @@ pub struct ReportArgs {
 /// Noise terms of each axis of a long static log (rows lost from the capture are missing
 /// samples, as `gyrocal noise` takes them).
 pub fn load_noise(path: &Path) -> Result<Vec<AxisNoise>> {
-    let ds = read(
-        path,
-        &ReadOptions {
+    use gyrocal_noise::log::{characterize_log, LogError, LogOptions, Progress};
+    let opts = LogOptions {
+        read: ReadOptions {
             allow_time_gaps: true,
             ..ReadOptions::default()
         },
-    )?;
-    for w in &ds.warnings {
-        eprintln!("gyrocal: warning: {w}");
-    }
-    crate::temperature::check(path, ds.temp_c.as_deref());
-    ds.series
-        .iter()
-        .map(|s| {
-            let (rows, fit) = characterize(&s.values, ds.rate_hz, gyrocal_stats::DEFAULT_CI_LEVEL)
-                .map_err(|e| anyhow::anyhow!("{}: column '{}': {e}", path.display(), s.column))?;
-            Ok(AxisNoise {
-                column: s.column.clone(),
-                samples: s.values.len(),
-                rate_hz: ds.rate_hz,
-                rows,
-                fit,
-            })
+        ..LogOptions::default()
+    };
+    let progress = |p: Progress<'_>| {
+        if let Progress::Warning(w) = p {
+            eprintln!("gyrocal: warning: {}", crate::noise::warning_text(path, w));
+        }
+    };
+    let log = characterize_log(path, &opts, &progress).map_err(|e| match e {
+        LogError::Input(e) => anyhow::Error::from(e),
+        e => anyhow::anyhow!("{}: {e}", path.display()),
+    })?;
+    Ok(log
+        .axes
+        .into_iter()
+        .map(|x| AxisNoise {
+            column: x.column,
+            samples: x.samples,
+            rate_hz: log.rate_hz,
+            rows: x.rows,
+            fit: x.fit,
         })
-        .collect()
+        .collect())
 }
 
 struct Fitted {

@@ -23,6 +23,7 @@ mod curve;
 mod error;
 mod npy;
 mod platform;
+pub mod temperature;
 mod text;
 mod units;
 

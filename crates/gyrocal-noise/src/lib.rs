@@ -74,6 +74,7 @@ pub mod dead_reckoning;
 pub mod filter;
 mod fit;
 mod gmwm;
+pub mod log;
 mod model;
 pub mod plan;
 

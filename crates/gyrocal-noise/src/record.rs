@@ -1,5 +1,6 @@
 //! The JSON record of one fitted series: what `gyrocal noise --json` writes per axis and
-//! `gyrocal.noise()` returns in Python, from one definition.
+//! `gyrocal.noise()` returns in Python, from one definition; and the noise file around the
+//! records ([`NoiseFile`]).
 
 use crate::{Level, NoiseFit, Term, TERMS};
 use gyrocal_stats::Row;
@@ -122,6 +123,83 @@ pub struct AllanPoints {
     pub ci_high_dps: Vec<Option<f64>>,
     /// The fitted model's deviation at every `tau_s` (null below the fit range).
     pub fit_dps: Vec<Option<f64>>,
+}
+
+/// The model every record's terms belong to, as the noise file states it.
+pub const MODEL_FORMULA: &str = "sigma^2(tau) = 3Q^2/tau^2 + N^2/tau + (2ln2/pi)B^2 + K^2 tau/3 + R^2 tau^2/2 + sum_k sigma_k^2 (T_k/tau)^2 (2tau/T_k - 3 + 4exp(-tau/T_k) - exp(-2tau/T_k)) (IEEE Std 952-1997 Annex C, with first-order Gauss-Markov terms)";
+
+/// How the standard errors of a characterized log were found.
+pub fn stderr_method(bootstrap: usize) -> String {
+    if bootstrap > 0 {
+        format!("parametric bootstrap, {bootstrap} replicates")
+    } else {
+        "fit covariance (sandwich; neighbouring tau correlated; model error included)".into()
+    }
+}
+
+/// The noise file (`gyrocal noise --json`): the log, how it was fitted, its temperature
+/// and one record per series.
+#[derive(Serialize, Debug)]
+pub struct NoiseFile {
+    /// `"gyrocal-noise"`: what the planner and the filter export check.
+    pub format: &'static str,
+    /// The file's format version.
+    pub format_version: u32,
+    /// The log.
+    pub input: String,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Confidence level of the Allan intervals.
+    pub ci_level: f64,
+    /// [`MODEL_FORMULA`].
+    pub model: &'static str,
+    /// "fit covariance …" or "parametric bootstrap, N replicates" ([`stderr_method`]).
+    pub stderr_method: String,
+    /// The log's temperature and the drift warning (null without a temp_c column).
+    pub temperature: Option<gyrocal_io::temperature::TemperatureSummary>,
+    /// One record per series.
+    pub series: Vec<NoiseSeriesOut>,
+}
+
+impl NoiseFile {
+    /// The noise file of `series` records fitted on `input`.
+    pub fn new(
+        input: &str,
+        rate_hz: f64,
+        ci_level: f64,
+        stderr_method: String,
+        temperature: Option<gyrocal_io::temperature::TemperatureSummary>,
+        series: Vec<NoiseSeriesOut>,
+    ) -> Self {
+        NoiseFile {
+            format: NOISE_FORMAT,
+            format_version: NOISE_FORMAT_VERSION,
+            input: input.to_string(),
+            rate_hz,
+            ci_level,
+            model: MODEL_FORMULA,
+            stderr_method,
+            temperature,
+            series,
+        }
+    }
+
+    /// The noise file of a characterized log.
+    pub fn of_log(input: &str, log: &crate::log::LogNoise, opts: &crate::log::LogOptions) -> Self {
+        let series = log
+            .axes
+            .iter()
+            .map(|a| series_out(&a.column, a.samples, log.rate_hz, &a.rows, &a.fit))
+            .collect();
+        Self::new(
+            input,
+            log.rate_hz,
+            opts.settings.ci_level,
+            stderr_method(opts.bootstrap),
+            log.temperature.clone(),
+            series,
+        )
+    }
 }
 
 /// The JSON record of one fitted series.

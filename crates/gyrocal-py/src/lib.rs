@@ -730,6 +730,45 @@ fn noise_terms(
     serde_json::to_string(&rec).map_err(value_error)
 }
 
+/// `gyrocal noise --json` of a log file: the whole noise file as JSON text (every axis,
+/// the temperature summary), and the warnings.
+#[pyfunction]
+#[pyo3(signature = (path, columns=None, rate=None, allow_gaps=false, estimator="allan", bias_window_s=None))]
+fn noise_file(
+    py: Python<'_>,
+    path: &str,
+    columns: Option<Vec<String>>,
+    rate: Option<f64>,
+    allow_gaps: bool,
+    estimator: &str,
+    bias_window_s: Option<f64>,
+) -> PyResult<(String, Vec<String>)> {
+    let opts = gyrocal_noise::log::LogOptions {
+        read: gyrocal_io::ReadOptions {
+            columns: columns.unwrap_or_default(),
+            rate_hz: rate,
+            allow_gaps,
+            allow_time_gaps: true,
+            ..gyrocal_io::ReadOptions::default()
+        },
+        settings: gyrocal_noise::Settings {
+            estimator: estimator.parse().map_err(value_error)?,
+            bias_window_s,
+            ..gyrocal_noise::Settings::default()
+        },
+        ..gyrocal_noise::log::LogOptions::default()
+    };
+    let log = py
+        .detach(|| gyrocal_noise::log::characterize_log(Path::new(path), &opts, &|_| {}))
+        .map_err(|e| match e {
+            gyrocal_noise::log::LogError::Input(e) => value_error(e),
+            e => value_error(format!("{path}: {e}")),
+        })?;
+    let file = gyrocal_noise::record::NoiseFile::of_log(path, &log, &opts);
+    let text = serde_json::to_string(&file).map_err(value_error)?;
+    Ok((text, log.warnings.iter().map(|w| w.to_string()).collect()))
+}
+
 /// Attitude-filter parameters (`gyrocal export --format filter-json`) of noise records
 /// given as JSON text: a whole `gyrocal noise --json` file or one series record.
 #[pyfunction]
@@ -973,6 +1012,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(kasdin, m)?,
         wrap_pyfunction!(kasdin_theory, m)?,
         wrap_pyfunction!(noise_terms, m)?,
+        wrap_pyfunction!(noise_file, m)?,
         wrap_pyfunction!(filter_params_json, m)?,
         wrap_pyfunction!(read, m)?,
         wrap_pyfunction!(fit, m)?,

@@ -250,3 +250,23 @@ def test_allow_gaps_is_the_command_lines_rule(tmp_path):
     np.testing.assert_array_equal(r.dev, c["dev"])
     np.testing.assert_array_equal(r.ci_high, [np.nan if v is None else v for v in c["ci_high"]])
     assert np.all(np.isfinite(r.ci_low)), "intervals at every tau"
+
+
+def test_noise_file_is_the_command_lines_noise_json(tmp_path):
+    exe = gyrocal_binary()
+    if exe is None:
+        pytest.skip("no gyrocal binary (set GYROCAL_BIN or cargo build --release)")
+    log = tmp_path / "static.csv"
+    subprocess.run([exe, "simulate", "session", "--out", str(log), "--duration-s", "600",
+                    "--rate-hz", "50", "--temp-c", "20", "--temp-end-c", "24"],
+                   capture_output=True, check=True)
+    mine = gyrocal.noise_file(log)
+    cli = subprocess.run([exe, "noise", str(log), "--json", "-"], capture_output=True,
+                         text=True, check=True)
+    theirs = json.loads(cli.stdout)
+    warnings = mine.pop("warnings")
+    assert mine == theirs
+    # the log warms by 4 degC: the temperature summary and its warning, as the CLI's
+    assert theirs["temperature"]["drift_c"] > 3
+    assert any("drifts by" in w for w in warnings)
+    assert [s["column"] for s in mine["series"]] == ["gx_dps", "gy_dps", "gz_dps"]

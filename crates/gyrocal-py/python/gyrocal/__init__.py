@@ -26,7 +26,7 @@ DEFAULT_CI = _native.DEFAULT_CI
 #: The statistics, in ``gyrocal allan --stat`` order.
 STATISTICS = tuple(name for name, _title, _time in _native.statistics())
 
-__all__ = ["allan", "noise", "read", "fit", "apply", "AllanResult", "Session", "STATISTICS",
+__all__ = ["allan", "noise", "noise_file", "read", "fit", "apply", "AllanResult", "Session", "STATISTICS",
            "DEFAULT_CI", "allantools"]
 
 
@@ -130,6 +130,20 @@ def noise(data, rate, ci=DEFAULT_CI, estimator="allan", column="rate_dps"):
     rec["allan"] = {k: np.array([np.nan if v is None else v for v in vals], dtype=float)
                     for k, vals in rec["allan"].items()}
     return rec
+
+
+def noise_file(path, columns=None, rate=None, allow_gaps=False, estimator="allan",
+               bias_window_s=None):
+    """``gyrocal noise --json`` of a log file, as a dict: every axis' record under
+    ``"series"``, the temperature summary under ``"temperature"`` (with its drift warning)
+    and the other keys of the noise file; the warnings (missing samples, an implausibly low
+    white noise, the reader's) under ``"warnings"``. A file too large to hold is read one
+    axis at a time, as on the command line."""
+    text, warnings = _native.noise_file(str(path), columns, rate, bool(allow_gaps),
+                                        estimator, bias_window_s)
+    out = json.loads(text)
+    out["warnings"] = list(warnings)
+    return out
 
 
 def _plain(v):
