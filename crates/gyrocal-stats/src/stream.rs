@@ -9,10 +9,11 @@
 //! Noise identification uses the phase decimated by `m` (lag-1 ACF, B1 below 30 points) as
 //! the in-memory path, with two differences stated here: beyond [`DECIMATED_CAP`] points
 //! the ACF uses the first ones (its standard error, below 3e-4, is far inside the decision
-//! margins), and B1's white/flicker-phase split by R(n) is not made (it needs MDEV).
+//! margins), and B1's white/flicker-phase split by R(n) is not made (it needs MDEV). A B1
+//! type the curve's slope contradicts is overruled as in memory.
 
 use crate::dev::DevPoint;
-use crate::noise_id::{acf_noise_id, b1_noise_id};
+use crate::noise_id::{acf_noise_id, b1_noise_id, slope_check, NoiseId};
 use crate::{par, with_interval, Row, Stat};
 
 /// Most decimated phase points kept per τ for noise identification.
@@ -223,19 +224,36 @@ pub fn oadev_counts(
     } else {
         0.0
     };
-    let results = par::map(ms, |&m| -> std::io::Result<Option<Row>> {
+    // each τ's point and noise type, and whether B1 gave the type
+    type Found = (DevPoint, Option<NoiseId>, bool);
+    let results = par::map(ms, |&m| -> std::io::Result<Option<Found>> {
         let (p, dec) = one(src, m, tau0, mean)?;
         if p.n < 2 || !p.dev.is_finite() {
             return Ok(None);
         }
-        let noise = acf_noise_id(&dec, 1, 2).or_else(|| b1_noise_id(&dec, tau0 * m as f64, 1));
-        Ok(Some(with_interval(Stat::Oadev, &p, noise, n + 1, ci_level)))
+        let acf = acf_noise_id(&dec, 1, 2);
+        let by_b1 = acf.is_none();
+        let noise = acf.or_else(|| b1_noise_id(&dec, tau0 * m as f64, 1));
+        Ok(Some((p, noise, by_b1)))
     });
-    let mut rows = Vec::new();
+    let mut found = Vec::new();
     for r in results {
-        if let Some(row) = r? {
-            rows.push(row);
+        if let Some(f) = r? {
+            found.push(f);
         }
     }
-    Ok(rows)
+    // a B1 type the measured curve contradicts is overruled, as in the in-memory path
+    let taus: Vec<f64> = found.iter().map(|(p, ..)| p.tau_s).collect();
+    let devs: Vec<f64> = found.iter().map(|(p, ..)| p.dev).collect();
+    Ok(found
+        .iter()
+        .enumerate()
+        .map(|(k, (p, noise, by_b1))| {
+            let noise = match noise {
+                Some(id) if *by_b1 => Some(slope_check(Stat::Oadev, &taus, &devs, k, *id)),
+                other => *other,
+            };
+            with_interval(Stat::Oadev, p, noise, n + 1, ci_level)
+        })
+        .collect())
 }
