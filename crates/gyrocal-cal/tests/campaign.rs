@@ -7,22 +7,9 @@ use gyrocal_model::AxisCal;
 use gyrocal_sim::{
     lab_campaign, write_campaign, Motion, Rng, SensorConfig, SessionSpec, TempProfile, Thermal,
 };
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-struct Dir(PathBuf);
-impl Dir {
-    fn new(tag: &str) -> Dir {
-        let p = std::env::temp_dir().join(format!("gyrocal-cal-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        Dir(p)
-    }
-}
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use gyrocal_testkit::TempDir as Dir;
 
 fn campaign(dir: &Path, seed: u64, specs: Option<Vec<SessionSpec>>) -> (Manifest, Vec<Session>) {
     let cfg = SensorConfig::default();

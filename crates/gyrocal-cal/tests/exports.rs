@@ -37,34 +37,14 @@ fn rust_export_is_current_and_exact() {
 
 #[test]
 fn c_header_compiles_and_agrees() {
-    let dir = std::env::temp_dir().join(format!("gyrocal-c-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("gyro_cal.h"), c_header(&fixture())).unwrap();
-    std::fs::write(
-        dir.join("main.c"),
-        "#include <stdio.h>\n#include \"gyro_cal.h\"\nint main(void) {\n  float m[3], t, c[3];\n  while (scanf(\"%f %f %f %f\", &m[0], &m[1], &m[2], &t) == 4) {\n    gyro_cal_apply(m, t, c);\n    printf(\"%.9g %.9g %.9g\\n\", c[0], c[1], c[2]);\n  }\n  return 0;\n}\n",
-    )
-    .unwrap();
-    let exe = dir.join("cal");
-    let cc = std::process::Command::new("gcc")
-        .args([
-            "-std=c99",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            "-pedantic",
-            "-O2",
-            "-o",
-        ])
-        .arg(&exe)
-        .arg(dir.join("main.c"))
-        .output()
-        .expect("gcc is needed for this test (Debian: build-essential)");
-    assert!(
-        cc.status.success(),
-        "gcc: {}",
-        String::from_utf8_lossy(&cc.stderr)
+    let d = gyrocal_testkit::TempDir::new("c-header");
+    d.file("gyro_cal.h", c_header(&fixture()).as_bytes());
+    let main = d.file(
+        "main.c",
+        b"#include <stdio.h>\n#include \"gyro_cal.h\"\nint main(void) {\n  float m[3], t, c[3];\n  while (scanf(\"%f %f %f %f\", &m[0], &m[1], &m[2], &t) == 4) {\n    gyro_cal_apply(m, t, c);\n    printf(\"%.9g %.9g %.9g\\n\", c[0], c[1], c[2]);\n  }\n  return 0;\n}\n",
     );
+    let exe = d.0.join("cal");
+    gyrocal_testkit::compile_c(&[&main], &[], &exe);
     let host = fixture().model().unwrap();
     let mut input = String::new();
     let mut want = Vec::new();
@@ -90,20 +70,7 @@ fn c_header_compiles_and_agrees() {
             );
         }
     }
-    use std::io::Write;
-    let mut child = std::process::Command::new(&exe)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = gyrocal_testkit::run_with_stdin(&exe, &input);
     let got: Vec<Vec<f64>> = text
         .lines()
         .map(|l| l.split(' ').map(|v| v.parse().unwrap()).collect())
@@ -118,5 +85,4 @@ fn c_header_compiles_and_agrees() {
             );
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -11,24 +11,10 @@ mod support;
 
 use gyrocal_cal::{calibrate, load_sessions, FitOptions, Manifest};
 use gyrocal_model::Calibration;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use support::{imucal_parts, npz_f64, realdata};
 
-struct Dir(PathBuf);
-impl Dir {
-    fn new(name: &str) -> Dir {
-        let d =
-            std::env::temp_dir().join(format!("gyrocal-cal-real-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Dir(d)
-    }
-}
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use gyrocal_testkit::TempDir as Dir;
 
 /// The CATS period.
 struct Cats {

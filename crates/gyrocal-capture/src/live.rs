@@ -428,18 +428,8 @@ mod tests {
         let n_true = sigma / rate.sqrt() * 60.0; // deg/√h
         let mut live = Live::new(rate, None);
         assert_eq!(live.block(), (10, 0.1));
-        let mut state = 0x1234_5678_9abc_def0u64;
-        let mut normal = || {
-            // Box–Muller on xorshift
-            let mut u = || {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64
-            };
-            let (a, b) = (u().max(1e-300), u());
-            (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-        };
+        let mut rng = gyrocal_sim::Rng::new(0x1234_5678_9abc_def0);
+        let mut normal = || rng.normal();
         for k in 0..60_000 {
             let r = [sigma * normal(), sigma * normal(), sigma * normal()];
             live.sample(k as f64 / rate, r, 25.0);

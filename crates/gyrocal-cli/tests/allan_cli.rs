@@ -256,19 +256,6 @@ fn plain_text_and_phase_data() {
     assert_eq!(v["data_type"], "phase");
 }
 
-fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
-    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut v = b"\x93NUMPY\x01\x00".to_vec();
-    v.extend((header.len() as u16).to_le_bytes());
-    v.extend(header.as_bytes());
-    v.extend(data);
-    v
-}
-
 #[test]
 fn npy_int16_float32_and_2d() {
     let d = TempDir::new("npy");
@@ -463,14 +450,9 @@ fn every_statistic_runs_on_a_session() {
 #[test]
 fn streamed_int16_npy_equals_the_in_memory_result() {
     let d = TempDir::new("stream");
-    let mut s = 7u64;
+    let mut rng = Rng::new(7);
     let data: Vec<u8> = (0..200_000)
-        .flat_map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (((s >> 40) as i64 % 2000) as i16 - 1000).to_le_bytes()
-        })
+        .flat_map(|_| (((rng.next_u64() >> 40) as i64 % 2000) as i16 - 1000).to_le_bytes())
         .collect();
     let f = d.file("c.npy", &npy("<i2", "(200000,)", &data));
     let (j1, j2) = (d.0.join("a.json"), d.0.join("b.json"));

@@ -69,34 +69,12 @@ fn fit_apply_export_and_the_c_header_agree_with_apply() {
     assert_eq!(o.code, 0, "{}", o.stderr);
     let main = d.file("main.c", b"#include <stdio.h>\n#include \"gyro_cal.h\"\nint main(void){float m[3],t,c[3];while(scanf(\"%f %f %f %f\",&m[0],&m[1],&m[2],&t)==4){gyro_cal_apply(m,t,c);printf(\"%.9g %.9g %.9g\\n\",c[0],c[1],c[2]);}return 0;}\n");
     let exe = d.0.join("calc");
-    let cc = std::process::Command::new("gcc")
-        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-o"])
-        .arg(&exe)
-        .arg(&main)
-        .output()
-        .unwrap();
-    assert!(
-        cc.status.success(),
-        "{}",
-        String::from_utf8_lossy(&cc.stderr)
-    );
+    compile_c(&[&main], &[], &exe);
     let stdin: String = a
         .iter()
         .map(|r| format!("{} {} {} {}\n", r[2], r[3], r[4], r[5]))
         .collect();
-    use std::io::Write;
-    let mut child = std::process::Command::new(&exe)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(stdin.as_bytes())
-        .unwrap();
-    let c_out = String::from_utf8(child.wait_with_output().unwrap().stdout).unwrap();
+    let c_out = run_with_stdin(&exe, &stdin);
     for (line, rb) in c_out.lines().zip(&b) {
         for (k, v) in line.split(' ').enumerate() {
             let c: f64 = v.parse().unwrap();

@@ -183,21 +183,9 @@ fn dead_reckoning_plan_and_filter_exports() {
     {
         let src = d.0.join("t.c");
         std::fs::write(&src, "#include \"gyro_noise.h\"\nint main(void) { return GYRO_GX_NOMINAL_Q_ANGLE_RAD2 > 0.0 ? 0 : 1; }\n").unwrap();
-        let st = std::process::Command::new("gcc")
-            .args([
-                "-std=c99",
-                "-Wall",
-                "-Wextra",
-                "-Werror",
-                "-I",
-                p(&d.0),
-                p(&src),
-                "-o",
-                p(&d.0.join("t")),
-            ])
-            .status()
-            .unwrap();
-        assert!(st.success());
+        let exe = d.0.join("t");
+        compile_c(&[&src], &[&d.0], &exe);
+        assert_eq!(run_with_stdin(&exe, ""), "");
     }
     let fy = d.0.join("filter.yaml");
     let o = gyrocal(&[

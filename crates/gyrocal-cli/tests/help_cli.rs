@@ -34,21 +34,7 @@ fn examples(cmd: &str) -> Vec<Vec<String>> {
 }
 
 fn write_npy(path: &std::path::Path, values: &[f64]) {
-    let mut header = format!(
-        "{{'descr': '<f8', 'fortran_order': False, 'shape': ({},), }}",
-        values.len()
-    );
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut b = b"\x93NUMPY\x01\x00".to_vec();
-    b.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    b.extend_from_slice(header.as_bytes());
-    for v in values {
-        b.extend_from_slice(&v.to_le_bytes());
-    }
-    std::fs::write(path, b).unwrap();
+    std::fs::write(path, npy_f64(values)).unwrap();
 }
 
 #[test]

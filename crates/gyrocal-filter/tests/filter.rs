@@ -1,20 +1,7 @@
 //! The moving average against a naive mean, over every window 1..=256, and over long runs.
 use gyrocal_filter::{MovingAverage, WindowError};
 
-/// SplitMix64: a small deterministic generator for test data.
-struct Rng(u64);
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use gyrocal_testkit::Rng;
 
 fn naive_mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
@@ -22,7 +9,7 @@ fn naive_mean(v: &[f64]) -> f64 {
 
 #[test]
 fn every_window_matches_naive_mean_f64_and_i16() {
-    let mut rng = Rng(42);
+    let mut rng = Rng::new(42);
     let data_f: Vec<f64> = (0..700).map(|_| 1e3 * (rng.uniform() - 0.3)).collect();
     let data_i: Vec<i16> = (0..700)
         .map(|_| (rng.next_u64() % 65536) as u16 as i16)
@@ -85,7 +72,7 @@ fn bad_windows_are_errors() {
 /// many ULPs; the re-summed one stays within rounding of the exact window mean.
 #[test]
 fn no_drift_over_long_float_runs() {
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     const W: usize = 100;
     let mut f: MovingAverage<f32, W> = MovingAverage::new(W).unwrap();
     let mut plain = 0.0f32;
@@ -115,7 +102,7 @@ fn no_drift_over_long_float_runs() {
 #[test]
 fn integer_accumulator_is_exact_forever() {
     let mut f: MovingAverage<i16, 256> = MovingAverage::new(256).unwrap();
-    let mut rng = Rng(9);
+    let mut rng = Rng::new(9);
     let mut last = [0i16; 256];
     for k in 0..50_000_000usize {
         let x = if rng.next_u64() & 1 == 0 {

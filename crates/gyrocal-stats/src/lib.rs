@@ -331,16 +331,12 @@ pub fn bias_factor(stat: Stat, alpha: i32, m: usize) -> Option<f64> {
     }
 }
 
-/// Uniform values in [-0.5, 0.5) from a 64-bit LCG: the unit tests' deterministic data.
+/// Uniform values in [-0.5, 0.5) from the seeded test generator: the unit tests'
+/// deterministic data.
 #[cfg(test)]
 pub(crate) fn test_uniform(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
+    let mut rng = gyrocal_testkit::Rng::new(seed);
+    move || rng.uniform() - 0.5
 }
 
 /// `offset` plus a random walk of `n` steps of [`test_uniform`]`(seed)`: phase with white

@@ -308,15 +308,8 @@ mod tests {
     use super::*;
 
     fn walk(seed: u64, n: usize, order: usize) -> Vec<f64> {
-        let mut s = seed;
-        let mut v: Vec<f64> = (0..n)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect();
+        let mut u = crate::test_uniform(seed);
+        let mut v: Vec<f64> = (0..n).map(|_| u()).collect();
         for _ in 0..order {
             let mut acc = 0.0;
             for x in &mut v {

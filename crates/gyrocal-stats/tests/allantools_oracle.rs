@@ -23,10 +23,8 @@ fn oracle() -> Option<Value> {
         env!("CARGO_MANIFEST_DIR"),
         "/tests/oracle/allantools_oracle.py"
     );
-    let path = std::env::temp_dir().join(format!(
-        "gyrocal-allantools-oracle-{}.json",
-        std::process::id()
-    ));
+    let dir = gyrocal_testkit::TempDir::new("allantools-oracle");
+    let path = dir.0.join("oracle.json");
     let out = Command::new(&py)
         .arg(script)
         .arg(&path)
@@ -38,7 +36,6 @@ fn oracle() -> Option<Value> {
         String::from_utf8_lossy(&out.stderr)
     );
     let text = std::fs::read_to_string(&path).expect("oracle output");
-    let _ = std::fs::remove_file(&path);
     Some(serde_json::from_str(&text).expect("oracle JSON"))
 }
 

@@ -230,27 +230,12 @@ fn long_tau_noise_identification_on_the_cs5071a_log() {
 
 // ---- naive reference formulas ------------------------------------------------------
 
-struct Lcg(u64);
-impl Lcg {
-    fn gauss(&mut self) -> f64 {
-        let mut u = || {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        let (a, b) = (u(), u());
-        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-    }
-}
-
 fn random_phase(seed: u64, n: usize, walk: bool) -> Vec<f64> {
-    let mut g = Lcg(seed);
+    let mut g = gyrocal_testkit::Rng::new(seed);
     let mut acc = 0.0;
     (0..n)
         .map(|_| {
-            let v = g.gauss();
+            let v = g.normal();
             if walk {
                 acc += v;
                 acc

@@ -16,14 +16,11 @@ impl CountSource for Mem {
 }
 
 fn counts(n: usize, seed: u64, walk: bool) -> Vec<i64> {
-    let mut s = seed;
+    let mut rng = gyrocal_testkit::Rng::new(seed);
     let mut w = 0.0f64;
     (0..n)
         .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+            let u = rng.uniform() - 0.5;
             w += 0.02 * u;
             (300.0 * u + if walk { 50.0 * w } else { 0.0 } + 1234.0).round() as i64
         })

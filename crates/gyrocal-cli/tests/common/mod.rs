@@ -4,25 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-pub struct TempDir(pub PathBuf);
-impl TempDir {
-    pub fn new(tag: &str) -> TempDir {
-        let p = std::env::temp_dir().join(format!("gyrocal-test-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        TempDir(p)
-    }
-    pub fn file(&self, name: &str, content: &[u8]) -> PathBuf {
-        let p = self.0.join(name);
-        std::fs::write(&p, content).unwrap();
-        p
-    }
-}
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+#[allow(unused_imports)] // each test binary uses some
+pub use gyrocal_testkit::{compile_c, npy, npy_f64, run_with_stdin, Rng, TempDir};
 
 pub struct Out {
     pub code: i32,
@@ -82,13 +65,8 @@ pub fn p(path: &Path) -> &str {
 /// A clean session CSV: n rows at 10 Hz with a deterministic pseudo-random rate.
 pub fn session(n: usize) -> String {
     let mut s = String::from("# gyrocal test session\nseq,time_s,gx_dps,gy_dps,gz_dps,temp_c\n");
-    let mut state = 12345u64;
-    let mut r = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-    };
+    let mut rng = Rng::new(12345);
+    let mut r = || rng.uniform() - 0.5;
     for i in 0..n {
         s.push_str(&format!(
             "{i},{:.1},{:.6},{:.6},{:.6},25.0\n",
