@@ -606,12 +606,61 @@ fn opt(v: &[f64]) -> Vec<Option<f64>> {
     v.iter().map(|x| x.is_finite().then_some(*x)).collect()
 }
 
-/// Fits a campaign.
+/// A campaign checked for a fit: the sessions fitted (verification sessions left out),
+/// their temperature groups, whether they carry temperatures, and the warnings so far.
+struct Checked {
+    sessions: Vec<Session>,
+    groups: Vec<Vec<usize>>,
+    has_temp: bool,
+    warnings: Vec<String>,
+}
+
+/// The lab procedure's lines where the campaign allows them: the slope table (always), the
+/// three axes' fits, or why an axis could not be fitted.
+struct LabFit {
+    slopes: BTreeMap<String, Vec<[f64; 2]>>,
+    axes: Option<Vec<AxisFit>>,
+    err: Option<CalError>,
+}
+
+/// Fits a campaign: the campaign checked (`validate`), the method chosen
+/// (`choose_method`), what it can determine (`check_support`), the lab procedure's lines
+/// (`lab_fit`), the fit of the method (`fit_axes`) and the calibration file assembled with
+/// its session reports, comparison and thermal-lag check (`assemble`).
 pub fn calibrate(
     m: &Manifest,
     all_sessions: &[Session],
     o: &FitOptions,
 ) -> Result<CalResult, CalError> {
+    let mut c = validate(m, all_sessions, o)?;
+    let (method, fixed) = choose_method(&mut c, o)?;
+    check_support(m, &mut c, o, method, fixed.is_some())?;
+    let range = temp_range(&c);
+    let lab = lab_fit(&c);
+    let (axes, cv) = fit_axes(
+        m,
+        &mut c,
+        o,
+        method,
+        fixed.as_ref(),
+        &lab,
+        range.unwrap_or(UNBOUNDED_C),
+    )?;
+    Ok(assemble(
+        m,
+        all_sessions,
+        c,
+        o,
+        (method, fixed),
+        range,
+        lab,
+        (axes, cv),
+    ))
+}
+
+/// The campaign's sessions checked for a fit: some to fit, a temperature column in all or
+/// none, temperatures for the lab procedure's method.
+fn validate(m: &Manifest, all_sessions: &[Session], o: &FitOptions) -> Result<Checked, CalError> {
     // verification sessions (`verify = true`) stay out of the fit; all are reported
     let fit_sessions: Vec<Session> = all_sessions
         .iter()
@@ -650,8 +699,22 @@ pub fn calibrate(
         }
         .into());
     }
-    let groups = temperature_groups(sessions);
-    let all: Vec<usize> = (0..sessions.len()).collect();
+    let groups = temperature_groups(&fit_sessions);
+    Ok(Checked {
+        sessions: fit_sessions,
+        groups,
+        has_temp,
+        warnings,
+    })
+}
+
+/// The method the campaign gets (a given S(T), or no turn at all, makes the fit bias-only)
+/// and the S(T) it keeps fixed.
+fn choose_method(
+    c: &mut Checked,
+    o: &FitOptions,
+) -> Result<(Method, Option<FixedSensitivity>), CalError> {
+    let (sessions, warnings) = (&c.sessions, &mut c.warnings);
     let mut method = o.method;
     let fixed = match (&o.sensitivity_from, method) {
         (Some(_), Method::LabProcedure) => {
@@ -669,6 +732,21 @@ pub fn calibrate(
         }
         (None, _) => None,
     };
+    Ok((method, fixed))
+}
+
+/// What the campaign can determine: a rotation about every axis where S is fitted, the
+/// matrix model's rotations about one axis alone; warnings for what it determines poorly.
+fn check_support(
+    m: &Manifest,
+    c: &mut Checked,
+    o: &FitOptions,
+    method: Method,
+    fixed: bool,
+) -> Result<(), CalError> {
+    let (sessions, groups, has_temp) = (&c.sessions[..], &c.groups, c.has_temp);
+    let warnings = &mut c.warnings;
+    let all: Vec<usize> = (0..sessions.len()).collect();
     // what the campaign can determine
     if groups.len() < 2 {
         if has_temp {
@@ -680,9 +758,9 @@ pub fn calibrate(
             warnings.push("the sessions have no temperature column: S and B are fitted as constants, a calibration at one temperature".into());
         }
     }
-    if fixed.is_none() {
+    if !fixed {
         for (axis, name) in AXES.iter().enumerate() {
-            let (rot, _) = support(sessions, &groups, &all, axis);
+            let (rot, _) = support(sessions, groups, &all, axis);
             if rot == 0 {
                 return Err(Shortfall::NoRotation {
                     manifest: m.path.clone(),
@@ -737,7 +815,13 @@ pub fn calibrate(
     if !sessions.iter().any(Session::is_static) {
         warnings.push("no static session: the bias rests on the rotation sessions alone".into());
     }
-    let range = if has_temp {
+    Ok(())
+}
+
+/// The temperatures the sessions span, °C (`None` without temperatures).
+fn temp_range(c: &Checked) -> Option<[f64; 2]> {
+    let sessions = &c.sessions;
+    if c.has_temp {
         let lo = sessions
             .iter()
             .flat_map(|s| s.temp_c.iter().copied())
@@ -749,14 +833,17 @@ pub fn calibrate(
         Some([lo, hi])
     } else {
         None
-    };
-    let clamp_range = range.unwrap_or(UNBOUNDED_C);
+    }
+}
 
+/// The lab procedure's lines per axis, fitted wherever the campaign allows.
+fn lab_fit(c: &Checked) -> LabFit {
+    let (sessions, groups) = (&c.sessions[..], &c.groups);
     let mut lab_slopes = BTreeMap::new();
     let mut lab_axes = Vec::new();
     let mut lab_err = None;
     for axis in 0..3 {
-        match fit_lab_axis(sessions, &groups, axis) {
+        match fit_lab_axis(sessions, groups, axis) {
             Ok((f, sl)) => {
                 lab_slopes.insert(
                     AXES[axis].to_string(),
@@ -777,21 +864,34 @@ pub fn calibrate(
             }
         }
     }
-    let lab_axes = if lab_axes.len() == 3 && has_temp {
-        Some(lab_axes)
-    } else {
-        None
-    };
+    LabFit {
+        slopes: lab_slopes,
+        axes: (lab_axes.len() == 3 && c.has_temp).then_some(lab_axes),
+        err: lab_err,
+    }
+}
 
+/// The method's fit of the three axes, with the cross-validation of the joint fit.
+#[allow(clippy::type_complexity)]
+fn fit_axes(
+    m: &Manifest,
+    c: &mut Checked,
+    o: &FitOptions,
+    method: Method,
+    fixed: Option<&FixedSensitivity>,
+    lab: &LabFit,
+    clamp_range: [f64; 2],
+) -> Result<(Vec<AxisFit>, Option<BTreeMap<String, AxisCv>>), CalError> {
+    let (sessions, groups) = (&c.sessions[..], &c.groups);
     let (mut axes, cv) = match method {
         Method::LabProcedure => {
             if o.order_bias.is_some() || o.order_sens.is_some() {
                 return Err(OptionConflict::OrdersWithLabProcedure.into());
             }
-            match &lab_axes {
+            match &lab.axes {
                 Some(a) => (a.clone(), None),
                 None => {
-                    return Err(lab_err.unwrap_or_else(|| {
+                    return Err(lab.err.clone().unwrap_or_else(|| {
                         Shortfall::LabNeedsTemperatures {
                             manifest: m.path.clone(),
                         }
@@ -809,11 +909,11 @@ pub fn calibrate(
             for axis in 0..3 {
                 let (f, cv) = joint_axis_with_orders(
                     sessions,
-                    &groups,
+                    groups,
                     axis,
                     o,
                     clamp_range,
-                    fixed.as_ref().map(|f| f.polys[axis]),
+                    fixed.map(|f| f.polys[axis]),
                 )?;
                 axes.push(f);
                 cvs.insert(AXES[axis].to_string(), cv);
@@ -821,7 +921,7 @@ pub fn calibrate(
             (axes, Some(cvs))
         }
     };
-    if let Some(f) = &fixed {
+    if let Some(f) = fixed {
         for (axis, a) in axes.iter_mut().enumerate() {
             a.sensitivity_stderr = f.stderr[axis].clone();
             // what the source knew of S(T): its variances (covariances between its
@@ -837,7 +937,7 @@ pub fn calibrate(
     }
     for (axis, a) in axes.iter().enumerate() {
         if a.sensitivity.first().is_some_and(|&s0| s0 < 0.0) && a.sensitivity.len() == 1 {
-            warnings.push(format!(
+            c.warnings.push(format!(
                 "the sensitivity of {} is negative ({:.4}): the sign of its rotations disagrees with the sensor's axis; check the sign of true_rate_dps / true_angle_deg (right-hand rule about the sensor's {} axis)",
                 AXES[axis],
                 a.sensitivity[0],
@@ -845,7 +945,35 @@ pub fn calibrate(
             ));
         }
     }
+    Ok((axes, cv))
+}
 
+/// The calibration file and the result: the model, the session reports, the comparison of
+/// the methods, the thermal-lag check.
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn assemble(
+    m: &Manifest,
+    all_sessions: &[Session],
+    c: Checked,
+    o: &FitOptions,
+    (method, fixed): (Method, Option<FixedSensitivity>),
+    range: Option<[f64; 2]>,
+    lab: LabFit,
+    (axes, cv): (Vec<AxisFit>, Option<BTreeMap<String, AxisCv>>),
+) -> CalResult {
+    let Checked {
+        sessions,
+        has_temp,
+        mut warnings,
+        ..
+    } = c;
+    let sessions = &sessions[..];
+    let clamp_range = range.unwrap_or(UNBOUNDED_C);
+    let LabFit {
+        slopes: lab_slopes,
+        axes: lab_axes,
+        ..
+    } = lab;
     let model = Calibration {
         temp_range_c: clamp_range,
         extrapolation: o.extrapolation,
@@ -918,12 +1046,12 @@ pub fn calibrate(
         thermal_lag,
         gyrocal_version: env!("CARGO_PKG_VERSION").into(),
     };
-    Ok(CalResult {
+    CalResult {
         file,
         axes,
         lab_axes,
         warnings,
-    })
+    }
 }
 
 /// The clamp range of a calibration without temperature: none.
