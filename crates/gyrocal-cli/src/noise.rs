@@ -5,7 +5,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use gyrocal_io::ReadOptions;
 use gyrocal_noise::log::{characterize_log, LogError, LogOptions, LogWarning, Progress};
-use gyrocal_noise::record::{series_out, NoiseFile, NoiseSeriesOut};
+use gyrocal_noise::record::{series_out, NoiseFile};
 use gyrocal_noise::{NoiseFit, Settings, Term, TERMS};
 use gyrocal_plot::Figure;
 use gyrocal_stats::Row;
@@ -349,7 +349,7 @@ fn output(
         write_text(p, &(serde_json::to_string_pretty(&out)? + "\n"))?;
     }
     if let Some(p) = &a.kalibr {
-        write_text(p, &kalibr_yaml(&out, file))?;
+        write_text(p, &out.kalibr_yaml())?;
     }
     if let Some(p) = &a.plot {
         let fig = gyrocal_report::allan_figure(
@@ -555,76 +555,4 @@ pub fn table(out: &NoiseFile, fits: &[FittedSeries]) -> String {
         );
     }
     s
-}
-
-/// Kalibr `imu.yaml`: continuous-time noise densities of the worst axis.
-fn kalibr_yaml(out: &NoiseFile, file: &Path) -> String {
-    let deg2rad = std::f64::consts::PI / 180.0;
-    let worst = |get: &dyn Fn(&NoiseSeriesOut) -> Option<f64>| {
-        out.series
-            .iter()
-            .filter_map(get)
-            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
-    };
-    // N deg/sqrt(h) -> deg/s/sqrt(Hz): /60; K deg/h/sqrt(h) -> deg/s^2/sqrt(Hz): /216000
-    let nd = worst(&|s| s.terms.get(Term::AngleRandomWalk)).map(|n| n / 60.0 * deg2rad);
-    let rw = worst(&|s| s.terms.get(Term::RateRandomWalk)).map(|k| k / 216_000.0 * deg2rad);
-    let mut y = String::new();
-    let _ = writeln!(
-        y,
-        "# Kalibr IMU noise model, gyroscope part, from `gyrocal noise {}`.",
-        file.display()
-    );
-    let _ = writeln!(
-        y,
-        "# Continuous-time densities of the worst of the {} axes (Kalibr's convention):",
-        out.series.len()
-    );
-    let _ = writeln!(
-        y,
-        "#   gyroscope_noise_density = N (angle random walk), rad/s/sqrt(Hz)"
-    );
-    let _ = writeln!(
-        y,
-        "#   gyroscope_random_walk   = K (rate random walk),  rad/s^2/sqrt(Hz)"
-    );
-    let _ = writeln!(
-        y,
-        "# Values are as measured, not inflated; Kalibr's wiki suggests inflating for"
-    );
-    let _ = writeln!(
-        y,
-        "# unmodelled effects (vibration, temperature) — decide that per application."
-    );
-    let _ = writeln!(
-        y,
-        "# Accelerometer terms are not measured by gyrocal: fill them in before use."
-    );
-    let _ = writeln!(y, "rostopic: /imu0");
-    let _ = writeln!(y, "update_rate: {}", out.rate_hz);
-    match nd {
-        Some(v) => {
-            let _ = writeln!(y, "gyroscope_noise_density: {v:.6e}");
-        }
-        None => {
-            let _ = writeln!(
-                y,
-                "# gyroscope_noise_density: not identifiable from this log"
-            );
-        }
-    }
-    match rw {
-        Some(v) => {
-            let _ = writeln!(y, "gyroscope_random_walk: {v:.6e}");
-        }
-        None => {
-            let _ = writeln!(
-                y,
-                "# gyroscope_random_walk: not identifiable from this log (record longer)"
-            );
-        }
-    }
-    let _ = writeln!(y, "# accelerometer_noise_density: <fill in>");
-    let _ = writeln!(y, "# accelerometer_random_walk: <fill in>");
-    y
 }

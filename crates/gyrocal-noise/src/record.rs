@@ -6,6 +6,7 @@ use crate::{Level, NoiseFit, Term, TERMS};
 use gyrocal_stats::Row;
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::fmt::Write as _;
 
 /// The JSON record of one series (the contract of `gyrocal noise --json`).
 #[derive(Serialize, Debug)]
@@ -182,6 +183,81 @@ impl NoiseFile {
             temperature,
             series,
         }
+    }
+
+    /// The gyroscope part of a Kalibr IMU noise model (`imu.yaml`): the continuous-time
+    /// densities of the worst axis, N in rad/s/√Hz (N deg/√h ÷ 60, in rad) and K in
+    /// rad/s²/√Hz (K deg/h/√h ÷ 216000, in rad), as measured; the accelerometer lines left
+    /// to fill in.
+    pub fn kalibr_yaml(&self) -> String {
+        let deg2rad = std::f64::consts::PI / 180.0;
+        let worst = |get: &dyn Fn(&NoiseSeriesOut) -> Option<f64>| {
+            self.series
+                .iter()
+                .filter_map(get)
+                .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+        };
+        // N deg/sqrt(h) -> deg/s/sqrt(Hz): /60; K deg/h/sqrt(h) -> deg/s^2/sqrt(Hz): /216000
+        let nd = worst(&|s| s.terms.get(Term::AngleRandomWalk)).map(|n| n / 60.0 * deg2rad);
+        let rw = worst(&|s| s.terms.get(Term::RateRandomWalk)).map(|k| k / 216_000.0 * deg2rad);
+        let mut y = String::new();
+        let _ = writeln!(
+            y,
+            "# Kalibr IMU noise model, gyroscope part, from `gyrocal noise {}`.",
+            self.input
+        );
+        let _ = writeln!(
+            y,
+            "# Continuous-time densities of the worst of the {} axes (Kalibr's convention):",
+            self.series.len()
+        );
+        let _ = writeln!(
+            y,
+            "#   gyroscope_noise_density = N (angle random walk), rad/s/sqrt(Hz)"
+        );
+        let _ = writeln!(
+            y,
+            "#   gyroscope_random_walk   = K (rate random walk),  rad/s^2/sqrt(Hz)"
+        );
+        let _ = writeln!(
+            y,
+            "# Values are as measured, not inflated; Kalibr's wiki suggests inflating for"
+        );
+        let _ = writeln!(
+            y,
+            "# unmodelled effects (vibration, temperature) — decide that per application."
+        );
+        let _ = writeln!(
+            y,
+            "# Accelerometer terms are not measured by gyrocal: fill them in before use."
+        );
+        let _ = writeln!(y, "rostopic: /imu0");
+        let _ = writeln!(y, "update_rate: {}", self.rate_hz);
+        match nd {
+            Some(v) => {
+                let _ = writeln!(y, "gyroscope_noise_density: {v:.6e}");
+            }
+            None => {
+                let _ = writeln!(
+                    y,
+                    "# gyroscope_noise_density: not identifiable from this log"
+                );
+            }
+        }
+        match rw {
+            Some(v) => {
+                let _ = writeln!(y, "gyroscope_random_walk: {v:.6e}");
+            }
+            None => {
+                let _ = writeln!(
+                    y,
+                    "# gyroscope_random_walk: not identifiable from this log (record longer)"
+                );
+            }
+        }
+        let _ = writeln!(y, "# accelerometer_noise_density: <fill in>");
+        let _ = writeln!(y, "# accelerometer_random_walk: <fill in>");
+        y
     }
 
     /// The noise file of a characterized log.
