@@ -296,41 +296,42 @@ impl AxisOut {
     /// `gᵀΣg` with `g_j = e^j + j·e^(j−1)·d` (`e` the evaluation temperature, `d` the
     /// distance along the tangent) and the model error; `None` without a covariance.
     pub fn uncertainty_at(&self, p: gyrocal_model::TempPoint) -> Option<AxisUncertainty> {
+        let (ps, pb) = (self.sensitivity.len(), self.bias_dps.len());
+        let (gs, gb) = (p.gradient(ps), p.gradient(pb));
+        let (gs, gb) = (gs.get(..ps)?, gb.get(..pb)?);
+        let q = |a: &[f64], b: &[f64], of_s: (bool, bool)| self.form(a, b, of_s);
+        let model = self.bias_model_error_dps.unwrap_or(0.0);
+        Some(AxisUncertainty {
+            sensitivity: q(gs, gs, (true, true))?.max(0.0).sqrt(),
+            bias_dps: (q(gb, gb, (false, false))?.max(0.0) + model * model).sqrt(),
+            cov_sensitivity_bias_dps: q(gs, gb, (true, false))?,
+        })
+    }
+
+    /// `aᵀ·Σ·b` over the coefficient covariance (S(T)'s coefficients first, then B(T)'s):
+    /// `a` and `b` are gradients over S(T)'s coefficients where `of_s` says so, else over
+    /// B(T)'s; `None` without a covariance of the polynomials' size.
+    pub fn form(&self, a: &[f64], b: &[f64], of_s: (bool, bool)) -> Option<f64> {
         let cov = self.covariance.as_ref()?;
         let (ps, pb) = (self.sensitivity.len(), self.bias_dps.len());
         if cov.len() != ps + pb || cov.iter().any(|r| r.len() != ps + pb) {
             return None;
         }
-        let g = |n: usize| -> Vec<f64> {
-            (0..n)
-                .map(|j| {
-                    let e = p.at_c;
-                    let v = e.powi(j as i32);
-                    let d = if j > 0 {
-                        j as f64 * e.powi(j as i32 - 1)
-                    } else {
-                        0.0
-                    };
-                    v + d * p.beyond_c
-                })
-                .collect()
-        };
-        let (gs, gb) = (g(ps), g(pb));
-        let q = |a: &[f64], ao: usize, b: &[f64], bo: usize| -> f64 {
-            let mut acc = 0.0;
-            for (i, x) in a.iter().enumerate() {
-                for (j, y) in b.iter().enumerate() {
-                    acc += x * cov[ao + i][bo + j] * y;
-                }
+        let off = |s: bool| if s { 0 } else { ps };
+        let (ao, bo) = (off(of_s.0), off(of_s.1));
+        let mut acc = 0.0;
+        for (i, x) in a.iter().enumerate() {
+            for (j, y) in b.iter().enumerate() {
+                acc += x * cov.get(ao + i)?.get(bo + j)? * y;
             }
-            acc
-        };
-        let model = self.bias_model_error_dps.unwrap_or(0.0);
-        Some(AxisUncertainty {
-            sensitivity: q(&gs, 0, &gs, 0).max(0.0).sqrt(),
-            bias_dps: (q(&gb, ps, &gb, ps).max(0.0) + model * model).sqrt(),
-            cov_sensitivity_bias_dps: q(&gs, 0, &gb, ps),
-        })
+        }
+        Some(acc)
+    }
+
+    /// The standard error `√(gᵀΣg)` of a linear function of S(T)'s coefficients (`of_s`)
+    /// or B(T)'s with gradient `g`; `None` without a covariance.
+    pub fn sigma_of(&self, g: &[f64], of_s: bool) -> Option<f64> {
+        Some(self.form(g, g, (of_s, of_s))?.max(0.0).sqrt())
     }
 
     /// The 1σ uncertainty of the calibrated rate `S(T)·m − B(T) (+ Σ C_j·m_j)` of axis

@@ -216,13 +216,9 @@ pub fn load_manifest(path: &Path) -> Result<Vec<Result<Unit, UnitError>>, Manife
         .collect())
 }
 
-/// Characterizes raw logs (session CSV, text or .npy), one unit each, in parallel on every
-/// core, as `gyrocal noise` does with `settings`. A unit is named by its file's stem, or
-/// where stems repeat (`sn001/log.csv`, `sn002/log.csv`) by its folder's name.
-pub fn characterize_logs(
-    paths: &[PathBuf],
-    settings: &gyrocal_noise::Settings,
-) -> Vec<Result<Unit, UnitError>> {
+/// The unit names of raw logs: each file's stem, or where stems repeat (`sn001/log.csv`,
+/// `sn002/log.csv`) each folder's name (the path itself where there is none).
+pub fn unit_names(paths: &[PathBuf]) -> Vec<String> {
     let name = |p: &Path, folder: bool| {
         let part = if folder {
             p.parent().and_then(Path::file_name)
@@ -236,34 +232,44 @@ pub fn characterize_logs(
     };
     let stems: Vec<String> = paths.iter().map(|p| name(p, false)).collect();
     let repeated = (1..stems.len()).any(|k| stems[..k].contains(&stems[k]));
+    if repeated {
+        paths.iter().map(|p| name(p, true)).collect()
+    } else {
+        stems
+    }
+}
+
+/// Characterizes raw logs (session CSV, text or .npy), one unit each, in parallel on every
+/// core, as `gyrocal noise` does with `settings`; the units named by [`unit_names`].
+pub fn characterize_logs(
+    paths: &[PathBuf],
+    settings: &gyrocal_noise::Settings,
+) -> Vec<Result<Unit, UnitError>> {
+    let names = unit_names(paths);
     paths
         .par_iter()
-        .map(|p| characterize_log(&name(p, repeated), p, settings))
+        .zip(&names)
+        .map(|(p, name)| characterize_log(name, p, settings))
         .collect()
 }
 
-/// One log as a unit.
+/// One log as a unit ([`gyrocal_noise::log::characterize_log`]).
 pub fn characterize_log(
     name: &str,
     path: &Path,
     settings: &gyrocal_noise::Settings,
 ) -> Result<Unit, UnitError> {
-    let data = gyrocal_io::read(path, &gyrocal_io::ReadOptions::default())
+    let opts = gyrocal_noise::log::LogOptions {
+        settings: *settings,
+        ..gyrocal_noise::log::LogOptions::default()
+    };
+    let log = gyrocal_noise::log::characterize_log(path, &opts, &|_| {})
         .map_err(|e| unit_error(name, path, UnitErrorKind::Log(e.to_string())))?;
-    let mut noise = Vec::new();
-    for s in &data.series {
-        let (rows, fit) =
-            gyrocal_noise::characterize_with(s.values.clone(), data.rate_hz, settings).map_err(
-                |e| unit_error(name, path, UnitErrorKind::Log(format!("{}: {e}", s.column))),
-            )?;
-        noise.push(SeriesIn::of(
-            &s.column,
-            s.values.len(),
-            data.rate_hz,
-            &rows,
-            &fit,
-        ));
-    }
+    let noise = log
+        .axes
+        .iter()
+        .map(|a| SeriesIn::of(&a.column, a.samples, log.rate_hz, &a.rows, &a.fit))
+        .collect();
     Ok(Unit {
         name: name.to_string(),
         noise,
@@ -581,47 +587,39 @@ fn series_values(
     );
     if let Some((c, axis)) = cal {
         if let Some(a) = c.axes.get(AXES[axis]) {
-            // value and slope at T_ref, and their standard errors from the covariance:
-            // gradients T^j and j·T^(j−1)
-            let t = ref_temp_c;
+            // value and slope at T_ref, and their standard errors from the covariance
+            let t = gyrocal_model::TempPoint::at(ref_temp_c);
             // a parsed cal.json's polynomials have 1 to MAX_COEFFS coefficients
             let at = |coef: &[f64]| {
                 gyrocal_model::Poly::new(coef)
-                    .map_or((f64::NAN, f64::NAN), |p| p.eval_with_slope(t))
+                    .map_or((f64::NAN, f64::NAN), |p| p.eval_with_slope(t.at_c))
             };
-            let grads = |n: usize| -> (Vec<f64>, Vec<f64>) {
-                (
-                    (0..n).map(|j| t.powi(j as i32)).collect(),
-                    (0..n)
-                        .map(|j| {
-                            if j == 0 {
-                                0.0
-                            } else {
-                                j as f64 * t.powi(j as i32 - 1)
-                            }
-                        })
-                        .collect(),
-                )
+            let sigma = |g: [f64; gyrocal_model::MAX_COEFFS], n: usize, of_s: bool| {
+                a.sigma_of(g.get(..n)?, of_s)
             };
             let (ps, pb) = (a.sensitivity.len(), a.bias_dps.len());
-            let quad = |g: &[f64], off: usize| -> Option<f64> {
-                let cov = a.covariance.as_ref()?;
-                let mut q = 0.0;
-                for (i, x) in g.iter().enumerate() {
-                    for (j, y) in g.iter().enumerate() {
-                        q += x * cov.get(off + i)?.get(off + j)? * y;
-                    }
-                }
-                Some(q.max(0.0).sqrt())
-            };
             let (s0, ds) = at(&a.sensitivity);
             let (b0, db) = at(&a.bias_dps);
-            let (gs, gsd) = grads(ps);
-            let (gb, gbd) = grads(pb);
-            put(Metric::SensitivityAtRef, Some(s0), quad(&gs, 0));
-            put(Metric::SensitivitySlopePerC, Some(ds), quad(&gsd, 0));
-            put(Metric::BiasAtRefDps, Some(b0), quad(&gb, ps));
-            put(Metric::BiasSlopeDpsPerC, Some(db), quad(&gbd, ps));
+            put(
+                Metric::SensitivityAtRef,
+                Some(s0),
+                sigma(t.gradient(ps), ps, true),
+            );
+            put(
+                Metric::SensitivitySlopePerC,
+                Some(ds),
+                sigma(t.slope_gradient(ps), ps, true),
+            );
+            put(
+                Metric::BiasAtRefDps,
+                Some(b0),
+                sigma(t.gradient(pb), pb, false),
+            );
+            put(
+                Metric::BiasSlopeDpsPerC,
+                Some(db),
+                sigma(t.slope_gradient(pb), pb, false),
+            );
         }
     }
     (v, se)

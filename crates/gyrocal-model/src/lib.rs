@@ -141,6 +141,32 @@ impl TempPoint {
             beyond_c: 0.0,
         }
     }
+
+    /// The gradient of a polynomial's value here over its coefficients `c_0 … c_{n−1}`:
+    /// `e^j + j·e^(j−1)·d` (`e` = `at_c`, `d` = `beyond_c`: beyond the range the value
+    /// follows the tangent). Entries from `n` on are 0; `n` is at most [`MAX_COEFFS`].
+    pub fn gradient(&self, n: usize) -> [f64; MAX_COEFFS] {
+        let slope = self.slope_gradient(n);
+        let mut g = [0.0; MAX_COEFFS];
+        let mut e_j = 1.0;
+        for (j, gj) in g.iter_mut().enumerate().take(n) {
+            *gj = e_j + slope[j] * self.beyond_c;
+            e_j *= self.at_c;
+        }
+        g
+    }
+
+    /// The gradient of a polynomial's slope dP/dT at `at_c` over its coefficients:
+    /// `j·e^(j−1)`. Entries from `n` on are 0.
+    pub fn slope_gradient(&self, n: usize) -> [f64; MAX_COEFFS] {
+        let mut g = [0.0; MAX_COEFFS];
+        let mut e_j = 1.0;
+        for (j, gj) in g.iter_mut().enumerate().take(n).skip(1) {
+            *gj = j as f64 * e_j;
+            e_j *= self.at_c;
+        }
+        g
+    }
 }
 
 /// Where a sample's temperature lies against the calibrated range.

@@ -769,6 +769,13 @@ fn noise_file(
     Ok((text, log.warnings.iter().map(|w| w.to_string()).collect()))
 }
 
+/// The unit names `gyrocal fleet --logs` gives raw logs: each file's stem, or where stems
+/// repeat each folder's name.
+#[pyfunction]
+fn unit_names(paths: Vec<std::path::PathBuf>) -> Vec<String> {
+    gyrocal_fleet::unit_names(&paths)
+}
+
 /// Attitude-filter parameters (`gyrocal export --format filter-json`) of noise records
 /// given as JSON text: a whole `gyrocal noise --json` file or one series record.
 #[pyfunction]
@@ -1013,6 +1020,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(kasdin_theory, m)?,
         wrap_pyfunction!(noise_terms, m)?,
         wrap_pyfunction!(noise_file, m)?,
+        wrap_pyfunction!(unit_names, m)?,
         wrap_pyfunction!(filter_params_json, m)?,
         wrap_pyfunction!(read, m)?,
         wrap_pyfunction!(fit, m)?,

@@ -236,12 +236,9 @@ def apply(cal, rate_dps, temp_c=None, stderr=False):
 
 
 def _unit_names(paths):
-    """Each log's unit name: its file's stem, or its folder's where stems repeat (as
-    ``gyrocal fleet --logs`` names them)."""
-    stems = [os.path.splitext(os.path.basename(str(p)))[0] for p in paths]
-    if len(set(stems)) == len(stems):
-        return stems
-    return [os.path.basename(os.path.dirname(os.path.abspath(str(p)))) for p in paths]
+    """Each log's unit name, as ``gyrocal fleet --logs`` names them: its file's stem, or
+    its folder's where stems repeat."""
+    return _native.unit_names([str(p) for p in paths])
 
 
 def _fleet_unit(path):
