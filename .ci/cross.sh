@@ -3,7 +3,7 @@
 # the Python wheel for Windows (abi3, cross-built with maturin, checked to link python3.dll);
 # the Windows binary (x86_64-pc-windows-gnu, Debian's mingw-w64) runs under Wine on the demo and
 # on allan, noise, fit, apply and export of the demo's files, and its outputs must equal the
-# Linux binary's (text equal, numbers to 1e-11: the platforms' exp and log differ by an ulp, which the noise fit and its intervals amplify to 2.2e-12). Run from the repository root after a Linux release build: bash .ci/cross.sh
+# Linux binary's (text equal, numbers to 1e-12: the platforms' exp and log differ by an ulp). Run from the repository root after a Linux release build: bash .ci/cross.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo="$PWD"

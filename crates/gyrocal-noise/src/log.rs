@@ -287,7 +287,12 @@ fn all_axes(
             .series
             .into_iter()
             .enumerate()
-            .map(|(k, s)| sc.spawn(move || fit_axis(s, rate_hz, k, opts, progress)))
+            .map(|(k, s)| {
+                sc.spawn(move || {
+                    gyrocal_stats::same_float_environment();
+                    fit_axis(s, rate_hz, k, opts, progress)
+                })
+            })
             .collect();
         handles
             .into_iter()

@@ -37,6 +37,26 @@ mod tau;
 mod theo;
 mod total;
 
+/// Gives the calling thread the floating-point environment of the main thread, so that a
+/// computation has the same bits on any thread. On Windows (GNU) the MinGW runtime sets the
+/// main thread's x87 control word to 64-bit precision at start-up, while a new thread gets
+/// the system's 53-bit one, and the C library's `exp` and `log` (x87 code) round
+/// differently on the two: a noise fit on another thread differed from the same fit on the
+/// main thread by 2e-12. `_fpreset` (the runtime's `fninit`) gives the thread the runtime's
+/// word. Elsewhere it does nothing.
+#[allow(unsafe_code)]
+pub fn same_float_environment() {
+    #[cfg(all(windows, target_env = "gnu"))]
+    {
+        extern "C" {
+            fn _fpreset();
+        }
+        // SAFETY: _fpreset only resets the calling thread's x87 state, which no Rust code
+        // relies on keeping.
+        unsafe { _fpreset() }
+    }
+}
+
 /// Starts the worker threads of the parallel computations now (else they start on first
 /// use), so that a short run overlaps their start with its reading of the input.
 pub fn start_threads() {
