@@ -239,15 +239,18 @@ pub fn unit_names(paths: &[PathBuf]) -> Vec<String> {
     }
 }
 
-/// Characterizes raw logs (session CSV, text or .npy), one unit each, in parallel on every
-/// core, as `gyrocal noise` does with `settings`; the units named by [`unit_names`].
+/// Characterizes raw logs (session CSV, text or .npy), one unit each, as `gyrocal noise`
+/// does with `settings`; the units named by [`unit_names`]. The logs go one after another:
+/// each is already fitted on every core (an axis per thread, the statistics on rayon's
+/// pool), and a log characterized inside a rayon job would block that worker on its axis
+/// threads while they wait for the pool.
 pub fn characterize_logs(
     paths: &[PathBuf],
     settings: &gyrocal_noise::Settings,
 ) -> Vec<Result<Unit, UnitError>> {
     let names = unit_names(paths);
     paths
-        .par_iter()
+        .iter()
         .zip(&names)
         .map(|(p, name)| characterize_log(name, p, settings))
         .collect()
