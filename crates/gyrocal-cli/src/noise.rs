@@ -258,14 +258,7 @@ pub fn run(a: NoiseArgs) -> Result<()> {
         _ => {}
     }
     };
-    let log = characterize_log(file, &opts, &progress).map_err(|e| match e {
-        LogError::Input(e) => e.into(),
-        LogError::TooFewReplicates { replicates } => anyhow::anyhow!(
-            "--bootstrap needs at least {} replicates for a usable spread, got {replicates}",
-            gyrocal_noise::log::MIN_BOOTSTRAP
-        ),
-        e => anyhow::anyhow!("{}: {e}", file.display()),
-    })?;
+    let log = characterize_log(file, &opts, &progress).map_err(|e| log_error(file, e))?;
     let fits = log
         .axes
         .into_iter()
@@ -279,6 +272,19 @@ pub fn run(a: NoiseArgs) -> Result<()> {
         log.temperature,
         fits,
     )
+}
+
+/// An error of the log's characterization in this command's words: the reader's names its
+/// file and line itself, the others are named by `file`.
+pub(crate) fn log_error(file: &Path, e: LogError) -> anyhow::Error {
+    match e {
+        LogError::Input(e) => e.into(),
+        LogError::TooFewReplicates { replicates } => anyhow::anyhow!(
+            "--bootstrap needs at least {} replicates for a usable spread, got {replicates}",
+            gyrocal_noise::log::MIN_BOOTSTRAP
+        ),
+        e => anyhow::anyhow!("{}: {e}", file.display()),
+    }
 }
 
 /// A warning of the log's characterization in this command's words.

@@ -57,7 +57,7 @@ pub struct ReportArgs {
 /// Noise terms of each axis of a long static log (rows lost from the capture are missing
 /// samples, as `gyrocal noise` takes them).
 pub fn load_noise(path: &Path) -> Result<Vec<AxisNoise>> {
-    use gyrocal_noise::log::{characterize_log, LogError, LogOptions, Progress};
+    use gyrocal_noise::log::{characterize_log, LogOptions, Progress};
     let opts = LogOptions {
         read: ReadOptions {
             allow_time_gaps: true,
@@ -70,10 +70,8 @@ pub fn load_noise(path: &Path) -> Result<Vec<AxisNoise>> {
             eprintln!("gyrocal: warning: {}", crate::noise::warning_text(path, w));
         }
     };
-    let log = characterize_log(path, &opts, &progress).map_err(|e| match e {
-        LogError::Input(e) => anyhow::Error::from(e),
-        e => anyhow::anyhow!("{}: {e}", path.display()),
-    })?;
+    let log =
+        characterize_log(path, &opts, &progress).map_err(|e| crate::noise::log_error(path, e))?;
     Ok(log
         .axes
         .into_iter()

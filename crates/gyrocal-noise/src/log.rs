@@ -217,14 +217,10 @@ pub fn characterize_log(
     let one_at_a_time = Format::of(path) == Format::SessionCsv
         && (opts.one_axis_at_a_time || size > AXIS_AT_A_TIME_BYTES);
     let mut warnings = Vec::new();
-    let mut warn = |w: LogWarning, warnings: &mut Vec<LogWarning>| {
-        progress(Progress::Warning(&w));
-        warnings.push(w);
-    };
     let mut log = if one_at_a_time {
-        axis_at_a_time(path, opts, progress, &mut warnings, &mut warn)?
+        axis_at_a_time(path, opts, progress, &mut warnings)?
     } else {
-        all_axes(path, opts, progress, &mut warnings, &mut warn)?
+        all_axes(path, opts, progress, &mut warnings)?
     };
     if log.rate_unit.is_none_or(|u| u == RateUnit::Dps) {
         for a in &log.axes {
@@ -238,7 +234,7 @@ pub fn characterize_log(
                     column: a.column.clone(),
                     arw_deg_per_sqrt_h: n,
                 };
-                warn(w, &mut warnings);
+                warn(progress, &mut warnings, w);
             }
         }
     }
@@ -246,20 +242,24 @@ pub fn characterize_log(
     Ok(log)
 }
 
-type Warn<'a> = dyn FnMut(LogWarning, &mut Vec<LogWarning>) + 'a;
+/// A warning told to `progress` as it is found, and kept.
+fn warn(progress: &(dyn Fn(Progress<'_>) + Sync), warnings: &mut Vec<LogWarning>, w: LogWarning) {
+    progress(Progress::Warning(&w));
+    warnings.push(w);
+}
 
 /// The reader's warnings and the temperature summary of a dataset just read.
 fn after_read(
     ds: &mut gyrocal_io::Dataset,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
     warnings: &mut Vec<LogWarning>,
-    warn: &mut Warn<'_>,
 ) -> Option<TemperatureSummary> {
     for w in std::mem::take(&mut ds.warnings) {
-        warn(LogWarning::Read(w), warnings);
+        warn(progress, warnings, LogWarning::Read(w));
     }
     let t = ds.temp_c.take().as_deref().and_then(summarize);
     if let Some(w) = t.as_ref().and_then(|t| t.warning.clone()) {
-        warn(LogWarning::Temperature(w), warnings);
+        warn(progress, warnings, LogWarning::Temperature(w));
     }
     t
 }
@@ -270,14 +270,13 @@ fn all_axes(
     opts: &LogOptions,
     progress: &(dyn Fn(Progress<'_>) + Sync),
     warnings: &mut Vec<LogWarning>,
-    warn: &mut Warn<'_>,
 ) -> Result<LogNoise, LogError> {
     let mut ds = read(path, &opts.read)?;
-    let temperature = after_read(&mut ds, warnings, warn);
+    let temperature = after_read(&mut ds, progress, warnings);
     read_done(&ds, progress);
     for s in &ds.series {
         if let Some(w) = missing(s) {
-            warn(w, warnings);
+            warn(progress, warnings, w);
         }
     }
     let (rate_hz, rate_unit) = (ds.rate_hz, ds.rate_unit);
@@ -315,7 +314,6 @@ fn axis_at_a_time(
     opts: &LogOptions,
     progress: &(dyn Fn(Progress<'_>) + Sync),
     warnings: &mut Vec<LogWarning>,
-    warn: &mut Warn<'_>,
 ) -> Result<LogNoise, LogError> {
     let columns: Vec<String> = if opts.read.columns.is_empty() {
         gyrocal_io::DEFAULT_RATE_COLUMNS
@@ -342,7 +340,7 @@ fn axis_at_a_time(
                 log
             }
             None => {
-                let temperature = after_read(&mut ds, warnings, warn);
+                let temperature = after_read(&mut ds, progress, warnings);
                 out.insert(LogNoise {
                     rate_hz: ds.rate_hz,
                     rate_unit: ds.rate_unit,
@@ -355,7 +353,7 @@ fn axis_at_a_time(
         read_done(&ds, progress);
         for s in ds.series {
             if let Some(w) = missing(&s) {
-                warn(w, warnings);
+                warn(progress, warnings, w);
             }
             log.axes.push(fit_axis(s, ds.rate_hz, k, opts, progress)?);
         }
