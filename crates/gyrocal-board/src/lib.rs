@@ -9,6 +9,13 @@
 //! `gyrocal emulate` with a simulated sensor and a pseudo-terminal. Both therefore answer a
 //! command script with the same frames; only the clock and the sensor differ.
 //!
+//! **The stream's schedule** ([`Schedule`]): samples are due on the grid `start + k·period`
+//! and stamped with their slot's time. A board that falls behind serves the slots it missed
+//! back to back while it is at most [`MAX_LATENESS_US`] late; slots older than that are
+//! skipped, their sequence numbers with them (so the PC counts them missing), and the next
+//! sample carries [`gyrocal_proto::flags::OVERRUN`]. The firmware and the emulator both
+//! stream through it.
+//!
 //! **Invalid samples.** The IIM-42652 reports 0x8000 on an axis without valid data (after a
 //! configuration change, or a sensor fault). Such a sample is not pushed into the average: the
 //! frame carries the raw reading, the flag [`gyrocal_proto::flags::INVALID`], and for that
@@ -17,10 +24,11 @@
 #![no_std]
 #![deny(missing_docs)]
 
+use core::ops::RangeInclusive;
 use gyrocal_filter::MovingAverage;
 use gyrocal_model::Calibration;
 use gyrocal_proto::{
-    flags, full_scale_dps, kind, nak, Command, Config, DecodeError, Message, Sample, StatusReport,
+    flags, kind, nak, Command, Config, DecodeError, Message, Sample, StatusReport,
     MAX_STREAM_RATE_HZ, MAX_WINDOW_SAMPLES, PROTOCOL_VERSION,
 };
 pub use iim42652::{GyroFs, GyroOdr, RawReading, INVALID_SAMPLE};
@@ -65,13 +73,14 @@ pub struct Board {
     firmware: u16,
     calibration: Option<Calibration>,
     filter: [MovingAverage<i16, MAX_WINDOW_SAMPLES>; 3],
+    schedule: Schedule,
 }
 
 /// The configuration at power-up: ±250 deg/s, 100 Hz ODR, 10 Hz stream, no averaging (the
 /// lab procedure's 10 Hz).
 pub const DEFAULT_CONFIG: Config = Config {
-    fs_sel: 3,
-    odr_sel: 0x08,
+    fs: GyroFs::Dps250,
+    odr: GyroOdr::Hz100,
     stream_rate_hz: 10,
     window_samples: 1,
 };
@@ -105,6 +114,7 @@ impl Board {
             firmware,
             calibration,
             filter,
+            schedule: Schedule::starting_at(0),
         })
     }
 
@@ -123,8 +133,26 @@ impl Board {
         1_000_000 / u64::from(self.cfg.stream_rate_hz.max(1))
     }
 
+    /// The slot of the stream due at `now_us` (board clock, µs), if streaming: sample it with
+    /// [`Board::sample`] at the tick's time. Skipped slots take their sequence numbers with
+    /// them ([`Schedule`]).
+    pub fn due(&mut self, now_us: u64) -> Option<Tick> {
+        if !self.streaming() {
+            return None;
+        }
+        let tick = self.schedule.poll(now_us, self.period_us())?;
+        self.seq = self.seq.wrapping_add(tick.skipped);
+        Some(tick)
+    }
+
+    /// When the next slot of the stream is due, µs (board clock).
+    pub fn next_due_us(&self) -> u64 {
+        self.schedule.next_us()
+    }
+
     /// The answer to one decoded command packet (a packet that is no command gets a Nak
-    /// `UNKNOWN`). `now_us` stamps a ReadOnce sample.
+    /// `UNKNOWN`, a Configure with a code the sensor does not have a Nak `BAD_PARAMETER`).
+    /// `now_us` stamps a ReadOnce sample and starts the stream's [`Schedule`].
     pub fn handle(
         &mut self,
         packet_kind: u8,
@@ -132,11 +160,20 @@ impl Board {
         sensor: &mut impl Sensor,
         now_us: u64,
     ) -> Message {
-        let Ok(cmd) = cmd else {
-            return Message::Nak {
-                command: packet_kind,
-                code: nak::UNKNOWN,
-            };
+        let cmd = match cmd {
+            Ok(c) => c,
+            Err(DecodeError::BadCode(_)) => {
+                return Message::Nak {
+                    command: packet_kind,
+                    code: nak::BAD_PARAMETER,
+                }
+            }
+            Err(_) => {
+                return Message::Nak {
+                    command: packet_kind,
+                    code: nak::UNKNOWN,
+                }
+            }
         };
         match cmd {
             Command::Ping => Message::Pong {
@@ -144,17 +181,13 @@ impl Board {
                 firmware: self.firmware,
             },
             Command::Configure(c) => {
-                let (Some(fs), Some(odr), Some(f)) = (
-                    GyroFs::from_code(c.fs_sel),
-                    GyroOdr::from_code(c.odr_sel),
-                    queue(c.window_samples).filter(|_| valid(&c)),
-                ) else {
+                let Some(f) = queue(c.window_samples).filter(|_| valid(&c)) else {
                     return Message::Nak {
                         command: kind::CONFIGURE,
                         code: nak::BAD_PARAMETER,
                     };
                 };
-                if sensor.configure(fs, odr).is_err() {
+                if sensor.configure(c.fs, c.odr).is_err() {
                     self.bus_errors = self.bus_errors.wrapping_add(1);
                     return Message::Nak {
                         command: kind::CONFIGURE,
@@ -171,6 +204,7 @@ impl Board {
             Command::StartStream => {
                 self.streaming = true;
                 self.seq = 0;
+                self.schedule = Schedule::starting_at(now_us);
                 Message::Ack {
                     command: kind::START,
                 }
@@ -207,7 +241,7 @@ impl Board {
             self.pending_bus_error = true;
             return None;
         };
-        let fs = f64::from(full_scale_dps(self.cfg.fs_sel).unwrap_or(2000.0));
+        let fs = f64::from(self.cfg.fs.dps());
         let mut invalid = false;
         let mut mean = [f64::NAN; 3];
         for (a, m) in mean.iter_mut().enumerate() {
@@ -243,7 +277,7 @@ impl Board {
             board_time_us: t_us,
             gyro_raw: raw.gyro,
             temp_raw: raw.temp,
-            fs_sel: self.cfg.fs_sel,
+            fs: self.cfg.fs,
             flags: fl,
             rate_dps: rate.map(|r| r as f32),
         };
@@ -253,11 +287,71 @@ impl Board {
     }
 }
 
-/// Whether a configuration is within what the board accepts: a known full scale and ODR, a
-/// stream rate of 1 ..= [`MAX_STREAM_RATE_HZ`] and a window of 1 ..= [`MAX_WINDOW_SAMPLES`].
+/// The stream rates a board accepts in `Configure`, Hz: 1 ..= [`MAX_STREAM_RATE_HZ`].
+pub const STREAM_RATES_HZ: RangeInclusive<u16> = 1..=MAX_STREAM_RATE_HZ;
+
+/// The averaging windows a board accepts in `Configure`, samples: 1 ..= [`MAX_WINDOW_SAMPLES`].
+pub const WINDOWS_SAMPLES: RangeInclusive<u16> = 1..=MAX_WINDOW_SAMPLES as u16;
+
+/// Whether a configuration is within what the board accepts: a stream rate in
+/// [`STREAM_RATES_HZ`] and a window in [`WINDOWS_SAMPLES`] (full scale and ODR are the
+/// sensor's own by their types).
 pub fn valid(c: &Config) -> bool {
-    GyroFs::from_code(c.fs_sel).is_some()
-        && GyroOdr::from_code(c.odr_sel).is_some()
-        && (1..=MAX_STREAM_RATE_HZ).contains(&c.stream_rate_hz)
-        && (1..=MAX_WINDOW_SAMPLES as u16).contains(&c.window_samples)
+    STREAM_RATES_HZ.contains(&c.stream_rate_hz) && WINDOWS_SAMPLES.contains(&c.window_samples)
+}
+
+/// How late a slot of the stream may be served, µs: a quarter second, longer than a host's
+/// scheduling hiccup and shorter than the lab procedure's shortest averaging window (1 s).
+pub const MAX_LATENESS_US: u64 = 250_000;
+
+/// A slot of the stream that is due: its time and whether slots before it were skipped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tick {
+    /// The slot's time on the board's clock, µs: what the sample is stamped with.
+    pub at_us: u64,
+    /// Slots were skipped before this one (the board fell more than [`MAX_LATENESS_US`]
+    /// behind).
+    pub overrun: bool,
+    /// How many slots were skipped.
+    pub skipped: u32,
+}
+
+/// The stream's clock: slots `start + k·period`, served late up to [`MAX_LATENESS_US`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Schedule {
+    next_us: u64,
+}
+
+impl Schedule {
+    /// A schedule whose first slot is at `now_us`.
+    pub const fn starting_at(now_us: u64) -> Schedule {
+        Schedule { next_us: now_us }
+    }
+
+    /// The time of the next slot, µs.
+    pub fn next_us(&self) -> u64 {
+        self.next_us
+    }
+
+    /// The slot due at `now_us`, if any, for slots `period_us` apart. A slot more than
+    /// [`MAX_LATENESS_US`] old is skipped: the tick is then the oldest slot within it.
+    pub fn poll(&mut self, now_us: u64, period_us: u64) -> Option<Tick> {
+        if now_us < self.next_us {
+            return None;
+        }
+        let period_us = period_us.max(1);
+        let mut skipped = 0u64;
+        let late = now_us - self.next_us;
+        if late > MAX_LATENESS_US {
+            skipped = (late - MAX_LATENESS_US).div_ceil(period_us);
+            self.next_us += skipped * period_us;
+        }
+        let at_us = self.next_us;
+        self.next_us += period_us;
+        Some(Tick {
+            at_us,
+            overrun: skipped > 0,
+            skipped: u32::try_from(skipped).unwrap_or(u32::MAX),
+        })
+    }
 }

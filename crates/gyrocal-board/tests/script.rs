@@ -3,7 +3,8 @@
 //! run this code; only their clock, UART and sensor differ).
 
 use gyrocal_board::{
-    Board, BusError, GyroFs, GyroOdr, RawReading, Sensor, DEFAULT_CONFIG, INVALID_SAMPLE,
+    Board, BusError, GyroFs, GyroOdr, RawReading, Schedule, Sensor, Tick, DEFAULT_CONFIG,
+    INVALID_SAMPLE, MAX_LATENESS_US,
 };
 use gyrocal_proto::{flags, kind, nak, Command, Config, DecodeError, Message};
 
@@ -32,8 +33,8 @@ fn cmd(board: &mut Board, s: &mut Script, c: Command) -> Message {
 
 fn configure(stream_rate_hz: u16, window_samples: u16) -> Command {
     Command::Configure(Config {
-        fs_sel: 3,
-        odr_sel: 0x08,
+        fs: GyroFs::Dps250,
+        odr: GyroOdr::Hz100,
         stream_rate_hz,
         window_samples,
     })
@@ -72,16 +73,15 @@ fn a_command_script_gives_the_board_s_frames() {
         configure(0, 1),
         configure(100, gyrocal_proto::MAX_WINDOW_SAMPLES as u16 + 1),
         configure(100, 0),
-        Command::Configure(Config {
-            fs_sel: 9,
-            ..DEFAULT_CONFIG
-        }),
-        Command::Configure(Config {
-            odr_sel: 0x0C,
-            ..DEFAULT_CONFIG
-        }),
     ] {
         assert_eq!(cmd(&mut b, &mut s, c), bad, "{c:?}");
+    }
+    // a full-scale or ODR code the sensor does not have (gyrocal_proto refuses it in parsing)
+    for code in [9, 0x0C] {
+        assert_eq!(
+            b.handle(kind::CONFIGURE, Err(DecodeError::BadCode(code)), &mut s, 0),
+            bad
+        );
     }
     assert!(s.configured.is_empty());
     assert_eq!(b.config(), DEFAULT_CONFIG);
@@ -167,4 +167,56 @@ fn an_invalid_first_sample_has_no_average_to_repeat() {
         None
     )
     .is_none());
+}
+
+#[test]
+fn the_schedule_serves_late_slots_then_skips_and_flags_them() {
+    let period = 10_000;
+    let mut sch = Schedule::starting_at(1_000);
+    assert_eq!(sch.poll(999, period), None);
+    let on_time = |at_us| Tick {
+        at_us,
+        overrun: false,
+        skipped: 0,
+    };
+    assert_eq!(sch.poll(1_000, period), Some(on_time(1_000)));
+    assert_eq!(sch.poll(5_000, period), None);
+    // 25 ms late: the missed slots come back to back, each with its own time
+    assert_eq!(sch.poll(36_000, period), Some(on_time(11_000)));
+    assert_eq!(sch.poll(36_000, period), Some(on_time(21_000)));
+    assert_eq!(sch.poll(36_000, period), Some(on_time(31_000)));
+    assert_eq!(sch.poll(36_000, period), None);
+    // more than MAX_LATENESS_US behind: the slots older than that are skipped, flagged
+    let now = 41_000 + MAX_LATENESS_US + 35_000;
+    let t = sch.poll(now, period).unwrap();
+    assert_eq!((t.overrun, t.skipped), (true, 4));
+    assert_eq!(t.at_us, 81_000);
+    assert!(now - t.at_us <= MAX_LATENESS_US);
+    assert_eq!(sch.poll(now, period), Some(on_time(91_000)));
+}
+
+#[test]
+fn a_board_that_falls_behind_counts_the_skipped_slots_in_its_sequence() {
+    let mut s = Script {
+        readings: vec![Some([1, 2, 3]); 4],
+        configured: Vec::new(),
+    };
+    let mut b = Board::new(DEFAULT_CONFIG, 1, 0x6F, true, None).unwrap();
+    assert_eq!(b.due(0), None, "not streaming");
+    b.handle(kind::START, Ok(Command::StartStream), &mut s, 500);
+    let period = b.period_us();
+    let t0 = b.due(500).unwrap();
+    let first = b.sample(&mut s, t0.at_us, t0.overrun).unwrap();
+    assert_eq!((first.seq, first.board_time_us, first.flags), (0, 500, 0));
+    assert_eq!(b.next_due_us(), 500 + period);
+    // a one-second stall at 10 Hz: the slots over a quarter second old are skipped, the
+    // sample after says so
+    let t = b.due(500 + period + 1_000_000).unwrap();
+    let late = b.sample(&mut s, t.at_us, t.overrun).unwrap();
+    assert_eq!(late.flags, flags::OVERRUN);
+    assert_eq!(late.seq, 1 + t.skipped);
+    assert_eq!(late.board_time_us, 500 + u64::from(1 + t.skipped) * period);
+    let t = b.due(500 + period + 1_000_000).unwrap();
+    let next = b.sample(&mut s, t.at_us, t.overrun).unwrap();
+    assert_eq!((next.seq, next.flags), (late.seq + 1, 0));
 }

@@ -9,8 +9,7 @@
 
 use crate::port::{Port, ReadOutcome};
 use gyrocal_proto::{
-    flags, full_scale_dps, kind, temp_c_from_raw, Command, Config, Decoder, Message, Sample,
-    MAX_FRAME,
+    flags, kind, temp_c_from_raw, Command, Config, Decoder, Message, Sample, MAX_FRAME,
 };
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -84,11 +83,6 @@ pub struct CaptureError {
 #[derive(Debug)]
 #[non_exhaustive]
 pub enum CaptureFailure {
-    /// The full-scale code is not one of the sensor's (0..7).
-    FullScale {
-        /// The code asked.
-        code: u8,
-    },
     /// The output file exists and overwriting was not asked for.
     Exists {
         /// The output file.
@@ -125,9 +119,6 @@ pub enum CaptureFailure {
 impl std::fmt::Display for CaptureFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            CaptureFailure::FullScale { code } => {
-                write!(f, "full scale code {code} is not 0..7")
-            }
             CaptureFailure::Exists { out } => write!(
                 f,
                 "{}: exists; choose another name or allow overwriting",
@@ -416,14 +407,6 @@ pub fn capture_observed(
         out: opts.out.clone(),
         error,
     };
-    if full_scale_dps(opts.config.fs_sel).is_none() {
-        return Err(fail(
-            CaptureFailure::FullScale {
-                code: opts.config.fs_sel,
-            },
-            &sum,
-        ));
-    }
     if opts.out.exists() && !opts.force {
         return Err(fail(
             CaptureFailure::Exists {
@@ -451,9 +434,9 @@ pub fn capture_observed(
         ),
         format!(
             "config fs_sel {} (+/-{} deg/s) odr_sel 0x{:02X} stream_rate_hz {} window_samples {}",
-            c.fs_sel,
-            full_scale_dps(c.fs_sel).unwrap_or(0.0),
-            c.odr_sel,
+            c.fs.code(),
+            c.fs.dps(),
+            c.odr.code(),
             c.stream_rate_hz,
             c.window_samples
         ),

@@ -181,18 +181,16 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
             }
         },
         reads: 0,
-        fs_dps: f64::from(GyroFs::from_code(default_cfg.fs_sel).map_or(250.0, GyroFs::dps)),
+        fs_dps: f64::from(default_cfg.fs.dps()),
         now_s: 0.0,
     };
     let board_us = |at: Instant| at.saturating_duration_since(t0).as_micros() as u64;
     let mut decoder = Decoder::new();
     let mut buf = [0u8; 256];
-    let mut next = Instant::now();
     loop {
-        let period = Duration::from_micros(board.period_us());
-        let wait = next.saturating_duration_since(Instant::now());
+        let wait_us = board.next_due_us().saturating_sub(board_us(Instant::now()));
         let timeout = if board.streaming() {
-            wait.as_millis().min(50) as i32
+            (wait_us / 1000).min(50) as i32
         } else {
             50
         };
@@ -211,7 +209,6 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
                         }
                         if cmd == Ok(Command::StartStream) {
                             sensor.reads = 0;
-                            next = Instant::now();
                         }
                     }
                 }
@@ -220,19 +217,16 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
             // no reader on the slave side yet (or it closed): keep serving
             ReadOutcome::Gone => std::thread::sleep(Duration::from_millis(20)),
         }
-        if board.streaming() {
-            let mut burst = 0;
-            while Instant::now() >= next && burst < 64 {
-                // stamped at its scheduled instant, as a sensor's ODR clock would
-                sensor.now_s = next.saturating_duration_since(t0).as_secs_f64();
-                if let Some(s) = board.sample(&mut sensor, board_us(next), false) {
-                    send(&mut port, &Message::Sample(s), &mut rng, opts.corrupt_rate);
-                }
-                next += period;
-                burst += 1;
-            }
-            if Instant::now() > next + Duration::from_secs(1) {
-                next = Instant::now(); // fell far behind (suspended): do not burst forever
+        // the slots due now, on the firmware's schedule; a few at a time, so commands
+        // are still read while catching up
+        for _ in 0..64 {
+            let Some(tick) = board.due(board_us(Instant::now())) else {
+                break;
+            };
+            // sampled at its slot's instant, as a sensor's ODR clock would
+            sensor.now_s = tick.at_us as f64 * 1e-6;
+            if let Some(s) = board.sample(&mut sensor, tick.at_us, tick.overrun) {
+                send(&mut port, &Message::Sample(s), &mut rng, opts.corrupt_rate);
             }
         }
     }

@@ -144,8 +144,8 @@ pub struct CaptureArgs {
     #[arg(long, default_value_t = 10, allow_hyphen_values = true, value_parser = crate::units::parse_stream_rate_hz)]
     pub rate_hz: u16,
     /// Gyro full scale, +/- deg/s (2000, 1000, 500, 250, 125, 62.5, 31.25, 15.625).
-    #[arg(long, default_value_t = 250.0, visible_alias = "full-scale-dps", allow_hyphen_values = true, value_parser = crate::units::parse_full_scale_dps)]
-    pub fs_dps: f64,
+    #[arg(long, default_value = "250", visible_alias = "full-scale-dps", allow_hyphen_values = true, value_parser = crate::units::parse_full_scale_dps)]
+    pub fs_dps: iim42652::GyroFs,
     /// Averaging window on the board, samples (1 = raw samples).
     #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = crate::units::parse_board_window)]
     pub window: u16,
@@ -174,13 +174,6 @@ pub struct CaptureArgs {
 }
 
 pub fn run_capture(a: CaptureArgs) -> Result<()> {
-    let Some(fs) = iim42652::GyroFs::from_dps(a.fs_dps) else {
-        bail!(
-            "--fs-dps must be one of {:?}, got {}",
-            iim42652::GYRO_FULL_SCALES_DPS,
-            a.fs_dps
-        );
-    };
     let opts = CaptureOptions {
         port: a.port.clone(),
         out: a.out.clone(),
@@ -188,8 +181,8 @@ pub fn run_capture(a: CaptureArgs) -> Result<()> {
         duration_s: a.duration,
         baud: a.baud,
         config: Config {
-            fs_sel: fs.code(),
-            odr_sel: iim42652::GyroOdr::at_least(f32::from(a.rate_hz)).code(),
+            fs: a.fs_dps,
+            odr: iim42652::GyroOdr::at_least(f32::from(a.rate_hz)),
             stream_rate_hz: a.rate_hz,
             window_samples: a.window,
         },

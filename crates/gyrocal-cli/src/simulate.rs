@@ -59,7 +59,7 @@ pub struct SensorArgs {
     pub rate_hz: Option<f64>,
     /// Gyro full scale, +/- deg/s (2000, 1000, 500, 250, 125, 62.5, 31.25, 15.625).
     #[arg(long, value_name = "DPS", visible_alias = "fs-dps", allow_hyphen_values = true, value_parser = crate::units::parse_full_scale_dps)]
-    pub full_scale_dps: Option<f64>,
+    pub full_scale_dps: Option<iim42652::GyroFs>,
     /// Angle quantization Q, deg.
     #[arg(long, value_name = "DEG")]
     pub quantization_deg: Option<f64>,
@@ -155,7 +155,10 @@ impl SensorArgs {
             }
         };
         set(&mut c.rate_hz, self.rate_hz);
-        set(&mut c.full_scale_dps, self.full_scale_dps);
+        set(
+            &mut c.full_scale_dps,
+            self.full_scale_dps.map(|fs| f64::from(fs.dps())),
+        );
         set(&mut n.quantization_deg, self.quantization_deg);
         set(&mut n.arw_deg_per_sqrt_h, self.arw_deg_per_sqrt_h);
         set(

@@ -78,35 +78,40 @@ pub fn parse_positive_s(s: &str) -> Result<f64, String> {
 }
 
 /// `--fs-dps`: one of the IIM-42652's gyro full scales (GYRO_FS_SEL), ±deg/s.
-pub fn parse_full_scale_dps(s: &str) -> Result<f64, String> {
+pub fn parse_full_scale_dps(s: &str) -> Result<iim42652::GyroFs, String> {
     let scales = iim42652::GYRO_FULL_SCALES_DPS;
-    match s.trim().parse::<f64>() {
-        Ok(v) if scales.contains(&v) => Ok(v),
-        _ => Err(format!(
+    match s
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .and_then(iim42652::GyroFs::from_dps)
+    {
+        Some(fs) => Ok(fs),
+        None => Err(format!(
             "must be one of the IIM-42652's full scales {}, got {s}",
             list(&scales)
         )),
     }
 }
 
-/// `--rate-hz` of `capture` and `emulate`: 1 ..= what the board streams ([`gyrocal_proto::MAX_STREAM_RATE_HZ`]).
+/// `--rate-hz` of `capture` and `emulate`: what the board streams ([`gyrocal_board::STREAM_RATES_HZ`]).
 pub fn parse_stream_rate_hz(s: &str) -> Result<u16, String> {
-    let max = gyrocal_proto::MAX_STREAM_RATE_HZ;
+    let range = gyrocal_board::STREAM_RATES_HZ;
     match s.trim().parse::<u16>() {
-        Ok(v) if (1..=max).contains(&v) => Ok(v),
+        Ok(v) if range.contains(&v) => Ok(v),
         _ => Err(format!(
-            "must be a whole number of Hz in 1..={max} (what the board streams), got {s}"
+            "must be a whole number of Hz in {range:?} (what the board streams), got {s}"
         )),
     }
 }
 
-/// `--window` of `capture`: 1 ..= the board's averaging window ([`gyrocal_proto::MAX_WINDOW_SAMPLES`]).
+/// `--window` of `capture`: what the board averages ([`gyrocal_board::WINDOWS_SAMPLES`]).
 pub fn parse_board_window(s: &str) -> Result<u16, String> {
-    let max = gyrocal_proto::MAX_WINDOW_SAMPLES;
+    let range = gyrocal_board::WINDOWS_SAMPLES;
     match s.trim().parse::<u16>() {
-        Ok(v) if (1..=max).contains(&usize::from(v)) => Ok(v),
+        Ok(v) if range.contains(&v) => Ok(v),
         _ => Err(format!(
-            "must be a whole number of samples in 1..={max} (what the board averages), got {s}"
+            "must be a whole number of samples in {range:?} (what the board averages), got {s}"
         )),
     }
 }

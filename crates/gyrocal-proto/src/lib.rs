@@ -33,18 +33,7 @@ pub const MAX_STREAM_RATE_HZ: u16 = 1000;
 /// per axis on the MCU).
 pub const MAX_WINDOW_SAMPLES: usize = 512;
 
-pub use iim42652::{temp_c_from_raw, TEMP_LSB_PER_C};
-
-/// Full scale in ±deg/s of a GYRO_FS_SEL code (0 = ±2000 … 7 = ±15.625), the driver's
-/// [`iim42652::GyroFs`].
-pub fn full_scale_dps(fs_sel: u8) -> Option<f32> {
-    iim42652::GyroFs::from_code(fs_sel).map(iim42652::GyroFs::dps)
-}
-
-/// deg/s from raw gyro counts at a GYRO_FS_SEL code: `raw · FS / 32768`.
-pub fn rate_dps_from_raw(raw: i16, fs_sel: u8) -> Option<f32> {
-    iim42652::GyroFs::from_code(fs_sel).map(|fs| fs.rate_dps(raw))
-}
+pub use iim42652::{temp_c_from_raw, GyroFs, GyroOdr, TEMP_LSB_PER_C};
 
 /// CRC-32/ISO-HDLC (reflected, polynomial 0xEDB88320, init and xorout 0xFFFFFFFF).
 pub fn crc32(data: &[u8]) -> u32 {
@@ -62,10 +51,11 @@ pub fn crc32(data: &[u8]) -> u32 {
 /// Configuration the PC asks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Config {
-    /// GYRO_FS_SEL code, 0 (±2000 deg/s) … 7 (±15.625 deg/s).
-    pub fs_sel: u8,
-    /// GYRO_ODR code of GYRO_CONFIG0 (e.g. 0x06 = 1 kHz, 0x08 = 100 Hz, 0x0A = 25 Hz).
-    pub odr_sel: u8,
+    /// Gyro full scale; on the wire its GYRO_FS_SEL code, 0 (±2000 deg/s) … 7 (±15.625 deg/s).
+    pub fs: GyroFs,
+    /// Gyro output data rate; on the wire its GYRO_ODR code of GYRO_CONFIG0 (e.g. 0x06 =
+    /// 1 kHz, 0x08 = 100 Hz, 0x0A = 25 Hz).
+    pub odr: GyroOdr,
     /// Output rate of the stream, Hz (the board polls the sensor at this rate).
     pub stream_rate_hz: u16,
     /// Moving-average window on the board, samples (1 = no averaging).
@@ -114,8 +104,8 @@ pub struct Sample {
     pub gyro_raw: [i16; 3],
     /// Raw TEMP_DATA.
     pub temp_raw: i16,
-    /// GYRO_FS_SEL the counts were taken at.
-    pub fs_sel: u8,
+    /// Full scale the counts were taken at (its GYRO_FS_SEL code on the wire).
+    pub fs: GyroFs,
     /// [`flags`].
     pub flags: u8,
     /// Rate in deg/s: the raw counts scaled, or averaged/calibrated per the flags.
@@ -218,6 +208,8 @@ pub enum DecodeError {
     UnknownKind(u8),
     /// Payload length wrong for the kind.
     Length,
+    /// A full-scale or ODR code the IIM-42652 does not have (the byte as sent).
+    BadCode(u8),
 }
 
 /// A checked packet: kind and payload.
@@ -289,6 +281,10 @@ impl<'a> R<'a> {
     fn u64(&mut self) -> Result<u64, DecodeError> {
         Ok(u64::from_le_bytes(self.take()?))
     }
+    fn fs(&mut self) -> Result<GyroFs, DecodeError> {
+        let c = self.u8()?;
+        GyroFs::from_code(c).ok_or(DecodeError::BadCode(c))
+    }
     fn f32(&mut self) -> Result<f32, DecodeError> {
         Ok(f32::from_le_bytes(self.take()?))
     }
@@ -302,15 +298,17 @@ impl<'a> R<'a> {
 }
 
 fn put_config(w: &mut W, c: &Config) {
-    w.put(&[c.fs_sel, c.odr_sel]);
+    w.put(&[c.fs.code(), c.odr.code()]);
     w.put(&c.stream_rate_hz.to_le_bytes());
     w.put(&c.window_samples.to_le_bytes());
 }
 
 fn get_config(r: &mut R) -> Result<Config, DecodeError> {
     Ok(Config {
-        fs_sel: r.u8()?,
-        odr_sel: r.u8()?,
+        fs: r.fs()?,
+        odr: r
+            .u8()
+            .and_then(|c| GyroOdr::from_code(c).ok_or(DecodeError::BadCode(c)))?,
         stream_rate_hz: r.u16()?,
         window_samples: r.u16()?,
     })
@@ -385,7 +383,7 @@ impl Message {
                     w.put(&g.to_le_bytes());
                 }
                 w.put(&s.temp_raw.to_le_bytes());
-                w.put(&[s.fs_sel, s.flags]);
+                w.put(&[s.fs.code(), s.flags]);
                 for r in s.rate_dps {
                     w.put(&r.to_le_bytes());
                 }
@@ -419,7 +417,7 @@ impl Message {
                 board_time_us: r.u64()?,
                 gyro_raw: [r.i16()?, r.i16()?, r.i16()?],
                 temp_raw: r.i16()?,
-                fs_sel: r.u8()?,
+                fs: r.fs()?,
                 flags: r.u8()?,
                 rate_dps: [r.f32()?, r.f32()?, r.f32()?],
             }),

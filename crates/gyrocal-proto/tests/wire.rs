@@ -21,7 +21,7 @@ fn sample(k: u32) -> Message {
         board_time_us: 10_000 * u64::from(k) + 12345678901,
         gyro_raw: [k as i16, -(k as i16), i16::MIN],
         temp_raw: -1234,
-        fs_sel: 3,
+        fs: GyroFs::Dps250,
         flags: flags::AVERAGED,
         rate_dps: [0.01 * k as f32, -13.6, f32::MIN_POSITIVE],
     })
@@ -38,8 +38,8 @@ fn messages() -> Vec<Message> {
         Message::Status(StatusReport {
             streaming: true,
             config: Config {
-                fs_sel: 7,
-                odr_sel: 0x08,
+                fs: GyroFs::Dps15_625,
+                odr: GyroOdr::Hz100,
                 stream_rate_hz: 100,
                 window_samples: 100,
             },
@@ -82,8 +82,8 @@ fn every_message_and_command_round_trips() {
     let cmds = [
         Command::Ping,
         Command::Configure(Config {
-            fs_sel: 3,
-            odr_sel: 6,
+            fs: GyroFs::Dps250,
+            odr: GyroOdr::Hz1000,
             stream_rate_hz: 1000,
             window_samples: 1,
         }),
@@ -232,12 +232,46 @@ fn overlong_frames_are_rejected_and_the_next_one_decodes() {
     assert!(r[0].is_ok());
 }
 
+/// A Configure packet whose full-scale and ODR bytes are `fs_code` and `odr_code`, framed as
+/// a PC would send it.
+fn configure_packet(fs_code: u8, odr_code: u8) -> Result<Packet, DecodeError> {
+    let mut pkt = vec![
+        PROTOCOL_VERSION,
+        kind::CONFIGURE,
+        fs_code,
+        odr_code,
+        100,
+        0,
+        1,
+        0,
+    ];
+    pkt.extend_from_slice(&crc32(&pkt).to_le_bytes());
+    let mut framed = [0u8; MAX_FRAME];
+    let n = cobs_encode(&pkt, &mut framed);
+    let got = decode_all(&[&framed[..n], &[0]].concat());
+    got[0]
+}
+
 #[test]
-fn scaling_helpers() {
-    assert_eq!(full_scale_dps(0), Some(2000.0));
-    assert_eq!(full_scale_dps(7), Some(15.625));
-    assert_eq!(full_scale_dps(8), None);
-    assert_eq!(rate_dps_from_raw(16384, 3), Some(125.0));
+fn a_code_the_sensor_does_not_have_is_refused_with_the_byte() {
+    let ok = configure_packet(3, 0x08).unwrap();
+    assert_eq!(
+        Command::parse(&ok),
+        Ok(Command::Configure(Config {
+            fs: GyroFs::Dps250,
+            odr: GyroOdr::Hz100,
+            stream_rate_hz: 100,
+            window_samples: 1,
+        }))
+    );
+    let bad_fs = configure_packet(9, 0x08).unwrap();
+    assert_eq!(Command::parse(&bad_fs), Err(DecodeError::BadCode(9)));
+    let bad_odr = configure_packet(3, 0x0C).unwrap();
+    assert_eq!(Command::parse(&bad_odr), Err(DecodeError::BadCode(0x0C)));
+}
+
+#[test]
+fn temperature_scale() {
     assert_eq!(temp_c_from_raw(0), 25.0);
     assert!((temp_c_from_raw(1325) - 35.0016).abs() < 1e-3);
 }

@@ -1,8 +1,9 @@
 //! # gyrocal-selftest — the MCU crates, checked the same way on the host and the target
 //!
 //! [`run`] exercises the no_std crates the firmware uses (moving-average filter, calibration
-//! model, wire protocol), checks each against a direct computation, and writes a transcript
-//! of exact results (f64 bit patterns, frame bytes). The host prints it with
+//! model, wire protocol, and the board's state machine answering a command script with a
+//! scripted sensor, on the stream's schedule through a stall), checks each against a direct
+//! computation, and writes a transcript of exact results (f64 bit patterns, frame bytes). The host prints it with
 //! `cargo run -p gyrocal-selftest --example transcript`; `firmware/qemu-selftest` prints it
 //! from a Cortex-M4 (`qemu-system-arm -machine mps2-an386`, semihosting). CI diffs the two:
 //! equal transcripts mean the board computes exactly what the PC does.
@@ -10,9 +11,12 @@
 #![deny(missing_docs)]
 
 use core::fmt::Write;
+use gyrocal_board::{Board, BusError, RawReading, Sensor, DEFAULT_CONFIG, INVALID_SAMPLE};
 use gyrocal_filter::MovingAverage;
 use gyrocal_model::{AxisCal, Calibration, Extrapolation, Poly, RangeUse};
-use gyrocal_proto::{crc32, flags, Command, Config, Decoder, Message, Sample, MAX_FRAME};
+use gyrocal_proto::{
+    crc32, flags, kind, Command, Config, Decoder, GyroFs, GyroOdr, Message, Sample, MAX_FRAME,
+};
 
 /// Deterministic test data (SplitMix64).
 struct Rng(u64);
@@ -148,7 +152,7 @@ pub fn run(w: &mut impl Write) -> Outcome {
             board_time_us: 123_456_789,
             gyro_raw: [131, -32768, 16384],
             temp_raw: -1325,
-            fs_sel: 3,
+            fs: GyroFs::Dps250,
             flags: flags::AVERAGED,
             rate_dps: [1.0, -13.6, 0.5],
         }),
@@ -166,8 +170,8 @@ pub fn run(w: &mut impl Write) -> Outcome {
         check(&mut o, w, ok, "frame round trip");
     }
     let c = Command::Configure(Config {
-        fs_sel: 7,
-        odr_sel: 8,
+        fs: GyroFs::Dps15_625,
+        odr: GyroOdr::Hz100,
         stream_rate_hz: 100,
         window_samples: 100,
     });
@@ -194,8 +198,149 @@ pub fn run(w: &mut impl Write) -> Outcome {
         }
     }
     check(&mut o, w, accepted == 0, "garbage rejected");
+    board_script(&mut o, w, cal);
     let _ = writeln!(w, "checks {} failures {}", o.checks, o.failures);
     o
+}
+
+/// A sensor whose readings follow the selftest's random numbers: every 13th reading has an
+/// invalid x, every 29th read is a bus error.
+struct ScriptedSensor {
+    rng: Rng,
+    reads: u32,
+}
+
+impl Sensor for ScriptedSensor {
+    fn configure(&mut self, _fs: GyroFs, _odr: GyroOdr) -> Result<(), BusError> {
+        Ok(())
+    }
+    fn read(&mut self) -> Result<RawReading, BusError> {
+        self.reads += 1;
+        if self.reads.is_multiple_of(29) {
+            return Err(BusError);
+        }
+        let mut gyro: [i16; 3] = core::array::from_fn(|_| (self.rng.next_u64() >> 52) as i16);
+        if self.reads.is_multiple_of(13) {
+            gyro[0] = INVALID_SAMPLE;
+        }
+        Ok(RawReading {
+            gyro,
+            temp: (self.rng.next_u64() >> 54) as i16 - 512,
+        })
+    }
+}
+
+/// The board answering a command script (refused and accepted settings, a stream through a
+/// stall, Status, Stop) with and without a calibration: every frame goes into a digest, and
+/// the stream is checked against the schedule (a sequence gap exactly where OVERRUN is set)
+/// and the averaging (raw counts × full scale / 32768, averaged over the valid window).
+fn board_script(o: &mut Outcome, w: &mut impl Write, cal: Calibration) {
+    for calibration in [None, Some(cal)] {
+        let mut sensor = ScriptedSensor {
+            rng: Rng(7),
+            reads: 0,
+        };
+        let Some(mut board) = Board::new(DEFAULT_CONFIG, 0x0102, 0x6F, true, calibration) else {
+            check(o, w, false, "board default configuration");
+            continue;
+        };
+        let mut buf = [0u8; MAX_FRAME];
+        let mut digest = 0u64;
+        let mut frames = 0u32;
+        let mut add = |m: &Message, digest: &mut u64| {
+            let n = m.encode(&mut buf);
+            for &b in &buf[..n] {
+                *digest = digest.rotate_left(5) ^ u64::from(b);
+            }
+            frames += 1;
+        };
+        let script = [
+            Command::Ping,
+            Command::Configure(Config {
+                stream_rate_hz: 0,
+                ..DEFAULT_CONFIG
+            }),
+            Command::Configure(Config {
+                fs: GyroFs::Dps62_5,
+                odr: GyroOdr::Hz200,
+                stream_rate_hz: 100,
+                window_samples: 8,
+            }),
+            Command::StartStream,
+        ];
+        let mut now_us = 1_000u64;
+        for c in script {
+            let reply = board.handle(c.kind(), Ok(c), &mut sensor, now_us);
+            add(&reply, &mut digest);
+        }
+        let mut window = [[0i16; 3]; 8];
+        let (mut valid_x, mut last_seq, mut gaps, mut overruns) = (0usize, None, 0u32, 0u32);
+        let mut averages_ok = true;
+        for step in 0..400u64 {
+            // mostly on time, jittered; one 400 ms stall
+            now_us += if step == 200 {
+                400_000
+            } else {
+                9_000 + step % 3 * 1_000
+            };
+            while let Some(tick) = board.due(now_us) {
+                let Some(sample) = board.sample(&mut sensor, tick.at_us, tick.overrun) else {
+                    continue;
+                };
+                if let Some(prev) = last_seq {
+                    let gap = sample.seq != prev + 1;
+                    gaps += u32::from(gap);
+                    overruns += u32::from(sample.flags & flags::OVERRUN != 0);
+                    averages_ok &= gap == (sample.flags & flags::OVERRUN != 0);
+                }
+                last_seq = Some(sample.seq);
+                if sample.gyro_raw[0] != INVALID_SAMPLE {
+                    window[valid_x % 8] = sample.gyro_raw;
+                    valid_x += 1;
+                }
+                // an invalid x repeats the average of the valid samples before it
+                let n = valid_x.min(8);
+                if calibration.is_none() && n > 0 {
+                    let mean = window[..n].iter().map(|g| f64::from(g[0])).sum::<f64>() / n as f64;
+                    let want = (mean * 62.5 / 32768.0) as f32;
+                    averages_ok &= (sample.rate_dps[0] - want).abs() <= 1e-5 * want.abs().max(1.0);
+                }
+                add(&Message::Sample(sample), &mut digest);
+            }
+        }
+        check(
+            o,
+            w,
+            averages_ok,
+            "board stream: averages and overrun flags",
+        );
+        check(
+            o,
+            w,
+            gaps == 1 && overruns == 1,
+            "board stream: one stall, one overrun",
+        );
+        for c in [Command::Status, Command::Stop, Command::ReadOnce] {
+            let reply = board.handle(c.kind(), Ok(c), &mut sensor, now_us);
+            add(&reply, &mut digest);
+        }
+        let refused = board.handle(
+            kind::CONFIGURE,
+            Err(gyrocal_proto::DecodeError::BadCode(9)),
+            &mut sensor,
+            now_us,
+        );
+        add(&refused, &mut digest);
+        let _ = writeln!(
+            w,
+            "board {} frames {frames} digest {digest:016x}",
+            if calibration.is_some() {
+                "calibrated"
+            } else {
+                "raw"
+            },
+        );
+    }
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@ use cortex_m_rt::entry;
 use embassy_stm32::i2c::{self, I2c};
 use embassy_stm32::time::Hertz;
 use embassy_stm32::usart::{self, Uart};
-use embassy_time::{Delay, Duration, Instant};
+use embassy_time::{Delay, Instant};
 use embedded_hal_nb::serial::Read as _;
 use gyrocal_board::{Board, DEFAULT_CONFIG};
 use gyrocal_proto::{Command, Decoder, Message, MAX_FRAME};
@@ -54,7 +54,6 @@ fn main() -> ! {
         who_am_i
     );
     let mut decoder = Decoder::new();
-    let mut next = Instant::now();
     let mut frame = [0u8; MAX_FRAME];
 
     loop {
@@ -65,22 +64,12 @@ fn main() -> ! {
             };
             let cmd = Command::parse(&packet);
             let reply = board.handle(packet.kind, cmd, &mut imu, Instant::now().as_micros());
-            if cmd == Ok(Command::StartStream) {
-                next = Instant::now();
-            }
             send(&mut uart, &mut frame, &reply);
         }
-        // the stream, on a fixed schedule
-        if board.streaming() && Instant::now() >= next {
-            let period = Duration::from_micros(board.period_us());
-            let mut overrun = false;
-            next += period;
-            if Instant::now() > next + period {
-                // fell behind (UART too slow for the rate): skip, and say so
-                next = Instant::now() + period;
-                overrun = true;
-            }
-            if let Some(s) = board.sample(&mut imu, Instant::now().as_micros(), overrun) {
+        // the stream, on the board's schedule (late slots served, stale ones skipped and
+        // flagged OVERRUN: gyrocal_board::Schedule)
+        if let Some(tick) = board.due(Instant::now().as_micros()) {
+            if let Some(s) = board.sample(&mut imu, tick.at_us, tick.overrun) {
                 send(&mut uart, &mut frame, &Message::Sample(s));
             }
         }
