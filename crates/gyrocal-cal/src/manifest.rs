@@ -33,9 +33,9 @@
 
 pub use crate::error::CalError;
 use crate::error::{manifest, session};
+use gyrocal_io::campaign::{CampaignKeys, ReadKeys, TruthKeys};
 pub use gyrocal_io::RateUnit;
 use gyrocal_io::{read, ReadOptions};
-use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// A static session whose temperature spans this much, °C (see `temp_span_c`), is a
@@ -90,151 +90,75 @@ pub struct ReadSpec {
     pub rate_hz: Option<f64>,
 }
 
-#[derive(Deserialize, Debug, Default, Clone)]
-#[serde(deny_unknown_fields)]
-struct RawRead {
-    rate_unit: Option<String>,
-    counts_per_dps: Option<f64>,
-    columns: Option<Vec<String>>,
-    temp_column: Option<String>,
-    time_column: Option<String>,
-    rate_hz: Option<f64>,
-}
-
-impl RawRead {
-    /// The entry's own keys, the manifest's where it has none.
-    fn or(&self, d: &RawRead) -> RawRead {
-        RawRead {
-            rate_unit: self.rate_unit.clone().or(d.rate_unit.clone()),
-            counts_per_dps: self.counts_per_dps.or(d.counts_per_dps),
-            columns: self.columns.clone().or(d.columns.clone()),
-            temp_column: self.temp_column.clone().or(d.temp_column.clone()),
-            time_column: self.time_column.clone().or(d.time_column.clone()),
-            rate_hz: self.rate_hz.or(d.rate_hz),
+/// The checked reading keys.
+fn read_spec(keys: &ReadKeys) -> Result<ReadSpec, String> {
+    let unit = match (&keys.rate_unit, keys.counts_per_dps) {
+        (None, None) => None,
+        (u, c) => Some(RateUnit::parse(u.as_deref().unwrap_or("dps"), c)?),
+    };
+    let columns = match &keys.columns {
+        None => None,
+        Some(c) if c.len() == 3 => Some([c[0].clone(), c[1].clone(), c[2].clone()]),
+        Some(c) => {
+            return Err(format!(
+                "columns must name the x, y and z rate columns, got {} names",
+                c.len()
+            ))
+        }
+    };
+    if let Some(r) = keys.rate_hz {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(format!("rate_hz must be a positive number of Hz, got {r}"));
         }
     }
+    Ok(ReadSpec {
+        unit,
+        columns,
+        temp_column: keys.temp_column.clone(),
+        time_column: keys.time_column.clone(),
+        rate_hz: keys.rate_hz,
+    })
+}
 
-    fn spec(&self) -> Result<ReadSpec, String> {
-        let unit = match (&self.rate_unit, self.counts_per_dps) {
-            (None, None) => None,
-            (u, c) => Some(RateUnit::parse(u.as_deref().unwrap_or("dps"), c)?),
-        };
-        let columns = match &self.columns {
-            None => None,
-            Some(c) if c.len() == 3 => Some([c[0].clone(), c[1].clone(), c[2].clone()]),
-            Some(c) => {
-                return Err(format!(
-                    "columns must name the x, y and z rate columns, got {} names",
-                    c.len()
-                ))
-            }
-        };
-        if let Some(r) = self.rate_hz {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(format!("rate_hz must be a positive number of Hz, got {r}"));
-            }
+/// The checked truth keys (`None`: none given).
+fn truth_of(keys: &TruthKeys) -> Result<Option<Truth>, String> {
+    let three = |v: &Vec<f64>, key: &str, unit: &str| -> Result<[f64; 3], String> {
+        if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+            return Err(format!(
+                "{key} must be three finite numbers [x, y, z] in {unit}, got {v:?}"
+            ));
         }
-        Ok(ReadSpec {
-            unit,
-            columns,
-            temp_column: self.temp_column.clone(),
-            time_column: self.time_column.clone(),
-            rate_hz: self.rate_hz,
-        })
-    }
-}
-
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-struct RawManifest {
-    sensor: Option<String>,
-    #[serde(default)]
-    session: Vec<RawSession>,
-    #[serde(default)]
-    operator: Option<String>,
-    #[serde(default)]
-    date: Option<String>,
-    #[serde(default)]
-    notes: Option<String>,
-    #[serde(flatten)]
-    read: RawRead,
-}
-
-#[derive(Deserialize, Debug, Default)]
-#[serde(deny_unknown_fields)]
-struct RawTruth {
-    true_rate_dps: Option<Vec<f64>>,
-    true_angle_deg: Option<Vec<f64>>,
-    angle_uncertainty_deg: Option<f64>,
-}
-
-impl RawTruth {
-    fn truth(&self) -> Result<Option<Truth>, String> {
-        let three = |v: &Vec<f64>, key: &str, unit: &str| -> Result<[f64; 3], String> {
-            if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+        Ok([v[0], v[1], v[2]])
+    };
+    match (&keys.true_rate_dps, &keys.true_angle_deg) {
+        (Some(_), Some(_)) => Err(
+            "give true_rate_dps (a constant rate) or true_angle_deg (a turn by a known angle), not both"
+                .into(),
+        ),
+        (Some(r), None) => {
+            if keys.angle_uncertainty_deg.is_some() {
+                return Err("angle_uncertainty_deg goes with true_angle_deg".into());
+            }
+            Ok(Some(Truth::Rate(three(r, "true_rate_dps", "deg/s")?)))
+        }
+        (None, Some(a)) => {
+            let u = keys.angle_uncertainty_deg.unwrap_or(0.0);
+            if !(u.is_finite() && u >= 0.0) {
                 return Err(format!(
-                    "{key} must be three finite numbers [x, y, z] in {unit}, got {v:?}"
+                    "angle_uncertainty_deg must be a number of deg, 0 or more, got {u}"
                 ));
             }
-            Ok([v[0], v[1], v[2]])
-        };
-        match (&self.true_rate_dps, &self.true_angle_deg) {
-            (Some(_), Some(_)) => Err(
-                "give true_rate_dps (a constant rate) or true_angle_deg (a turn by a known angle), not both"
-                    .into(),
-            ),
-            (Some(r), None) => {
-                if self.angle_uncertainty_deg.is_some() {
-                    return Err("angle_uncertainty_deg goes with true_angle_deg".into());
-                }
-                Ok(Some(Truth::Rate(three(r, "true_rate_dps", "deg/s")?)))
+            let deg = three(a, "true_angle_deg", "deg")?;
+            if deg.iter().all(|&d| d == 0.0) {
+                return Err("true_angle_deg is zero on every axis: a static segment takes true_rate_dps = [0.0, 0.0, 0.0]".into());
             }
-            (None, Some(a)) => {
-                let u = self.angle_uncertainty_deg.unwrap_or(0.0);
-                if !(u.is_finite() && u >= 0.0) {
-                    return Err(format!(
-                        "angle_uncertainty_deg must be a number of deg, 0 or more, got {u}"
-                    ));
-                }
-                let deg = three(a, "true_angle_deg", "deg")?;
-                if deg.iter().all(|&d| d == 0.0) {
-                    return Err("true_angle_deg is zero on every axis: a static segment takes true_rate_dps = [0.0, 0.0, 0.0]".into());
-                }
-                Ok(Some(Truth::Angle {
-                    deg,
-                    uncertainty_deg: u,
-                }))
-            }
-            (None, None) => Ok(None),
+            Ok(Some(Truth::Angle {
+                deg,
+                uncertainty_deg: u,
+            }))
         }
+        (None, None) => Ok(None),
     }
-}
-
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-struct RawSegment {
-    rows: Vec<usize>,
-    #[serde(flatten)]
-    truth: RawTruth,
-    #[serde(default)]
-    label: Option<String>,
-}
-
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-struct RawSession {
-    file: String,
-    #[serde(flatten)]
-    truth: RawTruth,
-    ref_temp_c: Option<f64>,
-    #[serde(default)]
-    label: Option<String>,
-    #[serde(default)]
-    verify: bool,
-    #[serde(default)]
-    segments: Option<Vec<RawSegment>>,
-    #[serde(flatten)]
-    read: RawRead,
 }
 
 /// One session's entry in the manifest.
@@ -281,7 +205,7 @@ impl Manifest {
 
     /// Parses manifest text; `path` names it in messages and anchors relative files.
     pub fn parse(text: &str, path: &Path) -> Result<Manifest, CalError> {
-        let raw: RawManifest = toml::from_str(text).map_err(|e| CalError::Manifest {
+        let raw: CampaignKeys = toml::from_str(text).map_err(|e| CalError::Manifest {
             at: path.display().to_string(),
             problem: e.to_string().trim_end().to_string(),
         })?;
@@ -295,12 +219,8 @@ impl Manifest {
         let mut sessions = Vec::new();
         for (i, s) in raw.session.iter().enumerate() {
             let which = format!("{}: session {} ('{}')", path.display(), i + 1, s.file);
-            let read = s
-                .read
-                .or(&raw.read)
-                .spec()
-                .or_else(|e| manifest(&which, e))?;
-            let whole = s.truth.truth().or_else(|e| manifest(&which, e))?;
+            let read = read_spec(&s.read.or(&raw.read)).or_else(|e| manifest(&which, e))?;
+            let whole = truth_of(&s.truth).or_else(|e| manifest(&which, e))?;
             let segments = match (&s.segments, whole) {
                 (Some(_), Some(_)) => {
                     return manifest(
@@ -345,7 +265,7 @@ impl Manifest {
                             ));
                         }
                         let Some(truth) =
-                            g.truth.truth().or_else(|e| manifest(&at, e))?
+                            truth_of(&g.truth).or_else(|e| manifest(&at, e))?
                         else {
                             return manifest(at, "give true_rate_dps or true_angle_deg");
                         };

@@ -742,3 +742,90 @@ fn the_calibrated_rate_uncertainty_covers_held_out_sessions() {
     assert!(within(&z_coef_only, 1.0) < within(&z_held, 1.0) - 0.1);
     assert!(within(&z_bias, 2.0) >= 0.8, "{z_bias:?}");
 }
+
+#[test]
+fn a_manifest_written_from_its_schema_reads_back_the_same() {
+    use gyrocal_cal::manifest::{Segment, Truth};
+    use gyrocal_io::campaign::{CampaignKeys, ReadKeys, SegmentKeys, SessionKeys, TruthKeys};
+    let keys = CampaignKeys {
+        sensor: Some("IIM-42652 SN 7".into()),
+        operator: Some("lab".into()),
+        read: ReadKeys {
+            rate_unit: Some("counts".into()),
+            counts_per_dps: Some(16.4),
+            rate_hz: Some(204.8),
+            ..ReadKeys::default()
+        },
+        session: vec![
+            SessionKeys {
+                file: "static.csv".into(),
+                truth: TruthKeys {
+                    true_rate_dps: Some(vec![0.0, 0.0, 0.0]),
+                    ..TruthKeys::default()
+                },
+                ref_temp_c: Some(24.5),
+                verify: true,
+                ..SessionKeys::default()
+            },
+            SessionKeys {
+                file: "turns.csv".into(),
+                segments: Some(vec![
+                    SegmentKeys {
+                        rows: vec![0, 100],
+                        truth: TruthKeys {
+                            true_rate_dps: Some(vec![0.0, 0.0, 0.0]),
+                            ..TruthKeys::default()
+                        },
+                        label: None,
+                    },
+                    SegmentKeys {
+                        rows: vec![150, 400],
+                        truth: TruthKeys {
+                            true_angle_deg: Some(vec![360.0, 0.0, 0.0]),
+                            angle_uncertainty_deg: Some(1.0),
+                            ..TruthKeys::default()
+                        },
+                        label: Some("x turn".into()),
+                    },
+                ]),
+                read: ReadKeys {
+                    columns: Some(vec!["a".into(), "b".into(), "c".into()]),
+                    ..ReadKeys::default()
+                },
+                ..SessionKeys::default()
+            },
+        ],
+        ..CampaignKeys::default()
+    };
+    let text = toml::to_string(&keys).unwrap();
+    assert_eq!(
+        toml::from_str::<CampaignKeys>(&text).unwrap(),
+        keys,
+        "{text}"
+    );
+    let m = Manifest::parse(&text, Path::new("lab/campaign.toml")).unwrap();
+    assert_eq!(m.sensor.as_deref(), Some("IIM-42652 SN 7"));
+    assert_eq!(m.metadata, vec![("operator".into(), "lab".into())]);
+    let [a, b] = &m.sessions[..] else {
+        panic!("{m:?}")
+    };
+    assert!(a.verify && a.ref_temp_c == Some(24.5));
+    assert_eq!(
+        a.read.rate_hz,
+        Some(204.8),
+        "the manifest's keys hold for each session"
+    );
+    assert_eq!(b.path, Path::new("lab/turns.csv"));
+    assert_eq!(b.read.columns.as_ref().unwrap()[2], "c");
+    assert_eq!(
+        b.segments[1],
+        Segment {
+            rows: Some([150, 400]),
+            truth: Truth::Angle {
+                deg: [360.0, 0.0, 0.0],
+                uncertainty_deg: 1.0
+            },
+            label: Some("x turn".into()),
+        }
+    );
+}

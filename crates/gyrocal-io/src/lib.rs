@@ -18,6 +18,7 @@
 //! Every error says what and where: `file:line:column: message`.
 #![deny(missing_docs)]
 
+pub mod campaign;
 mod csv;
 mod curve;
 mod error;

@@ -17,6 +17,7 @@ pub mod noise;
 pub mod powerlaw;
 pub mod rng;
 
+use gyrocal_io::campaign::{CampaignKeys, SessionKeys, TruthKeys};
 use gyrocal_model::{AxisCal, Poly};
 pub use noise::{
     gauss_markov_avar, generator_avar, GaussMarkovParams, NoiseGen, NoiseParams, SignalPath,
@@ -633,11 +634,12 @@ pub fn write_campaign(
         allan_minimum_tau_s: cfg.noise.arw_rrw_minimum_tau_s(),
         sessions: Vec::new(),
     };
-    let mut manifest = format!(
-        "# Calibration campaign simulated by gyrocal {version} (seed {seed}).\n\
-         # The lab procedure's test plan: static at four temperatures, 13.6 deg/s about each axis at two.\n\
-         sensor = \"simulated IIM-42652 (gyrocal simulate, seed {seed})\"\n"
-    );
+    let mut manifest = CampaignKeys {
+        sensor: Some(format!(
+            "simulated IIM-42652 (gyrocal simulate, seed {seed})"
+        )),
+        ..CampaignKeys::default()
+    };
     for (i, spec) in specs.iter().enumerate() {
         let log = simulate_session(cfg, spec, &mut rng.fork(1000 + i as u64));
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
@@ -652,15 +654,17 @@ pub fn write_campaign(
         ];
         log.save(&dir.join(&spec.file), &meta)?;
         let r = log.true_rate_dps;
-        manifest.push_str(&format!(
-            "\n[[session]]\nfile = \"{}\"\ntrue_rate_dps = [{:?}, {:?}, {:?}]\nref_temp_c = {:.2}\n{}",
-            spec.file,
-            r[0],
-            r[1],
-            r[2],
-            mean_true,
-            if spec.verify { "verify = true\n" } else { "" }
-        ));
+        manifest.session.push(SessionKeys {
+            file: spec.file.clone(),
+            truth: TruthKeys {
+                true_rate_dps: Some(r.to_vec()),
+                ..TruthKeys::default()
+            },
+            // an external thermometer reads to 0.01 degC
+            ref_temp_c: Some((mean_true * 100.0).round() / 100.0),
+            verify: spec.verify,
+            ..SessionKeys::default()
+        });
         truth.sessions.push(SessionTruth {
             file: spec.file.clone(),
             spec: spec.clone(),
@@ -669,7 +673,15 @@ pub fn write_campaign(
             mean_reported_temp_c: mean(&log.temp_c),
         });
     }
-    std::fs::write(dir.join("campaign.toml"), manifest)?;
+    let manifest = toml::to_string(&manifest).map_err(std::io::Error::other)?;
+    std::fs::write(
+        dir.join("campaign.toml"),
+        format!(
+            "# Calibration campaign simulated by gyrocal {version} (seed {seed}).\n\
+             # The lab procedure's test plan: static at four temperatures, 13.6 deg/s about each axis at two.\n\
+             {manifest}"
+        ),
+    )?;
     let json = serde_json::to_string_pretty(&truth).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("truth.json"), json + "\n")?;
     Ok(truth)
