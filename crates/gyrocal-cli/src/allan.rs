@@ -195,7 +195,6 @@ fn mapped_rate_phase(a: &AllanArgs, opts: &ReadOptions) -> Option<(Dataset, F64B
     let phase = gyrocal_stats::rate_to_phase_finite(arr.f64_view()?, rate_hz)?;
     let ds = Dataset {
         rate_hz,
-        rate_source: "--rate",
         series: vec![gyrocal_io::Series {
             column: "column 0".into(),
             values: Vec::new(),

@@ -4,7 +4,42 @@
 
 use anyhow::Result;
 use clap::Args;
-use gyrocal_io::{Delimiter, RateUnit, ReadOptions, TimeUnit};
+use gyrocal_io::{Delimiter, RateUnit, ReadOptions, Remedy, TimeUnit};
+
+/// The flags that are an input error's remedy ([`gyrocal_io::InputError::remedy`]).
+pub fn remedy_flag(r: Remedy) -> Option<&'static str> {
+    match r {
+        Remedy::SampleRate => Some("--rate HZ"),
+        Remedy::AllowGaps => Some("--allow-gaps"),
+        Remedy::Column => Some("--column"),
+        Remedy::Delimiter => Some("--delimiter"),
+        Remedy::ColumnNames => Some("--gyro-columns and --time-column"),
+        _ => None,
+    }
+}
+
+/// The campaign manifest's keys that are a session's input error's remedy (`gyrocal fit`).
+pub fn remedy_key(r: Remedy) -> Option<&'static str> {
+    match r {
+        Remedy::SampleRate => Some("rate_hz in the campaign manifest"),
+        Remedy::ColumnNames => Some("columns and time_column in the campaign manifest"),
+        _ => None,
+    }
+}
+
+/// The remedy of the input error behind `e`, in this CLI's words: a flag, or a manifest key
+/// for a campaign's session.
+pub fn remedy_of(e: &anyhow::Error) -> Option<&'static str> {
+    e.chain().find_map(|c| {
+        if let Some(i) = c.downcast_ref::<gyrocal_io::InputError>() {
+            return Some(i.remedy.and_then(remedy_flag));
+        }
+        match c.downcast_ref::<gyrocal_cal::CalError>() {
+            Some(gyrocal_cal::CalError::Input(i)) => Some(i.remedy.and_then(remedy_key)),
+            _ => None,
+        }
+    })?
+}
 
 /// Reading options of a log.
 #[derive(Args, Debug, Clone, Default)]

@@ -72,7 +72,10 @@ fn main() -> ExitCode {
             }) {
                 return ExitCode::SUCCESS;
             }
-            eprintln!("gyrocal: error: {e:#}");
+            match input::remedy_of(&e) {
+                Some(remedy) => eprintln!("gyrocal: error: {e:#} ({remedy})"),
+                None => eprintln!("gyrocal: error: {e:#}"),
+            }
             ExitCode::from(1)
         }
     }

@@ -167,7 +167,7 @@ fn european_csv_rad_s_with_ms_and_counts_read_as_the_deg_s_file() {
         "s",
     ]);
     assert_eq!(o.code, 0, "{}", o.stderr);
-    assert!(o.stderr.contains("--time-unit ms"), "{}", o.stderr);
+    assert!(o.stderr.contains("(ms, us or ns)"), "{}", o.stderr);
     // a semicolon file read at commas names the cause
     let o = gyrocal(&["allan", p(&eu_path), "--delimiter", ","]);
     assert_bad(&o, &["eu.csv:1", "--delimiter"]);

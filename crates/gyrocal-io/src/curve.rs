@@ -2,7 +2,7 @@
 //! optionally with interval bounds or EDF (Stable32, allantools, MATLAB `allanvar`,
 //! imu_utils, allan_variance_ros exports).
 
-use crate::InputError;
+use crate::{InputError, Remedy};
 use std::path::Path;
 
 /// One point of a curve, deviation in the file's unit.
@@ -138,7 +138,7 @@ pub fn read_curve(path: &Path, column: Option<&str>) -> Result<Vec<CurvePoint>, 
                     .ok()
                     .filter(|&k| k >= 2)
                     .ok_or_else(|| {
-                        InputError::line(path, line_no, format!("--column '{c}': a table without a header takes a field number from 2 (field 1 is tau)"))
+                        InputError::line(path, line_no, format!("column '{c}': a table without a header takes a field number from 2 (field 1 is tau)")).remedy(Remedy::Column)
                     })?;
                 cols = Some([Some(0), Some(k - 1), None, None, None]);
             }

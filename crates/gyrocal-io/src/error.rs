@@ -10,6 +10,25 @@ pub struct Location {
     pub column: Option<(usize, Option<String>)>,
 }
 
+/// The reader setting that resolves an input error. The message says what to do in the
+/// reader's own words; each front end names the setting its way (the CLI by its flag, Python
+/// by its keyword, the calibration by its manifest key).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Remedy {
+    /// Give the sample rate ([`crate::ReadOptions::rate_hz`]).
+    SampleRate,
+    /// Take NaN values and time gaps as missing samples ([`crate::ReadOptions::allow_gaps`]).
+    AllowGaps,
+    /// Choose (or do not choose) a column ([`crate::ReadOptions::columns`]).
+    Column,
+    /// Name the field delimiter ([`crate::ReadOptions::delimiter`]).
+    Delimiter,
+    /// Name the rate and time columns ([`crate::ReadOptions::columns`],
+    /// [`crate::ReadOptions::time_column`]).
+    ColumnNames,
+}
+
 /// An input error: what went wrong and where (file, line, column).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct InputError {
@@ -19,6 +38,8 @@ pub struct InputError {
     pub at: Location,
     /// What is wrong, in words a lab engineer can act on.
     pub message: String,
+    /// The setting that resolves it, where one does.
+    pub remedy: Option<Remedy>,
 }
 
 impl InputError {
@@ -27,6 +48,7 @@ impl InputError {
             path: path.to_path_buf(),
             at: Location::default(),
             message: message.into(),
+            remedy: None,
         }
     }
     pub(crate) fn line(path: &Path, line: usize, message: impl Into<String>) -> Self {
@@ -37,6 +59,7 @@ impl InputError {
                 column: None,
             },
             message: message.into(),
+            remedy: None,
         }
     }
     pub(crate) fn cell(
@@ -53,7 +76,13 @@ impl InputError {
                 column: Some((col, name.map(str::to_string))),
             },
             message: message.into(),
+            remedy: None,
         }
+    }
+    /// The error, with the setting that resolves it.
+    pub(crate) fn remedy(mut self, remedy: Remedy) -> Self {
+        self.remedy = Some(remedy);
+        self
     }
 }
 

@@ -33,7 +33,7 @@ pub use csv::{
     SessionFormat, SessionWriter,
 };
 pub use curve::{read_curve, CurvePoint};
-pub use error::{InputError, Location};
+pub use error::{InputError, Location, Remedy};
 pub use npy::{npy_rate_view, NotStreamable, NpyArray, NpyCounts, NpyDtype, Streamable};
 pub use units::{Delimiter, RateUnit, TimeUnit};
 
@@ -88,8 +88,6 @@ pub struct Series {
 pub struct Dataset {
     /// Sample rate in Hz.
     pub rate_hz: f64,
-    /// Where the rate came from (for messages): "--rate", "median time_s spacing", ….
-    pub rate_source: &'static str,
     /// The series, in the order asked for.
     pub series: Vec<Series>,
     /// Temperature per sample in °C, when the file has a `temp_c` column.

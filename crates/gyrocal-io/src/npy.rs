@@ -1,6 +1,6 @@
 //! NumPy `.npy` (format versions 1–3), memory-mapped.
 
-use crate::{check_rate, count_missing, Dataset, InputError, ReadOptions, Series};
+use crate::{check_rate, count_missing, Dataset, InputError, ReadOptions, Remedy, Series};
 use std::path::Path;
 
 /// Element type of an array.
@@ -264,8 +264,9 @@ pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset
         None => {
             return Err(InputError::file(
                 path,
-                ".npy files carry no time column: give the sample rate with --rate HZ",
-            ))
+                ".npy files carry no time column: give the sample rate",
+            )
+            .remedy(Remedy::SampleRate))
         }
     };
     let arr = NpyArray::open(path)?;
@@ -273,43 +274,47 @@ pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset
         (1, []) => 0,
         (1, [c]) if c == "0" => 0,
         (1, _) => {
-            return Err(InputError::file(
-                path,
-                "a 1-D array has a single column; --column is not needed",
-            ))
+            return Err(
+                InputError::file(path, "a 1-D array has a single column: choose none")
+                    .remedy(Remedy::Column),
+            )
         }
         (_, []) => {
             return Err(InputError::file(
                 path,
                 format!(
-                    "a 2-D array ({} columns): choose one with --column N (0-based)",
+                    "a 2-D array ({} columns): choose one by its 0-based index",
                     arr.cols()
                 ),
-            ))
+            )
+            .remedy(Remedy::Column))
         }
         (_, [c]) => {
             let k: usize = c.parse().map_err(|_| {
                 InputError::file(
                     path,
-                    format!("--column '{c}' must be a 0-based column index for a .npy file"),
+                    format!("column '{c}' must be a 0-based column index for a .npy file"),
                 )
+                .remedy(Remedy::Column)
             })?;
             if k >= arr.cols() {
                 return Err(InputError::file(
                     path,
                     format!(
-                        "--column {k} is out of range: the array has {} columns",
+                        "column {k} is out of range: the array has {} columns",
                         arr.cols()
                     ),
-                ));
+                )
+                .remedy(Remedy::Column));
             }
             k
         }
         (_, _) => {
             return Err(InputError::file(
                 path,
-                "give a single --column N for a .npy file",
-            ))
+                "choose a single column (a 0-based index) of a .npy file",
+            )
+            .remedy(Remedy::Column))
         }
     };
     if arr.rows() == 0 {
@@ -328,8 +333,9 @@ pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset
         let k = values.iter().position(|v| v.is_nan()).unwrap_or(0);
         return Err(InputError::file(
             path,
-            format!("NaN at index {k} (a missing sample: `gyrocal allan` and `gyrocal noise` take it as one with --allow-gaps)"),
-        ));
+            format!("NaN at index {k} (a missing sample: allowing gaps takes it as one)"),
+        )
+        .remedy(Remedy::AllowGaps));
     }
     if any_non_finite {
         if let Some(k) = values.iter().position(|v| v.is_infinite()) {
@@ -341,7 +347,6 @@ pub(crate) fn read_npy_series(path: &Path, opts: &ReadOptions) -> Result<Dataset
     }
     Ok(Dataset {
         rate_hz,
-        rate_source: "--rate",
         series: vec![Series {
             column: format!("column {col}"),
             values: crate::to_dps(values, opts.rate_unit),

@@ -1,11 +1,17 @@
 //! Plain text: one number per line (Stable32 / allantools data files).
 
-use crate::{check_rate, count_missing, read_text_file, Dataset, InputError, ReadOptions, Series};
+use crate::{
+    check_rate, count_missing, read_text_file, Dataset, InputError, ReadOptions, Remedy, Series,
+};
 use std::path::Path;
 
 pub(crate) fn read_plain(path: &Path, opts: &ReadOptions) -> Result<Dataset, InputError> {
     if !opts.columns.is_empty() {
-        return Err(InputError::file(path, "plain text has a single column of values; --column applies to session CSV and .npy files"));
+        return Err(InputError::file(
+            path,
+            "plain text has a single column of values; choosing a column applies to session CSV and .npy files",
+        )
+        .remedy(Remedy::Column));
     }
     let text = read_text_file(path)?;
     let ends_with_newline = text.ends_with('\n');
@@ -29,8 +35,9 @@ pub(crate) fn read_plain(path: &Path, opts: &ReadOptions) -> Result<Dataset, Inp
                     i + 1,
                     1,
                     None,
-                    "NaN value (a missing sample: `gyrocal allan` and `gyrocal noise` take it as one with --allow-gaps)",
-                ))
+                    "NaN value (a missing sample: allowing gaps takes it as one)",
+                )
+                .remedy(Remedy::AllowGaps))
             }
             Ok(v) if v.is_infinite() => {
                 return Err(InputError::cell(
@@ -67,17 +74,16 @@ pub(crate) fn read_plain(path: &Path, opts: &ReadOptions) -> Result<Dataset, Inp
             "contains no data (only comments or blank lines)",
         ));
     }
-    let (rate_hz, rate_source) = match opts.rate_hz {
-        Some(r) => (check_rate(path, r)?, "--rate"),
+    let rate_hz = match opts.rate_hz {
+        Some(r) => check_rate(path, r)?,
         None => {
-            warnings.push(format!("{}: plain text has no time column and no --rate was given; assuming 1 Hz (tau0 = 1 s)", path.display()));
-            (1.0, "default 1 Hz")
+            warnings.push(format!("{}: plain text has no time column and no sample rate was given; assuming 1 Hz (tau0 = 1 s)", path.display()));
+            1.0
         }
     };
     let missing = count_missing(&values);
     Ok(Dataset {
         rate_hz,
-        rate_source,
         series: vec![Series {
             column: "value".to_string(),
             values: crate::to_dps(values, opts.rate_unit),

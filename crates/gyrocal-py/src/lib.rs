@@ -26,6 +26,21 @@ fn value_error(msg: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(msg.to_string())
 }
 
+/// An input error with its remedy in this package's keywords ([`gyrocal_io::Remedy`]).
+fn input_error(e: gyrocal_io::InputError) -> PyErr {
+    use gyrocal_io::Remedy;
+    let keyword = match e.remedy {
+        Some(Remedy::SampleRate) => Some("rate=HZ"),
+        Some(Remedy::AllowGaps) => Some("allow_gaps=True"),
+        Some(Remedy::Column | Remedy::ColumnNames) => Some("columns=[...]"),
+        _ => None,
+    };
+    match keyword {
+        Some(k) => value_error(format!("{e} ({k})")),
+        None => value_error(e),
+    }
+}
+
 /// The input array as a slice (the Python layer hands over contiguous float64 arrays).
 fn slice<'a>(a: &'a PyReadonlyArray1<'_, f64>, what: &str) -> PyResult<&'a [f64]> {
     a.as_slice()
@@ -761,7 +776,7 @@ fn noise_file(
     let log = py
         .detach(|| gyrocal_noise::log::characterize_log(Path::new(path), &opts, &|_| {}))
         .map_err(|e| match e {
-            gyrocal_noise::log::LogError::Input(e) => value_error(e),
+            gyrocal_noise::log::LogError::Input(e) => input_error(e),
             e => value_error(format!("{path}: {e}")),
         })?;
     let file = gyrocal_noise::record::NoiseFile::of_log(path, &log, &opts);
@@ -818,7 +833,7 @@ fn read<'py>(
     };
     let ds = py
         .detach(|| gyrocal_io::read(Path::new(path), &opts))
-        .map_err(value_error)?;
+        .map_err(input_error)?;
     let names: Vec<String> = ds.series.iter().map(|s| s.column.clone()).collect();
     let rows = ds.series.first().map_or(0, |s| s.values.len());
     let mut flat = Vec::with_capacity(rows * ds.series.len());

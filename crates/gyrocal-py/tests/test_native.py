@@ -101,6 +101,12 @@ def test_read_a_session_csv_and_its_errors(tmp_path):
     bad.write_text("time_s,gx_dps,gy_dps,gz_dps\n0.0,1,2,3\n0.1,1,x,3\n")
     with pytest.raises(ValueError, match=r"bad\.csv:3:.*gy_dps"):
         gyrocal.read(bad)
+    # the remedy in this package's keywords, never a CLI flag
+    nan = tmp_path / "nan.csv"
+    nan.write_text("time_s,gx_dps,gy_dps,gz_dps\n0.0,1,2,3\n0.1,1,nan,3\n")
+    with pytest.raises(ValueError, match=r"nan\.csv:3:3: .*NaN.*\(allow_gaps=True\)") as e:
+        gyrocal.read(nan)
+    assert "--" not in str(e.value)
 
 
 def gyrocal_binary():

@@ -95,15 +95,21 @@ impl Layout {
             }
         }
         if !missing.is_empty() {
-            let hint = if names.len() == 1 {
-                format!(
-                    " (the header is one field when split at '{}': give --delimiter)",
-                    delim.char().escape_default()
+            let (hint, remedy) = if names.len() == 1 {
+                (
+                    format!(
+                        " (the header is one field when split at '{}': name the delimiter)",
+                        delim.char().escape_default()
+                    ),
+                    Remedy::Delimiter,
                 )
             } else if time.is_none() {
-                " (a file without timestamps is read as equally spaced samples when the sample rate is given; other names: --time-column and --gyro-columns, or time_column and columns in a campaign manifest)".to_string()
+                (" (a file without timestamps is read as equally spaced samples when the sample rate is given; or name the rate and time columns)".to_string(), Remedy::ColumnNames)
             } else {
-                " (other names: --gyro-columns and --time-column, or columns and time_column in a campaign manifest)".to_string()
+                (
+                    " (name the rate and time columns)".to_string(),
+                    Remedy::ColumnNames,
+                )
             };
             return Err(InputError::line(
                 path,
@@ -113,7 +119,8 @@ impl Layout {
                     missing.join(", "),
                     names.join(", ")
                 ),
-            ));
+            )
+            .remedy(remedy));
         }
         let temp_name = opts.temp_column.clone().unwrap_or("temp_c".into());
         if opts.temp_column.is_some() && index(&temp_name).is_none() {

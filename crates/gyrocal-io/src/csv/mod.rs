@@ -16,7 +16,7 @@
 //! (the session CSV writer).
 
 use crate::{
-    check_rate, Dataset, Delimiter, InputError, RateUnit, ReadOptions, Series, TimeUnit,
+    check_rate, Dataset, Delimiter, InputError, RateUnit, ReadOptions, Remedy, Series, TimeUnit,
     DEFAULT_RATE_COLUMNS, GAP_FACTOR,
 };
 use std::collections::HashMap;

@@ -51,8 +51,9 @@ pub(super) fn parse_field(
                     line_no,
                     col + 1,
                     Some(name),
-                    "NaN value (a missing sample: `gyrocal allan` and `gyrocal noise` take it as one with --allow-gaps)",
-                ))
+                    "NaN value (a missing sample: allowing gaps takes it as one)",
+                )
+                .remedy(Remedy::AllowGaps))
             }
         }
         Ok(v) if v.is_infinite() => Err(InputError::cell(

@@ -524,20 +524,17 @@ pub(super) fn finish(
     if let Some(d) = g.order.take() {
         return Err(order_error(path, &lay, d));
     }
-    let (rate_hz, rate_source) = match opts.rate_hz {
-        Some(r) => (check_rate(path, r)?, "--rate"),
+    let rate_hz = match opts.rate_hz {
+        Some(r) => check_rate(path, r)?,
         None => {
             if g.rows < 2 {
                 return Err(InputError::file(
                     path,
-                    "has a single data row: cannot infer the sample rate (give --rate)",
-                ));
+                    "has a single data row: cannot infer the sample rate; give it",
+                )
+                .remedy(Remedy::SampleRate));
             }
-            let median = g.median_spacing();
-            (
-                check_rate(path, snap_rate(1.0 / median))?,
-                "median time_s spacing",
-            )
+            check_rate(path, snap_rate(1.0 / g.median_spacing()))?
         }
     };
     let mut warnings = std::mem::take(&mut g.warnings);
@@ -554,10 +551,11 @@ pub(super) fn finish(
             lay.time.unwrap_or(0) + 1,
             Some(&lay.time_name),
             format!(
-                "gap of {} s after time_s {} (line {}): about {lost} samples missing at {rate_hz} Hz (use --allow-gaps for a gap-tolerant estimate)",
+                "gap of {} s after time_s {} (line {}): about {lost} samples missing at {rate_hz} Hz (allowing gaps gives a gap-tolerant estimate)",
                 s.dt, s.prev_time, s.prev_line
             ),
-        ));
+        )
+        .remedy(Remedy::AllowGaps));
     }
     let gap_samples: usize = gaps.iter().map(|g| g.1).sum();
     let mut series = std::mem::take(&mut g.values);
@@ -580,20 +578,19 @@ pub(super) fn finish(
     let time_name = &lay.time_name;
     if opts.rate_hz.is_none() && !(1.0..=100_000.0).contains(&rate_hz) {
         warnings.push(format!(
-            "{}: {time_name} spacing gives {rate_hz} Hz, outside 1 Hz .. 100 kHz: if {time_name} is not in seconds, give --time-unit ms, us or ns (or --rate)",
+            "{}: {time_name} spacing gives {rate_hz} Hz, outside 1 Hz .. 100 kHz: if {time_name} is not in seconds, give its unit (ms, us or ns) or the sample rate",
             path.display()
         ));
     }
     if lay.decimal_comma && opts.decimal_comma.is_none() {
         warnings.push(format!(
-            "{}: read with '{}' between fields and a decimal comma (detected; --delimiter and --decimal-comma set them)",
+            "{}: read with '{}' between fields and a decimal comma (detected; the delimiter and decimal-comma settings override it)",
             path.display(),
             lay.delim.char().escape_default()
         ));
     }
     Ok(Dataset {
         rate_hz,
-        rate_source,
         series: lay
             .wanted
             .into_iter()
