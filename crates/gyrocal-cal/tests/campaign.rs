@@ -1,4 +1,4 @@
-//! Calibration on simulated campaigns with the lab procedure's equations as truth (issue 4's proof).
+//! Calibration on simulated campaigns with the lab procedure's equations as truth.
 #![allow(clippy::needless_range_loop)]
 use gyrocal_cal::{
     calibrate, errors, load_sessions, CalFile, FitOptions, Manifest, Method, Session,

@@ -1,6 +1,6 @@
 //! `characterize` on real gyroscopes: the ADIS16405 static runs in `../shared/realdata`
 //! (read its README; the files are not in the repository, their licence is not ours).
-//! Each check is one of issue 13's: N and B reported on every axis, B near the measured
+//! The checks: N and B reported on every axis, B near the measured
 //! floor, N near the slope −½ read-off, the fitted curve near the measured one over a range
 //! that spans [2 s, T/10], run 1's fit predicting run 2, the window leaving the floor, and
 //! the spread of B between the runs within the stated standard errors.

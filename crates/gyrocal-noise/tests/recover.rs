@@ -1,4 +1,4 @@
-//! `fit` recovers the simulator's known noise terms (issue 3's proof).
+//! `fit` recovers the simulator's known noise terms.
 use gyrocal_noise::{fit, NoiseFit, Term};
 use gyrocal_sim::{
     simulate_session, Motion, NoiseParams, Rng, SensorConfig, SessionSpec, TempProfile,

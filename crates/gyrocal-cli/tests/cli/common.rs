@@ -1,10 +1,8 @@
 //! Helpers shared by the CLI tests: temp dirs, running the binary, test sessions.
-#![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-#[allow(unused_imports)] // each test binary uses some
 pub use gyrocal_testkit::{compile_c, npy, npy_f64, run_with_stdin, Rng, TempDir};
 
 pub struct Out {
@@ -27,7 +25,6 @@ pub fn gyrocal(args: &[&str]) -> Out {
 
 /// `gyrocal simulate session --out path --duration-s D --rate-hz R` and `more`; asserts it
 /// ran.
-#[allow(dead_code)]
 pub fn simulated_log(path: &Path, duration_s: &str, rate_hz: &str, more: &[&str]) {
     let mut args = vec![
         "simulate",
@@ -46,7 +43,6 @@ pub fn simulated_log(path: &Path, duration_s: &str, rate_hz: &str, more: &[&str]
 
 /// The lab procedure's campaign simulated into `dir` (seed and more `simulate campaign`
 /// arguments) and fitted: the path of its cal.json.
-#[allow(dead_code)]
 pub fn fitted_campaign(dir: &Path, seed: &str, more: &[&str]) -> PathBuf {
     let mut args = vec!["simulate", "campaign", "--out", p(dir), "--seed", seed];
     args.extend_from_slice(more);
@@ -90,7 +86,6 @@ pub fn set_field(csv: &str, line: usize, field: usize, value: &str) -> String {
 
 /// A usage error: exit 2, no panic, and the message holds every needle (the flag and what
 /// it accepts).
-#[allow(dead_code)] // not every test binary has a usage error
 pub fn assert_usage(out: &Out, needles: &[&str]) {
     assert_exit(out, 2, needles);
 }

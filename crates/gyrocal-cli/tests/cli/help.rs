@@ -1,9 +1,7 @@
-//! Every example in the subcommands' `--help` runs as pasted, on the demo's files (issue 15:
-//! examples that did not run). Capture and emulate need a serial port and are left out;
+//! Every example in the subcommands' `--help` runs as pasted, on the demo's files. Capture and emulate need a serial port and are left out;
 //! the capture tests drive them.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 /// The example commands of `gyrocal <cmd> --help`: lines starting with `gyrocal`, joined
 /// over trailing backslashes.

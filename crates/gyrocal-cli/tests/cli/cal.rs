@@ -1,7 +1,6 @@
 //! `gyrocal fit`, `apply` and `export` through the real binary.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 fn campaign(d: &TempDir) -> std::path::PathBuf {

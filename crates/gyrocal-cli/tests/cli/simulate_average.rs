@@ -1,7 +1,6 @@
 //! `gyrocal simulate` and `gyrocal average` through the real binary.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn campaign_is_deterministic_and_complete() {

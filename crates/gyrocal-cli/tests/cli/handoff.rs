@@ -1,8 +1,7 @@
 //! The hand-off to the attitude filter through the real binary: `noise`'s dead reckoning,
 //! `plan`, `export --noise` in its three formats, and their bad input.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 /// A 1 h simulated log at 50 Hz and its noise.json.
 fn noise_json(d: &TempDir) -> std::path::PathBuf {

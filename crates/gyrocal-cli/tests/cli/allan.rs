@@ -1,8 +1,7 @@
 //! `gyrocal allan` through the real binary: good runs, and one test per kind of bad input
 //! (exit 1 with a message naming file, line and column; usage errors exit 2).
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn clean_session_gives_three_axes_with_intervals() {

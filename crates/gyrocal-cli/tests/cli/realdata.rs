@@ -3,11 +3,10 @@
 //! the thermal-lag check) and the imucal session (raw counts, no time or temperature
 //! column, known-angle turns; fit, apply, export).
 
-mod common;
-#[path = "../../../tests-support/realdata.rs"]
+#[path = "../../../../tests-support/realdata.rs"]
 mod support;
 
-use common::*;
+use crate::common::*;
 use support::{imucal_parts, npz_f64, realdata};
 
 #[test]

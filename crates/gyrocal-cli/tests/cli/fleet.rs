@@ -2,8 +2,7 @@
 //! requirements judged per unit, raw logs characterized, and bad units named while the
 //! others are summarized.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::{Path, PathBuf};
 
 /// Six units: 1 h logs at 20 Hz and their noise.json, calibrations from simulated

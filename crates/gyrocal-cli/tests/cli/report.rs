@@ -1,8 +1,7 @@
 //! `gyrocal demo` and `gyrocal report` through the real binary: every section and figure is
 //! in the HTML, the tables are written, and headless Chromium renders a non-blank page.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 const SECTIONS: [&str; 8] = [
     "1. Test description and set-up",

@@ -2,8 +2,7 @@
 //! a time in ms, raw counts with the lab's own column names. Each gives the same Allan
 //! deviation and noise terms as the deg/s session CSV it was made from.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 /// The session CSV's rows: time_s and the three rates in deg/s, and temp_c.
 fn rows(csv: &str) -> Vec<[f64; 5]> {

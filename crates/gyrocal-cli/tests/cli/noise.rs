@@ -1,7 +1,6 @@
 //! `gyrocal noise` through the real binary: JSON contract, Kalibr file, bad input.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn json_kalibr_and_plot_from_a_simulated_log() {

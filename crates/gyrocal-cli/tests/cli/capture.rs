@@ -3,10 +3,7 @@
 //! file; SIGKILL leaves a valid file; a killed emulator ends the capture with an error
 //! naming the port, rows kept; Ctrl-C finishes cleanly.
 
-#![cfg(unix)]
-
-mod common;
-use common::*;
+use crate::common::*;
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
