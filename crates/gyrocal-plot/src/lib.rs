@@ -717,13 +717,8 @@ mod tests {
 
     #[test]
     fn no_legend_covers_a_point_on_random_figures() {
-        let mut u = 0x2545F4914F6CDD1Du64;
-        let mut next = || {
-            u ^= u << 13;
-            u ^= u >> 7;
-            u ^= u << 17;
-            (u >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = gyrocal_testkit::Rng::new(3);
+        let mut next = || rng.uniform();
         for case in 0..200 {
             let mut f = Figure::new("t", Axis::log("τ (s)"), Axis::log("σ (deg/s)"));
             for k in 0..1 + case % 4 {

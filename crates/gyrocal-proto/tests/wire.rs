@@ -2,16 +2,14 @@
 //! loop: no panic on any byte sequence, resynchronization at the next delimiter).
 use gyrocal_proto::*;
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
+use gyrocal_testkit::Rng;
+
+trait Bytes {
+    fn byte(&mut self) -> u8;
+}
+impl Bytes for Rng {
     fn byte(&mut self) -> u8 {
-        (self.next() >> 24) as u8
+        (self.next_u64() >> 24) as u8
     }
 }
 
@@ -103,7 +101,7 @@ fn every_message_and_command_round_trips() {
 
 #[test]
 fn cobs_round_trips_with_long_zero_free_runs() {
-    let mut rng = Rng(3);
+    let mut rng = Rng::new(3);
     for len in [0usize, 1, 253, 254, 255, 300, 508] {
         let src: Vec<u8> = (0..len)
             .map(|i| if i % 97 == 5 { 0 } else { rng.byte() | 1 })
@@ -119,13 +117,13 @@ fn cobs_round_trips_with_long_zero_free_runs() {
 
 #[test]
 fn random_bytes_never_panic_and_never_decode_to_a_sample() {
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let mut rng = Rng::new(0x9E37_79B9_7F4A_7C15);
     let mut d = Decoder::new();
     let mut frames = 0;
     let mut ok = 0;
     for _ in 0..2_000_000 {
         // zeros more often than 1/256 so short frames are common
-        let b = if rng.next().is_multiple_of(16) {
+        let b = if rng.next_u64().is_multiple_of(16) {
             0
         } else {
             rng.byte()
@@ -146,17 +144,17 @@ fn random_bytes_never_panic_and_never_decode_to_a_sample() {
 
 #[test]
 fn resynchronizes_after_garbage_and_cut_frames() {
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     let mut buf = [0u8; MAX_FRAME];
     let mut stream = Vec::new();
     let mut sent = Vec::new();
     for k in 0..2000u32 {
-        match rng.next() % 5 {
-            0 => stream.extend((0..rng.next() % 80).map(|_| rng.byte())), // garbage
+        match rng.next_u64() % 5 {
+            0 => stream.extend((0..rng.next_u64() % 80).map(|_| rng.byte())), // garbage
             1 => {
                 // a frame cut short (cable glitch), then the next frame
                 let n = sample(k).encode(&mut buf);
-                let cut = (rng.next() as usize) % (n - 1);
+                let cut = (rng.next_u64() as usize) % (n - 1);
                 stream.extend_from_slice(&buf[..cut]);
                 stream.push(0);
             }
@@ -194,16 +192,16 @@ fn resynchronizes_after_garbage_and_cut_frames() {
 
 #[test]
 fn bit_flips_are_caught() {
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     let mut buf = [0u8; MAX_FRAME];
     let mut caught = 0;
     for k in 0..20_000u32 {
         let n = sample(k).encode(&mut buf);
         let mut f = buf[..n].to_vec();
-        let flips = 1 + rng.next() % 3;
+        let flips = 1 + rng.next_u64() % 3;
         for _ in 0..flips {
-            let i = (rng.next() as usize) % (n - 1);
-            f[i] ^= 1 << (rng.next() % 8);
+            let i = (rng.next_u64() as usize) % (n - 1);
+            f[i] ^= 1 << (rng.next_u64() % 8);
         }
         for r in decode_all(&f) {
             match r {

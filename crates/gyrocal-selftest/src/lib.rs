@@ -18,7 +18,8 @@ use gyrocal_proto::{
     crc32, flags, kind, Command, Config, Decoder, GyroFs, GyroOdr, Message, Sample, MAX_FRAME,
 };
 
-/// Deterministic test data (SplitMix64).
+/// Deterministic test data (SplitMix64): the self-test runs on the MCU, where the simulator's
+/// generator (std) cannot.
 struct Rng(u64);
 impl Rng {
     fn next_u64(&mut self) -> u64 {

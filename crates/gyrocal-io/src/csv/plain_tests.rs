@@ -120,13 +120,8 @@ fn random_field(next: &mut impl FnMut() -> u64) -> Vec<u8> {
 /// alone does.
 #[test]
 fn random_lines_read_as_the_general_path() {
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        state >> 33
-    };
+    let mut rng = gyrocal_testkit::Rng::new(2);
+    let mut next = move || rng.next_u64() >> 33;
     let path = Path::new("random.csv");
     let opts = ReadOptions {
         allow_gaps: true,

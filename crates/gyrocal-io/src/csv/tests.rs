@@ -37,11 +37,9 @@ fn fast_decimals_equal_the_standard_parse() {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut rng = gyrocal_testkit::Rng::new(1);
     for _ in 0..20_000 {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
+        let state = rng.next_u64();
         let digits = (state % 20) as usize + 1;
         let point = (state >> 8) as usize % (digits + 2);
         let mut t = String::new();
@@ -93,8 +91,8 @@ fn fast_decimals_equal_the_standard_parse() {
 /// A session CSV in `dir` with `text`, read in batches of every size given and in one:
 /// the same dataset or the same error each time.
 fn read_every_way(name: &str, text: &str, opts: &ReadOptions) -> Result<Dataset, InputError> {
-    let path = std::env::temp_dir().join(format!("gyrocal_io_{}_{name}.csv", std::process::id()));
-    std::fs::write(&path, text).unwrap();
+    let dir = gyrocal_testkit::TempDir::new("io");
+    let path = dir.file(&format!("{name}.csv"), text.as_bytes());
     let whole = read_session(&path, opts);
     for batch_bytes in [16, 64, 100, 257, 1000, 4096] {
         for max_distinct in [1, 3, 1 << 20] {
@@ -116,7 +114,6 @@ fn read_every_way(name: &str, text: &str, opts: &ReadOptions) -> Result<Dataset,
             }
         }
     }
-    let _ = std::fs::remove_file(&path);
     whole
 }
 
@@ -227,8 +224,8 @@ fn errors_name_the_same_line_however_the_file_is_cut() {
     // a byte that is not UTF-8 is named by its place in the file
     let mut bytes = text.clone().into_bytes();
     bytes[3000] = 0xFF;
-    let path = std::env::temp_dir().join(format!("gyrocal_io_{}_bin.csv", std::process::id()));
-    std::fs::write(&path, &bytes).unwrap();
+    let dir = gyrocal_testkit::TempDir::new("io");
+    let path = dir.file("bin.csv", &bytes);
     for batch_bytes in [64, 1000, BATCH_BYTES] {
         let tuning = Tuning {
             batch_bytes,
@@ -237,5 +234,4 @@ fn errors_name_the_same_line_however_the_file_is_cut() {
         let e = read_session_in(&path, &opts, tuning).unwrap_err();
         assert!(e.message.contains("(byte 3000)"), "{e}");
     }
-    let _ = std::fs::remove_file(&path);
 }
