@@ -24,6 +24,7 @@ pub fn bootstrap_stderr(
     // thread simulates and fits which replicate
     let streams: Vec<Rng> = (0..n).map(|k| rng.fork(k as u64)).collect();
     let fitted = f.clone();
+    gyrocal_stats::pool();
     let draws: Vec<[Option<f64>; TERMS.len()]> = streams
         .into_par_iter()
         .map(|stream| {

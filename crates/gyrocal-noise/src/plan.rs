@@ -265,6 +265,7 @@ pub fn simulated_spread(
     let n = (duration_s * rate_hz).round() as usize;
     let mut rng = gyrocal_sim::Rng::new(seed);
     let streams: Vec<gyrocal_sim::Rng> = (0..replicates).map(|k| rng.fork(k as u64)).collect();
+    gyrocal_stats::pool();
     let vals: Vec<Option<f64>> = streams
         .into_par_iter()
         .map(|stream| {

@@ -63,6 +63,8 @@ pub fn start_threads() {
     par::start();
 }
 
+pub use par::pool;
+
 pub use dev::{
     allan, allan_with_gaps_rate, deviations, groslambert, hadamard, mtie, oadev_many, parabolic,
     theo1, tie_rms, total, DevPoint,

@@ -2,8 +2,21 @@
 //! shares the pool (work stealing); results never depend on which thread ran an item, so
 //! every statistic has the same bits on one core or many.
 
+/// Builds rayon's global pool, once, with threads that take the main thread's floating-point
+/// environment ([`crate::same_float_environment`]); a no-op if the pool exists already
+/// (built by this, or by a first rayon call elsewhere).
+pub fn pool() {
+    static POOL: std::sync::Once = std::sync::Once::new();
+    POOL.call_once(|| {
+        let _ = rayon::ThreadPoolBuilder::new()
+            .start_handler(|_| crate::same_float_environment())
+            .build_global();
+    });
+}
+
 /// Threads of the pool (`available_parallelism()` unless `RAYON_NUM_THREADS` says).
 pub(crate) fn threads() -> usize {
+    pool();
     rayon::current_num_threads()
 }
 
@@ -15,6 +28,7 @@ pub(crate) fn start() {
 /// Applies `f` to every item on the pool, keeping order.
 pub fn map<T: Sync, R: Send, F: Fn(&T) -> R + Sync>(items: &[T], f: F) -> Vec<R> {
     use rayon::prelude::*;
+    pool();
     items.par_iter().map(&f).collect()
 }
 
