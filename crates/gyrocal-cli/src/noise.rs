@@ -472,14 +472,7 @@ pub fn table(out: &NoiseFile, fits: &[FittedSeries]) -> String {
                 fmt_term(g.sigma_dps_stderr),
                 "deg/s",
                 fmt_sig(g.tau_c_s),
-                match g.counted_in {
-                    Some("arw_deg_per_sqrt_h") =>
-                        " (below the white-noise region: its tail counted in N)",
-                    Some("rrw_deg_per_h_per_sqrt_h") =>
-                        " (above the rate-random-walk region: its rise counted in K)",
-                    Some(_) => " (part of the floor: counted in B)",
-                    None => "",
-                }
+                gyrocal_noise::counted_in_words(g.counted_in)
             );
         }
         for n in &f.notes {

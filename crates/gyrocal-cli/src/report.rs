@@ -492,12 +492,7 @@ fn recovered_vs_true(f: &Fitted, noise: &[AxisNoise], cfg: &SensorConfig) -> Str
                     "  GM {:.4} deg/s, {:.3} s{}",
                     g.sigma_dps,
                     g.tau_c_s,
-                    match g.counted_in {
-                        Some("arw_deg_per_sqrt_h") => " (below the white region, in N)",
-                        Some("rrw_deg_per_h_per_sqrt_h") => " (slow, in K)",
-                        Some(_) => " (in B)",
-                        None => "",
-                    }
+                    gyrocal_noise::counted_in_words(g.counted_in)
                 )
             })
             .collect();

@@ -251,6 +251,19 @@ pub struct GaussMarkov {
     pub max_share: f64,
 }
 
+/// What a Gauss–Markov term's [`GaussMarkov::counted_in`] means, in words for a table: ""
+/// for a term that stands alone.
+pub fn counted_in_words(counted_in: Option<&str>) -> &'static str {
+    match counted_in {
+        Some("arw_deg_per_sqrt_h") => " (below the white-noise region: its tail counted in N)",
+        Some("rrw_deg_per_h_per_sqrt_h") => {
+            " (above the rate-random-walk region: its rise counted in K)"
+        }
+        Some(_) => " (part of the floor: counted in B)",
+        None => "",
+    }
+}
+
 /// The classic graphical read-offs, reported units.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SlopeReadoff {

@@ -422,12 +422,7 @@ impl Writer<'_> {
                             "{}, {} s{}",
                             pm(Some(g.sigma_dps), g.sigma_dps_stderr),
                             fmt_sig(g.tau_c_s),
-                            match g.counted_in {
-                                Some("arw_deg_per_sqrt_h") => " (below the white region, in N)",
-                                Some("rrw_deg_per_h_per_sqrt_h") => " (slow, in K)",
-                                Some(_) => " (in B)",
-                                None => "",
-                            }
+                            gyrocal_noise::counted_in_words(g.counted_in)
                         )
                     })
                     .collect();
