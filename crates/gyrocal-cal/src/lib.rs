@@ -1097,6 +1097,86 @@ impl FixedSensitivity {
     }
 }
 
+/// A polynomial's highest term is kept only beyond this many standard errors from zero in
+/// the fit of all sessions (after cross-validation chose the orders).
+pub const ORDER_Z: f64 = 2.0;
+
+/// A term of one order more than cross-validation chose is added where the fit of all
+/// sessions puts it beyond this many standard errors from zero.
+pub const ORDER_UP_Z: f64 = 4.0;
+
+/// The cross-validated orders `start`, checked against the fit of all sessions (the
+/// sandwich covariance of the random-effect model): raised while a term of one order more
+/// in B(T), then in S(T), is beyond [`ORDER_UP_Z`] standard errors from zero (a curvature
+/// the whole campaign shows, which holding out the end temperatures cannot judge: a
+/// quadratic through three temperatures extrapolated to the fourth), then lowered, not
+/// below a straight line, while the highest term of B(T), then of S(T), is within
+/// [`ORDER_Z`] (a curvature the held-out temperatures favoured by chance). Only orders
+/// among the candidates are taken. Returns the orders and whether they moved.
+fn significant_orders(
+    sessions: &[Session],
+    all: &[usize],
+    axis: usize,
+    start: CvCandidate,
+    cands: &[CvCandidate],
+) -> (CvCandidate, bool) {
+    let find = |o: Orders| cands.iter().find(|d| d.orders == o).cloned();
+    let fit = |o: Orders| fit_joint_axis(sessions, all, axis, o).ok();
+    // |highest coefficient| / its standard error (basis-free: the highest power's)
+    let t_top = |v: &[f64], se: &[f64]| v[v.len() - 1].abs() / se[se.len() - 1];
+    let mut c = start.clone();
+    loop {
+        let o = c.orders;
+        let up_b = find(Orders {
+            bias: o.bias + 1,
+            ..o
+        })
+        .filter(|d| {
+            fit(d.orders).is_some_and(|f| t_top(&f.bias_dps, &f.bias_stderr_dps) > ORDER_UP_Z)
+        });
+        let up_s = || {
+            find(Orders {
+                sensitivity: o.sensitivity + 1,
+                ..o
+            })
+            .filter(|d| {
+                o.fixed_sensitivity.is_none()
+                    && fit(d.orders)
+                        .is_some_and(|f| t_top(&f.sensitivity, &f.sensitivity_stderr) > ORDER_UP_Z)
+            })
+        };
+        match up_b.or_else(up_s) {
+            Some(d) => c = d,
+            None => break,
+        }
+    }
+    while let Some(f) = fit(c.orders) {
+        let o = c.orders;
+        let next = if o.bias > 1 && t_top(&f.bias_dps, &f.bias_stderr_dps) <= ORDER_Z {
+            find(Orders {
+                bias: o.bias - 1,
+                ..o
+            })
+        } else if o.fixed_sensitivity.is_none()
+            && o.sensitivity > 1
+            && t_top(&f.sensitivity, &f.sensitivity_stderr) <= ORDER_Z
+        {
+            find(Orders {
+                sensitivity: o.sensitivity - 1,
+                ..o
+            })
+        } else {
+            None
+        };
+        match next {
+            Some(n) => c = n,
+            None => break,
+        }
+    }
+    let moved = c.orders != start.orders;
+    (c, moved)
+}
+
 /// Before/after errors and checks of every session under `model` (sample temperatures
 /// clamped to its range).
 pub fn session_reports(
@@ -1233,16 +1313,27 @@ fn joint_axis_with_orders(
         .min_by_key(|c| (c.orders.sensitivity + c.orders.bias, c.orders.bias))
         .cloned();
     let (chosen, chosen_by) = match chosen {
-        Some(c) if cands.len() > 1 => (
-            c,
-            format!("leave-one-temperature-out cross-validation holding out {} degC (lowest order within 5 % of the best)", held.join(", ")),
-        ),
+        Some(c) if cands.len() > 1 => {
+            let (c, dropped) = significant_orders(sessions, &all, axis, c, &cands);
+            let why = if dropped {
+                "; then checked against the fit of all sessions: a curvature kept beyond 2 standard errors, added beyond 4"
+            } else {
+                ""
+            };
+            (
+                c,
+                format!("leave-one-temperature-out cross-validation holding out {} degC (lowest order within 5 % of the best{why})", held.join(", ")),
+            )
+        }
         Some(c) => (
             c,
             if o.order_sens.is_some() || o.order_bias.is_some() {
                 format!("given orders; held out {} degC", held.join(", "))
             } else {
-                format!("the only orders the temperatures allow; held out {} degC", held.join(", "))
+                format!(
+                    "the only orders the temperatures allow; held out {} degC",
+                    held.join(", ")
+                )
             },
         ),
         None => (
