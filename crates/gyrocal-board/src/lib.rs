@@ -26,7 +26,7 @@
 
 use core::ops::RangeInclusive;
 use gyrocal_filter::MovingAverage;
-use gyrocal_model::Calibration;
+use gyrocal_model::{Calibration, TempRate};
 use gyrocal_proto::{
     flags, kind, nak, Command, Config, DecodeError, Message, Sample, StatusReport,
     MAX_STREAM_RATE_HZ, MAX_WINDOW_SAMPLES, PROTOCOL_VERSION,
@@ -72,6 +72,9 @@ pub struct Board {
     who_am_i: u8,
     firmware: u16,
     calibration: Option<Calibration>,
+    /// The temperature's rate for a calibration with a hysteresis term, and the time of
+    /// the reading before, µs.
+    temp_rate: Option<(TempRate, Option<u64>)>,
     filter: [MovingAverage<i16, MAX_WINDOW_SAMPLES>; 3],
     schedule: Schedule,
 }
@@ -112,6 +115,9 @@ impl Board {
             sensor_ok,
             who_am_i,
             firmware,
+            temp_rate: calibration
+                .and_then(|c| c.rate_term)
+                .map(|r| (TempRate::new(r.window_s), None)),
             calibration,
             filter,
             schedule: Schedule::starting_at(0),
@@ -260,7 +266,16 @@ impl Board {
         }
         if let Some(cal) = &self.calibration {
             let temp_c = f64::from(gyrocal_proto::temp_c_from_raw(raw.temp));
-            rate = cal.apply(rate, temp_c).rate_dps;
+            // the hysteresis term's temperature rate, over every reading in order
+            let temp_rate = match &mut self.temp_rate {
+                Some((f, last_us)) => {
+                    let dt_s = last_us.map_or(0.0, |l| t_us.saturating_sub(l) as f64 * 1e-6);
+                    *last_us = Some(t_us);
+                    f.update(temp_c, dt_s)
+                }
+                None => 0.0,
+            };
+            rate = cal.apply_with_rate(rate, temp_c, temp_rate).rate_dps;
             fl |= flags::CALIBRATED;
         }
         if invalid {

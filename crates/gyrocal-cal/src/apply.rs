@@ -14,6 +14,9 @@ pub enum ApplyError {
     TempNotANumber,
     /// No temperature for a calibration that depends on it.
     NoTemperature,
+    /// No sample rate for a calibration with a thermal-hysteresis term (its temperature
+    /// rate needs the time between samples).
+    NoSampleRate,
 }
 
 impl std::fmt::Display for ApplyError {
@@ -21,6 +24,7 @@ impl std::fmt::Display for ApplyError {
         f.write_str(match self {
             ApplyError::TempNotANumber => "the temperature is not a number",
             ApplyError::NoTemperature => "the calibration needs each sample's temperature (degC)",
+            ApplyError::NoSampleRate => "the calibration has a thermal-hysteresis term, whose rate of change of the temperature needs the sample rate (Hz)",
         })
     }
 }
@@ -52,6 +56,10 @@ pub struct Applier {
     axes: Option<[AxisOut; 3]>,
     range_text: String,
     needs_temp: bool,
+    /// The temperature's rate of change, for a calibration with a hysteresis term.
+    temp_rate: Option<gyrocal_model::TempRate>,
+    /// Time between samples, s (for the temperature's rate).
+    period_s: Option<f64>,
     /// Where the temperatures of the samples calibrated so far lay.
     pub counts: RangeCounts,
 }
@@ -74,8 +82,13 @@ impl CalFile {
     /// An [`Applier`] for this file.
     pub fn applier(&self) -> Result<Applier, crate::CalError> {
         let axes = AXES.map(|n| self.axes.get(n).cloned());
+        let model = self.model()?;
         Ok(Applier {
-            model: self.model()?,
+            temp_rate: model
+                .rate_term
+                .map(|r| gyrocal_model::TempRate::new(r.window_s)),
+            period_s: None,
+            model,
             axes: match axes {
                 [Some(x), Some(y), Some(z)] => Some([x, y, z]),
                 _ => None,
@@ -93,13 +106,26 @@ impl Applier {
         self.needs_temp
     }
 
+    /// Whether [`Applier::row`] needs the sample rate ([`Applier::set_rate_hz`]): the
+    /// calibration has a thermal-hysteresis term.
+    pub fn needs_rate_hz(&self) -> bool {
+        self.temp_rate.is_some()
+    }
+
+    /// The rate of the samples given to [`Applier::row`], in order, Hz.
+    pub fn set_rate_hz(&mut self, rate_hz: f64) {
+        self.period_s = (rate_hz.is_finite() && rate_hz > 0.0).then(|| 1.0 / rate_hz);
+    }
+
     /// The model applied.
     pub fn model(&self) -> &Calibration {
         &self.model
     }
 
     /// Calibrates one sample (x, y, z deg/s) at `temp_c` (°C; `None` is allowed only for a
-    /// calibration at one temperature): `S(T)·measured − B(T)` (+ cross-axis terms).
+    /// calibration at one temperature): `S(T)·measured − B(T)` (+ cross-axis terms), and
+    /// with a thermal-hysteresis term `− h·Ṫ`, `Ṫ` from the temperatures of the samples
+    /// given so far (in order, at [`Applier::set_rate_hz`]).
     pub fn row(&mut self, rate_dps: [f64; 3], temp_c: Option<f64>) -> Result<[f64; 3], ApplyError> {
         let t = match temp_c {
             Some(t) if t.is_nan() => return Err(ApplyError::TempNotANumber),
@@ -107,7 +133,12 @@ impl Applier {
             None if self.needs_temp => return Err(ApplyError::NoTemperature),
             None => 0.0,
         };
-        let out = self.model.apply(rate_dps, t);
+        let temp_rate = match (&mut self.temp_rate, self.period_s) {
+            (None, _) => 0.0,
+            (Some(f), Some(dt)) => f.update(t, dt),
+            (Some(_), None) => return Err(ApplyError::NoSampleRate),
+        };
+        let out = self.model.apply_with_rate(rate_dps, t, temp_rate);
         match out.range {
             RangeUse::Inside => self.counts.inside += 1,
             RangeUse::Extrapolated => self.counts.extrapolated += 1,

@@ -151,6 +151,25 @@ pub fn c_header(cal: &CalFile) -> String {
         "/* cross-axis coefficients: calibrated_i += cross[i][j] * measured_j (j != i) */\nstatic const float gyro_cal_cross[3][3] = {{{}}};\n",
         rows.join(", ")
     );
+    let rate = model.and_then(|m| m.rate_term);
+    let _ = writeln!(
+        h,
+        "/* thermal hysteresis: B_i(T, dT/dt) = B_i(T) + h_i * dT/dt, dT/dt in degC/min from\n   gyro_cal_temp_rate_update over this window (s); 0: no such term, h all zero */"
+    );
+    let _ = writeln!(
+        h,
+        "#define GYRO_CAL_TEMP_RATE_WINDOW_S ({})",
+        c_float(rate.map_or(0.0, |r| r.window_s))
+    );
+    let _ = writeln!(
+        h,
+        "static const float gyro_cal_bias_dps_per_c_per_min[3] = {{{}}};\n",
+        rate.map_or([0.0; 3], |r| r.bias_dps_per_c_per_min)
+            .iter()
+            .map(|&v| c_float(v))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     h.push_str(
         r#"/* Horner for the value and its slope at t, the tangent followed by `beyond` degC:
    p(t) + p'(t) * beyond, p(t) = c[0] + t*(c[1] + t*(c[2] + ...)) */
@@ -165,10 +184,38 @@ static inline float gyro_cal_poly(const float *c, int n, float t, float beyond)
     return beyond == 0.0f ? v : v + d * beyond;
 }
 
-/* calibrated_dps[i] = S_i(T) * measured_dps[i] - B_i(T). Outside the calibrated range S and
-   B follow the tangent at the nearer end for GYRO_CAL_EXTRAP_MARGIN_C degC, then hold (a
-   NaN temperature is taken as the middle of the range). */
-static inline void gyro_cal_apply(const float measured_dps[3], float temp_c, float calibrated_dps[3])
+/* The temperature's rate of change, degC/min: a first-order lag L of the readings,
+   L += a * (T - L) with a = dt / (W + dt), and (T - L) / W, W = GYRO_CAL_TEMP_RATE_WINDOW_S
+   (exact on a steady ramp). Start with {0}: the first reading gives 0; a NaN reading
+   gives the rate before it. */
+typedef struct {
+    float lagged_c;
+    float rate_c_per_min;
+    int started;
+} gyro_cal_temp_rate_t;
+
+static inline float gyro_cal_temp_rate_update(gyro_cal_temp_rate_t *s, float temp_c, float dt_s)
+{
+    if (!(temp_c == temp_c) || GYRO_CAL_TEMP_RATE_WINDOW_S <= 0.0f) {
+        return s->rate_c_per_min;
+    }
+    if (!s->started) {
+        s->lagged_c = temp_c;
+        s->started = 1;
+        return 0.0f;
+    }
+    s->lagged_c += dt_s / (GYRO_CAL_TEMP_RATE_WINDOW_S + dt_s) * (temp_c - s->lagged_c);
+    s->rate_c_per_min = 60.0f * (temp_c - s->lagged_c) / GYRO_CAL_TEMP_RATE_WINDOW_S;
+    return s->rate_c_per_min;
+}
+
+/* calibrated_dps[i] = S_i(T) * measured_dps[i] - B_i(T) - h_i * temp_rate_c_per_min (the
+   last term only with a hysteresis term: feed it gyro_cal_temp_rate_update's value).
+   Outside the calibrated range S and B follow the tangent at the nearer end for
+   GYRO_CAL_EXTRAP_MARGIN_C degC, then hold (a NaN temperature is taken as the middle of
+   the range). */
+static inline void gyro_cal_apply_with_rate(const float measured_dps[3], float temp_c,
+                                            float temp_rate_c_per_min, float calibrated_dps[3])
 {
     float t = temp_c, beyond = 0.0f;
     if (!(t == t)) {
@@ -194,6 +241,15 @@ static inline void gyro_cal_apply(const float measured_dps[3], float temp_c, flo
     calibrated_dps[2] = gyro_cal_poly(gyro_cal_z_sens, GYRO_CAL_Z_SENS_N, t, beyond) * measured_dps[2]
                       + gyro_cal_cross[2][0] * measured_dps[0] + gyro_cal_cross[2][1] * measured_dps[1]
                       - gyro_cal_poly(gyro_cal_z_bias_dps, GYRO_CAL_Z_BIAS_N, t, beyond);
+    calibrated_dps[0] -= gyro_cal_bias_dps_per_c_per_min[0] * temp_rate_c_per_min;
+    calibrated_dps[1] -= gyro_cal_bias_dps_per_c_per_min[1] * temp_rate_c_per_min;
+    calibrated_dps[2] -= gyro_cal_bias_dps_per_c_per_min[2] * temp_rate_c_per_min;
+}
+
+/* gyro_cal_apply_with_rate at a steady temperature (a hysteresis term adds nothing). */
+static inline void gyro_cal_apply(const float measured_dps[3], float temp_c, float calibrated_dps[3])
+{
+    gyro_cal_apply_with_rate(measured_dps, temp_c, 0.0f, calibrated_dps);
 }
 
 #endif /* GYROCAL_CALIBRATION_H */
@@ -222,9 +278,11 @@ pub fn rust_const(cal: &CalFile) -> String {
         "// calibrated = S(T)·measured − B(T), T in °C, ascending powers; {}.\n",
         cal.extrapolation_text()
     );
+    let rate = cal.model().ok().and_then(|m| m.rate_term);
     let _ = writeln!(
         r,
-        "use gyrocal_model::{{AxisCal, Calibration, Extrapolation, Poly}};\n"
+        "use gyrocal_model::{{AxisCal, Calibration, Extrapolation, Poly{}}};\n",
+        if rate.is_some() { ", RateTerm" } else { "" }
     );
     let _ = writeln!(r, "/// The calibration.");
     let _ = writeln!(r, "pub const CALIBRATION: Calibration = Calibration {{");
@@ -268,6 +326,19 @@ pub fn rust_const(cal: &CalFile) -> String {
         );
         let _ = writeln!(r, "        }},");
     }
-    let _ = writeln!(r, "    ],\n}};");
+    let _ = writeln!(r, "    ],");
+    let _ = match rate {
+        Some(t) => writeln!(
+            r,
+            "    // thermal hysteresis: − h·dT/dt, dT/dt (degC/min) from gyrocal_model::TempRate::new({:?})\n    rate_term: Some(RateTerm {{\n        window_s: {:?},\n        bias_dps_per_c_per_min: [{:?}, {:?}, {:?}],\n    }}),",
+            t.window_s,
+            t.window_s,
+            t.bias_dps_per_c_per_min[0],
+            t.bias_dps_per_c_per_min[1],
+            t.bias_dps_per_c_per_min[2]
+        ),
+        None => writeln!(r, "    rate_term: None,"),
+    };
+    let _ = writeln!(r, "}};");
     r
 }

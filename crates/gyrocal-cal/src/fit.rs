@@ -120,6 +120,21 @@ pub struct AxisFit {
     /// The scatter of a session's bias about B(T) that the sessions show beyond their own
     /// noise (the random effect τ of the joint fit), deg/s; NaN where not estimated.
     pub session_scatter_dps: f64,
+    /// The thermal-hysteresis term, if fitted: `B(T, Ṫ) = B(T) + h·Ṫ` with `Ṫ` from the
+    /// [`gyrocal_model::TempRate`] over `window_s` (its coefficient last in `cov`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate_term: Option<RateFit>,
+}
+
+/// A fitted thermal-hysteresis term of one axis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RateFit {
+    /// The temperature-rate window, s (one of [`crate::manifest::RATE_WINDOWS_S`]).
+    pub window_s: f64,
+    /// `h`, deg/s per °C/min.
+    pub bias_dps_per_c_per_min: f64,
+    /// Its standard error.
+    pub stderr: f64,
 }
 
 impl AxisFit {
@@ -264,6 +279,7 @@ pub fn fit_lab_axis(
             cross_stderr: vec![0.0; 3],
             cov: Vec::new(),
             session_scatter_dps: f64::NAN,
+            rate_term: None,
         },
         slopes,
     ))
@@ -302,6 +318,10 @@ pub struct Orders {
     /// S(T) given, not fitted (a bias-only calibration): only B(T) is fitted.
     #[serde(skip)]
     pub fixed_sensitivity: Option<Poly>,
+    /// A thermal-hysteresis term `h·Ṫ` in the bias, `Ṫ` over the window of this index of
+    /// [`crate::manifest::RATE_WINDOWS_S`].
+    #[serde(skip)]
+    pub rate_window: Option<usize>,
 }
 
 impl Orders {
@@ -312,6 +332,7 @@ impl Orders {
             bias,
             cross,
             fixed_sensitivity: fixed,
+            rate_window: None,
         }
     }
 }
@@ -387,7 +408,8 @@ pub fn fit_joint_axis(
         .filter(|&j| orders.cross && subset.iter().any(|&i| sessions[i].rotates_about_only(j)))
         .collect();
     let pc = others.len();
-    let p = ps + pb + pc;
+    let pr = usize::from(orders.rate_window.is_some());
+    let p = ps + pb + pc + pr;
     if orders.sensitivity + 1 > MAX_COEFFS || pb > MAX_COEFFS {
         return Err(OptionConflict::OrderAboveMax {
             max: MAX_COEFFS - 1,
@@ -406,10 +428,13 @@ pub fn fit_joint_axis(
         )
     });
     let tc = tsum / tn.max(1) as f64;
-    let feats = |m3: [f64; 3], t: f64, out: &mut [f64]| {
+    let feats = |m3: [f64; 3], t: f64, rate_c_per_min: f64, out: &mut [f64]| {
         let m = m3[axis];
         for (k, &j) in others.iter().enumerate() {
             out[ps + pb + k] = m3[j];
+        }
+        if pr == 1 {
+            out[ps + pb + pc] = -rate_c_per_min;
         }
         let u = (t - tc) / TEMP_SCALE_C;
         let mut up = 1.0;
@@ -461,7 +486,10 @@ pub fn fit_joint_axis(
             for k in 0..s.len() {
                 let m3 = [s.rate_dps[0][k], s.rate_dps[1][k], s.rate_dps[2][k]];
                 let t = s.temp_c[k];
-                feats(m3, t, &mut x);
+                let rate = orders
+                    .rate_window
+                    .map_or(0.0, |w| s.temp_rate_c_per_min[k][w]);
+                feats(m3, t, rate, &mut x);
                 let y = y_true - fixed.map_or(0.0, |f| f.eval(t) * m3[axis]);
                 st.sy += y;
                 st.syy += y * y;
@@ -601,9 +629,15 @@ pub fn fit_joint_axis(
     for r in ps + pb..p {
         jfull[r][r] = 1.0;
     }
+
     let c = mat_vec(&jfull, &coef);
     let cov_c = congruence(&jfull, &cov);
     let se: Vec<f64> = (0..p).map(|i| cov_c[i][i].max(0.0).sqrt()).collect();
+    let rate_term = orders.rate_window.map(|w| RateFit {
+        window_s: crate::manifest::RATE_WINDOWS_S[w],
+        bias_dps_per_c_per_min: c[p - 1],
+        stderr: se[p - 1],
+    });
     let mut cross = vec![0.0; 3];
     let mut cross_stderr = vec![0.0; 3];
     if orders.cross {
@@ -625,6 +659,7 @@ pub fn fit_joint_axis(
             cross_stderr,
             cov: cov_c,
             session_scatter_dps: tau2.sqrt(),
+            rate_term,
         });
     };
     // S(T) given: its coefficients lead the covariance with zero variance here (the
@@ -643,6 +678,7 @@ pub fn fit_joint_axis(
         cross_stderr,
         cov,
         session_scatter_dps: tau2.sqrt(),
+        rate_term,
     })
 }
 
@@ -652,25 +688,50 @@ pub fn fit_joint_axis(
 /// (calibrated angle − true angle) / duration.
 pub fn errors(s: &Session, axis: usize, cal: &Calibration) -> Vec<f64> {
     let yt = s.true_rate_dps()[axis];
+    // the hysteresis term's Ṫ: the window the calibration names, as the file's reading gave it
+    let rate = cal.rate_term.and_then(|r| {
+        let w = crate::manifest::RATE_WINDOWS_S
+            .iter()
+            .position(|&w| w == r.window_s)?;
+        Some((w, r.bias_dps_per_c_per_min[axis]))
+    });
     let e: Vec<f64> = (0..s.len())
         .map(|k| {
             let (p, _) = cal.temp_point(s.temp_c[k]);
+            let h = rate.map_or(0.0, |(w, h)| h * s.temp_rate_c_per_min[k][w]);
             cal.axes[axis].apply3_at(
                 axis,
                 [s.rate_dps[0][k], s.rate_dps[1][k], s.rate_dps[2][k]],
                 p,
-            ) - yt
+            ) - h
+                - yt
         })
         .collect();
     as_known(s, e)
 }
 
-/// One axis's model, clamped to `temp_range_c`, as a calibration for [`errors`].
+/// One axis's model, clamped to `temp_range_c`, as a calibration for [`errors`] (with the
+/// axis's hysteresis term on every axis, if it has one).
 pub fn clamped(axis: AxisCal, temp_range_c: [f64; 2]) -> Calibration {
     Calibration {
         temp_range_c,
         extrapolation: Extrapolation::Clamp,
         axes: [axis; 3],
+        rate_term: None,
+    }
+}
+
+impl AxisFit {
+    /// This axis's fit, clamped to `temp_range_c`, as a calibration for [`errors`]: its
+    /// model on every axis, with its hysteresis term if it has one.
+    pub fn clamped(&self, temp_range_c: [f64; 2]) -> Calibration {
+        Calibration {
+            rate_term: self.rate_term.map(|r| gyrocal_model::RateTerm {
+                window_s: r.window_s,
+                bias_dps_per_c_per_min: [r.bias_dps_per_c_per_min; 3],
+            }),
+            ..clamped(self.model(), temp_range_c)
+        }
     }
 }
 
@@ -750,13 +811,12 @@ pub fn cross_validate(
         let Ok(f) = fit_joint_axis(sessions, &train, axis, orders) else {
             continue;
         };
-        let model = f.model();
         done += 1;
         // each held-out session by its mean error: the white noise, the same under every
         // model, averages out and the score sees the model's error
         for &i in g {
             let s = &sessions[i];
-            let e = errors(s, axis, &clamped(model, temp_range_c));
+            let e = errors(s, axis, &f.clamped(temp_range_c));
             let k = e.len().max(1) as f64;
             let m = e.iter().sum::<f64>() / k;
             let white = if s.is_turn() {

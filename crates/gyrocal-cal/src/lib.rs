@@ -212,6 +212,13 @@ pub struct AxisOut {
     /// cross-validation shows.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bias_model_error_dps: Option<f64>,
+    /// The thermal-hysteresis term `h` of `B(T, Ṫ) = B(T) + h·Ṫ`, deg/s per °C/min, with `Ṫ`
+    /// over the file's `temp_rate_window_s` (absent: none, the bias a function of T alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_dps_per_c_per_min: Option<f64>,
+    /// Its standard error.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_dps_per_c_per_min_stderr: Option<f64>,
 }
 
 /// cal.json's `axes`: exactly x, y and z.
@@ -438,6 +445,10 @@ pub struct CalFile {
     /// Thermal lag: warming against cooling (or early against late) residual bias per axis.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thermal_lag: Option<BTreeMap<String, thermal::ThermalLag>>,
+    /// The window of the temperature's rate of change `Ṫ` (°C/min) of the axes'
+    /// hysteresis terms, s ([`gyrocal_model::TempRate`]; absent: no term).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temp_rate_window_s: Option<f64>,
     /// gyrocal version that wrote the file.
     #[serde(default)]
     pub gyrocal_version: String,
@@ -582,10 +593,36 @@ impl CalFile {
                 cross,
             };
         }
+        let rate_term = match self.temp_rate_window_s {
+            None => None,
+            Some(w) if w.is_finite() && w > 0.0 => {
+                let h = self
+                    .axes
+                    .all()
+                    .map(|a| a.bias_dps_per_c_per_min.unwrap_or(0.0));
+                if !h.iter().all(|v| v.is_finite()) {
+                    return cal_file(
+                        "axes.*.bias_dps_per_c_per_min".to_string(),
+                        "must be finite numbers",
+                    );
+                }
+                Some(gyrocal_model::RateTerm {
+                    window_s: w,
+                    bias_dps_per_c_per_min: h,
+                })
+            }
+            Some(w) => {
+                return cal_file(
+                    "temp_rate_window_s".to_string(),
+                    format!("must be a positive number of seconds, got {w}"),
+                )
+            }
+        };
         Ok(Calibration {
             temp_range_c: self.temp_range_c.unwrap_or(UNBOUNDED_C),
             extrapolation,
             axes,
+            rate_term,
         })
     }
 }
@@ -638,7 +675,7 @@ pub fn calibrate(
     check_support(m, &mut c, o, method, fixed.is_some())?;
     let range = temp_range(&c);
     let lab = lab_fit(&c);
-    let (axes, cv) = fit_axes(
+    let (mut axes, mut cv) = fit_axes(
         m,
         &mut c,
         o,
@@ -647,7 +684,11 @@ pub fn calibrate(
         &lab,
         range.unwrap_or(UNBOUNDED_C),
     )?;
-    Ok(assemble(
+    let trials = match (&mut cv, c.has_temp, range) {
+        (Some(cv), true, Some(r)) => hysteresis(&c, &mut axes, cv, o, fixed.as_ref(), r),
+        _ => BTreeMap::new(),
+    };
+    let mut result = assemble(
         m,
         all_sessions,
         c,
@@ -656,7 +697,131 @@ pub fn calibrate(
         range,
         lab,
         (axes, cv),
-    ))
+    );
+    if let Some(lag) = &mut result.file.thermal_lag {
+        for (name, trial) in trials {
+            result.warnings.push(format!("{name}: {}", trial.summary()));
+            if let Some(l) = lag.get_mut(&name) {
+                l.hysteresis = Some(trial);
+            }
+        }
+    }
+    Ok(result)
+}
+
+/// The thermal-hysteresis model, tried where the thermal-lag check flags an axis of the fit
+/// as it stands: for each window of [`manifest::RATE_WINDOWS_S`], the axis's chosen orders
+/// with a term `h·Ṫ` in the bias, cross-validated on the same folds as without it. The
+/// window with the lowest total held-out error over the flagged axes is taken; an axis
+/// keeps the term (refitted on every session) only where it lowers that axis's held-out
+/// error. Returns each flagged axis's trial.
+fn hysteresis(
+    c: &Checked,
+    axes: &mut [AxisFit],
+    cv: &mut BTreeMap<String, AxisCv>,
+    o: &FitOptions,
+    fixed: Option<&FixedSensitivity>,
+    range: [f64; 2],
+) -> BTreeMap<String, thermal::HysteresisTrial> {
+    let (sessions, groups) = (&c.sessions[..], &c.groups);
+    let model = Calibration {
+        temp_range_c: range,
+        extrapolation: o.extrapolation,
+        axes: [axes[0].model(), axes[1].model(), axes[2].model()],
+        rate_term: None,
+    };
+    let flagged: Vec<usize> = thermal::check(sessions, &model)
+        .iter()
+        .filter(|(_, l)| l.significant)
+        .filter_map(|(n, _)| AXES.iter().position(|a| a == n))
+        .collect();
+    let all: Vec<usize> = (0..sessions.len()).collect();
+    // per flagged axis: its orders, folds, held-out error without the term, and with it
+    // at each window
+    let mut tried = Vec::new();
+    for &axis in &flagged {
+        let Some(a) = cv.get(AXES[axis]) else {
+            continue;
+        };
+        let base = Orders::new(
+            a.sensitivity_order,
+            a.bias_order,
+            o.model == Model::Matrix,
+            fixed.map(|f| f.polys[axis]),
+        );
+        let folds = fit::valid_folds(sessions, groups, axis, base);
+        if folds.is_empty() {
+            continue;
+        }
+        let without = cross_validate(sessions, groups, &folds, axis, base, range).rms_dps;
+        let with: Vec<f64> = (0..manifest::RATE_WINDOWS_S.len())
+            .map(|w| {
+                let o = Orders {
+                    rate_window: Some(w),
+                    ..base
+                };
+                cross_validate(sessions, groups, &folds, axis, o, range).rms_dps
+            })
+            .collect();
+        if without.is_finite() {
+            tried.push((axis, base, without, with));
+        }
+    }
+    let total = |w: usize| -> f64 {
+        tried
+            .iter()
+            .map(|(_, _, without, with)| {
+                let v = if with[w].is_finite() {
+                    with[w].min(*without)
+                } else {
+                    *without
+                };
+                v * v
+            })
+            .sum()
+    };
+    let Some(best) =
+        (0..manifest::RATE_WINDOWS_S.len()).min_by(|&a, &b| total(a).total_cmp(&total(b)))
+    else {
+        return BTreeMap::new();
+    };
+    let mut out = BTreeMap::new();
+    for (axis, base, without, with) in tried {
+        let o = Orders {
+            rate_window: Some(best),
+            ..base
+        };
+        let Ok(mut f) = fit_joint_axis(sessions, &all, axis, o) else {
+            continue;
+        };
+        if let Some(fs) = fixed {
+            fs.lend_stderr(&mut f, axis);
+        }
+        let Some(r) = f.rate_term else {
+            continue;
+        };
+        let adopted = with[best].is_finite() && with[best] < without;
+        if adopted {
+            axes[axis] = f;
+            if let Some(a) = cv.get_mut(AXES[axis]) {
+                a.rms_dps = Some(with[best]);
+                a.chosen_by.push_str(&format!(
+                    "; with a thermal-hysteresis term over {:.0} min",
+                    r.window_s / 60.0
+                ));
+            }
+        }
+        out.insert(
+            AXES[axis].to_string(),
+            thermal::HysteresisTrial {
+                window_s: r.window_s,
+                held_out_rms_dps: [without, with[best]],
+                bias_dps_per_c_per_min: [r.bias_dps_per_c_per_min, r.stderr],
+                adopted,
+            },
+        );
+    }
+    out
 }
 
 /// The campaign's sessions checked for a fit: some to fit, a temperature column in all or
@@ -924,16 +1089,7 @@ fn fit_axes(
     };
     if let Some(f) = fixed {
         for (axis, a) in axes.iter_mut().enumerate() {
-            a.sensitivity_stderr = f.stderr[axis].clone();
-            // what the source knew of S(T): its variances (covariances between its
-            // coefficients are not kept in cal.json's stderr)
-            for (k, se) in f.stderr[axis].iter().enumerate() {
-                if let Some(row) = a.cov.get_mut(k) {
-                    if let Some(v) = row.get_mut(k) {
-                        *v = if se.is_finite() { se * se } else { 0.0 };
-                    }
-                }
-            }
+            f.lend_stderr(a, axis);
         }
     }
     for (axis, a) in axes.iter().enumerate() {
@@ -975,10 +1131,16 @@ fn assemble(
         axes: lab_axes,
         ..
     } = lab;
+    let rate_window_s = axes.iter().find_map(|a| a.rate_term.map(|r| r.window_s));
     let model = Calibration {
         temp_range_c: clamp_range,
         extrapolation: o.extrapolation,
         axes: [axes[0].model(), axes[1].model(), axes[2].model()],
+        rate_term: rate_window_s.map(|w| gyrocal_model::RateTerm {
+            window_s: w,
+            bias_dps_per_c_per_min: [0, 1, 2]
+                .map(|k| axes[k].rate_term.map_or(0.0, |r| r.bias_dps_per_c_per_min)),
+        }),
     };
     let reports = session_reports(all_sessions, &model, &o.limits);
     let comparison = match (&lab_axes, method, range) {
@@ -1038,6 +1200,8 @@ fn assemble(
                         .unwrap_or(0.0);
                     f.session_scatter_dps.max(cv)
                 }),
+                bias_dps_per_c_per_min: f.rate_term.map(|r| r.bias_dps_per_c_per_min),
+                bias_dps_per_c_per_min_stderr: f.rate_term.map(|r| r.stderr),
             }
         }),
         sessions: reports,
@@ -1045,6 +1209,7 @@ fn assemble(
         lab_slopes,
         comparison,
         thermal_lag,
+        temp_rate_window_s: rate_window_s,
         gyrocal_version: env!("CARGO_PKG_VERSION").into(),
     };
     CalResult {
@@ -1057,6 +1222,22 @@ fn assemble(
 
 /// The clamp range of a calibration without temperature: none.
 pub const UNBOUNDED_C: [f64; 2] = [f64::NEG_INFINITY, f64::INFINITY];
+
+impl FixedSensitivity {
+    /// Gives `a`, a fit of `axis` with this S(T), what the source knew of S(T): its
+    /// standard errors and variances (covariances between its coefficients are not kept
+    /// in cal.json's stderr).
+    fn lend_stderr(&self, a: &mut AxisFit, axis: usize) {
+        a.sensitivity_stderr = self.stderr[axis].clone();
+        for (k, se) in self.stderr[axis].iter().enumerate() {
+            if let Some(row) = a.cov.get_mut(k) {
+                if let Some(v) = row.get_mut(k) {
+                    *v = if se.is_finite() { se * se } else { 0.0 };
+                }
+            }
+        }
+    }
+}
 
 /// S(T) per axis taken as given by a bias-only calibration.
 #[derive(Clone, Debug, PartialEq)]

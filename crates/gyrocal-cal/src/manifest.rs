@@ -49,6 +49,10 @@ pub const RAMP_BIN_C: f64 = 0.5;
 /// Fewest samples in a ramp bin; a shorter bin joins the next one.
 pub const RAMP_MIN_BIN_SAMPLES: usize = 20;
 
+/// The windows a thermal-hysteresis term is tried with, s: the [`gyrocal_model::TempRate`]
+/// over 1, 3, 10, 30 and 90 minutes (the thermal time constants of a board in a chamber).
+pub const RATE_WINDOWS_S: [f64; 5] = [60.0, 180.0, 600.0, 1800.0, 5400.0];
+
 /// What the platform did during a session or segment.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Truth {
@@ -343,6 +347,10 @@ pub struct Session {
     pub rate_dps: [Vec<f64>; 3],
     /// Sensor temperature per sample, °C (zeros when the file has none).
     pub temp_c: Vec<f64>,
+    /// The temperature's rate of change per sample, °C/min, for each of [`RATE_WINDOWS_S`]:
+    /// [`gyrocal_model::TempRate`] run over the whole file from its first row, as `apply`
+    /// and the firmware run it (zeros when the file has no temperature).
+    pub temp_rate_c_per_min: Vec<[f64; RATE_WINDOWS_S.len()]>,
     /// Whether the file has a temperature column.
     pub has_temp: bool,
     /// Reader warnings.
@@ -507,6 +515,7 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
                 format!("the temperature of data row {} is not a number", k + 1),
             );
         }
+        let temp_rate = temp_rates(&temp, 1.0 / ds.rate_hz);
         let mut it = ds.series.into_iter().map(|s| s.values);
         let (Some(x), Some(y), Some(z)) = (it.next(), it.next(), it.next()) else {
             return session(
@@ -555,6 +564,7 @@ pub fn load_sessions(m: &Manifest) -> Result<Vec<Session>, CalError> {
                 rate_hz: ds.rate_hz,
                 rate_dps: [x[a..b].to_vec(), y[a..b].to_vec(), z[a..b].to_vec()],
                 temp_c: temp[a..b].to_vec(),
+                temp_rate_c_per_min: temp_rate[a..b].to_vec(),
                 has_temp,
                 warnings: if k == 0 {
                     ds.warnings.clone()
@@ -591,6 +601,22 @@ fn temp_span_c(t: &[f64]) -> f64 {
     } else {
         hi - lo
     }
+}
+
+/// The temperature's rate of change at every sample for each of [`RATE_WINDOWS_S`], °C/min,
+/// samples `dt_s` apart.
+fn temp_rates(temp_c: &[f64], dt_s: f64) -> Vec<[f64; RATE_WINDOWS_S.len()]> {
+    let mut filters = RATE_WINDOWS_S.map(gyrocal_model::TempRate::new);
+    temp_c
+        .iter()
+        .map(|&t| {
+            let mut r = [0.0; RATE_WINDOWS_S.len()];
+            for (out, f) in r.iter_mut().zip(filters.iter_mut()) {
+                *out = f.update(t, dt_s);
+            }
+            r
+        })
+        .collect()
 }
 
 /// Samples per block of [`temp_span_c`].
@@ -647,6 +673,7 @@ fn ramp_bins(u: &Session, session: usize) -> Vec<Session> {
                 rate_hz: u.rate_hz,
                 rate_dps: [0, 1, 2].map(|ax| u.rate_dps[ax][a..b].to_vec()),
                 temp_c: t.to_vec(),
+                temp_rate_c_per_min: u.temp_rate_c_per_min[a..b].to_vec(),
                 has_temp: true,
                 warnings: if j == 0 {
                     u.warnings.clone()

@@ -39,6 +39,44 @@ pub struct ThermalLag {
     pub equivalent_lag_c: Option<f64>,
     /// Beyond [`LAG_SIGMAS`] standard errors.
     pub significant: bool,
+    /// Where the lag was significant without it: the thermal-hysteresis model
+    /// `B(T) + h·Ṫ` tried, and whether it was kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hysteresis: Option<HysteresisTrial>,
+}
+
+/// A thermal-hysteresis term tried on one axis: `B(T, Ṫ) = B(T) + h·Ṫ`, `Ṫ` the reported
+/// temperature's rate of change over a window, kept only if it lowers the cross-validated
+/// held-out error.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HysteresisTrial {
+    /// The window of `Ṫ` with the lowest held-out error, s.
+    pub window_s: f64,
+    /// The held-out RMS error without the term and with it at that window, deg/s (the same
+    /// folds).
+    pub held_out_rms_dps: [f64; 2],
+    /// `h` at that window, deg/s per °C/min, and its standard error.
+    pub bias_dps_per_c_per_min: [f64; 2],
+    /// Whether the calibration uses it (it lowered the held-out error).
+    pub adopted: bool,
+}
+
+impl HysteresisTrial {
+    /// One line with the numbers.
+    pub fn summary(&self) -> String {
+        let [without, with] = self.held_out_rms_dps;
+        let [h, se] = self.bias_dps_per_c_per_min;
+        let model = format!(
+            "a thermal-hysteresis term B(T) + h*dT/dt (dT/dt over {:.0} min, h = {} deg/s per degC/min)",
+            self.window_s / 60.0,
+            crate::fmt_pm(h, se)
+        );
+        if self.adopted {
+            format!("{model} lowers the held-out error from {without:.4} to {with:.4} deg/s: used")
+        } else {
+            format!("{model} does not lower the held-out error ({with:.4} against {without:.4} deg/s without it): not used")
+        }
+    }
 }
 
 impl ThermalLag {
@@ -149,6 +187,7 @@ pub fn check(sessions: &[Session], model: &Calibration) -> BTreeMap<String, Ther
                 bins: [xa.len(), xb.len()],
                 equivalent_lag_c: lag,
                 significant: se.is_finite() && d.abs() > LAG_SIGMAS * se,
+                hysteresis: None,
             },
         );
     }

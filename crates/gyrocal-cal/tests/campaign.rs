@@ -829,3 +829,93 @@ fn a_manifest_written_from_its_schema_reads_back_the_same() {
         }
     );
 }
+
+/// A warm-up log whose die lags the thermometer by a 5-minute time constant: cooled
+/// 25 -> 5 degC in 30 min, warmed back over 4 h, at 1 Hz. The bias read against the
+/// reported temperature differs between cooling and warming (thermal lag); the fit then
+/// tries B(T) + h*dT/dt, keeps it because it lowers the held-out error, and h is the lag's
+/// -B'*tau (per degC/min). Without a lag the term is never tried.
+#[test]
+fn a_lagging_die_gets_a_hysteresis_term_that_the_held_out_error_chooses() {
+    let d = Dir::new("hysteresis");
+    let tau_s = 300.0;
+    let write = |name: &str, lag: bool| {
+        let mut rng = Rng::new(11);
+        let mut csv = String::from("time_s,gx_dps,gy_dps,gz_dps,temp_c\n");
+        let mut die = 25.0f64;
+        for k in 0..(1800 + 14_400) {
+            let t = if k < 1800 {
+                25.0 - 20.0 * k as f64 / 1800.0
+            } else {
+                5.0 + 20.0 * (k - 1800) as f64 / 14_400.0
+            };
+            die += (t - die) / (tau_s + 1.0);
+            let at = if lag { die } else { t };
+            let b = [0.1 + 0.02 * at, -0.05 + 0.01 * at, 0.2];
+            let g: Vec<String> = b
+                .iter()
+                .map(|v| format!("{:.6}", v + 0.01 * rng.normal()))
+                .collect();
+            csv.push_str(&format!(
+                "{k},{},{:.3}\n",
+                g.join(","),
+                t + 0.01 * rng.normal()
+            ));
+        }
+        let dir = d.0.join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("ramp.csv"), csv).unwrap();
+        std::fs::write(
+            dir.join("campaign.toml"),
+            "[[session]]\nfile = \"ramp.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n",
+        )
+        .unwrap();
+        let m = Manifest::load(&dir.join("campaign.toml")).unwrap();
+        let s = load_sessions(&m).unwrap();
+        calibrate(&m, &s, &FitOptions::default()).unwrap()
+    };
+    let r = write("lag", true);
+    let lag = r.file.thermal_lag.as_ref().expect("a ramp both ways");
+    for (axis, slope) in [("x", 0.02), ("y", 0.01)] {
+        let h = lag[axis]
+            .hysteresis
+            .as_ref()
+            .expect("the lag flagged, the term tried");
+        eprintln!("{axis}: {}", h.summary());
+        assert!(h.adopted, "{h:?}");
+        assert!(h.held_out_rms_dps[1] < 0.5 * h.held_out_rms_dps[0], "{h:?}");
+        let want = -slope * tau_s / 60.0;
+        let [coef, se] = h.bias_dps_per_c_per_min;
+        assert!(
+            (coef - want).abs() < 0.15 * want.abs(),
+            "{axis}: h {coef} ± {se}, want {want}"
+        );
+        assert!(!lag[axis].significant, "what is left: {:?}", lag[axis]);
+    }
+    // z does not depend on temperature: nothing to lag
+    assert!(lag["z"].hysteresis.is_none());
+    // apply with the file's model gives the fit's own residuals: near zero after the term
+    let mut applier = r.file.applier().unwrap();
+    assert!(applier.needs_rate_hz());
+    assert_eq!(
+        applier.row([0.0; 3], Some(20.0)),
+        Err(gyrocal_cal::ApplyError::NoSampleRate)
+    );
+    applier.set_rate_hz(1.0);
+    let round =
+        gyrocal_cal::CalFile::parse(&serde_json::to_string(&r.file).unwrap(), "cal.json").unwrap();
+    assert_eq!(
+        round.model().unwrap(),
+        r.file.model().unwrap(),
+        "cal.json keeps the term"
+    );
+    // without a lag the term is not tried
+    let plain = write("plain", false);
+    let lag = plain.file.thermal_lag.as_ref().unwrap();
+    assert!(
+        lag.values()
+            .all(|l| l.hysteresis.is_none() && !l.significant),
+        "{lag:?}"
+    );
+    assert!(plain.file.temp_rate_window_s.is_none());
+}

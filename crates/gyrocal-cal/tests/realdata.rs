@@ -163,9 +163,31 @@ fn cats_period_y_bias_slope_with_its_stderr_and_the_thermal_lag() {
         assert_eq!(l.compared, "warming - cooling");
         assert!(l.overlap_c[1] - l.overlap_c[0] > 5.0, "{l:?}");
     }
-    // cooling took an hour, warming half a day: x and y disagree beyond the noise
-    assert!(lag["x"].significant && lag["y"].significant, "{lag:?}");
-    assert!(r.warnings.iter().any(|w| w.contains("thermal lag")));
+    // cooling took an hour, warming half a day: x and y disagree beyond the noise, and a
+    // term in the temperature's rate of change lowers their held-out error (by 2x and
+    // 3.6x on this recording), after which what is left is within the noise
+    for axis in ["x", "y"] {
+        let h = lag[axis]
+            .hysteresis
+            .as_ref()
+            .expect("x and y flagged: the term tried");
+        eprintln!("{axis}: {}", h.summary());
+        assert!(h.adopted, "{h:?}");
+        assert!(h.held_out_rms_dps[1] < 0.7 * h.held_out_rms_dps[0], "{h:?}");
+        let [coef, se] = h.bias_dps_per_c_per_min;
+        assert!(coef.abs() > 5.0 * se, "{h:?}");
+        assert_eq!(
+            r.file.axes.get(axis).unwrap().bias_dps_per_c_per_min,
+            Some(coef)
+        );
+        assert!(!lag[axis].significant, "{:?}", lag[axis]);
+    }
+    assert!(lag["z"].hysteresis.is_none(), "z was not flagged");
+    assert!(r.file.temp_rate_window_s.is_some());
+    assert!(r
+        .warnings
+        .iter()
+        .any(|w| w.contains("thermal-hysteresis term") && w.contains("used")));
 }
 
 /// The imucal session as a campaign: its six poses static, each turn a known angle of

@@ -323,6 +323,14 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
         ..ReadOptions::default()
     })?;
     let (columns, rate_unit) = gyrocal_io::session_columns(&a.file, &options)?;
+    if applier.needs_rate_hz() {
+        // the hysteresis term's temperature rate needs the time between rows
+        let rate_hz = match a.rate {
+            Some(r) => r,
+            None => gyrocal_io::read(&a.file, &options)?.rate_hz,
+        };
+        applier.set_rate_hz(rate_hz);
+    }
     // written beside the output and renamed over it at the end: a refused row leaves no
     // half-calibrated file
     let partial = a.out.with_extension("partial");
@@ -382,6 +390,7 @@ pub fn run_apply(a: ApplyArgs) -> Result<()> {
                 Err(gyrocal_cal::ApplyError::TempNotANumber) => {
                     Err(format!("{temp_name} is not a number"))
                 }
+                Err(e @ gyrocal_cal::ApplyError::NoSampleRate) => Err(e.to_string()),
                 Err(e) => Err(format!("no {temp_name} column: {e}")),
             }
         });

@@ -17,6 +17,12 @@
 //!   `P(e) + P'(e)·d` with `e` that end and `d = clamp(T − e, −M, M)`, so the slope the data
 //!   showed is kept for `M` °C and the value is held beyond.
 //!
+//! **Thermal hysteresis** (optional, [`RateTerm`]): where the bias depends on the way the
+//! temperature goes (the die lags the thermometer), the bias gains a term in the rate of
+//! change of the reported temperature, `B(T, Ṫ) = B(T) + h·Ṫ`, with `Ṫ` in °C/min from
+//! [`TempRate`] (a first-order lag over a window `W`: exact for a steady ramp):
+//! `calibrated_i = … − B_i(T) − h_i·Ṫ`.
+//!
 //! Evaluation is Horner's rule in `f64` (with the derivative alongside for the tangent); the
 //! host's `gyrocal apply` and the firmware call this same code, so they cannot disagree.
 #![no_std]
@@ -236,6 +242,66 @@ pub struct Calibration {
     pub extrapolation: Extrapolation,
     /// x, y, z.
     pub axes: [AxisCal; 3],
+    /// The bias's dependence on the temperature's rate of change (thermal hysteresis), if
+    /// the calibration has one.
+    pub rate_term: Option<RateTerm>,
+}
+
+/// The bias per rate of change of the reported temperature: `B(T, Ṫ) = B(T) + h·Ṫ` per axis,
+/// `Ṫ` from a [`TempRate`] over `window_s`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RateTerm {
+    /// The [`TempRate`] window, s.
+    pub window_s: f64,
+    /// `h` per axis (x, y, z), deg/s per °C/min.
+    pub bias_dps_per_c_per_min: [f64; 3],
+}
+
+/// The rate of change of a temperature stream, °C/min: a first-order lag `L` of the
+/// temperature, `L_k = L_{k−1} + a·(T_k − L_{k−1})` with `a = Δt/(W + Δt)`, and
+/// `Ṫ_k = (T_k − L_k)/W`. On a steady ramp of `r` °C/s the lag settles at exactly `r·W`
+/// behind, so `Ṫ` is the ramp's rate; the noise of the reading is averaged over about `W`.
+/// It starts at 0 (`L` = the first reading); a NaN reading leaves the state as it was and
+/// gives the rate before it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TempRate {
+    window_s: f64,
+    lagged_c: f64,
+    rate_c_per_min: f64,
+    started: bool,
+}
+
+impl TempRate {
+    /// A filter over `window_s` seconds (> 0).
+    pub const fn new(window_s: f64) -> TempRate {
+        TempRate {
+            window_s,
+            lagged_c: 0.0,
+            rate_c_per_min: 0.0,
+            started: false,
+        }
+    }
+
+    /// The rate at a new reading `temp_c` taken `dt_s` after the one before, °C/min.
+    pub fn update(&mut self, temp_c: f64, dt_s: f64) -> f64 {
+        if temp_c.is_nan() {
+            return self.rate_c_per_min;
+        }
+        if !self.started {
+            self.lagged_c = temp_c;
+            self.started = true;
+            return 0.0;
+        }
+        let a = dt_s / (self.window_s + dt_s);
+        self.lagged_c += a * (temp_c - self.lagged_c);
+        self.rate_c_per_min = 60.0 * (temp_c - self.lagged_c) / self.window_s;
+        self.rate_c_per_min
+    }
+
+    /// The filter's window, s.
+    pub fn window_s(&self) -> f64 {
+        self.window_s
+    }
 }
 
 /// The result of calibrating one three-axis sample.
@@ -288,12 +354,28 @@ impl Calibration {
         }
     }
 
-    /// Calibrates one sample (x, y, z in deg/s) at the sensor temperature `temp_c` (°C).
+    /// Calibrates one sample (x, y, z in deg/s) at the sensor temperature `temp_c` (°C),
+    /// the temperature steady (a [`RateTerm`] adds nothing).
     pub fn apply(&self, measured_dps: [f64; 3], temp_c: f64) -> Applied {
+        self.apply_with_rate(measured_dps, temp_c, 0.0)
+    }
+
+    /// Calibrates one sample at `temp_c` changing by `temp_rate_c_per_min` (°C/min, from a
+    /// [`TempRate`] over the [`RateTerm`]'s window): `… − h_i·Ṫ` where the calibration has
+    /// a rate term.
+    pub fn apply_with_rate(
+        &self,
+        measured_dps: [f64; 3],
+        temp_c: f64,
+        temp_rate_c_per_min: f64,
+    ) -> Applied {
         let (p, range) = self.temp_point(temp_c);
         let mut rate_dps = [0.0; 3];
         for (i, (out, axis)) in rate_dps.iter_mut().zip(self.axes.iter()).enumerate() {
             *out = axis.apply3_at(i, measured_dps, p);
+            if let Some(r) = &self.rate_term {
+                *out -= r.bias_dps_per_c_per_min[i] * temp_rate_c_per_min;
+            }
         }
         Applied { rate_dps, range }
     }
@@ -302,6 +384,25 @@ impl Calibration {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn temp_rate_settles_on_a_ramp_and_averages_noise() {
+        // 0.5 degC/min at 1 Hz: after ten windows the rate is the ramp's to 1e-4
+        let mut f = TempRate::new(120.0);
+        let mut last = 0.0;
+        for k in 0..1200 {
+            last = f.update(20.0 + 0.5 * f64::from(k) / 60.0, 1.0);
+        }
+        assert!((last - 0.5).abs() < 1e-4, "{last}");
+        // a NaN reading keeps the state
+        assert_eq!(f.update(f64::NAN, 1.0), last);
+        // steady: the rate decays to zero
+        let mut g = TempRate::new(60.0);
+        for _ in 0..2000 {
+            last = g.update(25.0, 0.1);
+        }
+        assert_eq!(last, 0.0);
+    }
 
     #[test]
     fn horner_matches_powers() {
@@ -326,6 +427,7 @@ mod tests {
             temp_range_c: [-16.0, 40.0],
             extrapolation: Extrapolation::Clamp,
             axes: [axis, AxisCal::IDENTITY, axis],
+            rate_term: None,
         };
         let m = axis.predict_measured(13.6, 25.0);
         let out = cal.apply([m, 2.0, m], 25.0);
@@ -366,6 +468,7 @@ mod tests {
             temp_range_c: [0.0, 30.0],
             extrapolation: Extrapolation::Linear { margin_c: 5.0 },
             axes: [axis; 3],
+            rate_term: None,
         };
         let (b_hi, db_hi) = axis.bias_dps.eval_with_slope(30.0);
         let (s_hi, ds_hi) = axis.sensitivity.eval_with_slope(30.0);

@@ -874,7 +874,7 @@ fn fit(py: Python<'_>, manifest: &str, method: &str) -> PyResult<(String, Vec<St
 /// (calibrated rates, their 1σ uncertainty (deg/s) when `stderr` and the file has a
 /// covariance, warnings counting the samples extrapolated or held outside the range).
 #[pyfunction]
-#[pyo3(signature = (cal_json, rate_dps, temp_c=None, what="calibration", stderr=false))]
+#[pyo3(signature = (cal_json, rate_dps, temp_c=None, what="calibration", stderr=false, rate_hz=None))]
 #[allow(clippy::type_complexity)]
 fn apply<'py>(
     py: Python<'py>,
@@ -883,6 +883,7 @@ fn apply<'py>(
     temp_c: Option<PyReadonlyArray1<'py, f64>>,
     what: &str,
     stderr: bool,
+    rate_hz: Option<f64>,
 ) -> PyResult<(
     Bound<'py, PyArray2<f64>>,
     Option<Bound<'py, PyArray2<f64>>>,
@@ -890,6 +891,9 @@ fn apply<'py>(
 )> {
     let cal = gyrocal_cal::CalFile::parse(cal_json, what).map_err(value_error)?;
     let mut applier = cal.applier().map_err(value_error)?;
+    if let Some(r) = rate_hz {
+        applier.set_rate_hz(r);
+    }
     let rates = rate_dps.as_array();
     if rates.ncols() != 3 {
         return Err(value_error(format!(
@@ -931,6 +935,7 @@ fn apply<'py>(
             gyrocal_cal::ApplyError::TempNotANumber => {
                 value_error(format!("temp_c: row {i} is not a number"))
             }
+            e @ gyrocal_cal::ApplyError::NoSampleRate => value_error(format!("{e}: give rate_hz")),
             e => value_error(format!("temp_c: {e}")),
         })?;
         for k in 0..3 {

@@ -158,6 +158,24 @@ def test_fit_and_apply_a_simulated_campaign(tmp_path):
         gyrocal.fit(tmp_path / "missing.toml")
 
 
+def test_apply_with_a_hysteresis_term_needs_the_sample_rate():
+    # a calibration whose bias depends on the temperature's rate: B(T) = 0, h = -0.1 deg/s
+    # per degC/min over a 60 s window
+    ident = {"sensitivity": [1.0], "bias_dps": [0.0]}
+    cal = {"format": "gyrocal-calibration/1", "method": "joint", "temp_range_c": [0.0, 40.0],
+           "temp_rate_window_s": 60.0,
+           "axes": {"x": dict(ident, bias_dps_per_c_per_min=-0.1), "y": ident, "z": ident}}
+    n = 1200
+    temp = 30.0 - np.arange(n) / 60.0  # cooling at 1 degC/min, 1 Hz
+    rates = np.zeros((n, 3))
+    with pytest.raises(ValueError, match="rate_hz"):
+        gyrocal.apply(cal, rates, temp_c=temp)
+    out = gyrocal.apply(cal, rates, temp_c=temp, rate_hz=1.0)
+    # settled on the ramp: - h * (-1 degC/min) = -0.1 deg/s on x, nothing elsewhere
+    assert abs(out[-1, 0] + 0.1) < 1e-4 and out[0, 0] == 0.0
+    np.testing.assert_array_equal(out[:, 1:], 0.0)
+
+
 def test_plot_draws_the_curve_with_its_interval():
     plt = pytest.importorskip("matplotlib.pyplot")
     r = gyrocal.allan(rng.standard_normal(5000), rate=10.0)

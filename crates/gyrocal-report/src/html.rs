@@ -229,6 +229,7 @@ pub fn build(inp: &ReportInput) -> Built {
             temp_range_c: gyrocal_cal::UNBOUNDED_C,
             extrapolation: gyrocal_model::Extrapolation::Clamp,
             axes: [gyrocal_model::AxisCal::IDENTITY; 3],
+            rate_term: None,
         }),
         sensor: inp
             .manifest
@@ -1073,6 +1074,43 @@ impl Writer<'_> {
                     ],
                     &rows,
                 );
+                let trials: Vec<(&str, &gyrocal_cal::thermal::HysteresisTrial)> = AXES
+                    .iter()
+                    .filter_map(|n| Some((*n, lag.get(*n)?.hysteresis.as_ref()?)))
+                    .collect();
+                if !trials.is_empty() {
+                    d.p("<b>Thermal hysteresis as a model.</b> Where the lag was beyond the noise, the bias was refitted as B(T) + h·dT/dt, dT/dt the reported temperature's rate of change (°C/min, a first-order lag over the window: exact on a steady ramp; the firmware and the C header compute it the same way), the window the one of 1, 3, 10, 30 and 90 min with the lowest held-out error. The term is used only where it lowers the cross-validated held-out error; the table above is then the lag that is left.");
+                    let rows: Vec<Vec<String>> = trials
+                        .iter()
+                        .map(|(n, t)| {
+                            vec![
+                                n.to_uppercase(),
+                                format!("{:.0}", t.window_s / 60.0),
+                                fmt_pm(t.bias_dps_per_c_per_min[0], t.bias_dps_per_c_per_min[1]),
+                                format!("{:.4}", t.held_out_rms_dps[0]),
+                                format!("{:.4}", t.held_out_rms_dps[1]),
+                                if t.adopted {
+                                    "used"
+                                } else {
+                                    "not used: no gain"
+                                }
+                                .into(),
+                            ]
+                        })
+                        .collect();
+                    d.table(
+                        "hysteresis",
+                        &[
+                            "Axis",
+                            "window (min)",
+                            "h (deg/s per °C/min)",
+                            "held-out error without (deg/s)",
+                            "with (deg/s)",
+                            "verdict",
+                        ],
+                        &rows,
+                    );
+                }
             }
         } else {
             d.p("The sessions have no temperature: S and B are constants, and there is no temperature dependence to show.");
@@ -1430,6 +1468,12 @@ impl Writer<'_> {
         if let Some(lag) = &cal.thermal_lag {
             for (n, l) in lag.iter().filter(|(_, l)| l.significant) {
                 anomalies.push(format!("{n}: {}", l.summary()));
+            }
+            for (n, t) in lag
+                .iter()
+                .filter_map(|(n, l)| Some((n, l.hysteresis.as_ref()?)))
+            {
+                anomalies.push(format!("{n}: {}", t.summary()));
             }
         }
         if anomalies.is_empty() {

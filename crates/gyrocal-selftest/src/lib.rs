@@ -13,7 +13,7 @@
 use core::fmt::Write;
 use gyrocal_board::{Board, BusError, RawReading, Sensor, DEFAULT_CONFIG, INVALID_SAMPLE};
 use gyrocal_filter::MovingAverage;
-use gyrocal_model::{AxisCal, Calibration, Extrapolation, Poly, RangeUse};
+use gyrocal_model::{AxisCal, Calibration, Extrapolation, Poly, RangeUse, RateTerm, TempRate};
 use gyrocal_proto::{
     crc32, flags, kind, Command, Config, Decoder, GyroFs, GyroOdr, Message, Sample, MAX_FRAME,
 };
@@ -106,6 +106,10 @@ pub fn run(w: &mut impl Write) -> Outcome {
                 cross: [0.0; 3],
             },
         ],
+        rate_term: Some(RateTerm {
+            window_s: 60.0,
+            bias_dps_per_c_per_min: [-0.17, 0.13, 0.0],
+        }),
     };
     let mut digest = 0u64;
     let (mut extrapolated, mut held) = (0, 0);
@@ -134,6 +138,37 @@ pub fn run(w: &mut impl Write) -> Outcome {
         w,
         "calibration digest {digest:016x} extrapolated {extrapolated} held {held}"
     );
+
+    // the hysteresis term: the temperature's rate through a fast cooling and a slow warming
+    // at 10 Hz, against the ramp's own rate once the filter has settled
+    let mut rate = TempRate::new(60.0);
+    let mut digest = 0u64;
+    for k in 0..18_000u32 {
+        let (t, ramp) = if k < 6000 {
+            (20.0 - 0.001 * f64::from(k), -0.6)
+        } else {
+            (14.0 + 0.0001 * f64::from(k - 6000), 0.06)
+        };
+        let r = rate.update(t, 0.1);
+        if k == 5999 || k == 17_999 {
+            check(
+                &mut o,
+                w,
+                (r - ramp).abs() < 1e-3,
+                "temperature rate on a ramp",
+            );
+        }
+        let out = cal.apply_with_rate([0.3, -0.3, 0.15], t, r);
+        let steady = cal.apply([0.3, -0.3, 0.15], t);
+        check(
+            &mut o,
+            w,
+            (out.rate_dps[0] - (steady.rate_dps[0] + 0.17 * r)).abs() < 1e-12,
+            "hysteresis term x",
+        );
+        digest = digest.rotate_left(7) ^ r.to_bits() ^ out.rate_dps[1].to_bits();
+    }
+    let _ = writeln!(w, "hysteresis digest {digest:016x}");
 
     // protocol: CRC check value, frames byte for byte, decoding, garbage
     check(

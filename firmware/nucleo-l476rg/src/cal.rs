@@ -9,4 +9,5 @@ pub const CALIBRATION: Calibration = Calibration {
     temp_range_c: [-40.0, 85.0],
     extrapolation: Extrapolation::Clamp,
     axes: [AxisCal::IDENTITY, AxisCal::IDENTITY, AxisCal::IDENTITY],
+    rate_term: None,
 };

@@ -663,3 +663,67 @@ fn bad_segments_units_and_temperatures_say_what_and_where() {
     let o = gyrocal(&["fit", p(&m), "--out", p(&out), "--method", "lab"]);
     assert_bad(&o, &["lab.toml", "needs each session's temperature"]);
 }
+
+/// A warm-up log whose die lags its thermometer (5 min): `fit` adds the thermal-hysteresis
+/// term and says so, `apply` runs the temperature-rate filter over the rows at the rate of
+/// the time column, and the C header carries the term.
+#[test]
+fn a_hysteresis_calibration_fits_applies_and_exports() {
+    let d = TempDir::new("cal-hyst");
+    let mut rng = Rng::new(5);
+    let mut csv = String::from("time_s,gx_dps,gy_dps,gz_dps,temp_c\n");
+    let mut die = 25.0f64;
+    for k in 0..9000 {
+        let t = if k < 1800 {
+            25.0 - 20.0 * k as f64 / 1800.0
+        } else {
+            5.0 + 20.0 * (k - 1800) as f64 / 7200.0
+        };
+        die += (t - die) / 301.0;
+        let gx = 0.1 + 0.02 * die + 0.01 * rng.normal();
+        csv.push_str(&format!("{k},{gx:.6},0.0,0.0,{t:.3}\n"));
+    }
+    let log = d.file("ramp.csv", csv.as_bytes());
+    let m = d.file(
+        "campaign.toml",
+        b"[[session]]\nfile = \"ramp.csv\"\ntrue_rate_dps = [0.0, 0.0, 0.0]\n",
+    );
+    let cal = d.0.join("cal.json");
+    let o = gyrocal(&["fit", p(&m), "--out", p(&cal)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stderr.contains("x: a thermal-hysteresis term"),
+        "{}",
+        o.stderr
+    );
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cal).unwrap()).unwrap();
+    assert!(c["temp_rate_window_s"].as_f64().is_some(), "{c}");
+    assert!(c["axes"]["x"]["bias_dps_per_c_per_min"].as_f64().unwrap() < 0.0);
+    let out = d.0.join("cal.csv");
+    let o = gyrocal(&["apply", p(&log), "--cal", p(&cal), "--out", p(&out)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let gx: Vec<f64> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(gx.len(), 9000);
+    // the calibrated bias stays near zero through the fast cooling (the filter settled)
+    let worst = gx[600..]
+        .chunks(300)
+        .map(|c| (c.iter().sum::<f64>() / c.len() as f64).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.01, "worst 5-min mean {worst}");
+    let h = d.0.join("gyro_cal.h");
+    let o = gyrocal(&["export", "--cal", p(&cal), "--format", "c", "--out", p(&h)]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let header = std::fs::read_to_string(&h).unwrap();
+    assert!(
+        header.contains("gyro_cal_apply_with_rate")
+            && !header.contains("GYRO_CAL_TEMP_RATE_WINDOW_S (0.00000000e0f)"),
+        "{header}"
+    );
+}

@@ -208,10 +208,12 @@ def fit(manifest, method="joint"):
     return cal
 
 
-def apply(cal, rate_dps, temp_c=None, stderr=False):
+def apply(cal, rate_dps, temp_c=None, stderr=False, rate_hz=None):
     """Applies a calibration (a dict from :func:`fit`, a ``cal.json`` path or its text) to
     rates (rows × 3, deg/s) at temperatures ``temp_c`` (°C per row): calibrated deg/s,
-    S(T)·measured − B(T). Outside the calibrated range the file's extrapolation applies
+    S(T)·measured − B(T). A calibration with a thermal-hysteresis term (``cal.json``'s
+    ``temp_rate_window_s``) also subtracts h·dT/dt, the temperature's rate of change from
+    the rows in order, which needs their sample rate ``rate_hz``. Outside the calibrated range the file's extrapolation applies
     (``linear``: the tangent at the range's end for its margin, then held; ``clamp``: held);
     a ``UserWarning`` counts the samples extrapolated and held. With ``stderr=True``:
     ``(calibrated, sigma)``, ``sigma`` each calibrated rate's 1σ uncertainty in deg/s (the
@@ -229,7 +231,8 @@ def apply(cal, rate_dps, temp_c=None, stderr=False):
     if r.ndim != 2:
         raise ValueError(f"rate_dps: expected rows × 3, got shape {r.shape}")
     t = None if temp_c is None else _f64(temp_c, "temp_c")
-    out, sigma, notes = _native.apply(text, r, t, what, stderr)
+    out, sigma, notes = _native.apply(text, r, t, what, stderr,
+                                      None if rate_hz is None else float(rate_hz))
     for n in notes:
         warnings.warn(n, stacklevel=2)
     return (out, sigma) if stderr else out
