@@ -73,8 +73,8 @@ pub struct Board {
     firmware: u16,
     calibration: Option<Calibration>,
     /// The temperature's rate for a calibration with a hysteresis term, and the time of
-    /// the reading before, µs.
-    temp_rate: Option<(TempRate, Option<u64>)>,
+    /// the reading before, µs (unused by the filter's first reading).
+    temp_rate: Option<(TempRate, u64)>,
     filter: [MovingAverage<i16, MAX_WINDOW_SAMPLES>; 3],
     schedule: Schedule,
 }
@@ -117,7 +117,7 @@ impl Board {
             firmware,
             temp_rate: calibration
                 .and_then(|c| c.rate_term)
-                .map(|r| (TempRate::new(r.window_s), None)),
+                .map(|r| (TempRate::new(r.window_s), 0)),
             calibration,
             filter,
             schedule: Schedule::starting_at(0),
@@ -269,8 +269,8 @@ impl Board {
             // the hysteresis term's temperature rate, over every reading in order
             let temp_rate = match &mut self.temp_rate {
                 Some((f, last_us)) => {
-                    let dt_s = last_us.map_or(0.0, |l| t_us.saturating_sub(l) as f64 * 1e-6);
-                    *last_us = Some(t_us);
+                    let dt_s = t_us.saturating_sub(*last_us) as f64 * 1e-6;
+                    *last_us = t_us;
                     f.update(temp_c, dt_s)
                 }
                 None => 0.0,
@@ -319,16 +319,21 @@ pub fn valid(c: &Config) -> bool {
 /// scheduling hiccup and shorter than the lab procedure's shortest averaging window (1 s).
 pub const MAX_LATENESS_US: u64 = 250_000;
 
-/// A slot of the stream that is due: its time and whether slots before it were skipped.
+/// A slot of the stream that is due: its time and how many slots before it were skipped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tick {
     /// The slot's time on the board's clock, µs: what the sample is stamped with.
     pub at_us: u64,
-    /// Slots were skipped before this one (the board fell more than [`MAX_LATENESS_US`]
-    /// behind).
-    pub overrun: bool,
-    /// How many slots were skipped.
+    /// How many slots were skipped before this one (the board fell more than
+    /// [`MAX_LATENESS_US`] behind).
     pub skipped: u32,
+}
+
+impl Tick {
+    /// Whether slots were skipped before this one: the sample's OVERRUN flag.
+    pub fn overrun(&self) -> bool {
+        self.skipped > 0
+    }
 }
 
 /// The stream's clock: slots `start + k·period`, served late up to [`MAX_LATENESS_US`].
@@ -365,7 +370,6 @@ impl Schedule {
         self.next_us += period_us;
         Some(Tick {
             at_us,
-            overrun: skipped > 0,
             skipped: u32::try_from(skipped).unwrap_or(u32::MAX),
         })
     }

@@ -174,11 +174,7 @@ fn the_schedule_serves_late_slots_then_skips_and_flags_them() {
     let period = 10_000;
     let mut sch = Schedule::starting_at(1_000);
     assert_eq!(sch.poll(999, period), None);
-    let on_time = |at_us| Tick {
-        at_us,
-        overrun: false,
-        skipped: 0,
-    };
+    let on_time = |at_us| Tick { at_us, skipped: 0 };
     assert_eq!(sch.poll(1_000, period), Some(on_time(1_000)));
     assert_eq!(sch.poll(5_000, period), None);
     // 25 ms late: the missed slots come back to back, each with its own time
@@ -189,7 +185,7 @@ fn the_schedule_serves_late_slots_then_skips_and_flags_them() {
     // more than MAX_LATENESS_US behind: the slots older than that are skipped, flagged
     let now = 41_000 + MAX_LATENESS_US + 35_000;
     let t = sch.poll(now, period).unwrap();
-    assert_eq!((t.overrun, t.skipped), (true, 4));
+    assert_eq!((t.overrun(), t.skipped), (true, 4));
     assert_eq!(t.at_us, 81_000);
     assert!(now - t.at_us <= MAX_LATENESS_US);
     assert_eq!(sch.poll(now, period), Some(on_time(91_000)));
@@ -206,17 +202,17 @@ fn a_board_that_falls_behind_counts_the_skipped_slots_in_its_sequence() {
     b.handle(kind::START, Ok(Command::StartStream), &mut s, 500);
     let period = b.period_us();
     let t0 = b.due(500).unwrap();
-    let first = b.sample(&mut s, t0.at_us, t0.overrun).unwrap();
+    let first = b.sample(&mut s, t0.at_us, t0.overrun()).unwrap();
     assert_eq!((first.seq, first.board_time_us, first.flags), (0, 500, 0));
     assert_eq!(b.next_due_us(), 500 + period);
     // a one-second stall at 10 Hz: the slots over a quarter second old are skipped, the
     // sample after says so
     let t = b.due(500 + period + 1_000_000).unwrap();
-    let late = b.sample(&mut s, t.at_us, t.overrun).unwrap();
+    let late = b.sample(&mut s, t.at_us, t.overrun()).unwrap();
     assert_eq!(late.flags, flags::OVERRUN);
     assert_eq!(late.seq, 1 + t.skipped);
     assert_eq!(late.board_time_us, 500 + u64::from(1 + t.skipped) * period);
     let t = b.due(500 + period + 1_000_000).unwrap();
-    let next = b.sample(&mut s, t.at_us, t.overrun).unwrap();
+    let next = b.sample(&mut s, t.at_us, t.overrun()).unwrap();
     assert_eq!((next.seq, next.flags), (late.seq + 1, 0));
 }

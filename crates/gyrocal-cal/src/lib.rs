@@ -1293,69 +1293,72 @@ pub const ORDER_UP_Z: f64 = 4.0;
 /// quadratic through three temperatures extrapolated to the fourth), then lowered, not
 /// below a straight line, while the highest term of B(T), then of S(T), is within
 /// [`ORDER_Z`] (a curvature the held-out temperatures favoured by chance). Only orders
-/// among the candidates are taken. Returns the orders and whether they moved.
+/// among the candidates are taken. Returns the orders, whether they moved, and the fit of
+/// all sessions at them (`None` if it failed: the caller's fit says why).
 fn significant_orders(
     sessions: &[Session],
     all: &[usize],
     axis: usize,
     start: CvCandidate,
     cands: &[CvCandidate],
-) -> (CvCandidate, bool) {
-    let find = |o: Orders| cands.iter().find(|d| d.orders == o).cloned();
-    let fit = |o: Orders| fit_joint_axis(sessions, all, axis, o).ok();
+) -> (CvCandidate, bool, Option<AxisFit>) {
+    // each candidate with the fit of all sessions at its orders
+    let candidate = |o: Orders| -> Option<(CvCandidate, AxisFit)> {
+        let c = cands.iter().find(|d| d.orders == o)?.clone();
+        let f = fit_joint_axis(sessions, all, axis, o).ok()?;
+        Some((c, f))
+    };
     // |highest coefficient| / its standard error (basis-free: the highest power's)
-    let t_top = |v: &[f64], se: &[f64]| v[v.len() - 1].abs() / se[se.len() - 1];
+    let t_bias = |f: &AxisFit| {
+        f.bias_dps[f.bias_dps.len() - 1].abs() / f.bias_stderr_dps[f.bias_stderr_dps.len() - 1]
+    };
+    let t_sens = |f: &AxisFit| {
+        f.sensitivity[f.sensitivity.len() - 1].abs()
+            / f.sensitivity_stderr[f.sensitivity_stderr.len() - 1]
+    };
     let mut c = start.clone();
+    let mut f = fit_joint_axis(sessions, all, axis, start.orders).ok();
     loop {
         let o = c.orders;
-        let up_b = find(Orders {
+        let up_b = candidate(Orders {
             bias: o.bias + 1,
             ..o
         })
-        .filter(|d| {
-            fit(d.orders).is_some_and(|f| t_top(&f.bias_dps, &f.bias_stderr_dps) > ORDER_UP_Z)
-        });
+        .filter(|(_, g)| t_bias(g) > ORDER_UP_Z);
         let up_s = || {
-            find(Orders {
+            candidate(Orders {
                 sensitivity: o.sensitivity + 1,
                 ..o
             })
-            .filter(|d| {
-                o.fixed_sensitivity.is_none()
-                    && fit(d.orders)
-                        .is_some_and(|f| t_top(&f.sensitivity, &f.sensitivity_stderr) > ORDER_UP_Z)
-            })
+            .filter(|(_, g)| o.fixed_sensitivity.is_none() && t_sens(g) > ORDER_UP_Z)
         };
         match up_b.or_else(up_s) {
-            Some(d) => c = d,
+            Some((d, g)) => (c, f) = (d, Some(g)),
             None => break,
         }
     }
-    while let Some(f) = fit(c.orders) {
+    while let Some(cur) = &f {
         let o = c.orders;
-        let next = if o.bias > 1 && t_top(&f.bias_dps, &f.bias_stderr_dps) <= ORDER_Z {
-            find(Orders {
+        let down = if o.bias > 1 && t_bias(cur) <= ORDER_Z {
+            candidate(Orders {
                 bias: o.bias - 1,
                 ..o
             })
-        } else if o.fixed_sensitivity.is_none()
-            && o.sensitivity > 1
-            && t_top(&f.sensitivity, &f.sensitivity_stderr) <= ORDER_Z
-        {
-            find(Orders {
+        } else if o.fixed_sensitivity.is_none() && o.sensitivity > 1 && t_sens(cur) <= ORDER_Z {
+            candidate(Orders {
                 sensitivity: o.sensitivity - 1,
                 ..o
             })
         } else {
             None
         };
-        match next {
-            Some(n) => c = n,
+        match down {
+            Some((d, g)) => (c, f) = (d, Some(g)),
             None => break,
         }
     }
     let moved = c.orders != start.orders;
-    (c, moved)
+    (c, moved, f)
 }
 
 /// Before/after errors and checks of every session under `model` (sample temperatures
@@ -1493,9 +1496,12 @@ fn joint_axis_with_orders(
         .filter(|c| c.rms_dps.is_finite() && c.rms_dps <= 1.05 * best)
         .min_by_key(|c| (c.orders.sensitivity + c.orders.bias, c.orders.bias))
         .cloned();
+    // the fit of all sessions at the chosen orders, where the order check made it already
+    let mut checked_fit = None;
     let (chosen, chosen_by) = match chosen {
         Some(c) if cands.len() > 1 => {
-            let (c, dropped) = significant_orders(sessions, &all, axis, c, &cands);
+            let (c, dropped, f) = significant_orders(sessions, &all, axis, c, &cands);
+            checked_fit = f;
             let why = if dropped {
                 "; then checked against the fit of all sessions: a curvature kept beyond 2 standard errors, added beyond 4"
             } else {
@@ -1536,7 +1542,10 @@ fn joint_axis_with_orders(
             },
         ),
     };
-    let f = fit_joint_axis(sessions, &all, axis, chosen.orders)?;
+    let f = match checked_fit {
+        Some(f) => f,
+        None => fit_joint_axis(sessions, &all, axis, chosen.orders)?,
+    };
     let cv = AxisCv {
         rms_dps: chosen.rms_dps.is_finite().then_some(chosen.rms_dps),
         model_error_dps: chosen

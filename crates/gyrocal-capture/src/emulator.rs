@@ -225,7 +225,7 @@ pub fn run(opts: &EmulatorOptions, ready: impl FnOnce(&str)) -> std::io::Result<
             };
             // sampled at its slot's instant, as a sensor's ODR clock would
             sensor.now_s = tick.at_us as f64 * 1e-6;
-            if let Some(s) = board.sample(&mut sensor, tick.at_us, tick.overrun) {
+            if let Some(s) = board.sample(&mut sensor, tick.at_us, tick.overrun()) {
                 send(&mut port, &Message::Sample(s), &mut rng, opts.corrupt_rate);
             }
         }

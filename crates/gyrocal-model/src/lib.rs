@@ -297,11 +297,6 @@ impl TempRate {
         self.rate_c_per_min = 60.0 * (temp_c - self.lagged_c) / self.window_s;
         self.rate_c_per_min
     }
-
-    /// The filter's window, s.
-    pub fn window_s(&self) -> f64 {
-        self.window_s
-    }
 }
 
 /// The result of calibrating one three-axis sample.

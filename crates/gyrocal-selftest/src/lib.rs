@@ -320,7 +320,7 @@ fn board_script(o: &mut Outcome, w: &mut impl Write, cal: Calibration) {
                 9_000 + step % 3 * 1_000
             };
             while let Some(tick) = board.due(now_us) {
-                let Some(sample) = board.sample(&mut sensor, tick.at_us, tick.overrun) else {
+                let Some(sample) = board.sample(&mut sensor, tick.at_us, tick.overrun()) else {
                     continue;
                 };
                 if let Some(prev) = last_seq {

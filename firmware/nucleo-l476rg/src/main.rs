@@ -69,7 +69,7 @@ fn main() -> ! {
         // the stream, on the board's schedule (late slots served, stale ones skipped and
         // flagged OVERRUN: gyrocal_board::Schedule)
         if let Some(tick) = board.due(Instant::now().as_micros()) {
-            if let Some(s) = board.sample(&mut imu, tick.at_us, tick.overrun) {
+            if let Some(s) = board.sample(&mut imu, tick.at_us, tick.overrun()) {
                 send(&mut uart, &mut frame, &Message::Sample(s));
             }
         }
