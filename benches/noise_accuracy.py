@@ -74,6 +74,13 @@ CASES = {
              signal_path=dict(aaf_bandwidth_hz=258.0, ui_filter_order=2, ui_filter_divisor=4.0),
              gauss_markov=[dict(sigma_dps=0.0005, tau_c_s=10.0)]),
         6 * 3600.0, ["N", "B", "K"]),
+    "k6n": (
+        "K in a 6 h log without the 10 s term: 100 Hz, filters, N 0.2, B 2, K 6",
+        dict(rate_hz=100.0, full_scale_dps=250.0,
+             noise=dict(arw_deg_per_sqrt_h=0.2, bias_instability_deg_per_h=2.0,
+                        rrw_deg_per_h_per_sqrt_h=6.0),
+             signal_path=dict(aaf_bandwidth_hz=258.0, ui_filter_order=2, ui_filter_divisor=4.0)),
+        6 * 3600.0, ["N", "B", "K"]),
 }
 
 KEYS = {"Q": "quantization_deg", "N": "arw_deg_per_sqrt_h", "B": "bias_instability_deg_per_h",

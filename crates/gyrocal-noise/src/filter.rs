@@ -368,7 +368,7 @@ pub fn axis_params(
     let k_upper = if k_identified {
         None
     } else {
-        crate::plan::rrw_upper_bound_dps(&s.rows())
+        crate::plan::rrw_allowed_dps(&model, &s.rows())
     };
     let build = |k: f64, scale: f64, with_k_bound: bool| -> (Terms, f64) {
         let up = |c: f64, r: f64| c * (1.0 + k * r).powi(2) * scale;

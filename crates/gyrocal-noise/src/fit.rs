@@ -1,16 +1,37 @@
 //! Fitting the model to a measured Allan variance: the weighted fit with a model-error
 //! variance, the choice of Gauss–Markov terms, the fit range, and the covariance.
 
-use crate::model::{gauss_markov_avar, gauss_markov_avar_dln_tau_c, Model, N_TERMS, TERMS};
+use crate::model::{gauss_markov_avar, gauss_markov_avar_dln_tau_c, Model, Term, N_TERMS, TERMS};
 use crate::solve::{inverse, nnls};
 
-/// One measured point: τ (s), AVAR (deg/s)², and the relative variance of the AVAR estimate
-/// from its EDF, `2/ν` (0 when the curve carries no intervals).
+/// One measured point: τ (s), AVAR (deg/s)², and the distribution of the estimate from its
+/// EDF ν, `σ̂² = σ²·χ²_ν/ν`: the relative variance `2/ν` of σ̂² and the mean and variance
+/// of `ln(σ̂²/σ²)` ([`gyrocal_stats::chi2::ln_chi2_moments`]); all 0 when the curve carries
+/// no intervals.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Point {
     pub tau: f64,
     pub avar: f64,
+    /// `Var(σ̂²)/σ⁴ = 2/ν`.
     pub var_rel: f64,
+    /// `E[ln(σ̂²/σ²)] = ψ(ν/2) − ln(ν/2)` (≈ −1/ν).
+    pub ln_bias: f64,
+    /// `Var[ln σ̂²] = ψ′(ν/2)` (≈ 2/ν).
+    pub ln_var: f64,
+}
+
+impl Point {
+    /// A point of EDF `edf` (`None`: no intervals).
+    pub fn new(tau: f64, avar: f64, edf: Option<f64>) -> Self {
+        let (ln_bias, ln_var) = edf.map_or((0.0, 0.0), gyrocal_stats::chi2::ln_chi2_moments);
+        Point {
+            tau,
+            avar,
+            var_rel: edf.map_or(0.0, |e| 2.0 / e),
+            ln_bias,
+            ln_var,
+        }
+    }
 }
 
 /// Most Gauss–Markov terms the selection tries.
@@ -22,6 +43,9 @@ pub(crate) struct Terms {
     /// Angle quantization (white angle noise, `3Q²/τ²`): a sample-level effect, fitted only
     /// when the range starts within [`QUANTIZATION_TAU0`] sample periods.
     pub quantization: bool,
+    /// Rate ramp (`R²τ²/2`): a drift, not noise; it stays in a model only where it
+    /// lowers AICc ([`without_unearned_ramp`]).
+    pub rate_ramp: bool,
 }
 
 /// Quantization is a candidate term only when the fit range starts at or below this many
@@ -36,6 +60,16 @@ impl Terms {
     pub fn from_start(tau_lo_s: f64, tau0_s: f64) -> Self {
         Terms {
             quantization: tau_lo_s <= QUANTIZATION_TAU0 * tau0_s * (1.0 + 1e-9),
+            rate_ramp: true,
+        }
+    }
+
+    /// Whether IEEE column `j` (in [`TERMS`] order) may be non-zero.
+    pub fn uses(self, j: usize) -> bool {
+        match j {
+            0 => self.quantization,
+            4 => self.rate_ramp,
+            _ => true,
         }
     }
 }
@@ -49,14 +83,16 @@ pub(crate) struct Candidate {
     pub c: Vec<f64>,
     /// Model AVAR at the points.
     pub m: Vec<f64>,
-    /// Model-error variance (relative, on ln AVAR) added to every point's `2/ν`.
+    /// Model-error variance (relative, on ln AVAR) added to every point's `Var[ln σ̂²]`.
     pub s2: f64,
-    /// −2 ln L up to a constant: `Σ ln vᵢ + eᵢ²/vᵢ`, `eᵢ = ln(yᵢ/mᵢ) + 1/νᵢ`.
+    /// −2 ln L up to a constant: `Σ ln vᵢ + eᵢ²/vᵢ`, `eᵢ` the [`log_residual`].
     pub nll: f64,
     /// Free parameters: non-zero coefficients, their correlation times, the model error.
     pub k: usize,
     /// Corrected Akaike information criterion, `nll + 2k + 2k(k+1)/(n−k−1)`.
     pub aicc: f64,
+    /// The optional terms the fit could use.
+    pub terms: Terms,
 }
 
 impl Candidate {
@@ -83,21 +119,21 @@ pub(crate) fn column(j: usize, gm_tau: &[f64], tau: f64) -> f64 {
     }
 }
 
-/// Log residual with the first-order bias of `ln(χ²_ν/ν)` (−1/ν) removed.
+/// Log residual with the bias of `ln(χ²_ν/ν)` removed.
 pub(crate) fn log_residual(p: &Point, m: f64) -> f64 {
-    (p.avar / m).ln() + 0.5 * p.var_rel
+    (p.avar / m).ln() - p.ln_bias
 }
 
-/// The model-error variance by moments: `s² ≥ 0` with `Σ eᵢ²/(2/νᵢ + s²) = dof`.
+/// The model-error variance by moments: `s² ≥ 0` with `Σ eᵢ²/(Var[ln σ̂ᵢ²] + s²) = dof`.
 fn model_error(e: &[f64], pts: &[Point], dof: usize) -> f64 {
     let dof = dof.max(1) as f64;
     let lhs = |s2: f64| -> f64 {
         e.iter()
             .zip(pts)
-            .map(|(e, p)| e * e / (p.var_rel + s2).max(1e-300))
+            .map(|(e, p)| e * e / (p.ln_var + s2).max(1e-300))
             .sum()
     };
-    if pts.iter().all(|p| p.var_rel > 0.0) && lhs(0.0) <= dof {
+    if pts.iter().all(|p| p.ln_var > 0.0) && lhs(0.0) <= dof {
         return 0.0;
     }
     let (mut lo, mut hi) = (0.0f64, e.iter().map(|e| e * e).sum::<f64>() / dof + 1e-12);
@@ -127,12 +163,21 @@ pub(crate) fn alphas(pts: &[Point], avar: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// The covariance of the points' ln σ² estimates, `Vᵢⱼ = ρᵢⱼ √(vᵢ vⱼ)`, `vᵢ = 2/νᵢ + s²`,
-/// ρ from [`correlation`] for the pair's noise type, as its Cholesky factor. A matrix the
-/// interpolated table leaves indefinite is shrunk towards the diagonal until it is not.
-pub(crate) fn covariance_factor(pts: &[Point], alpha: &[f64], s2: f64) -> Vec<Vec<f64>> {
+/// The covariance of the points' ln σ² estimates, `Vᵢⱼ = ρᵢⱼ √(vᵢ vⱼ)`, `vᵢ = Var[ln σ̂ᵢ²] + s²`
+/// (or, `linear`, of σ̂ᵢ²/σᵢ², `vᵢ = 2/νᵢ + s²`), ρ from [`correlation`] for the pair's
+/// noise type, as its Cholesky factor. A matrix the interpolated table leaves indefinite
+/// is shrunk towards the diagonal until it is not.
+pub(crate) fn covariance_factor(
+    pts: &[Point],
+    alpha: &[f64],
+    s2: f64,
+    linear: bool,
+) -> Vec<Vec<f64>> {
     let n = pts.len();
-    let v: Vec<f64> = pts.iter().map(|p| (p.var_rel + s2).max(1e-300)).collect();
+    let v: Vec<f64> = pts
+        .iter()
+        .map(|p| (if linear { p.var_rel } else { p.ln_var } + s2).max(1e-300))
+        .collect();
     let mut shrink = 0.0;
     loop {
         let a: Vec<Vec<f64>> = (0..n)
@@ -183,7 +228,7 @@ fn cholesky(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
 
 /// Non-negative least squares for fixed Gauss–Markov correlation times, iterated: the
 /// residuals are relative to the model, `(yᵢ − mᵢ)/mᵢ ≈ ln(yᵢ/mᵢ)`, weighted by
-/// `1/(2/νᵢ + s²)`; `s²` re-estimated each round by moments. −2 ln L for the choice of
+/// `1/(Var[ln σ̂ᵢ²] + s²)`; `s²` re-estimated each round by moments. −2 ln L for the choice of
 /// terms is that of the same independent residuals. The correlation between neighbouring
 /// τ enters the standard errors ([`covariance`]), not the fit: a fit that trusts it
 /// shifts a whole stretch of strongly correlated long-τ points at once and can leave all
@@ -193,7 +238,7 @@ pub(crate) fn irls(pts: &[Point], gm_tau: &[f64], terms: Terms) -> Option<Candid
     let p = N_TERMS + gm_tau.len();
     let cols: Vec<Vec<f64>> = (0..p)
         .map(|j| {
-            if j == 0 && !terms.quantization {
+            if j < N_TERMS && !terms.uses(j) {
                 return vec![0.0; n];
             }
             pts.iter().map(|q| column(j, gm_tau, q.tau)).collect()
@@ -201,7 +246,7 @@ pub(crate) fn irls(pts: &[Point], gm_tau: &[f64], terms: Terms) -> Option<Candid
         .collect();
     let y: Vec<f64> = pts.iter().map(|q| q.avar).collect();
     let mut m = y.clone();
-    let mut s2 = if pts.iter().all(|q| q.var_rel > 0.0) {
+    let mut s2 = if pts.iter().all(|q| q.ln_var > 0.0) {
         0.0
     } else {
         0.01
@@ -210,7 +255,7 @@ pub(crate) fn irls(pts: &[Point], gm_tau: &[f64], terms: Terms) -> Option<Candid
     let mut k = 1;
     for _ in 0..30 {
         let w: Vec<f64> = (0..n)
-            .map(|i| 1.0 / (m[i] * m[i] * (pts[i].var_rel + s2).max(1e-300)))
+            .map(|i| 1.0 / (m[i] * m[i] * (pts[i].ln_var + s2).max(1e-300)))
             .collect();
         c = nnls(&cols, &y, &w);
         let m_new: Vec<f64> = (0..n)
@@ -236,7 +281,7 @@ pub(crate) fn irls(pts: &[Point], gm_tau: &[f64], terms: Terms) -> Option<Candid
     }
     let nll: f64 = (0..n)
         .map(|i| {
-            let v = (pts[i].var_rel + s2).max(1e-300);
+            let v = (pts[i].ln_var + s2).max(1e-300);
             let e = log_residual(&pts[i], m[i]);
             v.ln() + e * e / v
         })
@@ -254,6 +299,7 @@ pub(crate) fn irls(pts: &[Point], gm_tau: &[f64], terms: Terms) -> Option<Candid
         nll,
         k,
         aicc,
+        terms,
     })
 }
 
@@ -300,6 +346,28 @@ fn refine(pts: &[Point], cand: Candidate, which: usize, step: f64, terms: Terms)
     best
 }
 
+/// `cand` without its rate ramp unless the ramp lowers AICc by more than [`GM_EVIDENCE`]:
+/// the same columns refitted with the ramp's held at zero. A ramp is a drift, not noise;
+/// at the long end of the range it competes with the rate random walk for the same few
+/// points, and a ramp the non-negative fit keeps by chance (a true R of zero is positive
+/// in half the draws, and a steeper chance rise at the last octaves fits a ramp better
+/// than K) takes K's rise and leaves both within their errors, or K at zero. So it has
+/// to earn its place as a Gauss–Markov term does, by the same evidence.
+pub(crate) fn without_unearned_ramp(pts: &[Point], cand: Candidate) -> Candidate {
+    let j = Term::RateRamp.index();
+    if cand.c[j] == 0.0 {
+        return cand;
+    }
+    let terms = Terms {
+        rate_ramp: false,
+        ..cand.terms
+    };
+    match irls(pts, &cand.gm_tau, terms) {
+        Some(c) if c.aicc < cand.aicc + GM_EVIDENCE => c,
+        _ => cand,
+    }
+}
+
 /// A model with more Gauss–Markov terms replaces one with fewer only if it lowers AICc by
 /// more than this: Akaike weights of at least e³ ≈ 20 : 1 (Burnham and Anderson 2002,
 /// §2.6: at Δ 4–7 the other model has considerably less support). The IEEE-952 terms are
@@ -319,7 +387,7 @@ pub(crate) fn select(pts: &[Point], terms: Terms) -> Option<(Candidate, usize)> 
         .take_while(|&t| t <= hi * 1.0001)
         .collect();
     let mut count = 1;
-    let mut best = irls(pts, &[], terms);
+    let mut best = irls(pts, &[], terms).map(|c| without_unearned_ramp(pts, c));
     let take = |best: Option<Candidate>, c: Candidate| match best {
         Some(b) if c.aicc >= b.aicc - GM_EVIDENCE => Some(b),
         _ => Some(c),
@@ -330,7 +398,10 @@ pub(crate) fn select(pts: &[Point], terms: Terms) -> Option<(Candidate, usize)> 
         one = better(one, irls(pts, &[t], terms));
     }
     if let Some(c) = one {
-        best = take(best, refine(pts, c, 0, step, terms));
+        best = take(
+            best,
+            without_unearned_ramp(pts, refine(pts, c, 0, step, terms)),
+        );
     }
     if MAX_GAUSS_MARKOV >= 2 && pts.len() >= 10 {
         let mut two: Option<Candidate> = None;
@@ -342,7 +413,10 @@ pub(crate) fn select(pts: &[Point], terms: Terms) -> Option<(Candidate, usize)> 
         }
         if let Some(c) = two {
             let c = refine(pts, c, 0, step, terms);
-            best = take(best, refine(pts, c, 1, step, terms));
+            best = take(
+                best,
+                without_unearned_ramp(pts, refine(pts, c, 1, step, terms)),
+            );
         }
     }
     best.map(|b| (b, count))
@@ -386,7 +460,7 @@ pub(crate) fn fit_range(pts: &[Point], tau0_s: f64) -> Option<(usize, Candidate,
         let p = &pts[lo - 1];
         let e = log_residual(p, cand.model().avar(p.tau));
         let pred = prediction_var(&pts[lo..], &cand, p.tau).unwrap_or(f64::INFINITY);
-        let tol = (PREDICT_SIGMAS * (p.var_rel + cand.s2 + pred).sqrt()).max(PREDICT_LN_AVAR);
+        let tol = (PREDICT_SIGMAS * (p.ln_var + cand.s2 + pred).sqrt()).max(PREDICT_LN_AVAR);
         if e.is_nan() || e.abs() > tol {
             break;
         }
@@ -400,21 +474,25 @@ pub(crate) fn fit_range(pts: &[Point], tau0_s: f64) -> Option<(usize, Candidate,
     Some((lo, cand, count))
 }
 
-/// [`fit_range`] with the range's start `tau_lo_s` and the Gauss–Markov correlation times
-/// `gm_tau` given (each refined as [`select`] refines them): the same structure fitted
-/// again, and the fits it took.
+/// [`fit_range`] with the range's start `tau_lo_s`, the Gauss–Markov correlation times
+/// `gm_tau` (each refined as [`select`] refines them) and whether a rate ramp is in the
+/// model given: the same structure fitted again, and the fits it took.
 pub(crate) fn refit_range(
     pts: &[Point],
     tau0_s: f64,
     tau_lo_s: f64,
     gm_tau: &[f64],
+    rate_ramp: bool,
 ) -> Option<(usize, Candidate, usize)> {
     let lo = pts
         .iter()
         .position(|p| p.tau >= tau_lo_s * (1.0 - 1e-9))
         .unwrap_or(0)
         .min(pts.len().saturating_sub(MIN_POINTS.min(pts.len())));
-    let terms = Terms::from_start(pts[lo].tau, tau0_s);
+    let terms = Terms {
+        rate_ramp,
+        ..Terms::from_start(pts[lo].tau, tau0_s)
+    };
     let step = 0.5 * std::f64::consts::LN_2;
     let mut cand = irls(&pts[lo..], gm_tau, terms)?;
     for which in 0..gm_tau.len() {
@@ -544,9 +622,9 @@ pub(crate) fn covariance(pts: &[Point], cand: &Candidate) -> Option<(Vec<Param>,
     }
     let v: Vec<f64> = pts
         .iter()
-        .map(|p| (p.var_rel + cand.s2).max(1e-300))
+        .map(|p| (p.ln_var + cand.s2).max(1e-300))
         .collect();
-    let l = covariance_factor(pts, &alphas(pts, &cand.m), cand.s2);
+    let l = covariance_factor(pts, &alphas(pts, &cand.m), cand.s2, false);
     let jac: Vec<Vec<f64>> = pts.iter().map(|p| gradient(cand, &params, p.tau)).collect();
     let fisher: Vec<Vec<f64>> = (0..q)
         .map(|a| {
@@ -605,15 +683,11 @@ mod tests {
     #[test]
     fn model_error_solves_its_moment_equation() {
         let pts: Vec<Point> = (0..10)
-            .map(|i| Point {
-                tau: i as f64 + 1.0,
-                avar: 1.0,
-                var_rel: 1e-4,
-            })
+            .map(|i| Point::new(i as f64 + 1.0, 1.0, Some(2e4)))
             .collect();
         let e: Vec<f64> = (0..10).map(|i| 0.05 * ((i % 3) as f64 - 1.0)).collect();
         let s2 = model_error(&e, &pts, 7);
-        let lhs: f64 = e.iter().map(|e| e * e / (1e-4 + s2)).sum();
+        let lhs: f64 = e.iter().map(|e| e * e / (pts[0].ln_var + s2)).sum();
         assert!((lhs - 7.0).abs() < 1e-6, "{lhs}");
         // consistent data: no model error
         let small: Vec<f64> = e.iter().map(|e| e * 1e-3).collect();

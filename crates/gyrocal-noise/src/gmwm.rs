@@ -20,7 +20,7 @@
 //! times start from the Allan fit's and are refined on the criterion. The covariance of θ
 //! is the GMM one for the optimal weight, `(JᵀV⁻¹J)⁻¹`.
 
-use crate::fit::{self, Candidate, Param, Point, Terms};
+use crate::fit::{self, Candidate, Param, Point};
 use crate::model::N_TERMS;
 use crate::solve::{inverse, nnls};
 
@@ -41,14 +41,14 @@ fn solve_lower(l: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
 pub(crate) fn gmwm(
     pts: &[Point],
     first: &Candidate,
-    terms: Terms,
 ) -> Option<(Candidate, Vec<Param>, Vec<Vec<f64>>)> {
     if pts.iter().any(|p| p.var_rel <= 0.0) || pts.len() < 3 {
         return None;
     }
     let n = pts.len();
+    let terms = first.terms;
     // V in linear units: D L_rel (D L_rel)ᵀ with D = diag(m), L_rel the relative factor
-    let l_rel = fit::covariance_factor(pts, &fit::alphas(pts, &first.m), first.s2);
+    let l_rel = fit::covariance_factor(pts, &fit::alphas(pts, &first.m), first.s2, true);
     let l: Vec<Vec<f64>> = (0..n)
         .map(|i| (0..n).map(|j| first.m[i] * l_rel[i][j]).collect())
         .collect();
@@ -59,7 +59,7 @@ pub(crate) fn gmwm(
         let p = N_TERMS + gm_tau.len();
         let cols: Vec<Vec<f64>> = (0..p)
             .map(|j| {
-                let raw: Vec<f64> = if j == 0 && !terms.quantization {
+                let raw: Vec<f64> = if j < N_TERMS && !terms.uses(j) {
                     vec![0.0; n]
                 } else {
                     pts.iter().map(|q| fit::column(j, gm_tau, q.tau)).collect()
@@ -94,6 +94,7 @@ pub(crate) fn gmwm(
             nll: q,
             k,
             aicc: q + 2.0 * k as f64,
+            terms,
         })
     };
     let mut best = fit_at(&first.gm_tau)?;

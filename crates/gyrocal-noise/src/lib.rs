@@ -10,11 +10,14 @@
 //! variance σₖ² ((deg/s)²) and correlation time Tₖ (s), `G` as in [`gauss_markov_avar`].
 //!
 //! ## How the fit works ([`fit`])
-//! * **Weights that survive a misfit.** Each point's ln σ̂² has variance `2/ν` from its EDF
-//!   (Greenhall). Real sensors are not the model, and at short τ the intervals are so tight
-//!   that any misfit there would dominate a plain χ² fit. So every point also carries a
-//!   model-error variance `s²`, estimated with the fit (moments: `Σ eᵢ²/(2/νᵢ + s²)` equals
-//!   the degrees of freedom). Where the model describes the curve, `s² = 0` and this is the
+//! * **Weights that survive a misfit.** Each point's estimate is `σ²·χ²_ν/ν` with ν its EDF
+//!   (Greenhall), so its log has mean `ψ(ν/2) − ln(ν/2)` and variance `ψ′(ν/2)` (digamma,
+//!   trigamma: −1/ν and 2/ν for large ν, and exact at the few degrees of freedom of the
+//!   longest τ, where `2/ν` understates the variance by 30 % at ν = 3). Real sensors are
+//!   not the model, and at short τ the intervals are so tight that any misfit there would
+//!   dominate a plain χ² fit. So every point also carries a model-error variance `s²`,
+//!   estimated with the fit (moments: `Σ eᵢ²/(ψ′(νᵢ/2) + s²)` equals the degrees of
+//!   freedom). Where the model describes the curve, `s² = 0` and this is the
 //!   χ² fit; where it does not, the fit becomes a relative (log) least squares and every
 //!   standard error grows with the misfit.
 //! * **Linear terms** by weighted non-negative least squares (Lawson–Hanson), iterated with
@@ -22,7 +25,10 @@
 //! * **Gauss–Markov terms**: none, one or two, correlation times on a half-octave grid from
 //!   τ_min/8 to τ_max and refined; the model with the lowest AICc wins (the parameters count
 //!   the non-zero coefficients, the correlation times and `s²`), and a model with more
-//!   Gauss–Markov terms must lower it by more than 6 (20 : 1 in Akaike weight).
+//!   Gauss–Markov terms must lower it by more than 6 (20 : 1 in Akaike weight). A rate
+//!   ramp R, a drift rather than noise, must lower it by as much to stay: where it does
+//!   not, the model is refitted without it (at the long end it competes with K for the
+//!   same few points, and one kept by chance takes K's rise).
 //!   Quantization is a candidate only when the range starts within 16 samples.
 //! * **Fit range.** At short τ a real sensor's digital filters pull the curve below the
 //!   white-noise line, and aliasing or vibration put bumps there. The range starts with the
@@ -622,24 +628,26 @@ pub fn refit(
     like: &NoiseFit,
 ) -> Result<NoiseFit, FitError> {
     let gm: Vec<f64> = like.model.gauss_markov.iter().map(|g| g.1).collect();
-    fit_structured(rows, rate_hz, n_samples, like.fit_tau_range_s[0], &gm)
+    let ramp = like.model.ieee[Term::RateRamp.index()] > 0.0;
+    fit_structured(rows, rate_hz, n_samples, like.fit_tau_range_s[0], &gm, ramp)
 }
 
-/// [`fit`] with a given structure: the fit range from `tau_lo_s` and Gauss–Markov terms
-/// near `gm_tau_s` (each refined), without the choice of model (the planner's fit of an
-/// expected curve whose structure is the prior's).
+/// [`fit`] with a given structure: the fit range from `tau_lo_s`, Gauss–Markov terms
+/// near `gm_tau_s` (each refined) and a rate ramp if `rate_ramp`, without the choice of
+/// model (the planner's fit of an expected curve whose structure is the prior's).
 pub(crate) fn fit_structured(
     rows: &[Row],
     rate_hz: f64,
     n_samples: usize,
     tau_lo_s: f64,
     gm_tau_s: &[f64],
+    rate_ramp: bool,
 ) -> Result<NoiseFit, FitError> {
     fit_as(
         rows,
         rate_hz,
         n_samples,
-        Some((tau_lo_s, gm_tau_s)),
+        Some((tau_lo_s, gm_tau_s, rate_ramp)),
         Estimator::Allan,
     )
 }
@@ -648,7 +656,7 @@ fn fit_as(
     rows: &[Row],
     rate_hz: f64,
     n_samples: usize,
-    like: Option<(f64, &[f64])>,
+    like: Option<(f64, &[f64], bool)>,
     estimator: Estimator,
 ) -> Result<NoiseFit, FitError> {
     let usable = |r: &Row| r.dev.is_finite() && r.dev > 0.0 && r.tau_s > 0.0;
@@ -672,11 +680,7 @@ fn fit_as(
             let edf = r.edf.filter(|e| e.is_finite() && *e > 0.0).or_else(|| {
                 (n_samples > 0).then(|| ((n_samples / r.m.max(1)) as f64 - 1.0).max(1.0))
             });
-            Point {
-                tau: r.tau_s,
-                avar: r.dev * r.dev,
-                var_rel: edf.map_or(0.0, |e| 2.0 / e),
-            }
+            Point::new(r.tau_s, r.dev * r.dev, edf)
         })
         .collect();
     // τ beyond a fifth of the log hold fewer than about 5 degrees of freedom and no
@@ -692,7 +696,9 @@ fn fit_as(
     let fit_on = |pts: &[Point]| {
         match like {
             None => fit_range(&pts[..fit_end], 1.0 / rate_hz),
-            Some((tau_lo, gm)) => fit::refit_range(&pts[..fit_end], 1.0 / rate_hz, tau_lo, gm),
+            Some((tau_lo, gm, ramp)) => {
+                fit::refit_range(&pts[..fit_end], 1.0 / rate_hz, tau_lo, gm, ramp)
+            }
         }
         .ok_or(FitError::Singular)
     };
@@ -717,7 +723,7 @@ fn fit_as(
                 gyrocal_stats::edf::edf(gyrocal_stats::Stat::Oadev, alpha, r.m, n_samples + 1)
                     .filter(|e| e.is_finite() && *e > 0.0)
             {
-                p.var_rel = 2.0 / e;
+                *p = Point::new(p.tau, p.avar, Some(e));
                 changed = true;
             }
         }
@@ -737,11 +743,7 @@ fn fit_as(
     let used = &pts[lo..fit_end];
     let gmwm = match estimator {
         Estimator::Allan => None,
-        Estimator::Gmwm => gmwm::gmwm(
-            used,
-            &cand,
-            fit::Terms::from_start(used[0].tau, 1.0 / rate_hz),
-        ),
+        Estimator::Gmwm => gmwm::gmwm(used, &cand),
     };
     let gmwm_used = gmwm.is_some();
     let (cand, gmwm_cov) = match gmwm {
@@ -752,14 +754,14 @@ fn fit_as(
     let (tau_lo, tau_hi) = (used[0].tau, used[used.len() - 1].tau);
     let n = used.len();
     let dof = n.saturating_sub(cand.k).max(1);
-    let with_intervals = used.iter().filter(|p| p.var_rel > 0.0).count();
+    let with_intervals = used.iter().filter(|p| p.ln_var > 0.0).count();
     let chi2_per_dof = if with_intervals == 0 {
         f64::NAN
     } else {
         used.iter()
             .zip(&cand.m)
-            .filter(|(p, _)| p.var_rel > 0.0)
-            .map(|(p, &m)| fit::log_residual(p, m).powi(2) / p.var_rel)
+            .filter(|(p, _)| p.ln_var > 0.0)
+            .map(|(p, &m)| fit::log_residual(p, m).powi(2) / p.ln_var)
             .sum::<f64>()
             / dof as f64
     };

@@ -108,7 +108,8 @@ pub fn expected_fit(model: &Model, rate_hz: f64, duration_s: f64) -> Result<Nois
     let rows = expected_rows(model, rate_hz, duration_s);
     let gm: Vec<f64> = model.gauss_markov.iter().map(|g| g.1).collect();
     let lo = rows.first().map_or(0.0, |r| r.tau_s);
-    crate::fit_structured(&rows, rate_hz, n, lo, &gm)
+    let ramp = model.ieee[Term::RateRamp.index()] > 0.0;
+    crate::fit_structured(&rows, rate_hz, n, lo, &gm, ramp)
 }
 
 /// The relative standard error (stderr / value) `f` states for `term`, or `None` where it
@@ -219,6 +220,14 @@ pub fn rrw_upper_bound_dps(rows: &[Row]) -> Option<f64> {
             (hi.is_finite() && hi > 0.0 && r.tau_s > 0.0).then(|| hi * (3.0 / r.tau_s).sqrt())
         })
         .reduce(f64::min)
+}
+
+/// The largest rate random walk K (deg/s/√s) a fit that does not identify K leaves
+/// possible: the tangent bound [`rrw_upper_bound_dps`], or the model's own fitted K where
+/// that is larger (a fit through several points can pass above one point's upper bound).
+pub fn rrw_allowed_dps(model: &Model, rows: &[Row]) -> Option<f64> {
+    let fitted = model.ieee[Term::RateRandomWalk.index()].sqrt();
+    rrw_upper_bound_dps(rows).map(|k| k.max(fitted))
 }
 
 /// A planned log length for one target.
@@ -380,12 +389,12 @@ fn letter<S: serde::Serializer>(t: &Term, s: S) -> Result<S::Ok, S::Error> {
 pub const K_REPORTED_AT: f64 = 0.25;
 
 /// The fitted model with, where the fit does not identify K, the largest K its measured
-/// curve allows ([`rrw_upper_bound_dps`]): the prior for planning a log that would show
-/// it; `None` for a K-less fit whose curve gives no bound.
+/// curve allows ([`rrw_allowed_dps`]): the prior for planning a log that would show it;
+/// `None` for a K-less fit whose curve gives no bound.
 pub fn prior_with_rrw_bound(f: &NoiseFit, rows: &[Row]) -> Option<Model> {
     let mut prior = f.model.clone();
     if f.get(Term::RateRandomWalk).value.is_none() {
-        let k = rrw_upper_bound_dps(rows)?;
+        let k = rrw_allowed_dps(&prior, rows)?;
         prior.ieee[Term::RateRandomWalk.index()] = k * k;
     }
     Some(prior)

@@ -135,3 +135,38 @@ fn gmwm_agrees_with_the_allan_fit_within_its_standard_errors() {
         }
     }
 }
+
+/// A rate ramp is a drift the log must show: on logs of white noise, flicker and rate
+/// random walk (no ramp) the fitted model holds one in at most a tenth of them (a
+/// non-negative fit alone keeps a chance ramp in about half, and it takes K's rise), and a
+/// log with a true ramp reports it.
+#[test]
+fn a_rate_ramp_is_fitted_only_where_the_log_shows_one() {
+    let cfg = sensor(WITH_RRW);
+    let ramp = Term::RateRamp.index();
+    let mut with_ramp = 0;
+    let mut logs = 0;
+    for seed in 0..SESSIONS {
+        let log = simulate_session(&cfg, &static_spec(1 << 17), &mut Rng::new(300 + seed));
+        for axis in 0..3 {
+            let (_, f) = characterize(&log.rate_dps[axis], cfg.rate_hz, 0.683).unwrap();
+            with_ramp += usize::from(f.model.ieee[ramp] > 0.0);
+            logs += 1;
+        }
+    }
+    eprintln!("a rate ramp in {with_ramp} of {logs} logs without one");
+    assert!(
+        with_ramp * 10 <= logs,
+        "a rate ramp in {with_ramp} of {logs} logs"
+    );
+    let drifting = sensor(NoiseParams {
+        rate_ramp_deg_per_h2: 400.0,
+        ..WITH_RRW
+    });
+    let log = simulate_session(&drifting, &static_spec(1 << 17), &mut Rng::new(7));
+    for axis in 0..3 {
+        let (_, f) = characterize(&log.rate_dps[axis], drifting.rate_hz, 0.683).unwrap();
+        let r = f.get(Term::RateRamp);
+        assert!(r.value.is_some(), "axis {axis}: {:?}", f.terms);
+    }
+}

@@ -164,3 +164,36 @@ fn an_unidentified_k_says_how_long_to_record() {
         "{note}"
     );
 }
+
+/// The K a fit leaves possible is never below its own fitted K: a fit through several
+/// points can pass above the tangent under one point's upper bound.
+#[test]
+fn the_k_a_curve_allows_is_at_least_the_fitted_k() {
+    use gyrocal_noise::plan::{rrw_allowed_dps, rrw_upper_bound_dps};
+    use gyrocal_stats::Row;
+    let k_dps = 4e-5;
+    let row = |tau_s: f64, dev: f64| Row {
+        m: 1,
+        tau_s,
+        dev,
+        n: 10,
+        noise: None,
+        edf: Some(5.0),
+        ci_low: Some(0.8 * dev),
+        ci_high: Some(1.2 * dev),
+    };
+    // a last point below the K line: the tangent under its bound is smaller than K
+    let rows = [
+        row(100.0, 1e-3),
+        row(1000.0, 1e-3),
+        row(2000.0, 0.5 * k_dps * (2000.0f64 / 3.0).sqrt()),
+    ];
+    let mut model = model_of(&params(0.3, 5.0, 0.0), &[]);
+    model.ieee[Term::RateRandomWalk.index()] = k_dps * k_dps;
+    let tangent = rrw_upper_bound_dps(&rows).unwrap();
+    assert!(tangent < k_dps, "{tangent}");
+    assert_eq!(rrw_allowed_dps(&model, &rows), Some(k_dps));
+    // a K-less model: the tangent
+    model.ieee[Term::RateRandomWalk.index()] = 0.0;
+    assert_eq!(rrw_allowed_dps(&model, &rows), Some(tangent));
+}

@@ -201,12 +201,15 @@ fn iim42652_signal_path_and_a_gauss_markov_hump_are_recovered() {
             );
             // the hump's white tail is not part of the floor: B is the flicker alone, which
             // the tail beside it can leave within two standard errors of zero
-            let b = f.get(Term::BiasInstability).value;
-            b_reported += usize::from(b.is_some());
-            assert!(
-                b.is_none() || rel(b, truth.bias_instability_deg_per_h) < 0.25,
-                "{msg}"
-            );
+            // (and pull it up: within three of its standard errors)
+            let b = f.get(Term::BiasInstability);
+            b_reported += usize::from(b.value.is_some());
+            if let (Some(v), Some(se)) = (b.value, b.stderr) {
+                assert!(
+                    (v - truth.bias_instability_deg_per_h).abs() < 3.0 * se,
+                    "{msg}"
+                );
+            }
             assert!(
                 rel(
                     f.get(Term::RateRandomWalk).value,

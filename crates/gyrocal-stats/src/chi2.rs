@@ -247,8 +247,56 @@ pub fn normal_ppf(p: f64) -> f64 {
     }
 }
 
+/// The mean and variance of `ln(χ²_ν/ν)`: `ψ(ν/2) − ln(ν/2)` and `ψ′(ν/2)` (digamma and
+/// trigamma; the log of a gamma variate, e.g. Johnson, Kotz & Balakrishnan, *Continuous
+/// Univariate Distributions* 1, §17.8). An Allan variance estimate with EDF `ν` is
+/// `σ²·χ²_ν/ν`, so these are the bias and variance of its log: `−1/ν` and `2/ν` for large
+/// `ν`, and at `ν = 3` −0.369 and 0.935 (against −0.333 and 0.667). An infinite `ν`
+/// gives `(0, 0)`.
+pub fn ln_chi2_moments(dof: f64) -> (f64, f64) {
+    if dof.is_infinite() {
+        return (0.0, 0.0);
+    }
+    let mut x = 0.5 * dof;
+    let (mut mean, mut var) = (-x.ln(), 0.0);
+    // ψ(x) = ψ(x+1) − 1/x and ψ′(x) = ψ′(x+1) + 1/x² up to x ≥ 16, then the asymptotic
+    // series (Abramowitz & Stegun 6.3.18, 6.4.12)
+    while x < 16.0 {
+        mean -= 1.0 / x;
+        var += 1.0 / (x * x);
+        x += 1.0;
+    }
+    let r = 1.0 / (x * x);
+    mean += x.ln() - 0.5 / x - r * (1.0 / 12.0 - r * (1.0 / 120.0 - r * (1.0 / 252.0 - r / 240.0)));
+    var += 1.0 / x + 0.5 * r + r / x * (1.0 / 6.0 - r * (1.0 / 30.0 - r * (1.0 / 42.0 - r / 30.0)));
+    (mean, var)
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn ln_chi2_moments_known_values() {
+        // ν = 2: ψ(1) = −γ, ψ′(1) = π²/6; ν = 1: ψ(½) − ln ½ = −γ − ln 2, ψ′(½) = π²/2
+        let g = 0.577_215_664_901_532_9;
+        let pi2 = std::f64::consts::PI.powi(2);
+        let (m, v) = super::ln_chi2_moments(2.0);
+        assert!(
+            (m + g).abs() < 1e-13 && (v - pi2 / 6.0).abs() < 1e-13,
+            "{m} {v}"
+        );
+        let (m, v) = super::ln_chi2_moments(1.0);
+        let want = -g - std::f64::consts::LN_2;
+        assert!(
+            (m - want).abs() < 1e-13 && (v - pi2 / 2.0).abs() < 1e-13,
+            "{m} {v}"
+        );
+        // large ν: −1/ν − 1/(3ν²) and 2/ν + 2/ν² + 4/(3ν³)
+        let (m, v) = super::ln_chi2_moments(1e4);
+        assert!((m + 1e-4 + 1e-8 / 3.0).abs() < 1e-15, "{m}");
+        assert!((v - 2e-4 - 2e-8 - 4e-12 / 3.0).abs() < 1e-15, "{v}");
+        assert_eq!(super::ln_chi2_moments(f64::INFINITY), (0.0, 0.0));
+    }
+
     use super::*;
 
     #[test]
