@@ -924,13 +924,14 @@ fn fit_as(
         fitted_dps,
         estimator,
         selection: format!(
-            "{}lowest AICc of {candidates} models (0-{} Gauss-Markov terms, every subset of non-negative terms)",
+            "{}lowest AICc of {candidates} models (0-{} Gauss-Markov terms, every subset of non-negative terms; a Gauss-Markov term more, or a rate ramp, only where it lowers AICc by {})",
             if estimator == Estimator::Gmwm && gmwm_used {
                 "GMWM (generalized method of wavelet moments, the octave points' full covariance) on the structure of the Allan fit's "
             } else {
                 ""
             },
-            fit::MAX_GAUSS_MARKOV
+            fit::MAX_GAUSS_MARKOV,
+            fit::GM_EVIDENCE
         ),
         notes,
         slope,
