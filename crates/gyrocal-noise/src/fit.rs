@@ -44,7 +44,7 @@ pub(crate) struct Terms {
     /// when the range starts within [`QUANTIZATION_TAU0`] sample periods.
     pub quantization: bool,
     /// Rate ramp (`R²τ²/2`): a drift, not noise; it stays in a model only where it
-    /// lowers AICc ([`without_unearned_ramp`]).
+    /// lowers AICc by [`GM_EVIDENCE`] ([`without_unearned_ramp`]).
     pub rate_ramp: bool,
 }
 
@@ -66,10 +66,12 @@ impl Terms {
 
     /// Whether IEEE column `j` (in [`TERMS`] order) may be non-zero.
     pub fn uses(self, j: usize) -> bool {
-        match j {
-            0 => self.quantization,
-            4 => self.rate_ramp,
-            _ => true,
+        if j == Term::Quantization.index() {
+            self.quantization
+        } else if j == Term::RateRamp.index() {
+            self.rate_ramp
+        } else {
+            true
         }
     }
 }
