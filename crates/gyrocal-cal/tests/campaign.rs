@@ -872,9 +872,9 @@ fn a_lagging_die_gets_a_hysteresis_term_that_the_held_out_error_chooses() {
         .unwrap();
         let m = Manifest::load(&dir.join("campaign.toml")).unwrap();
         let s = load_sessions(&m).unwrap();
-        calibrate(&m, &s, &FitOptions::default()).unwrap()
+        (calibrate(&m, &s, &FitOptions::default()).unwrap(), s)
     };
-    let r = write("lag", true);
+    let (r, sessions) = write("lag", true);
     let lag = r.file.thermal_lag.as_ref().expect("a ramp both ways");
     for (axis, slope) in [("x", 0.02), ("y", 0.01)] {
         let h = lag[axis]
@@ -909,8 +909,34 @@ fn a_lagging_die_gets_a_hysteresis_term_that_the_held_out_error_chooses() {
         r.file.model().unwrap(),
         "cal.json keeps the term"
     );
+    // a calibration file whose window is not one the fit tries (written elsewhere): its
+    // term still applies in the session tables, Ṫ from the nearest window the reading has
+    let rms_with = |rate_term: Option<gyrocal_model::RateTerm>| {
+        let model = gyrocal_model::Calibration {
+            rate_term,
+            ..r.file.model().unwrap()
+        };
+        let rep = gyrocal_cal::session_reports(&sessions, &model, &Default::default());
+        rep.iter()
+            .map(|s| s.after.rms_error_dps[0])
+            .fold(0.0, f64::max)
+    };
+    let term = r.file.model().unwrap().rate_term.unwrap();
+    let off_grid = gyrocal_model::RateTerm {
+        window_s: term.window_s * 1.1,
+        ..term
+    };
+    let (on, off, none) = (
+        rms_with(Some(term)),
+        rms_with(Some(off_grid)),
+        rms_with(None),
+    );
+    assert!(
+        off < 0.6 * none && (off / on - 1.0).abs() < 0.3,
+        "{on} {off} {none}"
+    );
     // without a lag the term is not tried
-    let plain = write("plain", false);
+    let (plain, _) = write("plain", false);
     let lag = plain.file.thermal_lag.as_ref().unwrap();
     assert!(
         lag.values()
