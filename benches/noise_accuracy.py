@@ -36,6 +36,12 @@ from allan_variance import compute_avar, estimate_parameters
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 GYROCAL = os.environ.get("GYROCAL", os.path.join(ROOT, "target", "release", "gyrocal"))
 
+# the 6 h cases' sensor: 100 Hz through the IIM-42652 filters, N 0.2, B 2, K 6
+K6H = dict(rate_hz=100.0, full_scale_dps=250.0,
+           noise=dict(arw_deg_per_sqrt_h=0.2, bias_instability_deg_per_h=2.0,
+                      rrw_deg_per_h_per_sqrt_h=6.0),
+           signal_path=dict(aaf_bandwidth_hz=258.0, ui_filter_order=2, ui_filter_divisor=4.0))
+
 # name: (description, sensor TOML, duration s, terms compared)
 CASES = {
     "iim": (
@@ -68,19 +74,11 @@ CASES = {
         12 * 3600.0, ["N", "B"]),
     "k6h": (
         "K in a 6 h log: 100 Hz, filters, N 0.2, B 2, K 6, Gauss-Markov 0.0005 deg/s at 10 s",
-        dict(rate_hz=100.0, full_scale_dps=250.0,
-             noise=dict(arw_deg_per_sqrt_h=0.2, bias_instability_deg_per_h=2.0,
-                        rrw_deg_per_h_per_sqrt_h=6.0),
-             signal_path=dict(aaf_bandwidth_hz=258.0, ui_filter_order=2, ui_filter_divisor=4.0),
-             gauss_markov=[dict(sigma_dps=0.0005, tau_c_s=10.0)]),
+        dict(K6H, gauss_markov=[dict(sigma_dps=0.0005, tau_c_s=10.0)]),
         6 * 3600.0, ["N", "B", "K"]),
     "k6n": (
         "K in a 6 h log without the 10 s term: 100 Hz, filters, N 0.2, B 2, K 6",
-        dict(rate_hz=100.0, full_scale_dps=250.0,
-             noise=dict(arw_deg_per_sqrt_h=0.2, bias_instability_deg_per_h=2.0,
-                        rrw_deg_per_h_per_sqrt_h=6.0),
-             signal_path=dict(aaf_bandwidth_hz=258.0, ui_filter_order=2, ui_filter_divisor=4.0)),
-        6 * 3600.0, ["N", "B", "K"]),
+        K6H, 6 * 3600.0, ["N", "B", "K"]),
 }
 
 KEYS = {"Q": "quantization_deg", "N": "arw_deg_per_sqrt_h", "B": "bias_instability_deg_per_h",

@@ -688,13 +688,16 @@ pub fn fit_joint_axis(
 /// (calibrated angle − true angle) / duration.
 pub fn errors(s: &Session, axis: usize, cal: &Calibration) -> Vec<f64> {
     let yt = s.true_rate_dps()[axis];
-    let rate = cal
-        .rate_term
-        .map(|r| (s.temp_rate_at(r.window_s), r.bias_dps_per_c_per_min[axis]));
+    let rate = cal.rate_term.map(|r| {
+        (
+            crate::manifest::nearest_rate_window(r.window_s),
+            r.bias_dps_per_c_per_min[axis],
+        )
+    });
     let e: Vec<f64> = (0..s.len())
         .map(|k| {
             let (p, _) = cal.temp_point(s.temp_c[k]);
-            let h = rate.as_ref().map_or(0.0, |(r, h)| h * r[k]);
+            let h = rate.map_or(0.0, |(w, h)| h * s.temp_rate_c_per_min[k][w]);
             cal.axes[axis].apply3_at(
                 axis,
                 [s.rate_dps[0][k], s.rate_dps[1][k], s.rate_dps[2][k]],

@@ -363,20 +363,6 @@ impl Session {
         self.temp_c.len()
     }
 
-    /// The temperature's rate of change at every sample, °C/min, for a hysteresis window
-    /// of `window_s`: the reading's own ([`Session::temp_rate_c_per_min`], the filter run
-    /// over the whole file as `apply` runs it) for the window of [`RATE_WINDOWS_S`] nearest
-    /// in ratio. A calibration file the fit did not write may name another window; the
-    /// session (a ramp bin can be shorter than the window) has not the file's history to
-    /// run that filter, and on a steady ramp every window gives the ramp's rate.
-    pub fn temp_rate_at(&self, window_s: f64) -> Vec<f64> {
-        let ratio = |w: f64| (w / window_s).ln().abs();
-        let w = (0..RATE_WINDOWS_S.len())
-            .min_by(|&a, &b| ratio(RATE_WINDOWS_S[a]).total_cmp(&ratio(RATE_WINDOWS_S[b])))
-            .unwrap_or(0);
-        self.temp_rate_c_per_min.iter().map(|r| r[w]).collect()
-    }
-
     /// No samples.
     pub fn is_empty(&self) -> bool {
         self.temp_c.is_empty()
@@ -615,6 +601,19 @@ fn temp_span_c(t: &[f64]) -> f64 {
     } else {
         hi - lo
     }
+}
+
+/// The index in [`RATE_WINDOWS_S`] of the window nearest `window_s` in ratio: the
+/// reading's rates ([`Session::temp_rate_c_per_min`], the filter run over the whole file
+/// as `apply` runs it) for a hysteresis term. A calibration file the fit did not write may
+/// name another window; a session (a ramp bin can be shorter than the window) has not the
+/// file's history to run that filter, and on a steady ramp every window gives the ramp's
+/// rate.
+pub fn nearest_rate_window(window_s: f64) -> usize {
+    let ratio = |w: f64| (w / window_s).ln().abs();
+    (0..RATE_WINDOWS_S.len())
+        .min_by(|&a, &b| ratio(RATE_WINDOWS_S[a]).total_cmp(&ratio(RATE_WINDOWS_S[b])))
+        .unwrap_or(0)
 }
 
 /// The temperature's rate of change at every sample for each of [`RATE_WINDOWS_S`], °C/min,

@@ -93,7 +93,7 @@ pub struct SessionKeys {
     /// `segments`: row ranges with their own truth.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub segments: Option<Vec<SegmentKeys>>,
-    /// This session's reading keys (the manifest's where it gives none).
+    /// The reading keys of the entry's file (the manifest's apply where it gives none).
     #[serde(flatten)]
     pub read: ReadKeys,
 }

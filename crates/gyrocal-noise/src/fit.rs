@@ -390,9 +390,12 @@ pub(crate) fn select(pts: &[Point], terms: Terms) -> Option<(Candidate, usize)> 
         .collect();
     let mut count = 1;
     let mut best = irls(pts, &[], terms).map(|c| without_unearned_ramp(pts, c));
-    let take = |best: Option<Candidate>, c: Candidate| match best {
-        Some(b) if c.aicc >= b.aicc - GM_EVIDENCE => Some(b),
-        _ => Some(c),
+    let take = |best: Option<Candidate>, c: Candidate| {
+        let c = without_unearned_ramp(pts, c);
+        match best {
+            Some(b) if c.aicc >= b.aicc - GM_EVIDENCE => Some(b),
+            _ => Some(c),
+        }
     };
     let mut one: Option<Candidate> = None;
     for &t in &grid {
@@ -400,10 +403,7 @@ pub(crate) fn select(pts: &[Point], terms: Terms) -> Option<(Candidate, usize)> 
         one = better(one, irls(pts, &[t], terms));
     }
     if let Some(c) = one {
-        best = take(
-            best,
-            without_unearned_ramp(pts, refine(pts, c, 0, step, terms)),
-        );
+        best = take(best, refine(pts, c, 0, step, terms));
     }
     if MAX_GAUSS_MARKOV >= 2 && pts.len() >= 10 {
         let mut two: Option<Candidate> = None;
@@ -415,10 +415,7 @@ pub(crate) fn select(pts: &[Point], terms: Terms) -> Option<(Candidate, usize)> 
         }
         if let Some(c) = two {
             let c = refine(pts, c, 0, step, terms);
-            best = take(
-                best,
-                without_unearned_ramp(pts, refine(pts, c, 1, step, terms)),
-            );
+            best = take(best, refine(pts, c, 1, step, terms));
         }
     }
     best.map(|b| (b, count))

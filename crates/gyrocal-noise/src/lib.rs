@@ -627,27 +627,31 @@ pub fn refit(
     n_samples: usize,
     like: &NoiseFit,
 ) -> Result<NoiseFit, FitError> {
-    let gm: Vec<f64> = like.model.gauss_markov.iter().map(|g| g.1).collect();
-    let ramp = like.model.ieee[Term::RateRamp.index()] > 0.0;
-    fit_structured(rows, rate_hz, n_samples, like.fit_tau_range_s[0], &gm, ramp)
+    fit_structured(
+        rows,
+        rate_hz,
+        n_samples,
+        like.fit_tau_range_s[0],
+        &like.model,
+    )
 }
 
-/// [`fit`] with a given structure: the fit range from `tau_lo_s`, Gauss–Markov terms
-/// near `gm_tau_s` (each refined) and a rate ramp if `rate_ramp`, without the choice of
-/// model (the planner's fit of an expected curve whose structure is the prior's).
+/// [`fit`] with a given structure: the fit range from `tau_lo_s`, and the Gauss–Markov
+/// terms (their correlation times refined) and rate ramp, or its absence, of `like`,
+/// without the choice of model (the planner's fit of an expected curve whose structure
+/// is the prior's).
 pub(crate) fn fit_structured(
     rows: &[Row],
     rate_hz: f64,
     n_samples: usize,
     tau_lo_s: f64,
-    gm_tau_s: &[f64],
-    rate_ramp: bool,
+    like: &Model,
 ) -> Result<NoiseFit, FitError> {
     fit_as(
         rows,
         rate_hz,
         n_samples,
-        Some((tau_lo_s, gm_tau_s, rate_ramp)),
+        Some((tau_lo_s, like)),
         Estimator::Allan,
     )
 }
@@ -656,7 +660,7 @@ fn fit_as(
     rows: &[Row],
     rate_hz: f64,
     n_samples: usize,
-    like: Option<(f64, &[f64], bool)>,
+    like: Option<(f64, &Model)>,
     estimator: Estimator,
 ) -> Result<NoiseFit, FitError> {
     let usable = |r: &Row| r.dev.is_finite() && r.dev > 0.0 && r.tau_s > 0.0;
@@ -696,8 +700,10 @@ fn fit_as(
     let fit_on = |pts: &[Point]| {
         match like {
             None => fit_range(&pts[..fit_end], 1.0 / rate_hz),
-            Some((tau_lo, gm, ramp)) => {
-                fit::refit_range(&pts[..fit_end], 1.0 / rate_hz, tau_lo, gm, ramp)
+            Some((tau_lo, like)) => {
+                let gm: Vec<f64> = like.gauss_markov.iter().map(|g| g.1).collect();
+                let ramp = like.ieee[Term::RateRamp.index()] > 0.0;
+                fit::refit_range(&pts[..fit_end], 1.0 / rate_hz, tau_lo, &gm, ramp)
             }
         }
         .ok_or(FitError::Singular)

@@ -106,10 +106,8 @@ pub fn expected_rows(model: &Model, rate_hz: f64, duration_s: f64) -> Vec<Row> {
 pub fn expected_fit(model: &Model, rate_hz: f64, duration_s: f64) -> Result<NoiseFit, FitError> {
     let n = (duration_s * rate_hz).round().max(2.0) as usize;
     let rows = expected_rows(model, rate_hz, duration_s);
-    let gm: Vec<f64> = model.gauss_markov.iter().map(|g| g.1).collect();
     let lo = rows.first().map_or(0.0, |r| r.tau_s);
-    let ramp = model.ieee[Term::RateRamp.index()] > 0.0;
-    crate::fit_structured(&rows, rate_hz, n, lo, &gm, ramp)
+    crate::fit_structured(&rows, rate_hz, n, lo, model)
 }
 
 /// The relative standard error (stderr / value) `f` states for `term`, or `None` where it
