@@ -252,8 +252,8 @@ impl Live {
                 };
                 let now = at_duration(&f.model, capture_rate, job.elapsed_s.max(1.0))
                     .ok()
-                    .and_then(|v| v.into_iter().find(|(term, _)| *term == t.term))
-                    .and_then(|(_, r)| r);
+                    .and_then(|v| v.into_iter().find(|a| a.term == t.term))
+                    .and_then(|a| a.relative_stderr);
                 let need = duration_for(&f.model, capture_rate, t.term, t.relative)
                     .ok()
                     .flatten();

@@ -31,8 +31,11 @@ fit reports is missing from some logs). Units: --arw deg/sqrt(h),
 #[command(after_help = AFTER_HELP)]
 pub struct PlanArgs {
     /// A `gyrocal noise --json` file: every series in it is a prior.
-    #[arg(long, value_name = "noise.json", conflicts_with_all = ["arw", "bias_instability", "rrw", "gauss_markov"])]
+    #[arg(long, value_name = "noise.json", conflicts_with_all = ["quantization", "arw", "bias_instability", "rrw", "gauss_markov"])]
     pub noise: Option<PathBuf>,
+    /// Angle quantization Q, deg (a datasheet's LSB/√12 in angle, or a measured Q).
+    #[arg(long, value_name = "DEG", value_parser = crate::units::parse_non_negative)]
+    pub quantization: Option<f64>,
     /// Datasheet angle random walk N, deg/√h.
     #[arg(long, value_name = "DEG_PER_SQRT_H", required_unless_present = "noise", value_parser = crate::units::parse_non_negative)]
     pub arw: Option<f64>,
@@ -84,6 +87,9 @@ struct AxisOut {
 struct AtDuration {
     duration_s: f64,
     relative_stderr: std::collections::BTreeMap<&'static str, Option<f64>>,
+    /// The information bound per term (gyrocal_noise::bound): the smallest relative
+    /// standard error any unbiased estimator could state from such a log.
+    information_bound: std::collections::BTreeMap<&'static str, Option<f64>>,
 }
 
 const METHOD: &str = "the fit of gyrocal noise on the prior's expected octave Allan curve (Greenhall EDFs, sandwich covariance with correlated octaves); with replicates > 0, then the first of the lengths from half that length up in half octaves whose simulated logs, characterized as gyrocal noise does, spread the term (16-84 % half-range of the reported values over the true value) by at most the target with at least half of them reporting it";
@@ -111,7 +117,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
             bail!("--rate-hz is needed with datasheet values (the noise file gives it otherwise)");
         };
         let fm = FittedModel {
-            quantization_deg: 0.0,
+            quantization_deg: a.quantization.unwrap_or(0.0),
             white_arw_deg_per_sqrt_h: a.arw.unwrap_or(0.0),
             flicker_bias_instability_deg_per_h: a.bias_instability.unwrap_or(0.0),
             rrw_deg_per_h_per_sqrt_h: a.rrw.unwrap_or(0.0),
@@ -142,14 +148,21 @@ pub fn run(a: PlanArgs) -> Result<()> {
             targets.push(p);
         }
         let at = match a.duration_s {
-            Some(d) => Some(AtDuration {
-                duration_s: d,
-                relative_stderr: at_duration(model, *rate, d)
-                    .map_err(|e| anyhow::anyhow!("{name}: {e}"))?
-                    .into_iter()
-                    .map(|(t, v)| (t.letter(), v))
-                    .collect(),
-            }),
+            Some(d) => {
+                let terms =
+                    at_duration(model, *rate, d).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+                Some(AtDuration {
+                    duration_s: d,
+                    relative_stderr: terms
+                        .iter()
+                        .map(|a| (a.term.letter(), a.relative_stderr))
+                        .collect(),
+                    information_bound: terms
+                        .iter()
+                        .map(|a| (a.term.letter(), a.information_bound))
+                        .collect(),
+                })
+            }
             None => None,
         };
         axes.push(AxisOut {
@@ -179,6 +192,15 @@ pub fn run(a: PlanArgs) -> Result<()> {
     Ok(())
 }
 
+/// A relative error as a percentage, with two significant digits below 1 %.
+fn percent(v: f64) -> String {
+    if v * 100.0 >= 1.0 {
+        format!("{:.1} %", v * 100.0)
+    } else {
+        format!("{:.2e} %", v * 100.0)
+    }
+}
+
 fn table(o: &PlanOut) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# log length for the targets at {} Hz", o.rate_hz);
@@ -187,14 +209,14 @@ fn table(o: &PlanOut) -> String {
         if !a.targets.is_empty() {
             let _ = writeln!(
                 s,
-                "{:<24} {:>8} {:>16} {:>14} {:>20}",
-                "term", "target", "log length", "duration_s", "simulated spread"
+                "{:<24} {:>8} {:>16} {:>14} {:>20} {:>16}",
+                "term", "target", "log length", "duration_s", "simulated spread", "bound's length"
             );
         }
         for t in &a.targets {
             let _ = writeln!(
                 s,
-                "{:<24} {:>7.1}% {:>16} {:>14} {:>20}",
+                "{:<24} {:>7.1}% {:>16} {:>14} {:>20} {:>16}",
                 t.term.name(),
                 t.relative_stderr * 100.0,
                 t.duration_s
@@ -203,7 +225,9 @@ fn table(o: &PlanOut) -> String {
                 match (t.simulated_relative_stderr, t.simulated_reported_share) {
                     (Some(v), Some(sh)) => format!("{:.1}% ({:.0}% rep.)", v * 100.0, sh * 100.0),
                     _ => "-".into(),
-                }
+                },
+                t.information_bound_duration_s
+                    .map_or("-".into(), gyrocal_noise::plan::human_duration),
             );
         }
         for t in &a.targets {
@@ -230,10 +254,15 @@ fn table(o: &PlanOut) -> String {
                 gyrocal_noise::plan::human_duration(at.duration_s)
             );
             for (k, v) in &at.relative_stderr {
+                let bound = at.information_bound.get(k).copied().flatten();
                 let _ = writeln!(
                     s,
-                    "  {k}: {}",
-                    v.map_or("not identifiable".into(), |v| format!("{:.1} %", v * 100.0))
+                    "  {k}: {}{}",
+                    v.map_or("not identifiable".into(), percent),
+                    bound.map_or(String::new(), |b| format!(
+                        " (information bound {})",
+                        percent(b)
+                    ))
                 );
             }
         }

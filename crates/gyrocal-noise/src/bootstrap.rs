@@ -10,6 +10,8 @@ use rayon::prelude::*;
 /// structure of `f` ([`crate::refit`]), the standard error of a term the sample standard
 /// deviation of its replicate values. Replicates are simulated and fitted in parallel (each
 /// replicate's own statistics share the pool); the result does not depend on the threads.
+/// A standard error stays at or above the term's information bound
+/// ([`NoiseFit::floor_stderr_at_bound`]).
 pub fn bootstrap_stderr(
     f: &mut NoiseFit,
     samples: usize,
@@ -44,6 +46,7 @@ pub fn bootstrap_stderr(
             e.stderr = Some(sd);
         }
     }
+    f.floor_stderr_at_bound();
     Ok(())
 }
 

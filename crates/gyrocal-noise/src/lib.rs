@@ -39,7 +39,10 @@
 //! * **Standard errors** from the sandwich covariance with neighbouring octaves correlated
 //!   as overlapping estimates are (a table by noise type, measured by simulation), the
 //!   noise type at each τ from the model's slope; passed to the reported terms by the delta
-//!   method. They hold the model error, so a poor fit cannot look precise.
+//!   method. They hold the model error, so a poor fit cannot look precise, and none is
+//!   below the term's information bound ([`bound`]: the Cramér–Rao bound of the log's
+//!   spectrum under the fitted model, the smallest any unbiased estimator could state);
+//!   the reporting rule below uses the larger of the two.
 //!
 //! ## What N, B and K mean
 //! N is the white-noise level of the slope −½ region, `σ(τ)·√τ` there: the longest
@@ -76,6 +79,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod bootstrap;
+pub mod bound;
 pub mod dead_reckoning;
 pub mod filter;
 mod fit;
@@ -355,6 +359,16 @@ pub struct NoiseFit {
     /// The angle error of gyro-only propagation with this noise (set by [`characterize`]
     /// and [`fit`]; [`NoiseFit::dead_reckoning`] for another bias window).
     pub dead_reckoning: Option<DeadReckoning>,
+    /// The information bound on the relative standard error of each term as the fit
+    /// reports it, or would report it were it identifiable (in [`TERMS`] order; `None` for
+    /// a term the fitted model does not have, and for a curve without its log): the
+    /// smallest any unbiased estimator could state from the log's samples if the fitted
+    /// model were the truth, over the band the fit sees, up to `1/(2τ₀)` with τ₀ the first
+    /// fitted τ ([`bound::information`]). A term with Gauss–Markov members
+    /// ([`GaussMarkov::counted_in`]) is bounded as the sum it reports, with their σ² and T
+    /// as parameters (the delta method).
+    #[serde(skip)]
+    pub information_bound: [Option<f64>; N_TERMS],
     /// The fit's coefficients and their covariance, for quantities derived from the model.
     #[serde(skip)]
     pub(crate) cov: Option<FitCov>,
@@ -377,6 +391,19 @@ impl NoiseFit {
     /// The estimate of `term`.
     pub fn get(&self, term: Term) -> &TermEstimate {
         &self.terms[term.index()]
+    }
+
+    /// Raises every reported term's standard error to at least its information bound
+    /// ([`NoiseFit::information_bound`]): an estimator that states less than the bound
+    /// claims more than the log holds. The fit applies the same floor before its reporting
+    /// rule (the sandwich covariance can state less where a competing term sits at zero
+    /// on the non-negativity constraint); the bootstrap applies it to its spread.
+    pub fn floor_stderr_at_bound(&mut self) {
+        for (e, b) in self.terms.iter_mut().zip(self.information_bound) {
+            if let (Some(v), Some(s), Some(b)) = (e.value, e.stderr, b) {
+                e.stderr = Some(s.max(b * v));
+            }
+        }
     }
 
     /// Fitted σ²(τ), (deg/s)².
@@ -613,7 +640,7 @@ fn fit_chosen(
     estimator: Estimator,
 ) -> Result<NoiseFit, FitError> {
     let mut f = fit_as(rows, rate_hz, n_samples, None, estimator)?;
-    plan::note_missing_rrw(&mut f, rows, rate_hz);
+    plan::note_missing_rrw(&mut f, rows, rate_hz, n_samples);
     Ok(f)
 }
 
@@ -790,10 +817,16 @@ fn fit_as(
     let g = cand.gm_tau.len();
     let var_of = |grad: &dyn Fn(Param) -> f64| param_var(&params, &cov, grad);
     let share_of = |f: &dyn Fn(f64) -> f64| max_share(used, &model, f);
+    // no standard error below the information bound (relative b on √c is 2b on c)
+    let counted: Vec<(f64, Option<Term>)> =
+        (0..g).map(|k| (cand.gm_tau[k], counted_in[k])).collect();
+    let bounds = term_bounds(&model, &counted, floor_tau, tau_lo, rate_hz, n_samples);
     let mut terms = Vec::with_capacity(N_TERMS);
-    for (&term, sq) in TERMS.iter().zip(squares) {
+    for ((&term, sq), b) in TERMS.iter().zip(squares).zip(bounds) {
         let (c2, max_share) = (sq.c2, sq.max_share);
-        let se_c = sq.var.map(f64::sqrt);
+        let se_c = sq
+            .var
+            .map(|v| v.sqrt().max(b.map_or(0.0, |b| 2.0 * b * c2)));
         let significant = se_c.is_some_and(|s| c2 > REPORT_Z * s);
         terms.push(if c2 > 0.0 && significant && max_share >= MIN_SHARE {
             let v = c2.sqrt();
@@ -943,8 +976,77 @@ fn fit_as(
         slope,
         window,
         dead_reckoning: None,
+        information_bound: bounds,
         cov: fit_cov,
     })
+}
+
+/// The information bound on each reported term's relative standard error
+/// ([`NoiseFit::information_bound`]) for `model`, whose Gauss–Markov terms are counted in
+/// the terms `counted` gives by correlation time, the floor read at `floor_tau_s`, the fit
+/// from `tau_lo_s` (the band up to `1/(2τ₀)`), `n_samples` at `rate_hz`.
+fn term_bounds(
+    model: &Model,
+    counted: &[(f64, Option<Term>)],
+    floor_tau_s: f64,
+    tau_lo_s: f64,
+    rate_hz: f64,
+    n_samples: usize,
+) -> [Option<f64>; N_TERMS] {
+    let mut out = [None; N_TERMS];
+    if n_samples == 0 {
+        return out;
+    }
+    let duration_s = n_samples as f64 / rate_hz;
+    let Some(info) = bound::information(model, rate_hz, duration_s, 0.5 / tau_lo_s) else {
+        return out;
+    };
+    for &term in &TERMS {
+        let j = term.index();
+        // the model's Gauss–Markov terms counted in this one, with their weights
+        let members: Vec<(usize, (f64, f64))> = model
+            .gauss_markov
+            .iter()
+            .enumerate()
+            .filter(|(_, &(_, t))| {
+                counted
+                    .iter()
+                    .any(|&(tc, into)| into == Some(term) && (tc / t - 1.0).abs() < 1e-9)
+            })
+            .map(|(k, &(_, t))| (k, counted_weight(term, t, floor_tau_s)))
+            .collect();
+        let gm = |k: usize| model.gauss_markov[k].0;
+        let c2 = model.ieee[j].max(0.0) + members.iter().map(|&(k, w)| gm(k) * w.0).sum::<f64>();
+        let has_term = info.params.contains(&bound::Param::Ieee(term)) || !members.is_empty();
+        if c2.is_nan() || c2 <= 0.0 || !has_term {
+            continue;
+        }
+        let member = |k: usize| members.iter().find(|m| m.0 == k).map(|m| m.1);
+        let v = info.var(|p| match p {
+            bound::Param::Ieee(t) if t == term => model.ieee[j],
+            bound::Param::GaussMarkovVar(k) => member(k).map_or(0.0, |w| gm(k) * w.0),
+            bound::Param::GaussMarkovTau(k) => member(k).map_or(0.0, |w| gm(k) * w.1),
+            _ => 0.0,
+        }) / (c2 * c2);
+        out[j] = (v > 0.0 && v.is_finite()).then(|| 0.5 * v.sqrt());
+    }
+    out
+}
+
+/// A Gauss–Markov term's weight in the square of the reported term it is counted in (per
+/// unit σ², deg/s units) and that weight's derivative in ln T, for correlation time
+/// `tau_c_s` and the floor read at `floor_tau_s`: N takes the tail 2σ²T, K the rise
+/// below T (`σ²G(τ/T) ≈ (2σ²/T)·τ/3` for τ ≪ T: `K² = 2σ²/T`), B the bump's σ² at the
+/// floor over 2 ln2/π.
+fn counted_weight(term: Term, tau_c_s: f64, floor_tau_s: f64) -> (f64, f64) {
+    match term {
+        Term::AngleRandomWalk => (2.0 * tau_c_s, 2.0 * tau_c_s),
+        Term::RateRandomWalk => (2.0 / tau_c_s, -2.0 / tau_c_s),
+        _ => (
+            gauss_markov_avar(floor_tau_s, tau_c_s) / FLICKER_FLOOR,
+            gauss_markov_avar_dln_tau_c(floor_tau_s, tau_c_s) / FLICKER_FLOOR,
+        ),
+    }
 }
 
 /// A fitted model read as the reported terms, before the reporting rules (significance,
@@ -1046,23 +1148,7 @@ fn read_terms(
         .enumerate()
         .map(|(j, &term)| {
             let members: Vec<usize> = (0..g).filter(|&k| counted_in[k] == Some(term)).collect();
-            // a member's weight in the reported term squared (deg/s units) and its
-            // derivative in ln T: N takes the tail 2σ²T, B the bump's σ² at the floor over
-            // 2 ln2/π
-            let weight = |k: usize| -> (f64, f64) {
-                let t = cand.gm_tau[k];
-                if term == Term::AngleRandomWalk {
-                    (2.0 * t, 2.0 * t)
-                } else if term == Term::RateRandomWalk {
-                    // σ²G(τ/T) ≈ (2σ²/T)·τ/3 for τ ≪ T: K² = 2σ²/T
-                    (2.0 / t, -2.0 / t)
-                } else {
-                    (
-                        gauss_markov_avar(floor_tau, t) / FLICKER_FLOOR,
-                        gauss_markov_avar_dln_tau_c(floor_tau, t) / FLICKER_FLOOR,
-                    )
-                }
-            };
+            let weight = |k: usize| counted_weight(term, cand.gm_tau[k], floor_tau);
             let c2 = cand.c[j] + members.iter().map(|&k| gm_c(k) * weight(k).0).sum::<f64>();
             let var = param_var(params, cov, &|p| match p {
                 Param::Coef(i) if i == j => 1.0,

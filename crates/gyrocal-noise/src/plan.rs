@@ -13,9 +13,14 @@
 //! (positive at two standard errors, at least [`crate::MIN_SHARE`] of the variance at some
 //! fitted τ) and stays reached over the next half octave of `D`, which skips the small
 //! steps a new octave of τ makes.
+//!
+//! Beside it, the information bound's length ([`duration_for_bound`]): the shortest log at
+//! which no unbiased estimator could state the term within the target if the prior is the
+//! truth ([`crate::bound`]); the fit's length is at or above it.
 
 use crate::{fit, FitError, Model, NoiseFit, Term, TERMS};
 use gyrocal_stats::{edf, Row, Stat};
+use std::fmt::Write as _;
 
 /// Shortest log the planner considers, s.
 pub const MIN_DURATION_S: f64 = 10.0;
@@ -162,20 +167,26 @@ pub fn duration_for(
             .and_then(|f| relative_stderr(&f, term))
             .is_some_and(|r| r <= target)
     };
+    Ok(shortest(rate_hz, reached))
+}
+
+/// The shortest log (s) at `rate_hz` that is `reached` and stays so: on a grid of quarter
+/// octaves in `D` from [`MIN_DURATION_S`] (or 64 samples), the first length reached
+/// together with the next two, then bisection in `ln D` from the length before; `None` if
+/// none up to [`MAX_DURATION_S`] is.
+fn shortest(rate_hz: f64, reached: impl Fn(f64) -> bool) -> Option<f64> {
     let start = MIN_DURATION_S.max(64.0 / rate_hz);
     let step = 2f64.powf(0.25);
     let grid: Vec<f64> = (0..)
         .map(|k| start * step.powi(k))
         .take_while(|&d| d <= MAX_DURATION_S * step)
         .collect();
-    // each grid length fitted once, and only as far as the first one that stays reached
+    // each grid length tried once, and only as far as the first one that stays reached
     let mut ok: Vec<Option<bool>> = vec![None; grid.len()];
     let mut at = |i: usize| *ok[i].get_or_insert_with(|| reached(grid[i]));
-    let Some(k) = (0..grid.len()).find(|&k| (k..(k + 3).min(grid.len())).all(&mut at)) else {
-        return Ok(None);
-    };
+    let k = (0..grid.len()).find(|&k| (k..(k + 3).min(grid.len())).all(&mut at))?;
     if k == 0 {
-        return Ok(Some(grid[0]));
+        return Some(grid[0]);
     }
     let (mut lo, mut hi) = (grid[k - 1], grid[k]);
     for _ in 0..10 {
@@ -186,25 +197,66 @@ pub fn duration_for(
             lo = mid;
         }
     }
-    Ok(Some(hi))
+    Some(hi)
 }
 
-/// The relative standard error of every term the fit reports for a log of `duration_s`
-/// (in [`TERMS`] order; `None` for a term it would not report).
-pub fn at_duration(
-    model: &Model,
-    rate_hz: f64,
-    duration_s: f64,
-) -> Result<Vec<(Term, Option<f64>)>, PlanError> {
+/// One term's expected precision on a log of a given length ([`at_duration`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TermAt {
+    /// The term.
+    pub term: Term,
+    /// The relative standard error the fit would state ([`relative_stderr`] of the
+    /// expected fit); `None` for a term it would not report.
+    pub relative_stderr: Option<f64>,
+    /// Its information bound ([`NoiseFit::information_bound`] of the expected fit); `None`
+    /// for a term the prior does not have.
+    pub information_bound: Option<f64>,
+}
+
+/// The expected precision of every term on a log of `duration_s`, in [`TERMS`] order.
+pub fn at_duration(model: &Model, rate_hz: f64, duration_s: f64) -> Result<Vec<TermAt>, PlanError> {
     check(model, rate_hz)?;
     if !(duration_s > 0.0 && duration_s.is_finite()) {
         return Err(PlanError::BadDuration(duration_s));
     }
-    let f = expected_fit(model, rate_hz, duration_s).ok();
+    let f = expected_fit(model, rate_hz, duration_s);
+    let bound = bound_of(model, rate_hz, duration_s, f.as_ref().ok());
     Ok(TERMS
         .iter()
-        .map(|&t| (t, f.as_ref().and_then(|f| relative_stderr(f, t))))
+        .map(|&term| TermAt {
+            term,
+            relative_stderr: f.as_ref().ok().and_then(|f| relative_stderr(f, term)),
+            information_bound: bound[term.index()],
+        })
         .collect())
+}
+
+/// The information bound on every term's relative standard error for a log of
+/// `duration_s` at `rate_hz`, in [`TERMS`] order: [`NoiseFit::information_bound`] of the
+/// expected fit `fit` (a term as the fit would report it, Gauss–Markov tails counted in N
+/// included; the spectrum up to the Nyquist frequency), or, without one, of the prior's
+/// IEEE terms alone ([`crate::bound::relative_stderr_bound`]); `None` for a term the prior
+/// does not have.
+fn bound_of(
+    model: &Model,
+    rate_hz: f64,
+    duration_s: f64,
+    fit: Option<&NoiseFit>,
+) -> [Option<f64>; crate::N_TERMS] {
+    fit.map_or_else(
+        || crate::bound::relative_stderr_bound(model, rate_hz, duration_s, rate_hz / 2.0),
+        |f| f.information_bound,
+    )
+}
+
+/// The shortest log (s) at `rate_hz` at which the information bound on `term`
+/// ([`NoiseFit::information_bound`] of the expected fit) is at most `target`, on the grid
+/// of [`duration_for`]; `None` if no log up to [`MAX_DURATION_S`] reaches it.
+pub fn duration_for_bound(model: &Model, rate_hz: f64, term: Term, target: f64) -> Option<f64> {
+    shortest(rate_hz, |d| {
+        let f = expected_fit(model, rate_hz, d).ok();
+        bound_of(model, rate_hz, d, f.as_ref())[term.index()].is_some_and(|r| r <= target)
+    })
 }
 
 /// The largest rate random walk K (deg/s/√s) the measured curve allows: the line
@@ -247,6 +299,11 @@ pub struct Planned {
     pub simulated_reported_share: Option<f64>,
     /// Logs simulated.
     pub replicates: usize,
+    /// The shortest log at which no unbiased estimator could state the term within the
+    /// target if the prior is the truth ([`crate::bound`]), s: the information bound's
+    /// length, at or below `duration_s` (`None`: none up to [`MAX_DURATION_S`], or a term
+    /// the prior has only as Gauss–Markov tails).
+    pub information_bound_duration_s: Option<f64>,
 }
 
 /// The share of simulated logs that must report the term for their spread to count.
@@ -328,6 +385,7 @@ pub fn plan(
         simulated_relative_stderr: None,
         simulated_reported_share: None,
         replicates,
+        information_bound_duration_s: duration_for_bound(model, rate_hz, term, target),
     };
     let Some(d0) = expected else {
         return Ok(out);
@@ -401,8 +459,10 @@ pub fn prior_with_rrw_bound(f: &NoiseFit, rows: &[Row]) -> Option<Model> {
 /// Adds to the note of an unidentified rate random walk how long a log would show it:
 /// the largest K the measured curve allows put into the fitted model
 /// ([`prior_with_rrw_bound`]), and the length at which the fit would report a K that
-/// large ([`duration_for`] at [`K_REPORTED_AT`]).
-pub fn note_missing_rrw(f: &mut NoiseFit, rows: &[Row], rate_hz: f64) {
+/// large ([`duration_for`] at [`K_REPORTED_AT`]); and, for a log of `n_samples` whose
+/// information bound on that K ([`crate::bound`], the fit's band) is above
+/// [`K_REPORTED_AT`], that no estimator could report it from this log.
+pub fn note_missing_rrw(f: &mut NoiseFit, rows: &[Row], rate_hz: f64, n_samples: usize) {
     let j = Term::RateRandomWalk.index();
     if f.terms[j].value.is_some() {
         return;
@@ -414,12 +474,30 @@ pub fn note_missing_rrw(f: &mut NoiseFit, rows: &[Row], rate_hz: f64) {
         return;
     };
     let k = prior.reported(Term::RateRandomWalk);
-    let add = format!(
+    let mut add = format!(
         "; the curve allows K up to {k:.4} {} (its upper 68 % bounds): a log of about {} at this rate would show a K of {k:.4} {} or more",
         Term::RateRandomWalk.unit(),
         human_duration(d),
         Term::RateRandomWalk.unit()
     );
+    let bound = (n_samples > 0)
+        .then(|| {
+            crate::bound::relative_stderr_bound(
+                &prior,
+                rate_hz,
+                n_samples as f64 / rate_hz,
+                0.5 / f.fit_tau_range_s[0],
+            )[j]
+        })
+        .flatten();
+    if let Some(b) = bound.filter(|&b| b > K_REPORTED_AT) {
+        let _ = write!(
+            add,
+            "; at that K no estimator could state it within {:.0} % from this log (its information bound is {:.0} %)",
+            K_REPORTED_AT * 100.0,
+            b * 100.0
+        );
+    }
     if let Some(n) = &mut f.terms[j].note {
         n.push_str(&add);
     }

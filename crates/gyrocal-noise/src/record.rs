@@ -68,6 +68,12 @@ pub struct NoiseSeriesOut {
     /// floor alone, every Gauss–Markov term), from which the planner, the filter export and
     /// the dead-reckoning figure are computed.
     pub fitted_model: FittedModel,
+    /// The information bound per term letter (Q, N, B, K, R): the smallest relative
+    /// standard error of the term (as reported, or as it would be were it identifiable)
+    /// any unbiased estimator could state from this log if the fitted model were the truth
+    /// ([`crate::NoiseFit::information_bound`]); null for a term the fitted model does not
+    /// have, and for a curve without its log.
+    pub information_bound_relative_stderr: BTreeMap<&'static str, Option<f64>>,
     /// The Allan points.
     pub allan: AllanPoints,
 }
@@ -132,9 +138,9 @@ pub const MODEL_FORMULA: &str = "sigma^2(tau) = 3Q^2/tau^2 + N^2/tau + (2ln2/pi)
 /// How the standard errors of a characterized log were found.
 pub fn stderr_method(bootstrap: usize) -> String {
     if bootstrap > 0 {
-        format!("parametric bootstrap, {bootstrap} replicates")
+        format!("parametric bootstrap, {bootstrap} replicates; never below the information bound")
     } else {
-        "fit covariance (sandwich; neighbouring tau correlated; model error included)".into()
+        "fit covariance (sandwich; neighbouring tau correlated; model error included); never below the information bound".into()
     }
 }
 
@@ -322,6 +328,11 @@ pub fn series_out(
         slope_method: f.slope.clone(),
         dead_reckoning: f.dead_reckoning.clone(),
         fitted_model: FittedModel::of(&f.model),
+        information_bound_relative_stderr: TERMS
+            .iter()
+            .zip(f.information_bound)
+            .map(|(t, b)| (t.letter(), b))
+            .collect(),
         allan: AllanPoints {
             tau_s: rows.iter().map(|r| r.tau_s).collect(),
             oadev_dps: rows.iter().map(|r| r.dev).collect(),

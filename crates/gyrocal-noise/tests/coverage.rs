@@ -170,3 +170,66 @@ fn a_rate_ramp_is_fitted_only_where_the_log_shows_one() {
         assert!(r.value.is_some(), "axis {axis}: {:?}", f.terms);
     }
 }
+
+/// The information bound (`gyrocal_noise::bound`) against the spread of the estimates: on
+/// 48 logs of white noise, flicker and rate random walk, the fitted coefficients of N, B
+/// and K scatter about the truth by no less than 0.8 times the bound at the truth (an
+/// estimator cannot beat it; 48 logs measure a spread to about ±10 %) and by no more
+/// than twice it, and no stated standard error lies below the bound the fit states.
+#[test]
+fn the_spread_of_the_estimates_is_at_or_above_the_information_bound() {
+    use gyrocal_noise::{bound, Model};
+    let noise = WITH_RRW;
+    let cfg = sensor(noise);
+    let samples = 1usize << 17;
+    let truth = [
+        (Term::AngleRandomWalk, cfg.output_arw_deg_per_sqrt_h()),
+        (Term::BiasInstability, noise.bias_instability_deg_per_h),
+        (Term::RateRandomWalk, noise.rrw_deg_per_h_per_sqrt_h),
+    ];
+    let mut ieee = [0.0; 5];
+    for &(t, v) in &truth {
+        ieee[t.index()] = (v / t.to_reported()).powi(2);
+    }
+    let model = Model {
+        ieee,
+        gauss_markov: vec![],
+    };
+    let duration_s = samples as f64 / cfg.rate_hz;
+    let at_truth = bound::relative_stderr_bound(&model, cfg.rate_hz, duration_s, cfg.rate_hz / 2.0);
+    let mut sq = [0.0; 3];
+    let mut logs = 0;
+    for seed in 0..SESSIONS {
+        let log = simulate_session(&cfg, &static_spec(samples), &mut Rng::new(500 + seed));
+        for axis in 0..3 {
+            let (_, f) = characterize(&log.rate_dps[axis], cfg.rate_hz, 0.683).unwrap();
+            let stated_bound = f.information_bound;
+            for (k, &(t, v)) in truth.iter().enumerate() {
+                sq[k] += (f.model.reported(t) / v - 1.0).powi(2);
+                let e = f.get(t);
+                if let (Some(val), Some(se), Some(b)) = (e.value, e.stderr, stated_bound[t.index()])
+                {
+                    assert!(
+                        se >= b * val * (1.0 - 1e-12),
+                        "{}: {e:?} bound {b}",
+                        t.name()
+                    );
+                }
+            }
+            logs += 1;
+        }
+    }
+    for (k, &(t, _)) in truth.iter().enumerate() {
+        let spread = (sq[k] / logs as f64).sqrt();
+        let b = at_truth[t.index()].unwrap();
+        eprintln!(
+            "{}: RMS relative error {spread:.4}, information bound {b:.4}",
+            t.name()
+        );
+        assert!(
+            spread >= 0.8 * b && spread <= 2.0 * b,
+            "{}: {spread} vs {b}",
+            t.name()
+        );
+    }
+}

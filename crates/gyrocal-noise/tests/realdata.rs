@@ -109,9 +109,19 @@ fn adis16405_runs_give_n_and_b_on_every_axis_and_hold_between_runs() {
                 (cl..=ch).contains(&w.residual_dps),
                 "window residual outside the measured interval {w:?}: {msg}"
             );
+            // the information bound of the fitted model on this log: finite, and no stated
+            // standard error below it
+            let bound = f.information_bound;
             for t in [Term::AngleRandomWalk, Term::BiasInstability] {
                 let e = f.get(t);
                 assert!(e.stderr.unwrap() > 0.0 && e.stderr < e.value, "{e:?}");
+                let b = bound[t.index()].expect(&msg);
+                let rel = e.stderr.unwrap() / e.value.unwrap();
+                eprintln!(
+                    "run {run} axis {axis} {}: stated {rel:.4}, bound {b:.4}",
+                    t.letter()
+                );
+                assert!(b > 0.0 && b <= rel * (1.0 + 1e-12), "bound {b}: {msg}");
             }
         }
     }

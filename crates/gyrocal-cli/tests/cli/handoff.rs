@@ -222,24 +222,43 @@ fn dead_reckoning_plan_and_filter_exports() {
     assert_eq!(pv["axes"][0]["targets"][0]["term"], "N");
     assert!(num(&pv, &["axes", "0", "duration_s"]) > 0.0);
     assert!(num(&pv, &["axes", "0", "at_duration", "relative_stderr", "N"]) < 0.05);
-    let o = gyrocal(&[
-        "plan",
-        "--arw",
-        "0.228",
-        "--bias-instability",
-        "5",
-        "--rate-hz",
-        "10",
-        "--target",
-        "B=30%",
-        "--replicates",
-        "0",
-        "--json",
-        "-",
-    ]);
+    // no estimator beats the information bound: the fit's error and length are at or
+    // above the bound's, and the noise file states the bound per term
+    for axis in ["0", "1", "2"] {
+        let at = |k: &str| num(&pv, &["axes", axis, "at_duration", k, "N"]);
+        assert!(at("information_bound") <= at("relative_stderr"), "{pv}");
+        let t = |k: &str| num(&pv, &["axes", axis, "targets", "0", k]);
+        assert!(t("information_bound_duration_s") <= t("duration_s"), "{pv}");
+    }
+    let nv: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let s0 = &nv["series"][0];
+    let bound_n = s0["information_bound_relative_stderr"]["N"]
+        .as_f64()
+        .unwrap();
+    let rel_n = s0["arw_deg_per_sqrt_h_stderr"].as_f64().unwrap()
+        / s0["arw_deg_per_sqrt_h"].as_f64().unwrap();
+    assert!(
+        bound_n > 0.0 && bound_n <= rel_n * (1.0 + 1e-12),
+        "{bound_n} {rel_n}"
+    );
+    // a datasheet prior (N 0.228, B 5 at 10 Hz) with more arguments
+    let datasheet = |more: &[&str]| {
+        let mut args = vec!["plan", "--arw", "0.228", "--bias-instability", "5"];
+        args.extend_from_slice(&["--rate-hz", "10", "--replicates", "0"]);
+        args.extend_from_slice(more);
+        gyrocal(&args)
+    };
+    let o = datasheet(&["--target", "B=30%", "--json", "-"]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let pv: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
     assert!(pv["axes"][0]["column"].is_null());
+    let t = |k: &str| num(&pv, &["axes", "0", "targets", "0", k]);
+    assert!(t("information_bound_duration_s") <= t("duration_s"), "{pv}");
+    // the table names the bound's length
+    let o = datasheet(&["--quantization", "0.01", "--duration-s", "3600"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stdout.contains("(information bound "), "{}", o.stdout);
 }
 
 #[test]

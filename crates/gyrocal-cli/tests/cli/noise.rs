@@ -149,7 +149,10 @@ fn bootstrap_standard_errors() {
     assert_eq!(o.code, 0, "{}", o.stderr);
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(v["stderr_method"], "parametric bootstrap, 12 replicates");
+    assert_eq!(
+        v["stderr_method"],
+        "parametric bootstrap, 12 replicates; never below the information bound"
+    );
     let s = &v["series"][0];
     let (n, se) = (
         s["arw_deg_per_sqrt_h"].as_f64().unwrap(),
