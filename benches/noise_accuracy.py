@@ -12,7 +12,9 @@ Each simulated session has three independent axes: three logs. For every case, t
 method it prints the bias and the RMSE of the relative error (estimate/truth - 1, over
 every log: where gyrocal reports a term not identifiable, its fitted coefficient from
 `fitted_model` is the estimate; a term the other methods do not give counts as 0, an error
-of -1), the same RMSE over only the logs where gyrocal's default estimator reports the
+of -1), the information bound (the smallest relative standard error any unbiased estimator could
+have on such a log: `gyrocal plan --duration-s` on the truth), the same RMSE over only the
+logs where gyrocal's default estimator reports the
 term (every method on those logs), the share of logs where the term is reported (gyrocal: identifiable; the slope
 method: a slope within 1/4 of the term's), and for gyrocal the coverage of its stated 68 % and 95 % intervals
 (`*_ci68`/`*_ci95` in noise JSON) over the logs where it reports the term. The truth of N
@@ -104,6 +106,22 @@ def truth(cfg, output_arw):
             "K": n.get("rrw_deg_per_h_per_sqrt_h", 0.0)}
 
 
+def information_bound(cfg, output_arw, duration_s):
+    """The information bound on each term's relative standard error for a log of the case
+    (`gyrocal plan --duration-s` on the truth as its prior: the Cramer-Rao bound of the
+    log's spectrum, the white level the simulator's output carries, no filters)."""
+    n = cfg["noise"]
+    cmd = [GYROCAL, "plan", "--rate-hz", str(cfg["rate_hz"]), "--duration-s", str(duration_s),
+           "--replicates", "0", "--json", "-", "--arw", str(output_arw),
+           "--quantization", str(n.get("quantization_deg", 0.0)),
+           "--bias-instability", str(n.get("bias_instability_deg_per_h", 0.0)),
+           "--rrw", str(n.get("rrw_deg_per_h_per_sqrt_h", 0.0))]
+    for g in cfg.get("gauss_markov", []):
+        cmd += ["--gauss-markov", f"{g['sigma_dps']},{g['tau_c_s']}"]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return json.loads(out)["axes"][0]["at_duration"]["information_bound"]
+
+
 def toml_of(cfg):
     out = [f"rate_hz = {cfg['rate_hz']}", f"full_scale_dps = {cfg['full_scale_dps']}",
            "temp_noise_c = 0.0"]
@@ -190,6 +208,7 @@ def value_of(method_result, term):
 def summarize(case, results, methods):
     desc, cfg, duration, terms = CASES[case]
     tr = truth(cfg, results[0]["output_arw"])
+    bound = information_bound(cfg, results[0]["output_arw"], duration)
     rows = []
     for term in terms:
         t = tr[term]
@@ -211,7 +230,8 @@ def summarize(case, results, methods):
                         c95 += est["ci95"][0] <= t <= est["ci95"][1]
             e = np.array(errs)
             es = np.array(sub)
-            rows.append(dict(case=case, term=term, truth=t, method=m, logs=len(results),
+            rows.append(dict(case=case, term=term, truth=t, bound=bound.get(term), method=m,
+                             logs=len(results),
                              reported=reported / len(results), bias=float(e.mean()),
                              rmse=float(np.sqrt(np.mean(e * e))),
                              rmse_where_reported=float(np.sqrt(np.mean(es * es)))
@@ -244,9 +264,10 @@ def compact(rows):
     in brackets, over the logs where gyrocal reports the term; gyrocal's reported share
     and the coverage of its intervals."""
     methods = list(dict.fromkeys(r["method"] for r in rows))
-    out = ["| case | term (truth) | " + " | ".join(f"{m} RMSE" for m in methods)
+    out = ["| case | term (truth) | information bound | "
+           + " | ".join(f"{m} RMSE" for m in methods)
            + " | gyrocal reports | 68 % covers | 95 % covers |",
-           "|---|---|" + "---|" * len(methods) + "---|---|---|"]
+           "|---|---|---|" + "---|" * len(methods) + "---|---|---|"]
     keys = list(dict.fromkeys((r["case"], r["term"]) for r in rows))
     for case, term in keys:
         by = {r["method"]: r for r in rows if r["case"] == case and r["term"] == term}
@@ -257,7 +278,10 @@ def compact(rows):
             sub = r["rmse_where_reported"]
             cells.append(f"{100 * r['rmse']:.1f} % ({100 * sub:.1f} %)" if sub is not None
                          else f"{100 * r['rmse']:.1f} %")
-        out.append(f"| {case} | {term} ({g['truth']:.4g} {UNITS[term]}) | " + " | ".join(cells)
+        b = g.get("bound")
+        b = "–" if b is None else (f"{100 * b:.1f} %" if b >= 0.01 else f"{100 * b:.2g} %")
+        out.append(f"| {case} | {term} ({g['truth']:.4g} {UNITS[term]}) | {b} | "
+                   + " | ".join(cells)
                    + f" | {100 * g['reported']:.0f} % | {pct(g['cover68'])} | {pct(g['cover95'])} |")
     return "\n".join(out)
 
