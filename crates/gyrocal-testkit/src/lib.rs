@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 pub use gyrocal_sim::Rng;
 
 /// A temporary folder, removed with everything in it when dropped; `.0` is its path.
-pub struct TempDir(pub PathBuf, tempfile::TempDir);
+pub struct TempDir(pub PathBuf);
 
 impl TempDir {
     /// A new, empty folder whose name starts with `gyrocal-{tag}-`.
@@ -18,12 +18,12 @@ impl TempDir {
             .prefix(&format!("gyrocal-{tag}-"))
             .tempdir()
             .expect("cannot create a temporary folder");
-        TempDir(t.path().to_path_buf(), t)
+        TempDir(t.keep())
     }
 
     /// The folder (the same as `.0`).
     pub fn path(&self) -> &Path {
-        self.1.path()
+        &self.0
     }
 
     /// Writes `content` to the file `name` in the folder; its path.
@@ -31,6 +31,13 @@ impl TempDir {
         let p = self.0.join(name);
         std::fs::write(&p, content).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         p
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        // best effort, as tempfile's own: a test's files are not worth a panic in drop
+        let _ = std::fs::remove_dir_all(&self.0);
     }
 }
 
