@@ -73,13 +73,11 @@ pub struct Information {
 
 impl Information {
     /// The bound on the variance of a function of the parameters whose gradient in the
-    /// log-form parameters is `grad` (the delta method, `gᵀ I⁻¹ g`).
-    pub fn var(&self, grad: impl Fn(Param) -> f64) -> f64 {
+    /// log-form parameters is `grad` (the delta method, `gᵀ I⁻¹ g`); `None` if it is not a
+    /// finite non-negative number.
+    pub fn var(&self, grad: impl Fn(Param) -> f64) -> Option<f64> {
         let g: Vec<f64> = self.params.iter().map(|&p| grad(p)).collect();
-        g.iter()
-            .zip(&self.cov)
-            .map(|(a, row)| a * row.iter().zip(&g).map(|(c, b)| c * b).sum::<f64>())
-            .sum()
+        crate::fit::quadratic_form(&g, &self.cov)
     }
 }
 
@@ -189,7 +187,7 @@ pub fn relative_stderr_bound(
         for &t in &TERMS {
             if info.params.contains(&Param::Ieee(t)) {
                 let v = info.var(|p| f64::from(p == Param::Ieee(t)));
-                out[t.index()] = (v > 0.0 && v.is_finite()).then(|| 0.5 * v.sqrt());
+                out[t.index()] = v.filter(|&v| v > 0.0).map(|v| 0.5 * v.sqrt());
             }
         }
     }
@@ -256,7 +254,7 @@ mod tests {
         let tail = |d: f64| {
             let info = information(&m, 100.0, d, 50.0).unwrap();
             assert_eq!(info.params.len(), 2);
-            info.var(|_| 1.0).sqrt()
+            info.var(|_| 1.0).unwrap().sqrt()
         };
         let (short, long) = (tail(3600.0), tail(14_400.0));
         assert!(short > 0.0 && short.is_finite(), "{short}");

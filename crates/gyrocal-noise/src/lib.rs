@@ -998,7 +998,7 @@ fn term_bounds(
         return out;
     }
     let duration_s = n_samples as f64 / rate_hz;
-    let Some(info) = bound::information(model, rate_hz, duration_s, 0.5 / tau_lo_s) else {
+    let Some(info) = bound::information(model, rate_hz, duration_s, fit_band_hz(tau_lo_s)) else {
         return out;
     };
     for &term in &TERMS {
@@ -1027,10 +1027,19 @@ fn term_bounds(
             bound::Param::GaussMarkovVar(k) => member(k).map_or(0.0, |w| gm(k) * w.0),
             bound::Param::GaussMarkovTau(k) => member(k).map_or(0.0, |w| gm(k) * w.1),
             _ => 0.0,
-        }) / (c2 * c2);
-        out[j] = (v > 0.0 && v.is_finite()).then(|| 0.5 * v.sqrt());
+        });
+        out[j] = v
+            .map(|v| v / (c2 * c2))
+            .filter(|&v| v > 0.0 && v.is_finite())
+            .map(|v| 0.5 * v.sqrt());
     }
     out
+}
+
+/// The highest frequency a fit from `tau_lo_s` sees, `1/(2τ₀)` Hz: the band of its
+/// information bound.
+pub(crate) fn fit_band_hz(tau_lo_s: f64) -> f64 {
+    0.5 / tau_lo_s
 }
 
 /// A Gauss–Markov term's weight in the square of the reported term it is counted in (per

@@ -486,7 +486,7 @@ pub fn note_missing_rrw(f: &mut NoiseFit, rows: &[Row], rate_hz: f64, n_samples:
                 &prior,
                 rate_hz,
                 n_samples as f64 / rate_hz,
-                0.5 / f.fit_tau_range_s[0],
+                crate::fit_band_hz(f.fit_tau_range_s[0]),
             )[j]
         })
         .flatten();
